@@ -1,0 +1,103 @@
+"""The one place that creates OpenGL contexts, and the shader loader.
+
+Contexts: :func:`create_context` makes a headless OpenGL 4.5 core context through EGL (Mesa
+llvmpipe on a machine without a GPU, the GPU driver elsewhere). The viewer wraps the context of its
+own window with ``window=True``. Nothing else in the package calls ``moderngl.create_context``.
+
+Shaders are package data files (``obscurances/shaders``). :func:`shader_source` does three things
+only, leaving the rest to GLSL's own preprocessor: it prepends ``#version 450 core``, injects
+``#define`` s, and resolves ``#include "name"`` from the package folder or from generated
+includes (the uniform-block declarations, :meth:`~obscurances.settings.UniformBlock.glsl`).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from importlib import resources
+
+import moderngl
+
+from .errors import GLUnavailableError
+
+GLSL_VERSION = "#version 450 core"
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
+
+# Overridable for live reload (the viewer's F5): a folder read instead of the package data.
+SHADER_DIR_ENV = "OBSCURANCES_SHADER_DIR"
+
+
+def create_context(window: bool = False) -> moderngl.Context:
+    """An OpenGL 4.5 core context: headless EGL, or the current window's when ``window``.
+
+    Raises :class:`~obscurances.errors.GLUnavailableError` (with the fix) when none can be made.
+    """
+    try:
+        if window:
+            ctx = moderngl.create_context(require=450)
+        else:
+            ctx = moderngl.create_context(standalone=True, backend="egl", require=450)
+    except Exception as exc:  # glcontext raises bare Exceptions with the EGL error text
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise GLUnavailableError(
+            f"no OpenGL 4.5 context could be created through {'the window' if window else 'EGL'} "
+            f"({reason})",
+            "install Mesa's EGL and DRI drivers (apt-get install libegl1 libgl1-mesa-dri) or a "
+            "GPU driver with EGL",
+        ) from None
+    return ctx
+
+
+def read_shader(name: str) -> str:
+    folder = os.environ.get(SHADER_DIR_ENV)
+    if folder:
+        with open(os.path.join(folder, name), encoding="utf-8") as f:
+            return f.read()
+    return resources.files("obscurances").joinpath("shaders").joinpath(name).read_text(encoding="utf-8")
+
+
+def shader_source(name: str, defines: dict[str, object] | None = None,
+                  includes: dict[str, str] | None = None) -> str:
+    """The full GLSL text of package shader ``name`` with ``defines`` and includes applied."""
+    includes = includes or {}
+
+    def expand(text: str, depth: int) -> str:
+        if depth > 8:
+            raise RuntimeError(f"shader includes nested deeper than 8 in {name} (a cycle?)")
+
+        def one(m: re.Match[str]) -> str:
+            inc = m.group(1)
+            body = includes[inc] if inc in includes else read_shader(inc)
+            return f"// begin {inc}\n{expand(body, depth + 1)}// end {inc}\n"
+
+        return _INCLUDE.sub(one, text)
+
+    header = [GLSL_VERSION]
+    header += [f"#define {k} {int(v) if isinstance(v, bool) else v}" for k, v in (defines or {}).items()]
+    return "\n".join(header) + f"\n#line 1\n{expand(read_shader(name), 0)}"
+
+
+class ProgramCache:
+    """Compiled programs keyed by (shader names, defines, includes); cleared on reload."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self._programs: dict[tuple, moderngl.Program] = {}
+
+    def get(self, vertex: str, fragment: str, defines: dict[str, object] | None = None,
+            includes: dict[str, str] | None = None) -> moderngl.Program:
+        key = (vertex, fragment, tuple(sorted((defines or {}).items())),
+               tuple(sorted((includes or {}).items())))
+        prog = self._programs.get(key)
+        if prog is None:
+            prog = self.ctx.program(
+                vertex_shader=shader_source(vertex, defines, includes),
+                fragment_shader=shader_source(fragment, defines, includes),
+            )
+            self._programs[key] = prog
+        return prog
+
+    def clear(self) -> None:
+        for prog in self._programs.values():
+            prog.release()
+        self._programs.clear()

@@ -1,0 +1,283 @@
+"""GPU passes: one class per shader file, each with a NumPy twin in :mod:`obscurances.reference`.
+
+=====================  ===================  ===========================
+class                  fragment shader      reference function
+=====================  ===================  ===========================
+:class:`GBufferPass`   ``gbuffer.frag``     :func:`reference.gbuffer`
+:class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
+:class:`CombinePass`   ``combine.frag``     :func:`reference.combine`
+:class:`CompositePass`  ``composite.frag``   :func:`reference.composite`
+=====================  ===================  ===========================
+
+Every pass owns its output textures and framebuffer, reads its inputs as textures addressed with
+``texelFetch`` (no filtering: each output pixel reads exact G-buffer texels) and takes its
+constants as one :class:`~obscurances.settings.UniformBlock`. Textures are in GL orientation
+(row 0 at the bottom); :func:`read_texture` returns images top row first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from .gl import ProgramCache
+from .scene import MeshPart, Scene
+from .settings import (
+    BandConstants,
+    CombineConstants,
+    CompositeConstants,
+    UniformBlock,
+    band_defines,
+    combine_defines,
+)
+
+# Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
+# centimetres that high-frequency relief lives in at fp16. Normals and albedo are unit-range and
+# fp16 is enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding).
+POSITION_DTYPE = "f4"
+NORMAL_DTYPE = "f2"
+ALBEDO_DTYPE = "f2"
+OBSCURANCE_DTYPE = "f4"
+GL_SRGB8_ALPHA8 = 0x8C43
+
+
+def read_texture(texture: moderngl.Texture, components: int | None = None) -> np.ndarray:
+    """(H, W, C) float32 copy of a float texture, top row first."""
+    dtype = np.float16 if texture.dtype == "f2" else np.float32
+    w, h = texture.size
+    a = np.frombuffer(texture.read(), dtype=dtype).reshape(h, w, texture.components)
+    a = np.flipud(a).astype(np.float32)
+    return a if components is None else a[:, :, :components]
+
+
+def write_texture(texture: moderngl.Texture, image: np.ndarray) -> None:
+    """Upload an (H, W, C) top-row-first image into a texture of the same size."""
+    dtype = np.float16 if texture.dtype == "f2" else np.float32
+    texture.write(np.ascontiguousarray(np.flipud(image), dtype=dtype).tobytes())
+
+
+class _FullscreenPass:
+    """A fragment pass drawn as one full-screen triangle into one output texture."""
+
+    FRAGMENT = ""
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, components: int = 4,
+                 dtype: str = OBSCURANCE_DTYPE):
+        self.ctx = ctx
+        self.programs = programs
+        self.components = components
+        self.dtype = dtype
+        self.output: moderngl.Texture | None = None
+        self.fbo: moderngl.Framebuffer | None = None
+        self.ubo: moderngl.Buffer | None = None
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def resize(self, size: tuple[int, int]) -> None:
+        if self.output is not None and self.output.size == tuple(size):
+            return
+        self.release()
+        self.output = self.ctx.texture(size, self.components, dtype=self.dtype)
+        self.output.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.fbo = self.ctx.framebuffer(color_attachments=[self.output])
+
+    def _program(self, constants: UniformBlock, defines: dict[str, int]) -> moderngl.Program:
+        block = constants.BLOCK
+        include = "".join(ch if ch.islower() else "_" + ch.lower() for ch in block).lstrip("_")
+        return self.programs.get("fullscreen.vert", self.FRAGMENT, defines, {include: constants.glsl()})
+
+    def _draw(self, program: moderngl.Program, constants: UniformBlock,
+              textures: dict[str, moderngl.Texture]) -> moderngl.Texture:
+        data = constants.pack()
+        if self.ubo is None or self.ubo.size != len(data):
+            if self.ubo is not None:
+                self.ubo.release()
+            self.ubo = self.ctx.buffer(reserve=len(data))
+        self.ubo.write(data)
+        self.ubo.bind_to_uniform_block(0)
+        for unit, (name, texture) in enumerate(textures.items()):
+            texture.use(unit)
+            if name in program:
+                program[name].value = unit
+        vao = self._vaos.get(program.glo)
+        if vao is None:
+            vao = self._vaos[program.glo] = self.ctx.vertex_array(program, [])
+        self.fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        vao.render(moderngl.TRIANGLES, vertices=3)
+        return self.output
+
+    def release(self) -> None:
+        for obj in (self.fbo, self.output):
+            if obj is not None:
+                obj.release()
+        self.output = self.fbo = None
+
+
+@dataclass(eq=False)
+class _GpuPart:
+    vao: moderngl.VertexArray
+    program: moderngl.Program
+    buffers: list[moderngl.Buffer]
+    texture: moderngl.Texture | None
+    base_color: tuple[float, float, float]
+
+
+class GBufferPass:
+    """Phase 1: draw the scene once into position, normal and albedo targets (``gbuffer.frag``).
+
+    Outputs (GL orientation): ``position`` RGBA32F (xyz camera space, w = 1 on surfaces, 0 on
+    background), ``normal`` RGBA16F (unit, camera space, facing the camera), ``albedo`` RGBA16F
+    (linear RGB), plus a 24-bit depth buffer.
+    """
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
+        self.ctx = ctx
+        self.programs = programs
+        self.size: tuple[int, int] | None = None
+        self.position = self.normal = self.albedo = None
+        self.depth: moderngl.Renderbuffer | None = None
+        self.fbo: moderngl.Framebuffer | None = None
+        self._parts: list[_GpuPart] = []
+        self._scene: Scene | None = None
+        self._smooth = False
+
+    def resize(self, size: tuple[int, int]) -> None:
+        if self.size == tuple(size):
+            return
+        self._release_targets()
+        self.size = tuple(size)
+        self.position = self.ctx.texture(size, 4, dtype=POSITION_DTYPE)
+        self.normal = self.ctx.texture(size, 4, dtype=NORMAL_DTYPE)
+        self.albedo = self.ctx.texture(size, 4, dtype=ALBEDO_DTYPE)
+        for t in (self.position, self.normal, self.albedo):
+            t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.depth = self.ctx.depth_renderbuffer(size)
+        self.fbo = self.ctx.framebuffer([self.position, self.normal, self.albedo], self.depth)
+
+    def set_scene(self, scene: Scene, smooth_normals: bool = False) -> None:
+        """Upload a scene's parts (again only when the scene or the normal mode changes)."""
+        if scene is self._scene and smooth_normals == self._smooth:
+            return
+        self._release_parts()
+        self._scene, self._smooth = scene, smooth_normals
+        self._parts = [self._upload(part, smooth_normals) for part in scene.parts]
+
+    def _upload(self, part: MeshPart, smooth: bool) -> _GpuPart:
+        textured = part.texture is not None and part.uvs is not None
+        defines = {"SSO_SMOOTH_NORMALS": int(smooth), "SSO_VERTEX_COLORS": int(part.colors is not None),
+                   "SSO_TEXTURED": int(textured)}
+        program = self.programs.get("gbuffer.vert", "gbuffer.frag", defines)
+        buffers = [self.ctx.buffer(part.positions.tobytes())]
+        content = [(buffers[0], "3f", "in_position")]
+        for enabled, data, fmt, name in (
+            (smooth, part.smooth_normals() if smooth else None, "3f", "in_normal"),
+            (part.colors is not None, part.colors, "3f", "in_color"),
+            (textured, part.uvs, "2f", "in_uv"),
+        ):
+            if enabled:
+                buffers.append(self.ctx.buffer(np.ascontiguousarray(data, np.float32).tobytes()))
+                content.append((buffers[-1], fmt, name))
+        index = self.ctx.buffer(part.faces.tobytes())
+        buffers.append(index)
+        vao = self.ctx.vertex_array(program, content, index_buffer=index, index_element_size=4)
+        texture = None
+        if textured:
+            img = np.flipud(part.texture)  # GL's first row is the image's bottom (uv v = 0)
+            texture = self.ctx.texture((img.shape[1], img.shape[0]), 4, np.ascontiguousarray(img),
+                                       internal_format=GL_SRGB8_ALPHA8)
+            texture.build_mipmaps()
+            texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            texture.repeat_x = texture.repeat_y = True
+        return _GpuPart(vao, program, buffers, texture, tuple(float(c) for c in part.base_color))
+
+    def render(self, view: np.ndarray, projection: np.ndarray) -> None:
+        self.fbo.use()
+        self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        # Two-sided: models are often not closed, and the normal is turned to the viewer anyway.
+        self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        view32 = np.ascontiguousarray(view.T, np.float32).tobytes()  # GL reads column-major
+        proj32 = np.ascontiguousarray(projection.T, np.float32).tobytes()
+        for part in self._parts:
+            part.program["u_view"].write(view32)
+            part.program["u_projection"].write(proj32)
+            part.program["u_base_color"].value = part.base_color
+            if part.texture is not None:
+                part.texture.use(0)
+                part.program["u_texture"].value = 0
+            part.vao.render(moderngl.TRIANGLES)
+
+    def upload(self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray,
+               mask: np.ndarray) -> None:
+        """Fill the targets from a user's own G-buffer (top-row-first arrays, see api)."""
+        h, w = mask.shape
+        self.resize((w, h))
+        cover = mask.astype(np.float32)[:, :, None]
+        write_texture(self.position, np.concatenate([position * cover, cover], axis=2))
+        write_texture(self.normal, np.concatenate([normal, cover], axis=2))
+        write_texture(self.albedo, np.concatenate([albedo, cover], axis=2))
+
+    def _release_parts(self) -> None:
+        for part in self._parts:
+            part.vao.release()
+            for b in part.buffers:
+                b.release()
+            if part.texture is not None:
+                part.texture.release()
+        self._parts = []
+
+    def _release_targets(self) -> None:
+        for obj in (self.fbo, self.position, self.normal, self.albedo, self.depth):
+            if obj is not None:
+                obj.release()
+        self.size = None
+
+    def release(self) -> None:
+        self._release_parts()
+        self._release_targets()
+        self._scene = None
+
+
+class ObscurancePass(_FullscreenPass):
+    """Phase 2: one frequency band of obscurances (``obscurance.frag``, ``reference.obscurance``).
+
+    Output RGBA32F: rgb = obscurance with colour bleeding, a = scalar obscurance, 1 = open.
+    """
+
+    FRAGMENT = "obscurance.frag"
+
+    def render(self, gbuffer: GBufferPass, constants: BandConstants) -> moderngl.Texture:
+        self.resize(gbuffer.size)
+        program = self._program(constants, band_defines(constants))
+        return self._draw(program, constants, {"u_position": gbuffer.position,
+                                               "u_normal": gbuffer.normal,
+                                               "u_albedo": gbuffer.albedo})
+
+
+class CombinePass(_FullscreenPass):
+    """Phase 3: the three bands into one obscurance map (``combine.frag``, ``reference.combine``)."""
+
+    FRAGMENT = "combine.frag"
+
+    def render(self, bands: dict[str, moderngl.Texture], constants: CombineConstants
+               ) -> moderngl.Texture:
+        self.resize(bands["low"].size)
+        program = self._program(constants, combine_defines(constants))
+        return self._draw(program, constants, {f"u_{k}": v for k, v in bands.items()})
+
+
+class CompositePass(_FullscreenPass):
+    """Phase 4: albedo × (ambient × obscurance + direct) (``composite.frag``, ``reference.composite``)."""
+
+    FRAGMENT = "composite.frag"
+
+    def render(self, gbuffer: GBufferPass, obscurance: moderngl.Texture,
+               constants: CompositeConstants) -> moderngl.Texture:
+        self.resize(gbuffer.size)
+        program = self._program(constants, {})
+        return self._draw(program, constants, {"u_position": gbuffer.position,
+                                               "u_normal": gbuffer.normal,
+                                               "u_albedo": gbuffer.albedo,
+                                               "u_obscurance": obscurance})

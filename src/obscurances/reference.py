@@ -1,0 +1,234 @@
+"""NumPy reference of every pass: the readable specification of what the shaders compute.
+
+Each function follows its shader line by line, under the same names and in the same order,
+vectorised over pixels in float32, and reads the same constants objects
+(:mod:`obscurances.settings`), so tests can compare GPU and reference pixel by pixel on tiny
+images. Images are top row first, as everywhere in the public API; where a pass depends on pixel
+coordinates (the rotation tile, sample offsets) it works in GL window coordinates, x right and
+y up from the bottom-left pixel, exactly like ``gl_FragCoord``.
+
+Simplifications, all irrelevant to the tests that use them:
+
+* :func:`gbuffer` is a small scan-line-free rasteriser (one triangle at a time, pixel centres,
+  perspective-correct interpolation, no clipping: triangles must lie in front of the near plane).
+  Pixels on a shared triangle edge may pick either triangle (GL's top-left rule is not copied).
+  Textures are sampled bilinearly at level 0 (the GPU uses mipmaps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import Camera
+from .color import srgb_to_linear
+from .scene import Scene
+from .settings import (
+    BandConstants,
+    Combine,
+    CombineConstants,
+    CompositeConstants,
+    Estimator,
+    Transfer,
+)
+
+F32 = np.float32
+
+
+# ----------------------------------------------------------------------------------------------
+# gbuffer.vert / gbuffer.frag
+# ----------------------------------------------------------------------------------------------
+def gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], smooth_normals: bool = False
+            ) -> dict[str, np.ndarray]:
+    """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`.
+
+    Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 and ``mask`` (H, W) bool,
+    top row first, camera space, with 0 on background.
+    """
+    w, h = size
+    view = camera.view()
+    proj = camera.projection(w / h)
+    depth = np.full((h, w), np.inf)
+    position = np.zeros((h, w, 3), F32)
+    normal = np.zeros((h, w, 3), F32)
+    albedo = np.zeros((h, w, 3), F32)
+    xs = np.arange(w) + 0.5
+    ys = np.arange(h) + 0.5  # GL window y, bottom-up
+    for part in scene.parts:
+        cam = (view[:3, :3] @ part.positions.T.astype(np.float64)).T + view[:3, 3]
+        clip = (proj @ np.c_[cam, np.ones(len(cam))].T).T
+        win = np.c_[(clip[:, 0] / clip[:, 3] + 1) * 0.5 * w, (clip[:, 1] / clip[:, 3] + 1) * 0.5 * h,
+                    clip[:, 2] / clip[:, 3]]
+        vn = (view[:3, :3] @ part.smooth_normals().T.astype(np.float64)).T if smooth_normals else None
+        for f in part.faces.astype(np.int64):
+            if (clip[f, 3] <= 0).any():
+                continue
+            a, b, c = win[f, :2]
+            area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+            if area == 0:
+                continue
+            x0, x1 = np.clip([min(a[0], b[0], c[0]) - 0.5, max(a[0], b[0], c[0]) + 0.5], 0, w)
+            y0, y1 = np.clip([min(a[1], b[1], c[1]) - 0.5, max(a[1], b[1], c[1]) + 0.5], 0, h)
+            ix = np.arange(int(x0), int(np.ceil(x1)))
+            iy = np.arange(int(y0), int(np.ceil(y1)))
+            if ix.size == 0 or iy.size == 0:
+                continue
+            px, py = np.meshgrid(xs[ix], ys[iy])
+            l0 = ((b[0] - px) * (c[1] - py) - (b[1] - py) * (c[0] - px)) / area
+            l1 = ((c[0] - px) * (a[1] - py) - (c[1] - py) * (a[0] - px)) / area
+            l2 = 1.0 - l0 - l1
+            inside = (l0 >= 0) & (l1 >= 0) & (l2 >= 0)
+            z = l0 * win[f[0], 2] + l1 * win[f[1], 2] + l2 * win[f[2], 2]
+            gy, gx = np.meshgrid(iy, ix, indexing="ij")
+            rows = h - 1 - gy  # top-row-first storage
+            inside &= (z >= -1) & (z <= 1) & (z < depth[rows, gx])
+            if not inside.any():
+                continue
+            # Perspective-correct weights: screen weights over clip w, renormalised.
+            pw = np.stack([l0, l1, l2], -1) / clip[f, 3]
+            pw /= pw.sum(-1, keepdims=True)
+            r, g = rows[inside], gx[inside]
+            wts = pw[inside]
+            depth[r, g] = z[inside]
+            position[r, g] = wts @ cam[f]
+            fn = np.cross(cam[f[1]] - cam[f[0]], cam[f[2]] - cam[f[0]])
+            fn /= np.linalg.norm(fn)
+            if smooth_normals:
+                nn = wts @ vn[f]
+                nn /= np.linalg.norm(nn, axis=1, keepdims=True)
+                front = area > 0  # counter-clockwise on screen = front facing
+                normal[r, g] = nn if front else -nn
+            else:
+                normal[r, g] = fn if np.dot(fn, cam[f[0]]) <= 0 else -fn
+            col = np.broadcast_to(part.base_color, (len(r), 3)).astype(np.float64)
+            if part.colors is not None:
+                col = col * (wts @ part.colors[f])
+            if part.texture is not None and part.uvs is not None:
+                col = col * _sample_bilinear(part.texture, wts @ part.uvs[f])
+            albedo[r, g] = col
+    mask = np.isfinite(depth)
+    return {"position": position, "normal": normal, "albedo": albedo, "mask": mask}
+
+
+def _sample_bilinear(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Linear RGB of an sRGB (H, W, 4) uint8 texture at GL uvs (repeat, decode before filter)."""
+    lin = srgb_to_linear(texture[::-1, :, :3] / 255.0)  # flip: row 0 = v = 0
+    th, tw = lin.shape[:2]
+    x = uv[:, 0] * tw - 0.5
+    y = uv[:, 1] * th - 0.5
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+
+    def at(yy: np.ndarray, xx: np.ndarray) -> np.ndarray:
+        return lin[yy % th, xx % tw]
+
+    return ((at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy)
+            + (at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx) * fy)
+
+
+# ----------------------------------------------------------------------------------------------
+# transfer.glsl
+# ----------------------------------------------------------------------------------------------
+def transfer(x: np.ndarray, kind: Transfer) -> np.ndarray:
+    """ρ(x) for x = d / d_max in [0, 1)."""
+    x = np.asarray(x, F32)
+    if kind == Transfer.SQRT:
+        return np.sqrt(x)
+    if kind == Transfer.LINEAR:
+        return x
+    if kind == Transfer.EXP:
+        return ((1.0 - np.exp(-x)) / (1.0 - np.exp(F32(-1.0)))).astype(F32)
+    return np.zeros_like(x)
+
+
+# ----------------------------------------------------------------------------------------------
+# obscurance.frag
+# ----------------------------------------------------------------------------------------------
+def obscurance(position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray,
+               c: BandConstants) -> np.ndarray:
+    """One band of obscurances, as ``obscurance.frag`` computes it.
+
+    Parameters
+    ----------
+    position, normal, albedo : (H, W, 3) float32, top row first (camera space; unit normals;
+        linear colour). mask : (H, W) bool coverage. c : the band's constants.
+
+    Returns
+    -------
+    (H, W, 4) float32: rgb = obscurance with colour bleeding, a = scalar obscurance, 1 = open.
+    """
+    # GL orientation: row index = gl_FragCoord.y.
+    pos = np.flipud(np.asarray(position, F32))
+    nrm = np.flipud(np.asarray(normal, F32))
+    alb = np.flipud(np.asarray(albedo, F32))
+    cover = np.flipud(np.asarray(mask, bool))
+    h, w = cover.shape
+    out = np.ones((h, w, 4), F32)
+    py, px = np.nonzero(cover)
+    p = pos[py, px]
+    n = nrm[py, px]
+
+    radius = np.clip(F32(c.radius_scale) * F32(c.d_max) * F32(c.focal_px) / (-p[:, 2]),
+                     F32(c.min_radius_px), F32(c.max_radius_px)).astype(F32)
+    tile = c.tile
+    rot = c.rotation[(px % tile) + tile * (py % tile), :2].astype(F32)
+
+    total = np.zeros((len(px), 4), F32)
+    accepted = np.zeros(len(px), F32)
+    for k in c.kernel[:, :2].astype(F32):
+        ox = (rot[:, 0] * k[0] - rot[:, 1] * k[1]) * radius
+        oy = (rot[:, 1] * k[0] + rot[:, 0] * k[1]) * radius
+        qx = np.floor(px.astype(F32) + F32(0.5) + ox).astype(np.int64)
+        qy = np.floor(py.astype(F32) + F32(0.5) + oy).astype(np.int64)
+        ok = (qx >= 0) & (qy >= 0) & (qx < w) & (qy < h)  # off screen: skipped
+        qx, qy = np.clip(qx, 0, w - 1), np.clip(qy, 0, h - 1)
+        ok &= cover[qy, qx]  # background: no occluder
+        v = pos[qy, qx] - p
+        d = np.sqrt((v * v).sum(axis=1, dtype=F32))
+        hgt = (v * n).sum(axis=1, dtype=F32)
+        ok &= (d < c.d_max) & (hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))
+        rho = transfer(np.where(ok, d / F32(c.d_max), 0), c.transfer)
+        col = F32(1.0 - c.bleeding) + alb[qy, qx] * F32(c.bleeding)  # mix(1, albedo, bleeding)
+        total += np.where(ok[:, None], np.c_[rho[:, None] * col, rho], 0).astype(F32)
+        accepted += ok
+
+    if c.estimator == Estimator.PAPER:
+        value = np.where(accepted[:, None] > 0, total / np.maximum(accepted, 1)[:, None], 1)
+    else:
+        value = (total + (c.samples - accepted)[:, None]) / F32(c.samples)
+    out[py, px] = value
+    return np.flipud(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# combine.frag
+# ----------------------------------------------------------------------------------------------
+def combine(bands: dict[str, np.ndarray], c: CombineConstants) -> np.ndarray:
+    """Combine (H, W, 4) band maps (low, mid, high) into one, as ``combine.frag``."""
+    stack = [np.asarray(bands[b], F32) for b in ("low", "mid", "high")]
+    wts = c.weights[:3]
+    if c.mode == Combine.PRODUCT:
+        out = np.ones_like(stack[0])
+        for wt, b in zip(wts, stack, strict=True):
+            if wt > 0:
+                out = out * b
+        return out
+    if c.mode == Combine.MIN:
+        out = np.ones_like(stack[0])
+        for wt, b in zip(wts, stack, strict=True):
+            if wt > 0:
+                out = np.minimum(out, b)
+        return out
+    total = sum(F32(wt) * b for wt, b in zip(wts, stack, strict=True))
+    return (total / F32(wts.sum())).astype(F32) if wts.sum() > 0 else np.ones_like(stack[0])
+
+
+# ----------------------------------------------------------------------------------------------
+# composite.frag
+# ----------------------------------------------------------------------------------------------
+def composite(normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray,
+              obscurance_rgb: np.ndarray, c: CompositeConstants) -> np.ndarray:
+    """(H, W, 3) linear RGB: albedo × (ambient × obscurance_rgb + direct × max(n·l, 0))."""
+    ndl = np.maximum((np.asarray(normal, F32) * c.light_dir[:3]).sum(-1, keepdims=True), 0)
+    light = c.ambient[:3] * np.asarray(obscurance_rgb, F32) + c.direct[:3] * ndl
+    lit = np.asarray(albedo, F32) * light
+    return np.where(np.asarray(mask)[:, :, None], lit, c.background[:3]).astype(F32)

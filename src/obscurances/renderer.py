@@ -1,0 +1,236 @@
+"""The SSO renderer: four numbered phases over one G-buffer.
+
+1. G-buffer   - the scene drawn once into position, flat normal and albedo (MRT).
+2. Obscurance - one pass per frequency band (low, mid, high), each with its own constants.
+3. Combine    - the three bands into one obscurance map.
+4. Composite  - albedo × (ambient × obscurance with bleeding + direct light).
+
+:class:`Renderer` keeps the GL objects between frames (the viewer and the bench redraw every
+frame); :class:`Maps` is what one frame reads back, in the layout of ``maps.npz``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, fields
+
+import moderngl
+import numpy as np
+
+from .camera import Camera, focal_px
+from .errors import SettingsError
+from .gl import ProgramCache, create_context
+from .passes import CombinePass, CompositePass, GBufferPass, ObscurancePass, read_texture
+from .scene import Scene
+from .settings import (
+    BANDS,
+    BandConstants,
+    SSOSettings,
+    band_constants,
+    combine_constants,
+    composite_constants,
+)
+
+PASS_NAMES: tuple[str, ...] = ("gbuffer", "low", "mid", "high", "combine", "composite")
+
+
+@dataclass(eq=False)
+class Maps:
+    """One frame's maps, top row first, in the layout of ``maps.npz``.
+
+    position : (H, W, 3) float32 camera-space position (x right, y up, −z forward), 0 on background.
+    normal : (H, W, 3) float32 unit camera-space normal facing the camera, 0 on background.
+    albedo : (H, W, 3) float32 linear diffuse colour, 0 on background.
+    mask : (H, W) bool, True where a surface is.
+    low, mid, high : (H, W) float32 scalar obscurance per band, 1 = fully open.
+    low_rgb, mid_rgb, high_rgb : (H, W, 3) float32 per-band obscurance with colour bleeding.
+    obscurance : (H, W) float32 combined scalar obscurance, 1 = fully open.
+    obscurance_rgb : (H, W, 3) float32 combined obscurance with colour bleeding.
+    final : (H, W, 3) float32 linear RGB lit image.
+    view, projection : (4, 4) float32 camera matrices (OpenGL conventions, column vectors).
+    settings : JSON string of every setting used, reaches in world units.
+    """
+
+    position: np.ndarray
+    normal: np.ndarray
+    albedo: np.ndarray
+    mask: np.ndarray
+    low: np.ndarray
+    mid: np.ndarray
+    high: np.ndarray
+    low_rgb: np.ndarray
+    mid_rgb: np.ndarray
+    high_rgb: np.ndarray
+    obscurance: np.ndarray
+    obscurance_rgb: np.ndarray
+    final: np.ndarray
+    view: np.ndarray
+    projection: np.ndarray
+    settings: str
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays of ``maps.npz`` (``settings`` as a 0-d unicode array)."""
+        out = {}
+        for f in fields(self):
+            if f.name == "timings_ms":
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = np.asarray(v) if f.name in ("settings", "mask") else np.asarray(v, np.float32)
+        return out
+
+
+class Renderer:
+    """GL state for rendering SSO frames: passes, programs and the current scene's buffers.
+
+    Parameters
+    ----------
+    ctx : a moderngl context; by default a headless EGL one from :func:`obscurances.gl.create_context`.
+    """
+
+    def __init__(self, ctx: moderngl.Context | None = None):
+        self.ctx = ctx or create_context()
+        self.programs = ProgramCache(self.ctx)
+        self.gbuffer = GBufferPass(self.ctx, self.programs)
+        self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
+        self.combiner = CombinePass(self.ctx, self.programs)
+        self.compositor = CompositePass(self.ctx, self.programs)
+        self.scene: Scene | None = None
+        self.timings_ms: dict[str, float] = {}
+        self.constants: dict[str, BandConstants] = {}
+
+    @property
+    def max_size(self) -> int:
+        return int(min(self.ctx.info["GL_MAX_TEXTURE_SIZE"], self.ctx.info["GL_MAX_RENDERBUFFER_SIZE"],
+                       *self.ctx.info["GL_MAX_VIEWPORT_DIMS"]))
+
+    def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
+        w, h = (int(s) for s in size)
+        limit = self.max_size
+        if w < 1 or h < 1 or w > limit or h > limit:
+            raise SettingsError(f"image size {w}x{h} is outside 1x1 .. {limit}x{limit} (this GL's limit)",
+                                f"give --size WxH with both sides between 1 and {limit}")
+        return w, h
+
+    def set_scene(self, scene: Scene) -> None:
+        self.scene = scene
+
+    # ------------------------------------------------------------------------------------------
+    def render(self, camera: Camera, settings: SSOSettings, size: tuple[int, int],
+               timing: bool = False) -> moderngl.Texture:
+        """Render one frame of the current scene; returns the composite texture.
+
+        With ``timing``, ``ctx.finish()`` closes every pass and :attr:`timings_ms` holds
+        wall-clock milliseconds per pass (GL timer queries are unreliable for draws on
+        llvmpipe, which rasterises at the flush).
+        """
+        if self.scene is None:
+            raise RuntimeError("Renderer.render needs a scene: call set_scene first")
+        size = self.check_size(size)
+        settings.validate()
+        clock = _PassClock(self.ctx, timing)
+
+        # Phase 1: G-buffer.
+        self.gbuffer.resize(size)
+        self.gbuffer.set_scene(self.scene, settings.smooth_normals)
+        self.view = camera.view()
+        self.projection = camera.projection(size[0] / size[1])
+        self.gbuffer.render(self.view, self.projection)
+        clock.lap("gbuffer")
+
+        self._image_passes(settings, self.scene.diagonal, focal_px(self.projection, size[1]), clock)
+        self.timings_ms = clock.laps
+        return self.compositor.output
+
+    def render_gbuffer_arrays(self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray,
+                              mask: np.ndarray, projection: np.ndarray, settings: SSOSettings,
+                              diagonal: float, timing: bool = False) -> moderngl.Texture:
+        """Phases 2–4 on a user-supplied G-buffer (see :func:`obscurances.compute_obscurances`)."""
+        settings.validate()
+        h, w = mask.shape
+        self.check_size((w, h))
+        clock = _PassClock(self.ctx, timing)
+        self.gbuffer.upload(position, normal, albedo, mask)
+        self.view = np.eye(4)
+        self.projection = np.asarray(projection, np.float64)
+        clock.lap("gbuffer")
+        self._image_passes(settings, diagonal, focal_px(self.projection, h), clock)
+        self.timings_ms = clock.laps
+        return self.compositor.output
+
+    def _image_passes(self, settings: SSOSettings, diagonal: float, focal: float,
+                      clock: _PassClock) -> None:
+        height = self.gbuffer.size[1]
+        # Phase 2: obscurances, one pass per band. A disabled band is still a texture (cleared
+        # to open) so that the combination reads three inputs whatever the switches.
+        outputs = {}
+        self.constants = {}
+        for b in BANDS:
+            c = band_constants(settings, b, diagonal, focal, height)
+            self.constants[b] = c
+            if settings.band(b).enabled:
+                outputs[b] = self.bands[b].render(self.gbuffer, c)
+            else:
+                self.bands[b].resize(self.gbuffer.size)
+                self.bands[b].fbo.clear(1.0, 1.0, 1.0, 1.0)
+                outputs[b] = self.bands[b].output
+            clock.lap(b)
+
+        # Phase 3: combination.
+        combined = self.combiner.render(outputs, combine_constants(settings))
+        clock.lap("combine")
+
+        # Phase 4: composite.
+        self.compositor.render(self.gbuffer, combined, composite_constants(settings))
+        clock.lap("composite")
+
+    # ------------------------------------------------------------------------------------------
+    def read_maps(self, settings: SSOSettings) -> Maps:
+        """Read the last frame back into :class:`Maps` (``settings`` as given to render)."""
+        pos = read_texture(self.gbuffer.position)
+        mask = pos[:, :, 3] > 0.0
+        cover = mask[:, :, None]
+        bands = {b: read_texture(self.bands[b].output) for b in BANDS}
+        comb = read_texture(self.combiner.output)
+        final = read_texture(self.compositor.output, 3)
+        diag = self.scene.diagonal if self.scene is not None else 0.0
+        resolved = settings if self.scene is None else settings.resolved(diag)
+        return Maps(
+            position=np.where(cover, pos[:, :, :3], 0.0),
+            normal=np.where(cover, read_texture(self.gbuffer.normal, 3), 0.0),
+            albedo=np.where(cover, read_texture(self.gbuffer.albedo, 3), 0.0),
+            mask=mask,
+            **{b: bands[b][:, :, 3] for b in BANDS},
+            **{f"{b}_rgb": bands[b][:, :, :3] for b in BANDS},
+            obscurance=comb[:, :, 3],
+            obscurance_rgb=comb[:, :, :3],
+            final=final,
+            view=self.view.astype(np.float32),
+            projection=self.projection.astype(np.float32),
+            settings=resolved.to_json(),
+            timings_ms=dict(self.timings_ms),
+        )
+
+    def release(self) -> None:
+        self.gbuffer.release()
+        for p in (*self.bands.values(), self.combiner, self.compositor):
+            p.release()
+        self.programs.clear()
+
+
+class _PassClock:
+    """Wall-clock per pass, closed by ``ctx.finish()``; free when timing is off."""
+
+    def __init__(self, ctx: moderngl.Context, enabled: bool):
+        self.ctx, self.enabled, self.laps = ctx, enabled, {}
+        if enabled:
+            ctx.finish()
+        self.t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        if not self.enabled:
+            return
+        self.ctx.finish()
+        now = time.perf_counter()
+        self.laps[name] = (now - self.t) * 1e3
+        self.t = now

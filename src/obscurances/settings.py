@@ -1,0 +1,608 @@
+"""Settings in physical units, and the packed GPU constants derived from them.
+
+Two types joined by pure functions (the split XeGTAO makes between ``GTAOSettings`` and
+``GTAOConstants``):
+
+* :class:`SSOSettings` / :class:`BandSettings` are frozen dataclasses in the units a user thinks
+  in (degrees, fractions of the scene's bounding-box diagonal, pixels). Each field carries its
+  documented range in ``metadata``; the CLI flags, their ``--help`` text and the validation are all
+  generated from it.
+* :class:`BandConstants`, :class:`CombineConstants`, :class:`CompositeConstants` are what the
+  shaders read from a std140 uniform block. The GLSL declaration of each block is generated from
+  the same field list (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same
+  objects, so no number lives in both Python and GLSL.
+
+Switches and counts (transfer function, estimator, combination mode, sample count) are GLSL
+``#define`` s, produced by :func:`band_defines` and friends from the enums below.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .errors import SettingsError
+
+BANDS: tuple[str, ...] = ("low", "mid", "high")
+
+
+class Transfer(enum.IntEnum):
+    """Obscurance transfer function ρ(x), x = d / d_max in [0, 1); ρ = 1 beyond d_max.
+
+    Forms follow the Girona group's reference implementation of obscurances (starviewer,
+    ``ObscuranceThread::obscurance``), the lab of the paper's last author.
+    """
+
+    SQRT = 0  #: ρ = √x, the paper's choice ("√dist/d_max", read as √(d/d_max)).
+    LINEAR = 1  #: ρ = x.
+    EXP = 2  #: ρ = (1 − e^(−x)) / (1 − e^(−1)), normalised so that ρ(d_max) = 1.
+    AO = 3  #: ρ = 0: binary ambient occlusion inside d_max.
+
+
+class Estimator(enum.IntEnum):
+    """How accepted samples become one value per pixel (docs/algorithm.md, "Estimators")."""
+
+    PAPER = 0  #: Σρ / accepted count: the paper's "sum / count"; 1 when nothing is accepted.
+    HEMISPHERE = 1  #: (Σρ + open) / all samples: every sample counts, open ones as ρ = 1.
+
+
+class Combine(enum.IntEnum):
+    """How the three band maps become one obscurance map."""
+
+    PRODUCT = 0  #: O = O_low · O_mid · O_high: every band darkens; keeps each band's detail.
+    MIN = 1  #: O = min(O_low, O_mid, O_high): the strongest band wins; no double counting.
+    MEAN = 2  #: O = Σ w_b O_b / Σ w_b with each band's ``weight``.
+
+
+def _choice(enum_cls: type[enum.IntEnum], value: Any) -> enum.IntEnum:
+    if isinstance(value, enum_cls):
+        return value
+    try:
+        return enum_cls[str(value).upper()]
+    except KeyError:
+        names = ", ".join(m.name.lower() for m in enum_cls)
+        raise SettingsError(
+            f"unknown {enum_cls.__name__.lower()} '{value}'", f"use one of {names}"
+        ) from None
+
+
+def _knob(
+    default: Any,
+    help: str,
+    unit: str = "",
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> Any:
+    """A dataclass field with its documented range (used by validation, CLI and viewer)."""
+    meta = {"help": help, "unit": unit, "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open}
+    return field(default=default, metadata=meta)
+
+
+def _range_text(meta: dict) -> str:
+    lo, hi = meta["lo"], meta["hi"]
+    if lo is None and hi is None:
+        return ""
+    left = "(" if meta["lo_open"] else "["
+    right = ")" if meta["hi_open"] else "]"
+    return (
+        f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+    )
+
+
+def _check_ranges(obj: Any, prefix: str) -> None:
+    for f in dataclasses.fields(obj):
+        meta = f.metadata
+        if "lo" not in meta:
+            continue
+        value = getattr(obj, f.name)
+        if value is None or isinstance(value, bool):
+            continue
+        lo, hi = meta["lo"], meta["hi"]
+        bad = not math.isfinite(float(value))
+        if lo is not None:
+            bad |= value <= lo if meta["lo_open"] else value < lo
+        if hi is not None:
+            bad |= value >= hi if meta["hi_open"] else value > hi
+        if bad:
+            unit = f" {meta['unit']}" if meta["unit"] else ""
+            raise SettingsError(
+                f"{flag_name(prefix, f.name)} = {value:g} is outside {_range_text(meta)}{unit}",
+                f"give a value in that range ({meta['help'].rstrip('.')})",
+            )
+
+
+def flag_name(prefix: str, name: str) -> str:
+    """The CLI flag of a settings field: ``flag_name('low', 'dmax') == '--low-dmax'``."""
+    stem = name.replace("_", "-")
+    return f"--{prefix}-{stem}" if prefix else f"--{stem}"
+
+
+@dataclass(frozen=True)
+class BandSettings:
+    """One frequency band of the obscurance map (the paper, section 3 and Figure 3).
+
+    A band is the paper's algorithm run with its own acceptance cone, reach and screen footprint.
+    ``dmax`` is relative to the scene's bounding-box diagonal so that any model renders sensibly
+    untouched; ``dmax_abs`` overrides it in world units.
+    """
+
+    enabled: bool = field(
+        default=True, metadata={"help": "compute this band (off: it counts as fully open)"}
+    )
+    angle: float = _knob(
+        60.0,
+        "limit angle between S - P and P's normal: samples inside it count",
+        "degrees",
+        0.0,
+        90.0,
+        lo_open=True,
+    )
+    dmax: float = _knob(
+        0.05,
+        "reach d_max as a fraction of the scene's bounding-box diagonal",
+        "x diagonal",
+        0.0,
+        10.0,
+        lo_open=True,
+    )
+    dmax_abs: float | None = _knob(
+        None, "reach d_max in world units (overrides dmax)", "world units", 0.0, None, lo_open=True
+    )
+    radius: float = _knob(
+        1.0,
+        "screen sampling radius as a multiple of d_max projected at the pixel's depth",
+        "x projected d_max",
+        0.0,
+        8.0,
+        lo_open=True,
+    )
+    min_radius_px: float = _knob(2.0, "smallest screen sampling radius", "pixels", 1.0, 4096.0)
+    max_radius: float = _knob(
+        0.25,
+        "largest screen sampling radius as a fraction of image height",
+        "x height",
+        0.0,
+        4.0,
+        lo_open=True,
+    )
+    samples: int = _knob(12, "samples per pixel", "samples", 1, 256)
+    weight: float = _knob(1.0, "weight of this band in the 'mean' combination", "", 0.0, 100.0)
+
+    def validate(self, band: str) -> BandSettings:
+        if not isinstance(self.samples, (int, np.integer)) or isinstance(self.samples, bool):
+            raise SettingsError(
+                f"{flag_name(band, 'samples')} must be an integer", "give a whole number"
+            )
+        _check_ranges(self, band)
+        return self
+
+    def reach(self, diagonal: float) -> float:
+        """d_max in world units for a scene of the given bounding-box diagonal."""
+        return float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax) * diagonal
+
+
+# Default bands. The paper gives no numbers; these follow its description of what each band is
+# for (section 1): high = relief and corners (short reach, wide cone), mid = the larger parts of an
+# object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
+# The sample counts and fractions are starting points until the quality report (docs/quality.md)
+# measures them against the ray-traced reference.
+DEFAULT_LOW = BandSettings(angle=50.0, dmax=0.25, radius=1.0, max_radius=0.35, samples=12)
+DEFAULT_MID = BandSettings(angle=65.0, dmax=0.08, radius=1.0, max_radius=0.15, samples=12)
+DEFAULT_HIGH = BandSettings(angle=80.0, dmax=0.02, radius=1.0, max_radius=0.05, samples=12)
+
+
+@dataclass(frozen=True)
+class SSOSettings:
+    """Every setting of the renderer, in physical units, with defaults.
+
+    Build one with keyword arguments (``SSOSettings(transfer="linear")``) or change one with
+    :meth:`replace`. :meth:`validate` raises :class:`~obscurances.errors.SettingsError` naming the
+    flag of the first setting out of range.
+    """
+
+    low: BandSettings = DEFAULT_LOW
+    mid: BandSettings = DEFAULT_MID
+    high: BandSettings = DEFAULT_HIGH
+    transfer: Transfer = field(
+        default=Transfer.SQRT,
+        metadata={
+            "help": "transfer function rho(d): sqrt (paper), linear, exp, ao",
+            "choices": Transfer,
+        },
+    )
+    estimator: Estimator = field(
+        default=Estimator.PAPER,
+        metadata={
+            "help": "paper: mean over accepted samples; hemisphere: every sample counts, open ones as 1",
+            "choices": Estimator,
+        },
+    )
+    combine: Combine = field(
+        default=Combine.PRODUCT,
+        metadata={
+            "help": "band combination: product, min, mean (weighted by --BAND-weight)",
+            "choices": Combine,
+        },
+    )
+    bleeding: float = _knob(
+        1.0,
+        "colour bleeding strength: 0 gives grey obscurance, 1 the occluder's full diffuse colour",
+        "",
+        0.0,
+        1.0,
+    )
+    bias: float = _knob(
+        0.002,
+        "a sample must rise above P's tangent plane by this fraction of "
+        "d_max (keeps flat surfaces from occluding themselves)",
+        "x d_max",
+        0.0,
+        0.5,
+    )
+    ambient: float = _knob(0.85, "ambient light intensity", "", 0.0, 16.0)
+    ambient_color: tuple[float, float, float] = field(
+        default=(1.0, 1.0, 1.0), metadata={"help": "ambient light colour, linear RGB", "vector": 3}
+    )
+    direct: float = _knob(
+        0.35, "direct (directional, unshadowed) light intensity; 0 turns it off", "", 0.0, 16.0
+    )
+    light_dir: tuple[float, float, float] = field(
+        default=(-0.4, 0.75, 0.55),
+        metadata={
+            "help": "direction toward the direct light in camera space (x right, y up, z back)",
+            "vector": 3,
+        },
+    )
+    background: tuple[float, float, float] = field(
+        default=(0.02, 0.022, 0.03),
+        metadata={"help": "background colour of the final image, linear RGB", "vector": 3},
+    )
+    smooth_normals: bool = field(
+        default=False,
+        metadata={
+            "help": "use smooth vertex normals instead of flat per-face normals (shows why the paper "
+            "uses flat ones)"
+        },
+    )
+    seed: int = field(default=0, metadata={"help": "seed of the sample pattern"})
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "transfer", _choice(Transfer, self.transfer))
+        object.__setattr__(self, "estimator", _choice(Estimator, self.estimator))
+        object.__setattr__(self, "combine", _choice(Combine, self.combine))
+        for name in ("ambient_color", "light_dir", "background"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+
+    def band(self, name: str) -> BandSettings:
+        return getattr(self, name)
+
+    def replace(self, **changes: Any) -> SSOSettings:
+        return dataclasses.replace(self, **changes)
+
+    def replace_band(self, name: str, **changes: Any) -> SSOSettings:
+        return dataclasses.replace(self, **{name: dataclasses.replace(self.band(name), **changes)})
+
+    def validate(self) -> SSOSettings:
+        for name in BANDS:
+            self.band(name).validate(name)
+        _check_ranges(self, "")
+        for name in ("ambient_color", "background"):
+            c = np.asarray(getattr(self, name))
+            if c.shape != (3,) or not np.isfinite(c).all() or (c < 0).any():
+                raise SettingsError(
+                    f"{flag_name('', name)} must be three finite values >= 0", "give it as R,G,B"
+                )
+        d = np.asarray(self.light_dir)
+        if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
+            raise SettingsError(
+                "--light-dir must be a non-zero finite 3-vector", "give it as X,Y,Z"
+            )
+        if not any(self.band(b).enabled for b in BANDS):
+            raise SettingsError("every band is disabled", "enable at least one of low, mid, high")
+        return self
+
+    def resolved(self, diagonal: float) -> SSOSettings:
+        """These settings with each band's reach fixed in world units (``dmax_abs`` set)."""
+        return dataclasses.replace(
+            self,
+            **{
+                b: dataclasses.replace(self.band(b), dmax_abs=self.band(b).reach(diagonal))
+                for b in BANDS
+            },
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, BandSettings):
+                out[f.name] = dataclasses.asdict(v)
+            elif isinstance(v, enum.IntEnum):
+                out[f.name] = v.name.lower()
+            elif isinstance(v, tuple):
+                out[f.name] = list(v)
+            else:
+                out[f.name] = v
+        return out
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SSOSettings:
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`SettingsError`."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        band_known = {f.name for f in dataclasses.fields(BandSettings)}
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in known:
+                raise SettingsError(
+                    f"unknown setting '{key}'", f"use one of {', '.join(sorted(known))}"
+                )
+            if key in BANDS:
+                bad = set(value) - band_known
+                if bad:
+                    raise SettingsError(
+                        f"unknown band setting '{key}.{sorted(bad)[0]}'",
+                        f"use one of {', '.join(sorted(band_known))}",
+                    )
+                kwargs[key] = dataclasses.replace(_default_band(key), **value)
+            else:
+                kwargs[key] = tuple(value) if isinstance(value, list) else value
+        return cls(**kwargs)
+
+
+def _default_band(name: str) -> BandSettings:
+    return {"low": DEFAULT_LOW, "mid": DEFAULT_MID, "high": DEFAULT_HIGH}[name]
+
+
+# --------------------------------------------------------------------------------------------
+# std140 uniform blocks, declared once in Python
+# --------------------------------------------------------------------------------------------
+
+_STD140 = {  # glsl type: (base alignment, size) in bytes, for scalars and vectors
+    "float": (4, 4),
+    "int": (4, 4),
+    "vec2": (8, 8),
+    "vec3": (16, 12),
+    "vec4": (16, 16),
+}
+
+
+@dataclass(frozen=True)
+class UniformBlock:
+    """Base class of packed constants: a std140 block whose layout is the class's ``LAYOUT``.
+
+    ``LAYOUT`` lists ``(glsl_type, field_name)``; an array is ``("vec4[]", name)`` with its length
+    taken from the value. :meth:`pack` writes the bytes for ``Buffer.write``; :meth:`glsl` writes
+    the matching GLSL declaration, injected into the shader as an include, so the two sides cannot
+    drift.
+    """
+
+    BLOCK: ClassVar[str] = ""
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = ()
+
+    def _layout(self) -> list[tuple[str, str, int, int, int]]:
+        """(type, name, offset, stride, count) per member, std140 rules."""
+        out, offset = [], 0
+        for gtype, name in self.LAYOUT:
+            if gtype.endswith("[]"):
+                base = gtype[:-2]
+                count = len(getattr(self, name))
+                align = stride = 16  # std140: array elements are rounded up to vec4
+            else:
+                base, count = gtype, 1
+                align, stride = _STD140[gtype]
+            offset = (offset + align - 1) // align * align
+            out.append((base, name, offset, stride, count))
+            offset += stride * count
+        return out
+
+    def nbytes(self) -> int:
+        last = self._layout()[-1]
+        end = last[2] + last[3] * last[4]
+        return (end + 15) // 16 * 16
+
+    def pack(self) -> bytes:
+        buf = bytearray(self.nbytes())
+        for base, name, offset, stride, count in self._layout():
+            value = np.asarray(getattr(self, name))
+            dtype = np.int32 if base == "int" else np.float32
+            comps = _STD140[base][1] // 4
+            rows = value.reshape(count, comps).astype(dtype)
+            for i in range(count):
+                buf[offset + i * stride : offset + i * stride + comps * 4] = rows[i].tobytes()
+        return bytes(buf)
+
+    def glsl(self) -> str:
+        lines = [f"layout(std140, binding = 0) uniform {self.BLOCK} {{"]
+        arrays = {name for gtype, name in self.LAYOUT if gtype.endswith("[]")}
+        for base, name, _offset, _stride, count in self._layout():
+            lines.append(
+                f"    {base} {name}[{count}];" if name in arrays else f"    {base} {name};"
+            )
+        lines.append("};")
+        return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class BandConstants(UniformBlock):
+    """Packed constants of one band's obscurance pass (``obscurance.frag``, ``reference.obscurance``).
+
+    ``kernel`` rows are (x, y, 0, 0) sample offsets in the unit disk; ``rotation`` rows are
+    (cos, sin, 0, 0) of the per-pixel rotation, indexed by ``(x % tile) + tile * (y % tile)`` in
+    GL pixel coordinates (origin bottom-left).
+    """
+
+    BLOCK: ClassVar[str] = "BandConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("float", "focal_px"),
+        ("float", "radius_scale"),
+        ("float", "min_radius_px"),
+        ("float", "max_radius_px"),
+        ("float", "d_max"),
+        ("float", "cos_limit"),
+        ("float", "bias"),
+        ("float", "bleeding"),
+        ("vec4[]", "kernel"),
+        ("vec4[]", "rotation"),
+    )
+    focal_px: float
+    radius_scale: float
+    min_radius_px: float
+    max_radius_px: float
+    d_max: float
+    cos_limit: float
+    bias: float
+    bleeding: float
+    kernel: np.ndarray  # (samples, 4) float32
+    rotation: np.ndarray  # (tile * tile, 4) float32
+    transfer: Transfer = Transfer.SQRT
+    estimator: Estimator = Estimator.PAPER
+
+    @property
+    def samples(self) -> int:
+        return int(self.kernel.shape[0])
+
+    @property
+    def tile(self) -> int:
+        return round(math.sqrt(self.rotation.shape[0]))
+
+
+@dataclass(frozen=True)
+class CombineConstants(UniformBlock):
+    """Packed constants of the combination pass: per-band weights, 0 for a disabled band."""
+
+    BLOCK: ClassVar[str] = "CombineConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (("vec4", "weights"),)
+    weights: np.ndarray  # (4,) float32: low, mid, high, unused
+    mode: Combine = Combine.PRODUCT
+
+
+@dataclass(frozen=True)
+class CompositeConstants(UniformBlock):
+    """Packed constants of the composite pass (linear RGB, camera-space light direction)."""
+
+    BLOCK: ClassVar[str] = "CompositeConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("vec4", "ambient"),
+        ("vec4", "direct"),
+        ("vec4", "light_dir"),
+        ("vec4", "background"),
+    )
+    ambient: np.ndarray  # (4,): ambient colour x intensity, 0
+    direct: np.ndarray  # (4,): light colour x intensity, 0
+    light_dir: np.ndarray  # (4,): unit direction toward the light, 0
+    background: np.ndarray  # (4,): background colour, 1
+
+
+# Size of the tiled per-pixel rotation pattern. The paper reads its random numbers from a texture;
+# a 4x4 tile is the interleaved-sampling size Crytek SSAO and HBAO use (docs/algorithm.md).
+ROTATION_TILE = 4
+
+
+def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
+    """(samples, 4) float32 offsets in the unit disk, stratified in area and angle.
+
+    Sample i sits at radius √((i + u_i) / N) (equal-area rings, so image-space neighbours are
+    covered uniformly) and angle 2π(i·φ⁻¹ + v_i/N) (golden-ratio spacing). u, v come from a
+    generator seeded by (seed, band), so each band has its own, reproducible pattern.
+    """
+    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 1])
+    i = np.arange(samples, dtype=np.float64)
+    u, v = rng.random(samples), rng.random(samples)
+    r = np.sqrt((i + u) / samples)
+    golden = (math.sqrt(5.0) - 1.0) / 2.0
+    a = 2.0 * math.pi * (i * golden + v / samples)
+    out = np.zeros((samples, 4), np.float32)
+    out[:, 0], out[:, 1] = r * np.cos(a), r * np.sin(a)
+    return out
+
+
+def rotation_tile(seed: int, band: str, tile: int = ROTATION_TILE) -> np.ndarray:
+    """(tile², 4) float32 (cos, sin) of per-pixel rotations, stratified over the full turn."""
+    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])
+    n = tile * tile
+    angles = 2.0 * math.pi * (rng.permutation(n) + rng.random(n)) / n
+    out = np.zeros((n, 4), np.float32)
+    out[:, 0], out[:, 1] = np.cos(angles), np.sin(angles)
+    return out
+
+
+def band_constants(
+    settings: SSOSettings, band: str, diagonal: float, focal_px: float, height_px: int
+) -> BandConstants:
+    """The one function from settings to one band's GPU constants.
+
+    Parameters
+    ----------
+    settings : validated settings.
+    band : "low", "mid" or "high".
+    diagonal : scene bounding-box diagonal, world units (ignored where ``dmax_abs`` is set).
+    focal_px : pixels per world unit at depth 1, i.e. ``projection[1, 1] * height_px / 2``.
+    height_px : image height in pixels.
+    """
+    b = settings.band(band)
+    d_max = b.reach(diagonal)
+    return BandConstants(
+        focal_px=float(focal_px),
+        radius_scale=float(b.radius),
+        min_radius_px=float(b.min_radius_px),
+        max_radius_px=max(float(b.min_radius_px), float(b.max_radius) * height_px),
+        d_max=d_max,
+        cos_limit=math.cos(math.radians(b.angle)),
+        bias=float(settings.bias) * d_max,
+        bleeding=float(settings.bleeding),
+        kernel=sample_kernel(int(b.samples), settings.seed, band),
+        rotation=rotation_tile(settings.seed, band),
+        transfer=settings.transfer,
+        estimator=settings.estimator,
+    )
+
+
+def combine_constants(settings: SSOSettings) -> CombineConstants:
+    w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]
+    return CombineConstants(weights=np.array([*w, 0.0], np.float32), mode=settings.combine)
+
+
+def composite_constants(settings: SSOSettings) -> CompositeConstants:
+    d = np.asarray(settings.light_dir, np.float64)
+    d = d / np.linalg.norm(d)
+    amb = np.asarray(settings.ambient_color, np.float32) * settings.ambient
+    return CompositeConstants(
+        ambient=np.array([*amb, 0.0], np.float32),
+        direct=np.array([settings.direct] * 3 + [0.0], np.float32),
+        light_dir=np.array([*d, 0.0], np.float32),
+        background=np.array([*settings.background, 1.0], np.float32),
+    )
+
+
+def enum_defines(*enums: type[enum.IntEnum]) -> dict[str, int]:
+    """``SSO_TRANSFER_SQRT = 0`` style defines for every member, so GLSL compares by name."""
+    out = {}
+    for e in enums:
+        for m in e:
+            out[f"SSO_{e.__name__.upper()}_{m.name}"] = int(m)
+    return out
+
+
+def band_defines(c: BandConstants) -> dict[str, int]:
+    return {
+        **enum_defines(Transfer, Estimator),
+        "SSO_SAMPLES": c.samples,
+        "SSO_TILE": c.tile,
+        "SSO_TRANSFER": int(c.transfer),
+        "SSO_ESTIMATOR": int(c.estimator),
+    }
+
+
+def combine_defines(c: CombineConstants) -> dict[str, int]:
+    return {**enum_defines(Combine), "SSO_COMBINE": int(c.mode)}

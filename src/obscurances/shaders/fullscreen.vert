@@ -1,0 +1,6 @@
+// Full-screen triangle for the image-space passes: three vertices from gl_VertexID, no buffers.
+// Writes: nothing but gl_Position; fragment passes address texels with gl_FragCoord.
+void main() {
+    vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+    gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}

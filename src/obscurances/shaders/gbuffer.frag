@@ -1,0 +1,64 @@
+// G-buffer pass, fragment stage: one draw, three render targets (MRT).
+// Reads:  interpolated camera-space position, optional smooth normal, vertex colour, uv;
+//         u_base_color (linear RGB), u_texture (sRGB texture, decoded by the sampler).
+// Writes: 0: position  xyz camera space, w = 1 where a surface is (the clear leaves w = 0)
+//         1: normal    xyz unit camera-space normal facing the camera, w = 1
+//         2: albedo    rgb linear diffuse colour, a = 1
+// Follows: Sunyer et al. 2010, section 3. The paper makes flat normals in a geometry shader
+// (smooth normals let curved surfaces occlude themselves). We take the same per-face normal from
+// screen-space derivatives instead: the interpolated camera-space position of every fragment of a
+// triangle lies on that triangle's plane, so dFdx and dFdy of it span the plane and their cross
+// product is the face normal, exactly as a geometry shader would compute it from the three
+// vertices, without the geometry stage (which is slow on software rasterisers).
+
+#ifndef SSO_SMOOTH_NORMALS
+#define SSO_SMOOTH_NORMALS 0
+#endif
+#ifndef SSO_VERTEX_COLORS
+#define SSO_VERTEX_COLORS 0
+#endif
+#ifndef SSO_TEXTURED
+#define SSO_TEXTURED 0
+#endif
+
+uniform vec3 u_base_color;
+#if SSO_TEXTURED
+uniform sampler2D u_texture;
+#endif
+
+in vec3 v_position;
+#if SSO_SMOOTH_NORMALS
+in vec3 v_normal;
+#endif
+#if SSO_VERTEX_COLORS
+in vec3 v_color;
+#endif
+#if SSO_TEXTURED
+in vec2 v_uv;
+#endif
+
+layout(location = 0) out vec4 out_position;
+layout(location = 1) out vec4 out_normal;
+layout(location = 2) out vec4 out_albedo;
+
+void main() {
+#if SSO_SMOOTH_NORMALS
+    vec3 n = normalize(v_normal);
+    // Two-sided: a back face shows its other side.
+    if (!gl_FrontFacing) n = -n;
+#else
+    vec3 n = normalize(cross(dFdx(v_position), dFdy(v_position)));
+    // Derivative order fixes the sign by screen orientation, not winding: turn it to the viewer.
+    if (dot(n, v_position) > 0.0) n = -n;
+#endif
+    vec3 albedo = u_base_color;
+#if SSO_VERTEX_COLORS
+    albedo *= v_color;
+#endif
+#if SSO_TEXTURED
+    albedo *= texture(u_texture, v_uv).rgb;
+#endif
+    out_position = vec4(v_position, 1.0);
+    out_normal = vec4(n, 1.0);
+    out_albedo = vec4(albedo, 1.0);
+}

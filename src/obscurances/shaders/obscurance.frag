@@ -1,0 +1,73 @@
+// Obscurance pass: one frequency band of Screen Space Obscurances.
+// Reads:  u_position (xyz camera space, w = coverage), u_normal (unit camera-space flat normal),
+//         u_albedo (linear diffuse), the BandConstants block (obscurances.settings).
+// Writes: rgb = obscurance with colour bleeding, a = scalar obscurance; 1 = fully open.
+//         Background pixels are skipped and written as (1, 1, 1, 1).
+// Follows: Sunyer, Gumbau, Chover, Sbert, "Screen Space Obscurances" (CEIG 2010), section 3:
+//   sampling   - random neighbours of P in image space (no 3-D sample points, no reprojection),
+//                in a disk whose radius is d_max projected at P's depth, clamped;
+//   acceptance - angle(S - P, n_P) < limit angle, |S - P| < d_max (and S above P's tangent plane
+//                by `bias`, our addition against float noise on flat surfaces);
+//   transfer   - rho(|S - P| / d_max), see transfer.glsl;
+//   colour     - each accepted occluder adds rho * its diffuse colour (mixed toward white by
+//                1 - bleeding), as colour-bleeding obscurances do (Mendez, Sbert, Cata 2003);
+//   final      - SSO_ESTIMATOR_PAPER: sum / accepted count (1 where none is accepted);
+//                SSO_ESTIMATOR_HEMISPHERE: open samples count as rho = 1, sum / all samples.
+// The NumPy twin is obscurances.reference.obscurance; keep the two in step.
+
+#ifndef SSO_SAMPLES
+#define SSO_SAMPLES 8
+#endif
+#ifndef SSO_TILE
+#define SSO_TILE 4
+#endif
+
+#include "band_constants"
+#include "transfer.glsl"
+
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
+uniform sampler2D u_albedo;
+
+layout(location = 0) out vec4 out_obscurance;
+
+void main() {
+    ivec2 pixel = ivec2(gl_FragCoord.xy);
+    vec4 center = texelFetch(u_position, pixel, 0);
+    if (center.w == 0.0) {  // background: nothing to light
+        out_obscurance = vec4(1.0);
+        return;
+    }
+    vec3 p = center.xyz;
+    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
+    ivec2 size = textureSize(u_position, 0);
+
+    // Screen radius: d_max projected at P's depth, so the sampled neighbourhood covers the same
+    // world-space reach near and far (the paper's distance-adaptive sampling).
+    float radius = clamp(radius_scale * d_max * focal_px / (-p.z), min_radius_px, max_radius_px);
+    vec2 rot = rotation[(pixel.x % SSO_TILE) + SSO_TILE * (pixel.y % SSO_TILE)].xy;
+
+    vec4 sum = vec4(0.0);  // rgb: colour, a: scalar obscurance (the paper's 4-channel sum)
+    float accepted = 0.0;  // the paper's divisor
+    for (int i = 0; i < SSO_SAMPLES; ++i) {
+        vec2 k = kernel[i].xy;
+        vec2 offset = vec2(rot.x * k.x - rot.y * k.y, rot.y * k.x + rot.x * k.y) * radius;
+        ivec2 q = ivec2(floor(vec2(pixel) + 0.5 + offset));
+        if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;  // off screen
+        vec4 s = texelFetch(u_position, q, 0);
+        if (s.w == 0.0) continue;  // background: no occluder
+        vec3 v = s.xyz - p;
+        float d = length(v);
+        float h = dot(v, n);
+        if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
+        float rho = sso_transfer(d / d_max);
+        vec3 c = mix(vec3(1.0), texelFetch(u_albedo, q, 0).rgb, bleeding);
+        sum += vec4(rho * c, rho);
+        accepted += 1.0;
+    }
+#if SSO_ESTIMATOR == SSO_ESTIMATOR_PAPER
+    out_obscurance = accepted > 0.0 ? sum / accepted : vec4(1.0);
+#else
+    out_obscurance = (sum + vec4(float(SSO_SAMPLES) - accepted)) / float(SSO_SAMPLES);
+#endif
+}
