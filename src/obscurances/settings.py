@@ -194,9 +194,9 @@ class BandSettings:
 # object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
 # The sample counts and fractions are starting points until the quality report (docs/quality.md)
 # measures them against the ray-traced reference.
-DEFAULT_LOW = BandSettings(angle=50.0, dmax=0.25, radius=1.0, max_radius=0.35, samples=12)
-DEFAULT_MID = BandSettings(angle=65.0, dmax=0.08, radius=1.0, max_radius=0.15, samples=12)
-DEFAULT_HIGH = BandSettings(angle=80.0, dmax=0.02, radius=1.0, max_radius=0.05, samples=12)
+DEFAULT_LOW = BandSettings(angle=50.0, dmax=0.25, radius=1.0, max_radius=0.4, samples=12)
+DEFAULT_MID = BandSettings(angle=65.0, dmax=0.08, radius=1.0, max_radius=0.2, samples=12)
+DEFAULT_HIGH = BandSettings(angle=80.0, dmax=0.02, radius=1.0, max_radius=0.1, samples=12)
 
 
 @dataclass(frozen=True)

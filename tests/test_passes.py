@@ -1,0 +1,116 @@
+"""GPU passes against their NumPy reference (obscurances.reference) on small images.
+
+The reference reads the same G-buffer (read back from the GPU) and the same constants objects,
+so the two agree to float rounding: tolerance 1e-4 per channel, with at most 0.5 % of pixels
+allowed beyond it (a sample offset that lands within rounding of a texel edge can pick the
+neighbouring texel on one side and not the other).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from obscurances import Camera, SSOSettings, reference
+from obscurances.builtin import make
+from obscurances.camera import auto_camera
+from obscurances.scene import MeshPart, Scene
+from obscurances.settings import BANDS, combine_constants, composite_constants
+
+from .conftest import assert_images_close
+
+SIZE = (96, 72)
+ATOL = 1e-4
+FRACTION = 0.005
+
+
+def _render(renderer, scene, settings, camera=None, size=SIZE):
+    camera = (camera or auto_camera(scene.bounds, aspect=size[0] / size[1])).with_clip_planes(
+        scene.bounds)
+    renderer.set_scene(scene)
+    renderer.render(camera, settings, size)
+    return renderer.read_maps(settings), camera
+
+
+def _band(maps, b):
+    return np.concatenate([getattr(maps, f"{b}_rgb"), getattr(maps, b)[..., None]], axis=-1)
+
+
+@pytest.fixture(scope="module")
+def default_scene():
+    return make("default")
+
+
+@pytest.mark.parametrize("transfer", ["sqrt", "linear", "exp", "ao"])
+@pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
+def test_obscurance_bands_match_reference(renderer, default_scene, transfer, estimator):
+    settings = SSOSettings(transfer=transfer, estimator=estimator, seed=3).validate()
+    maps, _ = _render(renderer, default_scene, settings)
+    assert maps.mask.mean() > 0.3
+    for b in BANDS:
+        ref = reference.obscurance(maps.position, maps.normal, maps.albedo, maps.mask,
+                                   renderer.constants[b])
+        gpu = _band(maps, b)
+        assert (gpu[maps.mask] < 0.999).any(), f"{b} band sees no occlusion at all"
+        assert_images_close(f"obscurance_{b}_{transfer}_{estimator}", gpu, ref, ATOL, FRACTION)
+
+
+@pytest.mark.parametrize("combine", ["product", "min", "mean"])
+def test_combine_and_composite_match_reference(renderer, default_scene, combine):
+    settings = SSOSettings(combine=combine).replace_band("low", weight=2.0)
+    settings = settings.replace_band("mid", enabled=combine != "min").validate()
+    maps, _ = _render(renderer, default_scene, settings)
+    bands = {b: _band(maps, b) for b in BANDS}
+    comb = reference.combine(bands, combine_constants(settings))
+    assert_images_close(f"combine_{combine}", np.dstack([maps.obscurance_rgb, maps.obscurance]),
+                        comb, 1e-6)
+    final = reference.composite(maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb,
+                                composite_constants(settings))
+    assert_images_close(f"composite_{combine}", maps.final, final, 1e-5)
+
+
+def test_disabled_band_is_open(renderer, default_scene):
+    settings = SSOSettings().replace_band("low", enabled=False)
+    maps, _ = _render(renderer, default_scene, settings)
+    assert np.all(maps.low == 1.0)
+    assert np.allclose(maps.obscurance, maps.mid * maps.high, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["cornell", "bump", "redwall"])
+@pytest.mark.parametrize("smooth", [False, True])
+def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
+    scene = make(name)
+    settings = SSOSettings(smooth_normals=smooth)
+    maps, camera = _render(renderer, scene, settings)
+    ref = reference.gbuffer(scene, camera, SIZE, smooth_normals=smooth)
+    agree = ref["mask"] == maps.mask
+    assert agree.mean() > 0.99, f"coverage agrees on only {agree.mean():.2%} of pixels"
+    both = ref["mask"] & maps.mask
+    # Positions are fp32 interpolations of the same plane; normals and albedo are stored fp16.
+    extent = np.abs(maps.position[both]).max()
+    assert_images_close(f"gbuffer_position_{name}", maps.position, ref["position"],
+                        2e-4 * extent, 0.01, both)
+    assert_images_close(f"gbuffer_normal_{name}_{smooth}", maps.normal, ref["normal"], 2e-3, 0.01,
+                        both)
+    assert_images_close(f"gbuffer_albedo_{name}", maps.albedo, ref["albedo"], 2e-3, 0.01, both)
+
+
+def test_gbuffer_textures_and_vertex_colours(renderer):
+    # A quad with a 2x2 sRGB texture and per-vertex colours, seen head-on.
+    tex = np.array([[[255, 0, 0, 255], [0, 255, 0, 255]], [[0, 0, 255, 255], [255, 255, 255, 255]]],
+                   np.uint8)
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    part = MeshPart(pos, [[0, 1, 2], [0, 2, 3]], base_color=[1.0, 1.0, 1.0],
+                    colors=np.array([[1, 1, 1], [1, 1, 1], [0.5, 0.5, 0.5], [0.5, 0.5, 0.5]]),
+                    uvs=np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), texture=tex)
+    scene = Scene([part], "textured").validate()
+    camera = Camera((0, 0, 3), (0, 0, 0), fov=40)
+    maps, camera = _render(renderer, scene, SSOSettings(), camera)
+    ref = reference.gbuffer(scene, camera, SIZE)
+    both = ref["mask"] & maps.mask
+    # Bilinear at level 0 vs the GPU's trilinear: the quad is magnified, so both read level 0.
+    assert_images_close("gbuffer_textured", maps.albedo, ref["albedo"], 2e-2, 0.02, both)
+    # Orientation: uv (0, 0) is the image's bottom-left texel (blue), at the quad's lower left.
+    h, w = maps.mask.shape
+    lower_left = maps.albedo[int(h * 0.7), int(w * 0.4)]
+    assert lower_left[2] > 0.3 > lower_left[0]
