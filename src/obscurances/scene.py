@@ -61,6 +61,12 @@ class MeshPart:
     def triangle_count(self) -> int:
         return int(self.faces.shape[0])
 
+    def used_positions(self) -> np.ndarray:
+        """(U, 3) float32 positions of the vertices that some face references."""
+        used = np.zeros(self.positions.shape[0], bool)
+        used[self.faces.ravel()] = True
+        return self.positions[used]
+
     def smooth_normals(self) -> np.ndarray:
         """(V, 3) float32 area-weighted vertex normals (stored ``normals`` when present)."""
         if self.normals is not None:
@@ -96,7 +102,7 @@ class Scene:
         for part in self.parts:
             if part.triangle_count == 0:
                 continue
-            used = part.positions[np.unique(part.faces)]
+            used = part.used_positions()
             lo = np.minimum(lo, used.min(axis=0))
             hi = np.maximum(hi, used.max(axis=0))
         return np.stack([lo, hi])
@@ -122,7 +128,7 @@ class Scene:
                     "vertices",
                     "re-export the model",
                 )
-            if not np.isfinite(part.positions[np.unique(part.faces)]).all():
+            if not np.isfinite(part.used_positions()).all():
                 raise ModelError(
                     f"model '{self.name}' has NaN or infinite vertex coordinates",
                     "repair or re-export the model",

@@ -1,0 +1,239 @@
+"""Model files and scene specs to :class:`~obscurances.scene.Scene`.
+
+:func:`load_model` reads OBJ (+MTL), PLY, glTF/GLB, STL and OFF through trimesh and converts every
+triangle geometry to one :class:`~obscurances.scene.MeshPart` in world space (glTF node transforms
+applied). :func:`load_scene` also accepts a built-in scene name such as ``city:400k``.
+
+Colour conversions (MeshPart colours are linear):
+
+- OBJ/MTL ``Kd`` is used as linear, exactly as written (trimesh keeps the parsed floats in
+  ``material.kwargs["kd"]``; its ``diffuse`` is the same rounded to 8 bits). A textured material
+  without ``Kd`` gets white and an untextured one 0.8 grey, not trimesh's default 0.4. The 2x2 grey
+  image trimesh invents for uvs without a material is dropped.
+- glTF ``baseColorFactor`` is linear by the glTF spec; trimesh stores it as uint8, so /255.
+- Vertex colours: 8-bit colours from PLY, OFF and OBJ are sRGB and decoded; glTF ``COLOR_0`` is
+  linear by spec and only rescaled.
+- Textures stay sRGB uint8 RGBA (row 0 = top of the image). trimesh already returns uvs with the
+  origin at the image's bottom-left for both OBJ and glTF (it flips glTF's v on load).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from . import builtin
+from .color import srgb_to_linear
+from .errors import ModelError
+from .scene import MeshPart, Scene
+
+SUPPORTED_EXTENSIONS = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
+
+_FORMAT_NAMES = {
+    ".obj": "OBJ",
+    ".ply": "PLY",
+    ".glb": "glTF binary",
+    ".gltf": "glTF",
+    ".stl": "STL",
+    ".off": "OFF",
+}
+
+
+def load_model(path: str | os.PathLike) -> Scene:
+    """Read a model file into a validated :class:`Scene` named after the file.
+
+    One MeshPart per trimesh geometry (one per material for OBJ, per glTF primitive and node
+    instance), positions (V, 3) float32 in the file's units; points and lines are dropped.
+    Raises :class:`ModelError` for a missing file, a directory, an unsupported extension, a file
+    trimesh cannot parse, a file without triangles, or non-finite vertices.
+    """
+    p = Path(path)
+    label = p.name or str(p)
+    ext = p.suffix.lower()
+    if not p.exists():
+        raise ModelError(
+            f"model file '{p}' does not exist",
+            "check the path, or run 'obscurances scenes' for the built-in scenes",
+        )
+    if p.is_dir():
+        raise ModelError(
+            f"model path '{p}' is a directory, not a file",
+            f"pass the model file inside it ({_extension_list()})",
+        )
+    if ext not in SUPPORTED_EXTENSIONS:
+        raise ModelError(
+            f"model file '{p}' has an unsupported format '{ext or '(no extension)'}'",
+            f"convert it to one of {_extension_list()}",
+        )
+    fmt = _FORMAT_NAMES[ext]
+    import trimesh  # here, not at the top: built-in scenes do not pay for importing it
+
+    try:
+        # process=False: no vertex merging or reordering, so colours, uvs and normals stay aligned.
+        tm_scene = trimesh.load_scene(str(p), file_type=ext[1:], process=False)
+        parts = _scene_parts(tm_scene, linear_vertex_colors=ext in (".glb", ".gltf"))
+    except ModelError:
+        raise
+    except Exception as exc:  # trimesh raises anything from ValueError to KeyError/struct.error
+        raise ModelError(
+            f"model file '{p}' could not be read as {fmt} ({_short(exc)})",
+            f"check that it is a valid {fmt} file, or re-export it",
+        ) from exc
+    if not parts:
+        raise ModelError(
+            f"model file '{p}' contains no triangles",
+            f"pass a {fmt} file with a triangle mesh (empty or points/lines-only files, and files "
+            "that are not really this format, read as no triangles)",
+        )
+    return Scene(parts, name=label).validate()
+
+
+def load_scene(spec: str) -> Scene:
+    """A built-in scene (``name`` or ``name:target``, e.g. ``city:400k``, ``city:1.6m``,
+    ``city:100000``) or else a model file path. Built-in names take precedence over files."""
+    name, sep, target = str(spec).partition(":")
+    if name in builtin.SCENES:
+        return builtin.make(name, _parse_triangles(target, spec) if sep else None)
+    p = Path(spec)
+    if not p.exists() and p.suffix.lower() not in SUPPORTED_EXTENSIONS:
+        raise ModelError(
+            f"'{spec}' is not a built-in scene name and not an existing model file",
+            f"use one of the built-in scenes ({', '.join(builtin.names())}) or the path of a "
+            f"{_extension_list()} file",
+        )
+    return load_model(p)
+
+
+# --------------------------------------------------------------------------- internals
+def _extension_list() -> str:
+    return ", ".join(SUPPORTED_EXTENSIONS)
+
+
+def _short(exc: BaseException) -> str:
+    """One-line, bounded description of an exception for an error message."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 120 else text[:117] + "..."
+
+
+def _parse_triangles(text: str, spec: str) -> int:
+    """'400k' → 400000, '1.6m' → 1600000, '100000' → 100000."""
+    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*([kKmM]?)\s*", text)
+    if not m:
+        raise ModelError(
+            f"triangle target '{text}' in scene '{spec}' is not a number",
+            "write it like 'city:400k', 'city:1.6m' or 'city:100000'",
+        )
+    scale = {"": 1, "k": 1_000, "m": 1_000_000}[m.group(2).lower()]
+    return round(float(m.group(1)) * scale)
+
+
+def _scene_parts(tm_scene, linear_vertex_colors: bool) -> list[MeshPart]:
+    """MeshParts of every triangle geometry instance in a trimesh Scene, in world space."""
+    import trimesh
+
+    parts = []
+    for node in tm_scene.graph.nodes_geometry:
+        transform, geom_name = tm_scene.graph[node]
+        mesh = tm_scene.geometry.get(geom_name)
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            continue  # points, lines and empty meshes are not drawn
+        transform = np.asarray(transform, np.float64)
+        parts.append(_mesh_part(mesh, transform, geom_name, linear_vertex_colors))
+    return parts
+
+
+def _mesh_part(mesh, transform: np.ndarray, name: str, linear_vertex_colors: bool) -> MeshPart:
+    """One trimesh geometry instance placed by ``transform`` (4, 4); named after its material."""
+    positions = np.asarray(mesh.vertices, np.float64)
+    faces = np.asarray(mesh.faces, np.int64)
+    # Normals only when the file had them; trimesh itself checks its cache like this.
+    normals = (
+        np.asarray(mesh.vertex_normals, np.float64) if "vertex_normals" in mesh._cache else None
+    )
+    if not np.allclose(transform, np.eye(4)):
+        m3 = transform[:3, :3]
+        positions = positions @ m3.T + transform[:3, 3]
+        if normals is not None:
+            normals = normals @ np.linalg.inv(m3)  # (M^-T n) for row vectors
+            length = np.linalg.norm(normals, axis=1, keepdims=True)
+            normals = np.where(length > 0, normals / np.maximum(length, 1e-30), normals)
+        if np.linalg.det(m3) < 0:  # a mirroring transform turns the winding inside out
+            faces = faces[:, ::-1]
+
+    base_color = np.full(3, 0.8)
+    colors = uvs = texture = None
+    visual = mesh.visual
+    kind = getattr(visual, "kind", None)
+    if kind == "texture" and getattr(visual, "material", None) is not None:
+        base_color, texture = _material(visual.material)
+        attributes = getattr(visual, "vertex_attributes", None) or {}
+        raw = attributes["color"] if "color" in attributes else None
+        if raw is not None and len(raw) == len(positions):  # glTF COLOR_0 next to a material
+            colors = _unit_colors(np.asarray(raw))[:, :3]
+        if texture is not None and visual.uv is not None and len(visual.uv) == len(positions):
+            uvs = np.asarray(visual.uv, np.float64)
+        else:
+            texture = None
+    elif kind in ("vertex", "face"):
+        rgb = np.asarray(visual.vertex_colors if kind == "vertex" else visual.face_colors)[:, :3]
+        rgb = rgb.astype(np.float32) / 255.0
+        rgb = rgb if linear_vertex_colors else srgb_to_linear(rgb)
+        if np.ptp(rgb, axis=0).max() == 0.0:  # one colour for everything: a plain material
+            base_color = rgb[0]
+        else:
+            base_color = np.ones(3)
+            if kind == "vertex":
+                colors = rgb
+            else:  # face colours: give every face its own three vertices
+                corner = faces.reshape(-1)
+                positions = positions[corner]
+                normals = None if normals is None else normals[corner]
+                faces = np.arange(len(corner)).reshape(-1, 3)
+                colors = np.repeat(rgb, 3, axis=0)
+    if colors is not None and np.allclose(colors, 1.0):
+        colors = None
+    return MeshPart(
+        positions=positions,
+        faces=faces,
+        base_color=base_color,
+        colors=colors,
+        uvs=uvs,
+        texture=texture,
+        normals=normals,
+        name=str(getattr(getattr(visual, "material", None), "name", None) or name),
+    )
+
+
+def _material(material) -> tuple[np.ndarray, np.ndarray | None]:
+    """(linear base colour (3,), sRGB RGBA uint8 texture or None) of a trimesh material."""
+    from trimesh.visual.material import PBRMaterial
+
+    if isinstance(material, PBRMaterial):
+        image = material.baseColorTexture
+        factor = material.baseColorFactor  # uint8 RGBA, linear by the glTF spec; None = white
+        color = np.ones(3) if factor is None else np.asarray(factor, np.float64)[:3] / 255.0
+    else:  # SimpleMaterial (OBJ/MTL)
+        image = getattr(material, "image", None)
+        if image is not None and image.format is None and "file_path" not in image.info:
+            # trimesh's placeholder for uvs without a material: a generated 2x2 grey (100) image
+            image = None
+        kd = (getattr(material, "kwargs", None) or {}).get("kd")
+        if kd is not None:
+            kd = np.atleast_1d(np.asarray(kd, np.float64))
+            color = np.broadcast_to(kd[:3] if kd.size >= 3 else kd[:1], 3)
+        elif image is not None:
+            color = np.ones(3)  # map_Kd without Kd: show the texture as it is
+        else:
+            color = np.full(3, 0.8)  # no Kd: MeshPart's default, not trimesh's 0.4 grey
+    texture = None if image is None else np.asarray(image.convert("RGBA"))
+    return np.clip(color, 0.0, 1.0), texture
+
+
+def _unit_colors(raw: np.ndarray) -> np.ndarray:
+    """glTF vertex colours to float in [0, 1]: float as is, normalised integers rescaled."""
+    if raw.dtype.kind in "ui":
+        return raw.astype(np.float64) / float(np.iinfo(raw.dtype).max)
+    return np.clip(raw.astype(np.float64), 0.0, 1.0)
