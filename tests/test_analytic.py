@@ -116,3 +116,24 @@ def test_smooth_normals_make_curved_surfaces_occlude_themselves(renderer):
                           settings=SSOSettings(smooth_normals=True), renderer=renderer)
     assert flat.obscurance[flat.mask].min() >= 0.99
     assert smooth.obscurance[smooth.mask].mean() < flat.obscurance[flat.mask].mean() - 0.02
+
+
+def test_normalised_bleeding_of_a_grey_scene_is_plain_obscurance(renderer):
+    from obscurances.builtin import make
+    from obscurances.scene import MeshPart, Scene
+
+    crease = make("crease")
+    grey = Scene([MeshPart(p.positions, p.faces, base_color=(0.3, 0.3, 0.3)) for p in crease.parts],
+                 "grey").validate()
+    camera = Camera((0, 2.2, 5.0), (0, 0.6, 0.8))
+    bleed = render_scene(grey, size=(96, 72), camera=camera, renderer=renderer)
+    plain = render_scene(grey, size=(96, 72), camera=camera, settings=SSOSettings(bleeding=0.0),
+                         renderer=renderer)
+    # Equal up to the fp16 rounding of the stored albedo (0.3 -> 0.2998).
+    assert np.allclose(bleed.obscurance_rgb, plain.obscurance_rgb, atol=2e-3)
+    raw = render_scene(grey, size=(96, 72), camera=camera,
+                       settings=SSOSettings(normalize_bleeding=False), renderer=renderer)
+    occluded = plain.obscurance < 0.9
+    assert occluded.sum() > 50
+    # Unnormalised, a 0.3-albedo occluder passes only 30 % of rho: much darker.
+    assert (raw.obscurance_rgb[occluded] < plain.obscurance_rgb[occluded] - 0.02).all()

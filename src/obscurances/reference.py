@@ -187,7 +187,8 @@ def obscurance(position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mas
         hgt = (v * n).sum(axis=1, dtype=F32)
         ok &= (d < c.d_max) & (hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))
         rho = transfer(np.where(ok, d / F32(c.d_max), 0), c.transfer)
-        col = F32(1.0 - c.bleeding) + alb[qy, qx] * F32(c.bleeding)  # mix(1, albedo, bleeding)
+        # mix(1, albedo * albedo_scale, bleeding), as GLSL's mix(x, y, a) = x (1 - a) + y a
+        col = F32(1.0 - c.bleeding) + alb[qy, qx] * c.albedo_scale[:3] * F32(c.bleeding)
         total += np.where(ok[:, None], np.c_[rho[:, None] * col, rho], 0).astype(F32)
         accepted += ok
 

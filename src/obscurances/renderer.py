@@ -138,7 +138,8 @@ class Renderer:
         self.gbuffer.render(self.view, self.projection)
         clock.lap("gbuffer")
 
-        self._image_passes(settings, self.scene.diagonal, focal_px(self.projection, size[1]), clock)
+        self._image_passes(settings, self.scene.diagonal, focal_px(self.projection, size[1]),
+                           self.scene.mean_albedo, clock)
         self.timings_ms = clock.laps
         return self.compositor.output
 
@@ -154,19 +155,20 @@ class Renderer:
         self.view = np.eye(4)
         self.projection = np.asarray(projection, np.float64)
         clock.lap("gbuffer")
-        self._image_passes(settings, diagonal, focal_px(self.projection, h), clock)
+        mean_albedo = np.asarray(albedo, np.float64)[mask].mean(axis=0)
+        self._image_passes(settings, diagonal, focal_px(self.projection, h), mean_albedo, clock)
         self.timings_ms = clock.laps
         return self.compositor.output
 
     def _image_passes(self, settings: SSOSettings, diagonal: float, focal: float,
-                      clock: _PassClock) -> None:
+                      mean_albedo: np.ndarray, clock: _PassClock) -> None:
         height = self.gbuffer.size[1]
         # Phase 2: obscurances, one pass per band. A disabled band is still a texture (cleared
         # to open) so that the combination reads three inputs whatever the switches.
         outputs = {}
         self.constants = {}
         for b in BANDS:
-            c = band_constants(settings, b, diagonal, focal, height)
+            c = band_constants(settings, b, diagonal, focal, height, mean_albedo)
             self.constants[b] = c
             if settings.band(b).enabled:
                 outputs[b] = self.bands[b].render(self.gbuffer, c)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .color import srgb_to_linear
 from .errors import ModelError
 
 
@@ -106,6 +107,30 @@ class Scene:
             lo = np.minimum(lo, used.min(axis=0))
             hi = np.maximum(hi, used.max(axis=0))
         return np.stack([lo, hi])
+
+    @property
+    def mean_albedo(self) -> np.ndarray:
+        """(3,) float64 area-weighted mean linear diffuse colour (textures by their mean).
+
+        The average reflectivity that colour bleeding is measured against
+        (:attr:`~obscurances.settings.SSOSettings.normalize_bleeding`).
+        """
+        if getattr(self, "_mean_albedo", None) is None:
+            total, area = np.zeros(3), 0.0
+            for part in self.parts:
+                p = part.positions.astype(np.float64)
+                f = part.faces.astype(np.int64)
+                a = 0.5 * np.linalg.norm(np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]),
+                                         axis=1)
+                colour = np.broadcast_to(part.base_color.astype(np.float64), (len(f), 3))
+                if part.colors is not None:
+                    colour = colour * part.colors[f].mean(axis=1)
+                if part.texture is not None and part.uvs is not None:
+                    colour = colour * srgb_to_linear(part.texture[:, :, :3] / 255.0).mean((0, 1))
+                total += (colour * a[:, None]).sum(axis=0)
+                area += a.sum()
+            self._mean_albedo = total / area if area > 0 else np.full(3, 0.5)
+        return self._mean_albedo
 
     @property
     def diagonal(self) -> float:

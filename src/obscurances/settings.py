@@ -239,6 +239,14 @@ class SSOSettings:
         0.0,
         1.0,
     )
+    normalize_bleeding: bool = field(
+        default=True,
+        metadata={
+            "help": "divide each occluder's colour by the scene's mean albedo (the average "
+            "reflectivity of Iones et al. 2003), so that a grey scene gives plain obscurance "
+            "and dark scenes are not darkened twice; off: the occluder's raw colour"
+        },
+    )
     bias: float = _knob(
         0.002,
         "a sample must rise above P's tangent plane by this fraction of "
@@ -452,6 +460,7 @@ class BandConstants(UniformBlock):
         ("float", "cos_limit"),
         ("float", "bias"),
         ("float", "bleeding"),
+        ("vec4", "albedo_scale"),
         ("vec4[]", "kernel"),
         ("vec4[]", "rotation"),
     )
@@ -463,6 +472,7 @@ class BandConstants(UniformBlock):
     cos_limit: float
     bias: float
     bleeding: float
+    albedo_scale: np.ndarray  # (4,) float32: occluder colour multiplier, 1 / mean albedo or 1
     kernel: np.ndarray  # (samples, 4) float32
     rotation: np.ndarray  # (tile * tile, 4) float32
     transfer: Transfer = Transfer.SQRT
@@ -508,6 +518,9 @@ class CompositeConstants(UniformBlock):
 # a 4x4 tile is the interleaved-sampling size Crytek SSAO and HBAO use (docs/algorithm.md).
 ROTATION_TILE = 4
 
+# Lowest mean albedo that colour-bleeding normalisation divides by (see band_constants).
+MIN_MEAN_ALBEDO = 0.02
+
 
 def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
     """(samples, 4) float32 offsets in the unit disk, stratified in area and angle.
@@ -538,7 +551,12 @@ def rotation_tile(seed: int, band: str, tile: int = ROTATION_TILE) -> np.ndarray
 
 
 def band_constants(
-    settings: SSOSettings, band: str, diagonal: float, focal_px: float, height_px: int
+    settings: SSOSettings,
+    band: str,
+    diagonal: float,
+    focal_px: float,
+    height_px: int,
+    mean_albedo: np.ndarray | None = None,
 ) -> BandConstants:
     """The one function from settings to one band's GPU constants.
 
@@ -549,9 +567,14 @@ def band_constants(
     diagonal : scene bounding-box diagonal, world units (ignored where ``dmax_abs`` is set).
     focal_px : pixels per world unit at depth 1, i.e. ``projection[1, 1] * height_px / 2``.
     height_px : image height in pixels.
+    mean_albedo : (3,) linear mean diffuse colour of the scene, for ``normalize_bleeding``.
     """
     b = settings.band(band)
     d_max = b.reach(diagonal)
+    scale = np.ones(4, np.float32)
+    if settings.normalize_bleeding and mean_albedo is not None:
+        # Floor at 0.02: a scene of near-black materials must not turn its occluders into lamps.
+        scale[:3] = 1.0 / np.maximum(np.asarray(mean_albedo, np.float64), MIN_MEAN_ALBEDO)
     return BandConstants(
         focal_px=float(focal_px),
         radius_scale=float(b.radius),
@@ -561,6 +584,7 @@ def band_constants(
         cos_limit=math.cos(math.radians(b.angle)),
         bias=float(settings.bias) * d_max,
         bleeding=float(settings.bleeding),
+        albedo_scale=scale,
         kernel=sample_kernel(int(b.samples), settings.seed, band),
         rotation=rotation_tile(settings.seed, band),
         transfer=settings.transfer,

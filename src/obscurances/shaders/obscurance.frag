@@ -10,7 +10,8 @@
 //                by `bias`, our addition against float noise on flat surfaces);
 //   transfer   - rho(|S - P| / d_max), see transfer.glsl;
 //   colour     - each accepted occluder adds rho * its diffuse colour (mixed toward white by
-//                1 - bleeding), as colour-bleeding obscurances do (Mendez, Sbert, Cata 2003);
+//                1 - bleeding), as colour-bleeding obscurances do (Mendez, Sbert, Cata 2003),
+//                relative to the scene's mean albedo when albedo_scale = 1 / mean albedo;
 //   final      - SSO_ESTIMATOR_PAPER: sum / accepted count (1 where none is accepted);
 //                SSO_ESTIMATOR_HEMISPHERE: open samples count as rho = 1, sum / all samples.
 // The NumPy twin is obscurances.reference.obscurance; keep the two in step.
@@ -61,7 +62,7 @@ void main() {
         float h = dot(v, n);
         if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
         float rho = sso_transfer(d / d_max);
-        vec3 c = mix(vec3(1.0), texelFetch(u_albedo, q, 0).rgb, bleeding);
+        vec3 c = mix(vec3(1.0), texelFetch(u_albedo, q, 0).rgb * albedo_scale.rgb, bleeding);
         sum += vec4(rho * c, rho);
         accepted += 1.0;
     }
