@@ -11,6 +11,7 @@ import argparse
 import dataclasses
 import enum
 import json
+import re
 import statistics
 import sys
 import time
@@ -24,7 +25,15 @@ DEFAULT_SCENE = "default"
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error on one line and exits 2, like every other error."""
+    """argparse that reports a usage error on one line and exits 2, like every other error.
+
+    It also reads ``-800,420,60`` as a value rather than an unknown option, so that vectors with
+    a negative first component need no ``=``.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e[-+]?\d+)?,")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USER_ERROR, f"obscurances: error: {message} (see '{self.prog} --help')\n")
