@@ -22,8 +22,11 @@ DIFF_DIR = Path(__file__).parent / "diffs"
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--regenerate-goldens", action="store_true",
-                     help="rewrite tests/golden/*.png from the current renderer")
+    parser.addoption(
+        "--regenerate-goldens",
+        action="store_true",
+        help="rewrite tests/golden/*.png from the current renderer",
+    )
 
 
 @pytest.fixture(scope="session")
@@ -35,9 +38,11 @@ def _ctx():
 
 @pytest.fixture
 def ctx(_ctx):
-    assert _ctx.error == "GL_NO_ERROR"
+    with _ctx:
+        assert _ctx.error == "GL_NO_ERROR"
     yield _ctx
-    assert _ctx.error == "GL_NO_ERROR"
+    with _ctx:
+        assert _ctx.error == "GL_NO_ERROR"
 
 
 @pytest.fixture(scope="session")
@@ -79,8 +84,14 @@ def write_diff(name: str, actual: np.ndarray, expected: np.ndarray) -> Path:
     return path
 
 
-def assert_images_close(name: str, actual: np.ndarray, expected: np.ndarray, atol: float,
-                        max_fraction: float = 0.0, mask: np.ndarray | None = None) -> None:
+def assert_images_close(
+    name: str,
+    actual: np.ndarray,
+    expected: np.ndarray,
+    atol: float,
+    max_fraction: float = 0.0,
+    mask: np.ndarray | None = None,
+) -> None:
     """Pass when at most ``max_fraction`` of the (masked) pixels differ by more than ``atol``
     in any channel; otherwise write a diff image and fail with the numbers."""
     a, e = np.asarray(actual, np.float64), np.asarray(expected, np.float64)
@@ -93,5 +104,7 @@ def assert_images_close(name: str, actual: np.ndarray, expected: np.ndarray, ato
     fraction = bad.sum() / max(1, sel.sum())
     if fraction > max_fraction:
         path = write_diff(name, actual, expected)
-        pytest.fail(f"{name}: {fraction:.4%} of pixels differ by more than {atol:g} "
-                    f"(allowed {max_fraction:.4%}); max error {err[sel].max():.3g}; diff: {path}")
+        pytest.fail(
+            f"{name}: {fraction:.4%} of pixels differ by more than {atol:g} "
+            f"(allowed {max_fraction:.4%}); max error {err[sel].max():.3g}; diff: {path}"
+        )

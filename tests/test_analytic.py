@@ -6,6 +6,8 @@ world positions are recovered from the camera-space G-buffer with the inverse vi
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -20,8 +22,13 @@ def world(maps) -> np.ndarray:
 @pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
 @pytest.mark.parametrize("eye", [(0, 0, 5), (1.5, 1.0, 4)])
 def test_flat_plane_is_unoccluded(renderer, estimator, eye):
-    maps = render_scene("plane", size=(96, 72), camera=Camera(eye, (0, 0, 0)),
-                        settings=SSOSettings(estimator=estimator), renderer=renderer)
+    maps = render_scene(
+        "plane",
+        size=(96, 72),
+        camera=Camera(eye, (0, 0, 0)),
+        settings=SSOSettings(estimator=estimator),
+        renderer=renderer,
+    )
     assert maps.mask.mean() > 0.2
     assert maps.obscurance[maps.mask].min() >= 0.99
     assert maps.obscurance_rgb[maps.mask].min() >= 0.99
@@ -33,7 +40,7 @@ def _floor_profile(maps, key: str, edges: np.ndarray) -> np.ndarray:
     floor = maps.mask & (np.abs(w[..., 1]) < 1e-3) & (np.abs(w[..., 0]) < 1.5)
     values = getattr(maps, key)
     out = []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+    for lo, hi in itertools.pairwise(edges):
         sel = floor & (w[..., 2] >= lo) & (w[..., 2] < hi)
         assert sel.sum() >= 20, f"bin [{lo:.2f}, {hi:.2f}) has only {sel.sum()} pixels"
         out.append(values[sel].mean())
@@ -43,8 +50,13 @@ def _floor_profile(maps, key: str, edges: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
 def test_crease_darkens_toward_the_corner(renderer, estimator):
     settings = SSOSettings(estimator=estimator, seed=1)
-    maps = render_scene("crease", size=(160, 120), camera=Camera((0, 2.2, 5.0), (0, 0.6, 0.8)),
-                        settings=settings, renderer=renderer)
+    maps = render_scene(
+        "crease",
+        size=(160, 120),
+        camera=Camera((0, 2.2, 5.0), (0, 0.6, 0.8)),
+        settings=settings,
+        renderer=renderer,
+    )
     reach = settings.resolved(5.66).low.dmax_abs  # crease diagonal: |(4, 4, 4)| = 6.93
     edges = np.linspace(0.0, min(reach, 3.0), 9)
     profile = _floor_profile(maps, "obscurance", edges)
@@ -61,8 +73,13 @@ def test_red_wall_bleeds_onto_white_floor(renderer):
     r, g, b = (maps.obscurance_rgb[near][:, k].mean() for k in range(3))
     assert r > g + 0.05 and r > b + 0.05, (r, g, b)
 
-    grey = render_scene("redwall", size=(160, 120), camera=camera,
-                        settings=SSOSettings(bleeding=0.0), renderer=renderer)
+    grey = render_scene(
+        "redwall",
+        size=(160, 120),
+        camera=camera,
+        settings=SSOSettings(bleeding=0.0),
+        renderer=renderer,
+    )
     rgb = grey.obscurance_rgb[grey.mask]
     assert np.abs(rgb[:, 0] - rgb[:, 1]).max() < 1e-3 and np.abs(rgb[:, 0] - rgb[:, 2]).max() < 1e-3
     # Without bleeding the colour map is the scalar map.
@@ -70,8 +87,13 @@ def test_red_wall_bleeds_onto_white_floor(renderer):
 
 
 def test_small_bump_shows_in_high_not_low(renderer):
-    maps = render_scene("bump", size=(200, 150), camera=Camera((0, 5, 7), (0, 0, 0)),
-                        settings=SSOSettings(seed=2), renderer=renderer)
+    maps = render_scene(
+        "bump",
+        size=(200, 150),
+        camera=Camera((0, 5, 7), (0, 0, 0)),
+        settings=SSOSettings(seed=2),
+        renderer=renderer,
+    )
     w = world(maps)
     cheb = np.maximum(np.abs(w[..., 0]), np.abs(w[..., 2]))
     ring = maps.mask & (np.abs(w[..., 1]) < 1e-3) & (cheb > 0.1) & (cheb < 0.3)
@@ -81,8 +103,13 @@ def test_small_bump_shows_in_high_not_low(renderer):
 
 
 def test_large_object_shows_in_low_where_high_sees_nothing(renderer):
-    maps = render_scene("bigbox", size=(160, 120), camera=Camera((0, 6, 9), (0, 0, 0)),
-                        settings=SSOSettings(seed=4), renderer=renderer)
+    maps = render_scene(
+        "bigbox",
+        size=(160, 120),
+        camera=Camera((0, 6, 9), (0, 0, 0)),
+        settings=SSOSettings(seed=4),
+        renderer=renderer,
+    )
     w = world(maps)
     cheb = np.maximum(np.abs(w[..., 0]), np.abs(w[..., 2]))
     # 0.3 to 1.0 from the box's faces: beyond high's reach (0.02 x diagonal 14.5 = 0.29).
@@ -112,8 +139,13 @@ def test_smooth_normals_make_curved_surfaces_occlude_themselves(renderer):
     scene = Scene([MeshPart(ico.positions, ico.faces, normals=ico.normals)], "sphere").validate()
     camera = Camera((0, 0, 4), (0, 0, 0))
     flat = render_scene(scene, size=(96, 72), camera=camera, renderer=renderer)
-    smooth = render_scene(scene, size=(96, 72), camera=camera,
-                          settings=SSOSettings(smooth_normals=True), renderer=renderer)
+    smooth = render_scene(
+        scene,
+        size=(96, 72),
+        camera=camera,
+        settings=SSOSettings(smooth_normals=True),
+        renderer=renderer,
+    )
     assert flat.obscurance[flat.mask].min() >= 0.99
     assert smooth.obscurance[smooth.mask].mean() < flat.obscurance[flat.mask].mean() - 0.02
 
@@ -123,16 +155,23 @@ def test_normalised_bleeding_of_a_grey_scene_is_plain_obscurance(renderer):
     from obscurances.scene import MeshPart, Scene
 
     crease = make("crease")
-    grey = Scene([MeshPart(p.positions, p.faces, base_color=(0.3, 0.3, 0.3)) for p in crease.parts],
-                 "grey").validate()
+    grey = Scene(
+        [MeshPart(p.positions, p.faces, base_color=(0.3, 0.3, 0.3)) for p in crease.parts], "grey"
+    ).validate()
     camera = Camera((0, 2.2, 5.0), (0, 0.6, 0.8))
     bleed = render_scene(grey, size=(96, 72), camera=camera, renderer=renderer)
-    plain = render_scene(grey, size=(96, 72), camera=camera, settings=SSOSettings(bleeding=0.0),
-                         renderer=renderer)
+    plain = render_scene(
+        grey, size=(96, 72), camera=camera, settings=SSOSettings(bleeding=0.0), renderer=renderer
+    )
     # Equal up to the fp16 rounding of the stored albedo (0.3 -> 0.2998).
     assert np.allclose(bleed.obscurance_rgb, plain.obscurance_rgb, atol=2e-3)
-    raw = render_scene(grey, size=(96, 72), camera=camera,
-                       settings=SSOSettings(normalize_bleeding=False), renderer=renderer)
+    raw = render_scene(
+        grey,
+        size=(96, 72),
+        camera=camera,
+        settings=SSOSettings(normalize_bleeding=False),
+        renderer=renderer,
+    )
     occluded = plain.obscurance < 0.9
     assert occluded.sum() > 50
     # Unnormalised, a 0.3-albedo occluder passes only 30 % of rho: much darker.

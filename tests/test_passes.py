@@ -26,7 +26,8 @@ FRACTION = 0.005
 
 def _render(renderer, scene, settings, camera=None, size=SIZE):
     camera = (camera or auto_camera(scene.bounds, aspect=size[0] / size[1])).with_clip_planes(
-        scene.bounds)
+        scene.bounds
+    )
     renderer.set_scene(scene)
     renderer.render(camera, settings, size)
     return renderer.read_maps(settings), camera
@@ -48,8 +49,9 @@ def test_obscurance_bands_match_reference(renderer, default_scene, transfer, est
     maps, _ = _render(renderer, default_scene, settings)
     assert maps.mask.mean() > 0.3
     for b in BANDS:
-        ref = reference.obscurance(maps.position, maps.normal, maps.albedo, maps.mask,
-                                   renderer.constants[b])
+        ref = reference.obscurance(
+            maps.position, maps.normal, maps.albedo, maps.mask, renderer.constants[b]
+        )
         gpu = _band(maps, b)
         assert (gpu[maps.mask] < 0.999).any(), f"{b} band sees no occlusion at all"
         assert_images_close(f"obscurance_{b}_{transfer}_{estimator}", gpu, ref, ATOL, FRACTION)
@@ -62,10 +64,12 @@ def test_combine_and_composite_match_reference(renderer, default_scene, combine)
     maps, _ = _render(renderer, default_scene, settings)
     bands = {b: _band(maps, b) for b in BANDS}
     comb = reference.combine(bands, combine_constants(settings))
-    assert_images_close(f"combine_{combine}", np.dstack([maps.obscurance_rgb, maps.obscurance]),
-                        comb, 1e-6)
-    final = reference.composite(maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb,
-                                composite_constants(settings))
+    assert_images_close(
+        f"combine_{combine}", np.dstack([maps.obscurance_rgb, maps.obscurance]), comb, 1e-6
+    )
+    final = reference.composite(
+        maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb, composite_constants(settings)
+    )
     assert_images_close(f"composite_{combine}", maps.final, final, 1e-5)
 
 
@@ -88,21 +92,29 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
     both = ref["mask"] & maps.mask
     # Positions are fp32 interpolations of the same plane; normals and albedo are stored fp16.
     extent = np.abs(maps.position[both]).max()
-    assert_images_close(f"gbuffer_position_{name}", maps.position, ref["position"],
-                        2e-4 * extent, 0.01, both)
-    assert_images_close(f"gbuffer_normal_{name}_{smooth}", maps.normal, ref["normal"], 2e-3, 0.01,
-                        both)
+    assert_images_close(
+        f"gbuffer_position_{name}", maps.position, ref["position"], 2e-4 * extent, 0.01, both
+    )
+    assert_images_close(
+        f"gbuffer_normal_{name}_{smooth}", maps.normal, ref["normal"], 2e-3, 0.01, both
+    )
     assert_images_close(f"gbuffer_albedo_{name}", maps.albedo, ref["albedo"], 2e-3, 0.01, both)
 
 
 def test_gbuffer_textures_and_vertex_colours(renderer):
     # A quad with a 2x2 sRGB texture and per-vertex colours, seen head-on.
-    tex = np.array([[[255, 0, 0, 255], [0, 255, 0, 255]], [[0, 0, 255, 255], [255, 255, 255, 255]]],
-                   np.uint8)
+    tex = np.array(
+        [[[255, 0, 0, 255], [0, 255, 0, 255]], [[0, 0, 255, 255], [255, 255, 255, 255]]], np.uint8
+    )
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
-    part = MeshPart(pos, [[0, 1, 2], [0, 2, 3]], base_color=[1.0, 1.0, 1.0],
-                    colors=np.array([[1, 1, 1], [1, 1, 1], [0.5, 0.5, 0.5], [0.5, 0.5, 0.5]]),
-                    uvs=np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), texture=tex)
+    part = MeshPart(
+        pos,
+        [[0, 1, 2], [0, 2, 3]],
+        base_color=[1.0, 1.0, 1.0],
+        colors=np.array([[1, 1, 1], [1, 1, 1], [0.5, 0.5, 0.5], [0.5, 0.5, 0.5]]),
+        uvs=np.array([[0, 0], [1, 0], [1, 1], [0, 1]]),
+        texture=tex,
+    )
     scene = Scene([part], "textured").validate()
     camera = Camera((0, 0, 3), (0, 0, 0), fov=40)
     maps, camera = _render(renderer, scene, SSOSettings(), camera)

@@ -67,8 +67,13 @@ def test_sample_pattern_is_seeded_and_in_the_unit_disk():
 
 
 def test_settings_json_round_trip():
-    s = SSOSettings(transfer="exp", estimator="hemisphere", combine="mean", seed=9,
-                    ambient_color=(1.0, 0.9, 0.8)).replace_band("low", samples=5, dmax_abs=3.0)
+    s = SSOSettings(
+        transfer="exp",
+        estimator="hemisphere",
+        combine="mean",
+        seed=9,
+        ambient_color=(1.0, 0.9, 0.8),
+    ).replace_band("low", samples=5, dmax_abs=3.0)
     d = json.loads(s.to_json())
     assert d["transfer"] == "exp" and d["low"]["samples"] == 5
     assert SSOSettings.from_dict(d) == s

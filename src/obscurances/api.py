@@ -35,9 +35,15 @@ def _as_scene(scene: Scene | str | os.PathLike) -> Scene:
     return load_scene(os.fspath(scene))
 
 
-def render_scene(scene: Scene | str | os.PathLike, *, size: tuple[int, int] = (800, 600),
-                 camera: Camera | None = None, settings: SSOSettings | None = None,
-                 renderer: Renderer | None = None, timing: bool = False) -> Maps:
+def render_scene(
+    scene: Scene | str | os.PathLike,
+    *,
+    size: tuple[int, int] = (800, 600),
+    camera: Camera | None = None,
+    settings: SSOSettings | None = None,
+    renderer: Renderer | None = None,
+    timing: bool = False,
+) -> Maps:
     """Render Screen Space Obscurances of a scene.
 
     Parameters
@@ -65,10 +71,17 @@ def render_scene(scene: Scene | str | os.PathLike, *, size: tuple[int, int] = (8
     return renderer.read_maps(settings)
 
 
-def compute_obscurances(position: np.ndarray, normal: np.ndarray, albedo: np.ndarray,
-                        projection: np.ndarray, settings: SSOSettings | None = None, *,
-                        mask: np.ndarray | None = None, diagonal: float | None = None,
-                        renderer: Renderer | None = None) -> Maps:
+def compute_obscurances(
+    position: np.ndarray,
+    normal: np.ndarray,
+    albedo: np.ndarray,
+    projection: np.ndarray,
+    settings: SSOSettings | None = None,
+    *,
+    mask: np.ndarray | None = None,
+    diagonal: float | None = None,
+    renderer: Renderer | None = None,
+) -> Maps:
     """Screen Space Obscurances of your own G-buffer.
 
     Parameters
@@ -95,17 +108,23 @@ def compute_obscurances(position: np.ndarray, normal: np.ndarray, albedo: np.nda
     h, w = position.shape[:2]
     for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
         if np.shape(a) != (h, w, 3):
-            raise SettingsError(f"{name} has shape {np.shape(a)}, expected ({h}, {w}, 3)",
-                                "pass (H, W, 3) arrays of one size")
+            raise SettingsError(
+                f"{name} has shape {np.shape(a)}, expected ({h}, {w}, 3)",
+                "pass (H, W, 3) arrays of one size",
+            )
     projection = np.asarray(projection, np.float64)
     if projection.shape != (4, 4) or not projection[1, 1] > 0:
-        raise SettingsError("projection must be a (4, 4) OpenGL perspective matrix",
-                            "pass Camera.projection(aspect) or your renderer's matrix")
+        raise SettingsError(
+            "projection must be a (4, 4) OpenGL perspective matrix",
+            "pass Camera.projection(aspect) or your renderer's matrix",
+        )
     if mask is None:
         mask = np.isfinite(position).all(-1) & (position[:, :, 2] < 0)
     mask = np.asarray(mask, bool)
     if mask.shape != (h, w):
-        raise SettingsError(f"mask has shape {mask.shape}, expected ({h}, {w})", "pass an (H, W) mask")
+        raise SettingsError(
+            f"mask has shape {mask.shape}, expected ({h}, {w})", "pass an (H, W) mask"
+        )
     if not mask.any():
         raise SettingsError("the G-buffer has no surface pixels", "check the mask and positions")
     safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
@@ -114,8 +133,14 @@ def compute_obscurances(position: np.ndarray, normal: np.ndarray, albedo: np.nda
         diagonal = float(np.linalg.norm(pts.max(0) - pts.min(0))) or 1.0
     renderer = renderer or Renderer()
     renderer.scene = None
-    renderer.render_gbuffer_arrays(safe, np.asarray(normal, np.float32),
-                                   np.asarray(albedo, np.float32), mask, projection,
-                                   settings, diagonal)
+    renderer.render_gbuffer_arrays(
+        safe,
+        np.asarray(normal, np.float32),
+        np.asarray(albedo, np.float32),
+        mask,
+        projection,
+        settings,
+        diagonal,
+    )
     maps = renderer.read_maps(settings.resolved(diagonal))
     return maps

@@ -32,19 +32,27 @@ class Camera:
             if v.shape != (3,) or not np.isfinite(v).all():
                 raise SettingsError(f"--{name} must be three finite numbers", "give it as X,Y,Z")
             object.__setattr__(self, name, tuple(float(x) for x in v))
-        if not 0.0 < self.fov < 180.0:
-            raise SettingsError(f"--fov = {self.fov:g} is outside (0, 180) degrees",
-                                "give a vertical field of view such as 45")
+        if not 0.0 < self.fov < 180.0:  # also rejects NaN
+            raise SettingsError(
+                f"--fov = {self.fov:g} is outside (0, 180) degrees",
+                "give a vertical field of view such as 45",
+            )
         if not 0.0 < self.near < self.far:
-            raise SettingsError("the camera's near plane must be > 0 and below the far plane",
-                                "check the camera settings")
+            raise SettingsError(
+                "the camera's near plane must be > 0 and below the far plane",
+                "check the camera settings",
+            )
         forward = np.subtract(self.target, self.eye)
         if not np.linalg.norm(forward) > 0:
-            raise SettingsError("--eye and --target are the same point",
-                                "put the camera somewhere other than what it looks at")
+            raise SettingsError(
+                "--eye and --target are the same point",
+                "put the camera somewhere other than what it looks at",
+            )
         if np.linalg.norm(np.cross(forward, self.up)) <= 1e-9 * np.linalg.norm(forward):
-            raise SettingsError("--up is parallel to the viewing direction",
-                                "give an up vector that is not along eye -> target")
+            raise SettingsError(
+                "--up is parallel to the viewing direction",
+                "give an up vector that is not along eye -> target",
+            )
 
     def view(self) -> np.ndarray:
         """(4, 4) world → camera matrix."""
@@ -84,14 +92,23 @@ class Camera:
         return Camera(self.eye, self.target, self.up, self.fov, near, far)
 
 
-def auto_camera(bounds: np.ndarray, fov: float = 45.0, aspect: float = 4.0 / 3.0,
-                direction: tuple[float, float, float] = (0.45, 0.55, 1.0),
-                up: tuple[float, float, float] = (0.0, 1.0, 0.0)) -> Camera:
+def auto_camera(
+    bounds: np.ndarray,
+    fov: float = 45.0,
+    aspect: float = 4.0 / 3.0,
+    direction: tuple[float, float, float] = (0.45, 0.55, 1.0),
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0),
+) -> Camera:
     """Frame a (2, 3) bounding box: look at its centre from ``direction``, fitting its sphere.
 
     The default direction is from the front (+z), a little right and above, the usual
     three-quarter view for +y-up models.
     """
+    if not 0.0 < fov < 180.0:  # also rejects NaN
+        raise SettingsError(
+            f"--fov = {fov:g} is outside (0, 180) degrees",
+            "give a vertical field of view such as 45",
+        )
     bounds = np.asarray(bounds, np.float64)
     center = bounds.mean(axis=0)
     radius = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import enum
 import json
 import re
 import statistics
@@ -74,13 +73,21 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
         bdef = defaults.band(band)
         for f in dataclasses.fields(BandSettings):
             if f.name == "enabled":
-                group.add_argument(f"--no-{band}", action="store_true",
-                                   help=f"disable the {band} band (it counts as fully open)")
+                group.add_argument(
+                    f"--no-{band}",
+                    action="store_true",
+                    help=f"disable the {band} band (it counts as fully open)",
+                )
                 continue
             kind = int if f.name == "samples" else float
-            group.add_argument(f"--{band}-{f.name.replace('_', '-')}", dest=f"{band}__{f.name}",
-                               type=kind, default=None, metavar="N" if kind is int else "X",
-                               help=_describe(f.metadata, getattr(bdef, f.name)))
+            group.add_argument(
+                f"--{band}-{f.name.replace('_', '-')}",
+                dest=f"{band}__{f.name}",
+                type=kind,
+                default=None,
+                metavar="N" if kind is int else "X",
+                help=_describe(f.metadata, getattr(bdef, f.name)),
+            )
     group = parser.add_argument_group("method and lighting")
     for f in dataclasses.fields(SSOSettings):
         if f.name in BANDS:
@@ -89,18 +96,30 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
         default = getattr(defaults, f.name)
         meta = f.metadata
         if "choices" in meta:
-            group.add_argument(flag, choices=[m.name.lower() for m in meta["choices"]], default=None,
-                               help=f"{meta['help']}; default {default.name.lower()}")
+            group.add_argument(
+                flag,
+                choices=[m.name.lower() for m in meta["choices"]],
+                default=None,
+                help=f"{meta['help']}; default {default.name.lower()}",
+            )
         elif "vector" in meta:
-            group.add_argument(flag, type=_vec3, default=None, metavar="X,Y,Z",
-                               help=f"{meta['help']}; default {','.join(f'{v:g}' for v in default)}")
+            group.add_argument(
+                flag,
+                type=_vec3,
+                default=None,
+                metavar="X,Y,Z",
+                help=f"{meta['help']}; default {','.join(f'{v:g}' for v in default)}",
+            )
         elif isinstance(default, bool):
             group.add_argument(flag, action="store_true", default=None, help=meta["help"])
         elif f.name == "seed":
-            group.add_argument(flag, type=int, default=None, help=f"{meta['help']}; default {default}")
+            group.add_argument(
+                flag, type=int, default=None, help=f"{meta['help']}; default {default}"
+            )
         else:
-            group.add_argument(flag, type=float, default=None, metavar="X",
-                               help=_describe(meta, default))
+            group.add_argument(
+                flag, type=float, default=None, metavar="X", help=_describe(meta, default)
+            )
     group.add_argument("--no-bleeding", action="store_true", help="grey obscurance (--bleeding 0)")
     group.add_argument("--no-direct", action="store_true", help="no direct light (--direct 0)")
 
@@ -110,8 +129,11 @@ def settings_from_args(args: argparse.Namespace) -> SSOSettings:
     for band in BANDS:
         changes = {}
         for f in dataclasses.fields(BandSettings):
-            value = (False if getattr(args, f"no_{band}") else None) if f.name == "enabled" else \
-                getattr(args, f"{band}__{f.name}")
+            value = (
+                (False if getattr(args, f"no_{band}") else None)
+                if f.name == "enabled"
+                else getattr(args, f"{band}__{f.name}")
+            )
             if value is not None:
                 changes[f.name] = value
         if changes:
@@ -128,23 +150,40 @@ def settings_from_args(args: argparse.Namespace) -> SSOSettings:
 
 
 def _add_scene_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, metavar="SCENE_OR_MODEL",
-                   help="a built-in scene name ('obscurances scenes' lists them) or a model file "
-                        "(OBJ, PLY, glTF/GLB, STL, OFF); default %(default)s")
-    p.add_argument("--size", type=_size, default=(800, 600), metavar="WxH",
-                   help="image size in pixels; default 800x600")
+    p.add_argument(
+        "scene",
+        nargs="?",
+        default=DEFAULT_SCENE,
+        metavar="SCENE_OR_MODEL",
+        help="a built-in scene name ('obscurances scenes' lists them) or a model file "
+        "(OBJ, PLY, glTF/GLB, STL, OFF); default %(default)s",
+    )
+    p.add_argument(
+        "--size",
+        type=_size,
+        default=(800, 600),
+        metavar="WxH",
+        help="image size in pixels; default 800x600",
+    )
     cam = p.add_argument_group("camera (default: framed from the bounding box)")
     cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position, world units")
     cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at, world units")
     cam.add_argument("--up", type=_vec3, metavar="X,Y,Z", help="up direction; default 0,1,0")
-    cam.add_argument("--fov", type=float, default=45.0,
-                     help="vertical field of view, degrees, range (0, 180); default 45")
+    cam.add_argument(
+        "--fov",
+        type=float,
+        default=45.0,
+        help="vertical field of view, degrees, range (0, 180); default 45",
+    )
     add_settings_arguments(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="obscurances", description="Screen Space Obscurances (Sunyer et al. "
-                     "2010): three-frequency image-space obscurances with colour bleeding.")
+    parser = _Parser(
+        prog="obscurances",
+        description="Screen Space Obscurances (Sunyer et al. "
+        "2010): three-frequency image-space obscurances with colour bleeding.",
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -152,11 +191,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scene_arguments(p)
     p.add_argument("--out", default="out", metavar="DIR", help="output folder; default ./out")
 
-    p = sub.add_parser("bench", help="time every pass over many frames (the scene counts as dynamic)")
+    p = sub.add_parser(
+        "bench", help="time every pass over many frames (the scene counts as dynamic)"
+    )
     _add_scene_arguments(p)
     p.add_argument("--frames", type=int, default=30, help="timed frames; default 30")
-    p.add_argument("--warmup", type=float, default=1.0, metavar="SECONDS",
-                   help="untimed rendering before timing, seconds; default 1")
+    p.add_argument(
+        "--warmup",
+        type=float,
+        default=1.0,
+        metavar="SECONDS",
+        help="untimed rendering before timing, seconds; default 1",
+    )
     p.add_argument("--json", action="store_true", help="print JSON only")
 
     sub.add_parser("scenes", help="list the built-in scenes")
@@ -172,13 +218,16 @@ def _prepare(args: argparse.Namespace):
 
     settings = settings_from_args(args)
     if not 0.0 < args.fov < 180.0:  # before frame_camera, which divides by sin(fov / 2); NaN too
-        raise SettingsError(f"--fov = {args.fov:g} is outside (0, 180) degrees",
-                            "give a vertical field of view such as 45")
+        raise SettingsError(
+            f"--fov = {args.fov:g} is outside (0, 180) degrees",
+            "give a vertical field of view such as 45",
+        )
     scene = load_scene(args.scene)
     camera = frame_camera(scene, args.size, args.fov)
     if args.eye or args.target or args.up:
-        camera = Camera(args.eye or camera.eye, args.target or camera.target,
-                        args.up or camera.up, args.fov)
+        camera = Camera(
+            args.eye or camera.eye, args.target or camera.target, args.up or camera.up, args.fov
+        )
     camera = camera.with_clip_planes(scene.bounds)
     renderer = Renderer()
     renderer.check_size(args.size)
@@ -197,8 +246,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     passes = ", ".join(f"{k} {v:.1f}" for k, v in maps.timings_ms.items())
     total = sum(maps.timings_ms.values())
     w, h = args.size
-    print(f"{scene.name}: {scene.triangle_count:,} triangles, {w}x{h}, ms per pass: {passes} "
-          f"(frame {total:.1f} ms) -> {args.out}/")
+    print(
+        f"{scene.name}: {scene.triangle_count:,} triangles, {w}x{h}, ms per pass: {passes} "
+        f"(frame {total:.1f} ms) -> {args.out}/"
+    )
     return 0
 
 
@@ -231,16 +282,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
         "gl_version": renderer.ctx.info["GL_VERSION"],
         "timing": "wall clock per pass closed by ctx.finish() (GL timer queries are unreliable "
-                  "for draws on llvmpipe)",
+        "for draws on llvmpipe)",
         "settings": json.loads(settings.resolved(scene.diagonal).to_json()),
     }
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         passes = ", ".join(f"{k} {v:.1f}" for k, v in result["pass_ms_median"].items())
-        print(f"{scene.name}: {scene.triangle_count:,} triangles, {args.size[0]}x{args.size[1]}, "
-              f"{args.frames} frames, median ms: {passes}; frame {frame_ms:.1f} ms = "
-              f"{result['fps']:.1f} fps on {result['gl_renderer']}")
+        print(
+            f"{scene.name}: {scene.triangle_count:,} triangles, {args.size[0]}x{args.size[1]}, "
+            f"{args.frames} frames, median ms: {passes}; frame {frame_ms:.1f} ms = "
+            f"{result['fps']:.1f} fps on {result['gl_renderer']}"
+        )
     return 0
 
 

@@ -53,11 +53,17 @@ def read_shader(name: str) -> str:
     if folder:
         with open(os.path.join(folder, name), encoding="utf-8") as f:
             return f.read()
-    return resources.files("obscurances").joinpath("shaders").joinpath(name).read_text(encoding="utf-8")
+    return (
+        resources.files("obscurances")
+        .joinpath("shaders")
+        .joinpath(name)
+        .read_text(encoding="utf-8")
+    )
 
 
-def shader_source(name: str, defines: dict[str, object] | None = None,
-                  includes: dict[str, str] | None = None) -> str:
+def shader_source(
+    name: str, defines: dict[str, object] | None = None, includes: dict[str, str] | None = None
+) -> str:
     """The full GLSL text of package shader ``name`` with ``defines`` and includes applied."""
     includes = includes or {}
 
@@ -73,7 +79,9 @@ def shader_source(name: str, defines: dict[str, object] | None = None,
         return _INCLUDE.sub(one, text)
 
     header = [GLSL_VERSION]
-    header += [f"#define {k} {int(v) if isinstance(v, bool) else v}" for k, v in (defines or {}).items()]
+    header += [
+        f"#define {k} {int(v) if isinstance(v, bool) else v}" for k, v in (defines or {}).items()
+    ]
     return "\n".join(header) + f"\n#line 1\n{expand(read_shader(name), 0)}"
 
 
@@ -84,10 +92,19 @@ class ProgramCache:
         self.ctx = ctx
         self._programs: dict[tuple, moderngl.Program] = {}
 
-    def get(self, vertex: str, fragment: str, defines: dict[str, object] | None = None,
-            includes: dict[str, str] | None = None) -> moderngl.Program:
-        key = (vertex, fragment, tuple(sorted((defines or {}).items())),
-               tuple(sorted((includes or {}).items())))
+    def get(
+        self,
+        vertex: str,
+        fragment: str,
+        defines: dict[str, object] | None = None,
+        includes: dict[str, str] | None = None,
+    ) -> moderngl.Program:
+        key = (
+            vertex,
+            fragment,
+            tuple(sorted((defines or {}).items())),
+            tuple(sorted((includes or {}).items())),
+        )
         prog = self._programs.get(key)
         if prog is None:
             prog = self.ctx.program(

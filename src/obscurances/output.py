@@ -50,7 +50,9 @@ def _font(size: int) -> ImageFont.ImageFont:
         return ImageFont.load_default()
 
 
-def panel(tiles: list[tuple[str, np.ndarray]], columns: int = 3, max_width: int = 1800) -> np.ndarray:
+def panel(
+    tiles: list[tuple[str, np.ndarray]], columns: int = 3, max_width: int = 1800
+) -> np.ndarray:
     """Labelled tiles in a grid (the paper's Figure 3 layout), as an (H, W, 3) uint8 image."""
     h, w = tiles[0][1].shape[:2]
     scale = min(1.0, max_width / (columns * w))
@@ -72,9 +74,16 @@ def panel(tiles: list[tuple[str, np.ndarray]], columns: int = 3, max_width: int 
 def figure3(maps: Maps) -> np.ndarray:
     """low | mid | high on top, combined | with bleeding | final below."""
     im = images(maps)
-    return panel([("low frequency", im["low"]), ("mid frequency", im["mid"]),
-                  ("high frequency", im["high"]), ("combined obscurance", im["obscurance"]),
-                  ("with colour bleeding", im["bleeding"]), ("final", im["final"])])
+    return panel(
+        [
+            ("low frequency", im["low"]),
+            ("mid frequency", im["mid"]),
+            ("high frequency", im["high"]),
+            ("combined obscurance", im["obscurance"]),
+            ("with colour bleeding", im["bleeding"]),
+            ("final", im["final"]),
+        ]
+    )
 
 
 def _missing_dirs(path: Path) -> list[Path]:
@@ -102,8 +111,9 @@ def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
         tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=parent))
     except OSError as exc:
         _remove_dirs(created)
-        raise ObscuranceError(f"cannot write to '{parent}' ({exc.strerror or exc})",
-                              "choose a writable --out folder") from None
+        raise ObscuranceError(
+            f"cannot write to '{parent}' ({exc.strerror or exc})", "choose a writable --out folder"
+        ) from None
     written: list[str] = []
     moved: list[str] = []
     backups: dict[str, Path] = {}
@@ -133,8 +143,10 @@ def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
         shutil.rmtree(tmp, ignore_errors=True)  # before the folders that hold it
         _remove_dirs(created)
         if isinstance(exc, OSError):
-            raise ObscuranceError(f"cannot write the outputs into '{out}' ({exc.strerror or exc})",
-                                  "choose a writable --out folder with free space") from None
+            raise ObscuranceError(
+                f"cannot write the outputs into '{out}' ({exc.strerror or exc})",
+                "choose a writable --out folder with free space",
+            ) from None
         raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -63,8 +63,13 @@ class _FullscreenPass:
 
     FRAGMENT = ""
 
-    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, components: int = 4,
-                 dtype: str = OBSCURANCE_DTYPE):
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        programs: ProgramCache,
+        components: int = 4,
+        dtype: str = OBSCURANCE_DTYPE,
+    ):
         self.ctx = ctx
         self.programs = programs
         self.components = components
@@ -85,10 +90,16 @@ class _FullscreenPass:
     def _program(self, constants: UniformBlock, defines: dict[str, int]) -> moderngl.Program:
         block = constants.BLOCK
         include = "".join(ch if ch.islower() else "_" + ch.lower() for ch in block).lstrip("_")
-        return self.programs.get("fullscreen.vert", self.FRAGMENT, defines, {include: constants.glsl()})
+        return self.programs.get(
+            "fullscreen.vert", self.FRAGMENT, defines, {include: constants.glsl()}
+        )
 
-    def _draw(self, program: moderngl.Program, constants: UniformBlock,
-              textures: dict[str, moderngl.Texture]) -> moderngl.Texture:
+    def _draw(
+        self,
+        program: moderngl.Program,
+        constants: UniformBlock,
+        textures: dict[str, moderngl.Texture],
+    ) -> moderngl.Texture:
         data = constants.pack()
         if self.ubo is None or self.ubo.size != len(data):
             if self.ubo is not None:
@@ -166,8 +177,11 @@ class GBufferPass:
 
     def _upload(self, part: MeshPart, smooth: bool) -> _GpuPart:
         textured = part.texture is not None and part.uvs is not None
-        defines = {"SSO_SMOOTH_NORMALS": int(smooth), "SSO_VERTEX_COLORS": int(part.colors is not None),
-                   "SSO_TEXTURED": int(textured)}
+        defines = {
+            "SSO_SMOOTH_NORMALS": int(smooth),
+            "SSO_VERTEX_COLORS": int(part.colors is not None),
+            "SSO_TEXTURED": int(textured),
+        }
         program = self.programs.get("gbuffer.vert", "gbuffer.frag", defines)
         buffers = [self.ctx.buffer(part.positions.tobytes())]
         content = [(buffers[0], "3f", "in_position")]
@@ -185,8 +199,12 @@ class GBufferPass:
         texture = None
         if textured:
             img = np.flipud(part.texture)  # GL's first row is the image's bottom (uv v = 0)
-            texture = self.ctx.texture((img.shape[1], img.shape[0]), 4, np.ascontiguousarray(img),
-                                       internal_format=GL_SRGB8_ALPHA8)
+            texture = self.ctx.texture(
+                (img.shape[1], img.shape[0]),
+                4,
+                np.ascontiguousarray(img),
+                internal_format=GL_SRGB8_ALPHA8,
+            )
             texture.build_mipmaps()
             texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             texture.repeat_x = texture.repeat_y = True
@@ -209,8 +227,9 @@ class GBufferPass:
                 part.program["u_texture"].value = 0
             part.vao.render(moderngl.TRIANGLES)
 
-    def upload(self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray,
-               mask: np.ndarray) -> None:
+    def upload(
+        self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray
+    ) -> None:
         """Fill the targets from a user's own G-buffer (top-row-first arrays, see api)."""
         h, w = mask.shape
         self.resize((w, h))
@@ -251,33 +270,53 @@ class ObscurancePass(_FullscreenPass):
     def render(self, gbuffer: GBufferPass, constants: BandConstants) -> moderngl.Texture:
         self.resize(gbuffer.size)
         program = self._program(constants, band_defines(constants))
-        return self._draw(program, constants, {"u_position": gbuffer.position,
-                                               "u_normal": gbuffer.normal,
-                                               "u_albedo": gbuffer.albedo})
+        return self._draw(
+            program,
+            constants,
+            {
+                "u_position": gbuffer.position,
+                "u_normal": gbuffer.normal,
+                "u_albedo": gbuffer.albedo,
+            },
+        )
 
 
 class CombinePass(_FullscreenPass):
-    """Phase 3: the three bands into one obscurance map (``combine.frag``, ``reference.combine``)."""
+    """Phase 3: the three bands into one obscurance map.
+
+    ``combine.frag``, twin of ``reference.combine``.
+    """
 
     FRAGMENT = "combine.frag"
 
-    def render(self, bands: dict[str, moderngl.Texture], constants: CombineConstants
-               ) -> moderngl.Texture:
+    def render(
+        self, bands: dict[str, moderngl.Texture], constants: CombineConstants
+    ) -> moderngl.Texture:
         self.resize(bands["low"].size)
         program = self._program(constants, combine_defines(constants))
         return self._draw(program, constants, {f"u_{k}": v for k, v in bands.items()})
 
 
 class CompositePass(_FullscreenPass):
-    """Phase 4: albedo × (ambient × obscurance + direct) (``composite.frag``, ``reference.composite``)."""
+    """Phase 4: albedo × (ambient × obscurance + direct).
+
+    ``composite.frag``, twin of ``reference.composite``.
+    """
 
     FRAGMENT = "composite.frag"
 
-    def render(self, gbuffer: GBufferPass, obscurance: moderngl.Texture,
-               constants: CompositeConstants) -> moderngl.Texture:
+    def render(
+        self, gbuffer: GBufferPass, obscurance: moderngl.Texture, constants: CompositeConstants
+    ) -> moderngl.Texture:
         self.resize(gbuffer.size)
         program = self._program(constants, {})
-        return self._draw(program, constants, {"u_position": gbuffer.position,
-                                               "u_normal": gbuffer.normal,
-                                               "u_albedo": gbuffer.albedo,
-                                               "u_obscurance": obscurance})
+        return self._draw(
+            program,
+            constants,
+            {
+                "u_position": gbuffer.position,
+                "u_normal": gbuffer.normal,
+                "u_albedo": gbuffer.albedo,
+                "u_obscurance": obscurance,
+            },
+        )

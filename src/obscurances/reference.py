@@ -37,8 +37,9 @@ F32 = np.float32
 # ----------------------------------------------------------------------------------------------
 # gbuffer.vert / gbuffer.frag
 # ----------------------------------------------------------------------------------------------
-def gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], smooth_normals: bool = False
-            ) -> dict[str, np.ndarray]:
+def gbuffer(
+    scene: Scene, camera: Camera, size: tuple[int, int], smooth_normals: bool = False
+) -> dict[str, np.ndarray]:
     """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`.
 
     Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 and ``mask`` (H, W) bool,
@@ -56,9 +57,16 @@ def gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], smooth_normals:
     for part in scene.parts:
         cam = (view[:3, :3] @ part.positions.T.astype(np.float64)).T + view[:3, 3]
         clip = (proj @ np.c_[cam, np.ones(len(cam))].T).T
-        win = np.c_[(clip[:, 0] / clip[:, 3] + 1) * 0.5 * w, (clip[:, 1] / clip[:, 3] + 1) * 0.5 * h,
-                    clip[:, 2] / clip[:, 3]]
-        vn = (view[:3, :3] @ part.smooth_normals().T.astype(np.float64)).T if smooth_normals else None
+        win = np.c_[
+            (clip[:, 0] / clip[:, 3] + 1) * 0.5 * w,
+            (clip[:, 1] / clip[:, 3] + 1) * 0.5 * h,
+            clip[:, 2] / clip[:, 3],
+        ]
+        vn = (
+            (view[:3, :3] @ part.smooth_normals().T.astype(np.float64)).T
+            if smooth_normals
+            else None
+        )
         for f in part.faces.astype(np.int64):
             if (clip[f, 3] <= 0).any():
                 continue
@@ -121,8 +129,9 @@ def _sample_bilinear(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
     def at(yy: np.ndarray, xx: np.ndarray) -> np.ndarray:
         return lin[yy % th, xx % tw]
 
-    return ((at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy)
-            + (at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx) * fy)
+    return (at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy) + (
+        at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx
+    ) * fy
 
 
 # ----------------------------------------------------------------------------------------------
@@ -143,8 +152,9 @@ def transfer(x: np.ndarray, kind: Transfer) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # obscurance.frag
 # ----------------------------------------------------------------------------------------------
-def obscurance(position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray,
-               c: BandConstants) -> np.ndarray:
+def obscurance(
+    position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray, c: BandConstants
+) -> np.ndarray:
     """One band of obscurances, as ``obscurance.frag`` computes it.
 
     Parameters
@@ -167,8 +177,11 @@ def obscurance(position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mas
     p = pos[py, px]
     n = nrm[py, px]
 
-    radius = np.clip(F32(c.radius_scale) * F32(c.d_max) * F32(c.focal_px) / (-p[:, 2]),
-                     F32(c.min_radius_px), F32(c.max_radius_px)).astype(F32)
+    radius = np.clip(
+        F32(c.radius_scale) * F32(c.d_max) * F32(c.focal_px) / (-p[:, 2]),
+        F32(c.min_radius_px),
+        F32(c.max_radius_px),
+    ).astype(F32)
     tile = c.tile
     rot = c.rotation[(px % tile) + tile * (py % tile), :2].astype(F32)
 
@@ -226,8 +239,13 @@ def combine(bands: dict[str, np.ndarray], c: CombineConstants) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # composite.frag
 # ----------------------------------------------------------------------------------------------
-def composite(normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray,
-              obscurance_rgb: np.ndarray, c: CompositeConstants) -> np.ndarray:
+def composite(
+    normal: np.ndarray,
+    albedo: np.ndarray,
+    mask: np.ndarray,
+    obscurance_rgb: np.ndarray,
+    c: CompositeConstants,
+) -> np.ndarray:
     """(H, W, 3) linear RGB: albedo × (ambient × obscurance_rgb + direct × max(n·l, 0))."""
     ndl = np.maximum((np.asarray(normal, F32) * c.light_dir[:3]).sum(-1, keepdims=True), 0)
     light = c.ambient[:3] * np.asarray(obscurance_rgb, F32) + c.direct[:3] * ndl

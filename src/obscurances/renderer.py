@@ -11,6 +11,7 @@ frame); :class:`Maps` is what one frame reads back, in the layout of ``maps.npz`
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field, fields
 
@@ -76,8 +77,22 @@ class Maps:
             if f.name == "timings_ms":
                 continue
             v = getattr(self, f.name)
-            out[f.name] = np.asarray(v) if f.name in ("settings", "mask") else np.asarray(v, np.float32)
+            out[f.name] = (
+                np.asarray(v) if f.name in ("settings", "mask") else np.asarray(v, np.float32)
+            )
         return out
+
+
+def _current(method):
+    """Run a Renderer method with its context current: a process may hold several contexts
+    (two renderers, a window and a headless one), and GL calls go to the current one."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self.ctx:
+            return method(self, *args, **kwargs)
+
+    return wrapper
 
 
 class Renderer:
@@ -85,7 +100,8 @@ class Renderer:
 
     Parameters
     ----------
-    ctx : a moderngl context; by default a headless EGL one from :func:`obscurances.gl.create_context`.
+    ctx : a moderngl context; by default a headless EGL one from
+        :func:`obscurances.gl.create_context`.
     """
 
     def __init__(self, ctx: moderngl.Context | None = None):
@@ -101,23 +117,32 @@ class Renderer:
 
     @property
     def max_size(self) -> int:
-        return int(min(self.ctx.info["GL_MAX_TEXTURE_SIZE"], self.ctx.info["GL_MAX_RENDERBUFFER_SIZE"],
-                       *self.ctx.info["GL_MAX_VIEWPORT_DIMS"]))
+        return int(
+            min(
+                self.ctx.info["GL_MAX_TEXTURE_SIZE"],
+                self.ctx.info["GL_MAX_RENDERBUFFER_SIZE"],
+                *self.ctx.info["GL_MAX_VIEWPORT_DIMS"],
+            )
+        )
 
     def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
         w, h = (int(s) for s in size)
         limit = self.max_size
         if w < 1 or h < 1 or w > limit or h > limit:
-            raise SettingsError(f"image size {w}x{h} is outside 1x1 .. {limit}x{limit} (this GL's limit)",
-                                f"give --size WxH with both sides between 1 and {limit}")
+            raise SettingsError(
+                f"image size {w}x{h} is outside 1x1 .. {limit}x{limit} (this GL's limit)",
+                f"give --size WxH with both sides between 1 and {limit}",
+            )
         return w, h
 
     def set_scene(self, scene: Scene) -> None:
         self.scene = scene
 
     # ------------------------------------------------------------------------------------------
-    def render(self, camera: Camera, settings: SSOSettings, size: tuple[int, int],
-               timing: bool = False) -> moderngl.Texture:
+    @_current
+    def render(
+        self, camera: Camera, settings: SSOSettings, size: tuple[int, int], timing: bool = False
+    ) -> moderngl.Texture:
         """Render one frame of the current scene; returns the composite texture.
 
         With ``timing``, ``ctx.finish()`` closes every pass and :attr:`timings_ms` holds
@@ -138,14 +163,28 @@ class Renderer:
         self.gbuffer.render(self.view, self.projection)
         clock.lap("gbuffer")
 
-        self._image_passes(settings, self.scene.diagonal, focal_px(self.projection, size[1]),
-                           self.scene.mean_albedo, clock)
+        self._image_passes(
+            settings,
+            self.scene.diagonal,
+            focal_px(self.projection, size[1]),
+            self.scene.mean_albedo,
+            clock,
+        )
         self.timings_ms = clock.laps
         return self.compositor.output
 
-    def render_gbuffer_arrays(self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray,
-                              mask: np.ndarray, projection: np.ndarray, settings: SSOSettings,
-                              diagonal: float, timing: bool = False) -> moderngl.Texture:
+    @_current
+    def render_gbuffer_arrays(
+        self,
+        position: np.ndarray,
+        normal: np.ndarray,
+        albedo: np.ndarray,
+        mask: np.ndarray,
+        projection: np.ndarray,
+        settings: SSOSettings,
+        diagonal: float,
+        timing: bool = False,
+    ) -> moderngl.Texture:
         """Phases 2–4 on a user-supplied G-buffer (see :func:`obscurances.compute_obscurances`)."""
         settings.validate()
         h, w = mask.shape
@@ -160,8 +199,14 @@ class Renderer:
         self.timings_ms = clock.laps
         return self.compositor.output
 
-    def _image_passes(self, settings: SSOSettings, diagonal: float, focal: float,
-                      mean_albedo: np.ndarray, clock: _PassClock) -> None:
+    def _image_passes(
+        self,
+        settings: SSOSettings,
+        diagonal: float,
+        focal: float,
+        mean_albedo: np.ndarray,
+        clock: _PassClock,
+    ) -> None:
         height = self.gbuffer.size[1]
         # Phase 2: obscurances, one pass per band. A disabled band is still a texture (cleared
         # to open) so that the combination reads three inputs whatever the switches.
@@ -187,6 +232,7 @@ class Renderer:
         clock.lap("composite")
 
     # ------------------------------------------------------------------------------------------
+    @_current
     def read_maps(self, settings: SSOSettings) -> Maps:
         """Read the last frame back into :class:`Maps` (``settings`` as given to render)."""
         pos = read_texture(self.gbuffer.position)
@@ -213,6 +259,7 @@ class Renderer:
             timings_ms=dict(self.timings_ms),
         )
 
+    @_current
     def release(self) -> None:
         self.gbuffer.release()
         for p in (*self.bands.values(), self.combiner, self.compositor):

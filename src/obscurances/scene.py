@@ -29,7 +29,8 @@ class MeshPart:
     faces : (F, 3) uint32, indices into ``positions``, counter-clockwise seen from the front.
     base_color : (3,) float32, linear RGB diffuse colour of the material.
     colors : (V, 3) float32 linear RGB per-vertex colour multiplied into ``base_color``, or None.
-    uvs : (V, 2) float32 texture coordinates, origin at the image's **bottom-left** (OpenGL), or None.
+    uvs : (V, 2) float32 texture coordinates, origin at the image's **bottom-left** (OpenGL),
+        or None.
     texture : (H, W, 4) uint8 sRGB-encoded RGBA diffuse texture, row 0 at the **top**, or None.
         Used only where ``uvs`` exist.
     normals : (V, 3) float32 unit smooth vertex normals, or None (computed on demand).
@@ -120,8 +121,9 @@ class Scene:
             for part in self.parts:
                 p = part.positions.astype(np.float64)
                 f = part.faces.astype(np.int64)
-                a = 0.5 * np.linalg.norm(np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]),
-                                         axis=1)
+                a = 0.5 * np.linalg.norm(
+                    np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1
+                )
                 colour = np.broadcast_to(part.base_color.astype(np.float64), (len(f), 3))
                 if part.colors is not None:
                     colour = colour * part.colors[f].mean(axis=1)
@@ -171,7 +173,9 @@ def _rgba8(image: np.ndarray) -> np.ndarray:
     """Coerce an (H, W), (H, W, 3) or (H, W, 4) image to contiguous (H, W, 4) uint8."""
     a = np.asarray(image)
     if a.dtype != np.uint8:
-        a = np.clip(np.round(a.astype(np.float64) * (255.0 if a.dtype.kind == "f" else 1.0)), 0, 255)
+        a = np.clip(
+            np.round(a.astype(np.float64) * (255.0 if a.dtype.kind == "f" else 1.0)), 0, 255
+        )
         a = a.astype(np.uint8)
     if a.ndim == 2:
         a = a[:, :, None]
@@ -180,5 +184,5 @@ def _rgba8(image: np.ndarray) -> np.ndarray:
     if a.shape[2] == 2:  # luminance + alpha
         a = np.concatenate([np.repeat(a[:, :, :1], 3, axis=2), a[:, :, 1:]], axis=2)
     if a.shape[2] == 3:
-        a = np.concatenate([a, np.full(a.shape[:2] + (1,), 255, np.uint8)], axis=2)
+        a = np.concatenate([a, np.full((*a.shape[:2], 1), 255, np.uint8)], axis=2)
     return np.ascontiguousarray(a[:, :, :4])

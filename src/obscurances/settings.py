@@ -221,7 +221,8 @@ class SSOSettings:
     estimator: Estimator = field(
         default=Estimator.PAPER,
         metadata={
-            "help": "paper: mean over accepted samples; hemisphere: every sample counts, open ones as 1",
+            "help": "paper: mean over accepted samples; hemisphere: every sample counts, "
+            "open ones as 1",
             "choices": Estimator,
         },
     )
@@ -276,8 +277,8 @@ class SSOSettings:
     smooth_normals: bool = field(
         default=False,
         metadata={
-            "help": "use smooth vertex normals instead of flat per-face normals (shows why the paper "
-            "uses flat ones)"
+            "help": "use smooth vertex normals instead of flat per-face normals "
+            "(shows why the paper uses flat ones)"
         },
     )
     seed: int = field(default=0, metadata={"help": "seed of the sample pattern"})
@@ -443,7 +444,9 @@ class UniformBlock:
 
 @dataclass(frozen=True)
 class BandConstants(UniformBlock):
-    """Packed constants of one band's obscurance pass (``obscurance.frag``, ``reference.obscurance``).
+    """Packed constants of one band's obscurance pass.
+
+    Read by ``obscurance.frag`` and ``reference.obscurance``.
 
     ``kernel`` rows are (x, y, 0, 0) sample offsets in the unit disk; ``rotation`` rows are
     (cos, sin, 0, 0) of the per-pixel rotation, indexed by ``(x % tile) + tile * (y % tile)`` in
