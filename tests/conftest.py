@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from obscurances.gl import create_context
+from obscurances.gl import create_context, make_current
 from obscurances.renderer import Renderer
 
 DIFF_DIR = Path(__file__).parent / "diffs"
@@ -38,11 +38,11 @@ def _ctx():
 
 @pytest.fixture
 def ctx(_ctx):
-    with _ctx:
-        assert _ctx.error == "GL_NO_ERROR"
+    make_current(_ctx)
+    assert _ctx.error == "GL_NO_ERROR"
     yield _ctx
-    with _ctx:
-        assert _ctx.error == "GL_NO_ERROR"
+    make_current(_ctx)
+    assert _ctx.error == "GL_NO_ERROR"
 
 
 @pytest.fixture(scope="session")

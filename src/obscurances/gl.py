@@ -48,6 +48,15 @@ def create_context(window: bool = False) -> moderngl.Context:
     return ctx
 
 
+def make_current(ctx: moderngl.Context) -> None:
+    """Make ``ctx`` the thread's current context and leave it so.
+
+    Not ``with ctx:``: leaving that block restores whatever was current before, which for a
+    fresh standalone context is no context at all, and GL calls then silently do nothing.
+    """
+    ctx.mglo.__enter__()
+
+
 def read_shader(name: str) -> str:
     folder = os.environ.get(SHADER_DIR_ENV)
     if folder:

@@ -20,7 +20,7 @@ import numpy as np
 
 from .camera import Camera, focal_px
 from .errors import SettingsError
-from .gl import ProgramCache, create_context
+from .gl import ProgramCache, create_context, make_current
 from .passes import CombinePass, CompositePass, GBufferPass, ObscurancePass, read_texture
 from .scene import Scene
 from .settings import (
@@ -89,8 +89,8 @@ def _current(method):
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
-        with self.ctx:
-            return method(self, *args, **kwargs)
+        make_current(self.ctx)
+        return method(self, *args, **kwargs)
 
     return wrapper
 
