@@ -14,6 +14,7 @@ import pytest
 from obscurances import Camera, SSOSettings, reference
 from obscurances.builtin import make
 from obscurances.camera import auto_camera
+from obscurances.passes import read_texture
 from obscurances.scene import MeshPart, Scene
 from obscurances.settings import BANDS, combine_constants, composite_constants
 
@@ -37,6 +38,32 @@ def _band(maps, b):
     return np.concatenate([getattr(maps, f"{b}_rgb"), getattr(maps, b)[..., None]], axis=-1)
 
 
+def _sources(renderer, maps, settings):
+    """Per band, the G-buffer (full or downsampled, read back from the GPU) it was computed on,
+    and the raw band map at that size."""
+    out = {}
+    for b in BANDS:
+        k = settings.band(b).resolution if settings.band(b).enabled else 1
+        if k == 1:
+            g = {
+                "position": maps.position,
+                "normal": maps.normal,
+                "albedo": maps.albedo,
+                "mask": maps.mask,
+            }
+        else:
+            level = renderer.levels[k]
+            pos = read_texture(level.position)
+            g = {
+                "position": pos[..., :3],
+                "normal": read_texture(level.normal, 3),
+                "albedo": read_texture(level.albedo, 3),
+                "mask": pos[..., 3] > 0,
+            }
+        out[b] = (g, read_texture(renderer.bands[b].output))
+    return out
+
+
 @pytest.fixture(scope="module")
 def default_scene():
     return make("default")
@@ -48,13 +75,29 @@ def test_obscurance_bands_match_reference(renderer, default_scene, transfer, est
     settings = SSOSettings(transfer=transfer, estimator=estimator, seed=3).validate()
     maps, _ = _render(renderer, default_scene, settings)
     assert maps.mask.mean() > 0.3
-    for b in BANDS:
+    for b, (g, gpu) in _sources(renderer, maps, settings).items():
         ref = reference.obscurance(
-            maps.position, maps.normal, maps.albedo, maps.mask, renderer.constants[b]
+            g["position"], g["normal"], g["albedo"], g["mask"], renderer.constants[b]
         )
-        gpu = _band(maps, b)
-        assert (gpu[maps.mask] < 0.999).any(), f"{b} band sees no occlusion at all"
+        assert (gpu[g["mask"]] < 0.999).any(), f"{b} band sees no occlusion at all"
         assert_images_close(f"obscurance_{b}_{transfer}_{estimator}", gpu, ref, ATOL, FRACTION)
+
+
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_downsample_matches_reference(renderer, default_scene, k):
+    settings = SSOSettings().replace_band("low", resolution=k).replace_band("mid", resolution=1)
+    maps, _ = _render(renderer, default_scene, settings, size=(97, 71))  # not multiples of k
+    level = renderer.levels[k]
+    ref = reference.downsample(maps.position, maps.normal, maps.albedo, maps.mask, k)
+    pos = read_texture(level.position)
+    assert pos.shape[:2] == ref["mask"].shape == (-(-71 // k), -(-97 // k))
+    assert np.array_equal(pos[..., 3] > 0, ref["mask"])
+    for name, gpu in (
+        ("position", pos[..., :3]),
+        ("normal", read_texture(level.normal, 3)),
+        ("albedo", read_texture(level.albedo, 3)),
+    ):
+        assert_images_close(f"downsample_{k}_{name}", gpu, ref[name], 0.0)
 
 
 @pytest.mark.parametrize("combine", ["product", "min", "mean"])
@@ -62,11 +105,21 @@ def test_combine_and_composite_match_reference(renderer, default_scene, combine)
     settings = SSOSettings(combine=combine).replace_band("low", weight=2.0)
     settings = settings.replace_band("mid", enabled=combine != "min").validate()
     maps, _ = _render(renderer, default_scene, settings)
-    bands = {b: _band(maps, b) for b in BANDS}
-    comb = reference.combine(bands, combine_constants(settings))
-    assert_images_close(
-        f"combine_{combine}", np.dstack([maps.obscurance_rgb, maps.obscurance]), comb, 1e-6
+    sources = _sources(renderer, maps, settings)
+    focal = maps.projection[1, 1] * SIZE[1] / 2
+    comb, full = reference.combine(
+        {b: v[1] for b, v in sources.items()},
+        combine_constants(settings, focal),
+        {b: v[0] for b, v in sources.items()},
+        maps.position,
+        maps.normal,
+        maps.mask,
     )
+    # The upsampling weights go through exp and pow, which llvmpipe approximates: 1e-4.
+    gpu = np.dstack([maps.obscurance_rgb, maps.obscurance])
+    assert_images_close(f"combine_{combine}", gpu, comb, 1e-4, FRACTION)
+    for b in BANDS:
+        assert_images_close(f"upsampled_{b}_{combine}", _band(maps, b), full[b], 1e-4, FRACTION)
     final = reference.composite(
         maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb, composite_constants(settings)
     )

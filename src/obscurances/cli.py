@@ -79,7 +79,7 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
                     help=f"disable the {band} band (it counts as fully open)",
                 )
                 continue
-            kind = int if f.name == "samples" else float
+            kind = int if f.name in ("samples", "resolution") else float
             group.add_argument(
                 f"--{band}-{f.name.replace('_', '-')}",
                 dest=f"{band}__{f.name}",

@@ -59,54 +59,67 @@ def write_texture(texture: moderngl.Texture, image: np.ndarray) -> None:
 
 
 class _FullscreenPass:
-    """A fragment pass drawn as one full-screen triangle into one output texture."""
+    """A fragment pass drawn as one full-screen triangle into its output textures.
+
+    ``OUTPUTS`` lists (components, dtype) per render target; :attr:`outputs` holds them and
+    :attr:`output` is the first.
+    """
 
     FRAGMENT = ""
+    OUTPUTS: tuple[tuple[int, str], ...] = ((4, OBSCURANCE_DTYPE),)
 
-    def __init__(
-        self,
-        ctx: moderngl.Context,
-        programs: ProgramCache,
-        components: int = 4,
-        dtype: str = OBSCURANCE_DTYPE,
-    ):
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
         self.ctx = ctx
         self.programs = programs
-        self.components = components
-        self.dtype = dtype
-        self.output: moderngl.Texture | None = None
+        self.outputs: list[moderngl.Texture] = []
         self.fbo: moderngl.Framebuffer | None = None
         self.ubo: moderngl.Buffer | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
+    @property
+    def output(self) -> moderngl.Texture | None:
+        return self.outputs[0] if self.outputs else None
+
+    @property
+    def size(self) -> tuple[int, int] | None:
+        return self.outputs[0].size if self.outputs else None
+
     def resize(self, size: tuple[int, int]) -> None:
-        if self.output is not None and self.output.size == tuple(size):
+        if self.size == tuple(size):
             return
         self.release()
-        self.output = self.ctx.texture(size, self.components, dtype=self.dtype)
-        self.output.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.fbo = self.ctx.framebuffer(color_attachments=[self.output])
+        self.outputs = [self.ctx.texture(size, c, dtype=d) for c, d in self.OUTPUTS]
+        for t in self.outputs:
+            t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.fbo = self.ctx.framebuffer(color_attachments=self.outputs)
 
-    def _program(self, constants: UniformBlock, defines: dict[str, int]) -> moderngl.Program:
-        block = constants.BLOCK
-        include = "".join(ch if ch.islower() else "_" + ch.lower() for ch in block).lstrip("_")
-        return self.programs.get(
-            "fullscreen.vert", self.FRAGMENT, defines, {include: constants.glsl()}
-        )
+    def clear(self, size: tuple[int, int], value: float = 1.0) -> None:
+        """Resize and fill every output with ``value`` (a disabled band: fully open)."""
+        self.resize(size)
+        self.fbo.clear(value, value, value, value)
+
+    def _program(self, constants: UniformBlock | None, defines: dict[str, int]) -> moderngl.Program:
+        includes = {}
+        if constants is not None:
+            block = constants.BLOCK
+            name = "".join(ch if ch.islower() else "_" + ch.lower() for ch in block).lstrip("_")
+            includes[name] = constants.glsl()
+        return self.programs.get("fullscreen.vert", self.FRAGMENT, defines, includes)
 
     def _draw(
         self,
         program: moderngl.Program,
-        constants: UniformBlock,
+        constants: UniformBlock | None,
         textures: dict[str, moderngl.Texture],
     ) -> moderngl.Texture:
-        data = constants.pack()
-        if self.ubo is None or self.ubo.size != len(data):
-            if self.ubo is not None:
-                self.ubo.release()
-            self.ubo = self.ctx.buffer(reserve=len(data))
-        self.ubo.write(data)
-        self.ubo.bind_to_uniform_block(0)
+        if constants is not None:
+            data = constants.pack()
+            if self.ubo is None or self.ubo.size != len(data):
+                if self.ubo is not None:
+                    self.ubo.release()
+                self.ubo = self.ctx.buffer(reserve=len(data))
+            self.ubo.write(data)
+            self.ubo.bind_to_uniform_block(0)
         for unit, (name, texture) in enumerate(textures.items()):
             texture.use(unit)
             if name in program:
@@ -120,10 +133,46 @@ class _FullscreenPass:
         return self.output
 
     def release(self) -> None:
-        for obj in (self.fbo, self.output):
+        for obj in (self.fbo, *self.outputs):
             if obj is not None:
                 obj.release()
-        self.output = self.fbo = None
+        self.outputs = []
+        self.fbo = None
+
+
+class DownsamplePass(_FullscreenPass):
+    """Phase 1b: the G-buffer at 1/k size for the bands below full resolution
+    (``downsample.frag``, ``reference.downsample``).
+
+    Outputs ``position``, ``normal``, ``albedo`` in the G-buffer's formats; each texel is the
+    covered texel of its k x k block nearest to the camera.
+    """
+
+    FRAGMENT = "downsample.frag"
+    OUTPUTS = ((4, POSITION_DTYPE), (4, NORMAL_DTYPE), (4, ALBEDO_DTYPE))
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scale: int):
+        super().__init__(ctx, programs)
+        self.scale = int(scale)
+
+    position = property(lambda self: self.outputs[0])
+    normal = property(lambda self: self.outputs[1])
+    albedo = property(lambda self: self.outputs[2])
+
+    def render(self, gbuffer: GBufferPass) -> None:
+        w, h = gbuffer.size
+        k = self.scale
+        self.resize(((w + k - 1) // k, (h + k - 1) // k))
+        program = self._program(None, {"SSO_SCALE": k})
+        self._draw(
+            program,
+            None,
+            {
+                "u_position": gbuffer.position,
+                "u_normal": gbuffer.normal,
+                "u_albedo": gbuffer.albedo,
+            },
+        )
 
 
 @dataclass(eq=False)
@@ -267,7 +316,10 @@ class ObscurancePass(_FullscreenPass):
 
     FRAGMENT = "obscurance.frag"
 
-    def render(self, gbuffer: GBufferPass, constants: BandConstants) -> moderngl.Texture:
+    def render(
+        self, gbuffer: GBufferPass | DownsamplePass, constants: BandConstants
+    ) -> moderngl.Texture:
+        """One band on ``gbuffer`` (full size, or a :class:`DownsamplePass` level)."""
         self.resize(gbuffer.size)
         program = self._program(constants, band_defines(constants))
         return self._draw(
@@ -282,19 +334,31 @@ class ObscurancePass(_FullscreenPass):
 
 
 class CombinePass(_FullscreenPass):
-    """Phase 3: the three bands into one obscurance map.
+    """Phase 3: the bands, upsampled to full size where needed, into one obscurance map.
 
-    ``combine.frag``, twin of ``reference.combine``.
+    ``combine.frag``, twin of ``reference.combine``. Outputs: the combined map, then the low,
+    mid and high bands at full size.
     """
 
     FRAGMENT = "combine.frag"
+    OUTPUTS = ((4, OBSCURANCE_DTYPE),) * 4
 
     def render(
-        self, bands: dict[str, moderngl.Texture], constants: CombineConstants
+        self,
+        gbuffer: GBufferPass,
+        bands: dict[str, moderngl.Texture],
+        sources: dict[str, GBufferPass | DownsamplePass],
+        constants: CombineConstants,
     ) -> moderngl.Texture:
-        self.resize(bands["low"].size)
+        """``bands[b]`` was computed on ``sources[b]`` (the G-buffer or one of its levels)."""
+        self.resize(gbuffer.size)
         program = self._program(constants, combine_defines(constants))
-        return self._draw(program, constants, {f"u_{k}": v for k, v in bands.items()})
+        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
+        for b, texture in bands.items():
+            textures[f"u_{b}"] = texture
+            textures[f"u_{b}_position"] = sources[b].position
+            textures[f"u_{b}_normal"] = sources[b].normal
+        return self._draw(program, constants, textures)
 
 
 class CompositePass(_FullscreenPass):

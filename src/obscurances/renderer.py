@@ -1,8 +1,9 @@
-"""The SSO renderer: four numbered phases over one G-buffer.
+"""The SSO renderer: numbered phases over one G-buffer.
 
 1. G-buffer   - the scene drawn once into position, flat normal and albedo (MRT).
-2. Obscurance - one pass per frequency band (low, mid, high), each with its own constants.
-3. Combine    - the three bands into one obscurance map.
+   Downsample - the G-buffer at each smaller size a band asks for (``--BAND-resolution``).
+2. Obscurance - one pass per frequency band (low, mid, high), each at its own size.
+3. Combine    - the bands, upsampled depth- and normal-aware, into one obscurance map.
 4. Composite  - albedo × (ambient × obscurance with bleeding + direct light).
 
 :class:`Renderer` keeps the GL objects between frames (the viewer and the bench redraw every
@@ -21,7 +22,14 @@ import numpy as np
 from .camera import Camera, focal_px
 from .errors import SettingsError
 from .gl import ProgramCache, create_context, make_current
-from .passes import CombinePass, CompositePass, GBufferPass, ObscurancePass, read_texture
+from .passes import (
+    CombinePass,
+    CompositePass,
+    DownsamplePass,
+    GBufferPass,
+    ObscurancePass,
+    read_texture,
+)
 from .scene import Scene
 from .settings import (
     BANDS,
@@ -32,7 +40,15 @@ from .settings import (
     composite_constants,
 )
 
-PASS_NAMES: tuple[str, ...] = ("gbuffer", "low", "mid", "high", "combine", "composite")
+PASS_NAMES: tuple[str, ...] = (
+    "gbuffer",
+    "downsample",
+    "low",
+    "mid",
+    "high",
+    "combine",
+    "composite",
+)
 
 
 @dataclass(eq=False)
@@ -109,6 +125,7 @@ class Renderer:
         self.programs = ProgramCache(self.ctx)
         self.gbuffer = GBufferPass(self.ctx, self.programs)
         self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
+        self.levels: dict[int, DownsamplePass] = {}
         self.combiner = CombinePass(self.ctx, self.programs)
         self.compositor = CompositePass(self.ctx, self.programs)
         self.scene: Scene | None = None
@@ -207,24 +224,41 @@ class Renderer:
         mean_albedo: np.ndarray,
         clock: _PassClock,
     ) -> None:
-        height = self.gbuffer.size[1]
-        # Phase 2: obscurances, one pass per band. A disabled band is still a texture (cleared
-        # to open) so that the combination reads three inputs whatever the switches.
+        size = self.gbuffer.size
+        # Phase 1b: the G-buffer at each smaller size an enabled band asks for.
+        sources: dict[str, GBufferPass | DownsamplePass] = {}
+        for b in BANDS:
+            k = settings.band(b).resolution if settings.band(b).enabled else 1
+            if k == 1:
+                sources[b] = self.gbuffer
+                continue
+            if k not in self.levels:
+                self.levels[k] = DownsamplePass(self.ctx, self.programs, k)
+            if self.levels[k] not in sources.values():  # once per frame per size
+                self.levels[k].render(self.gbuffer)
+            sources[b] = self.levels[k]
+        clock.lap("downsample")
+
+        # Phase 2: obscurances, one pass per band at its source's size. A disabled band is a
+        # full-size texture of ones, so that the combination reads three inputs regardless.
         outputs = {}
         self.constants = {}
         for b in BANDS:
-            c = band_constants(settings, b, diagonal, focal, height, mean_albedo)
+            src = sources[b]
+            k = 1 if src is self.gbuffer else src.scale
+            c = band_constants(settings, b, diagonal, focal / k, src.size[1], mean_albedo)
             self.constants[b] = c
             if settings.band(b).enabled:
-                outputs[b] = self.bands[b].render(self.gbuffer, c)
+                outputs[b] = self.bands[b].render(src, c)
             else:
-                self.bands[b].resize(self.gbuffer.size)
-                self.bands[b].fbo.clear(1.0, 1.0, 1.0, 1.0)
+                self.bands[b].clear(size)
                 outputs[b] = self.bands[b].output
             clock.lap(b)
 
-        # Phase 3: combination.
-        combined = self.combiner.render(outputs, combine_constants(settings))
+        # Phase 3: combination, with the upsampling of the bands below full size.
+        combined = self.combiner.render(
+            self.gbuffer, outputs, sources, combine_constants(settings, focal)
+        )
         clock.lap("combine")
 
         # Phase 4: composite.
@@ -238,7 +272,7 @@ class Renderer:
         pos = read_texture(self.gbuffer.position)
         mask = pos[:, :, 3] > 0.0
         cover = mask[:, :, None]
-        bands = {b: read_texture(self.bands[b].output) for b in BANDS}
+        bands = {b: read_texture(t) for b, t in zip(BANDS, self.combiner.outputs[1:], strict=True)}
         comb = read_texture(self.combiner.output)
         final = read_texture(self.compositor.output, 3)
         diag = self.scene.diagonal if self.scene is not None else 0.0
@@ -262,7 +296,7 @@ class Renderer:
     @_current
     def release(self) -> None:
         self.gbuffer.release()
-        for p in (*self.bands.values(), self.combiner, self.compositor):
+        for p in (*self.bands.values(), *self.levels.values(), self.combiner, self.compositor):
             p.release()
         self.programs.clear()
 

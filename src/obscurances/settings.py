@@ -174,13 +174,23 @@ class BandSettings:
         lo_open=True,
     )
     samples: int = _knob(12, "samples per pixel", "samples", 1, 256)
+    resolution: int = _knob(
+        1,
+        "compute the band at 1/N of the image size in each direction, then upsample it "
+        "depth- and normal-aware (low frequencies need fewer pixels)",
+        "divisor",
+        1,
+        8,
+    )
     weight: float = _knob(1.0, "weight of this band in the 'mean' combination", "", 0.0, 100.0)
 
     def validate(self, band: str) -> BandSettings:
-        if not isinstance(self.samples, (int, np.integer)) or isinstance(self.samples, bool):
-            raise SettingsError(
-                f"{flag_name(band, 'samples')} must be an integer", "give a whole number"
-            )
+        for name in ("samples", "resolution"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
+                raise SettingsError(
+                    f"{flag_name(band, name)} must be an integer", "give a whole number"
+                )
         _check_ranges(self, band)
         return self
 
@@ -194,9 +204,18 @@ class BandSettings:
 # object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
 # The sample counts and fractions are starting points until the quality report (docs/quality.md)
 # measures them against the ray-traced reference.
-DEFAULT_LOW = BandSettings(angle=50.0, dmax=0.25, radius=1.0, max_radius=0.4, samples=12)
-DEFAULT_MID = BandSettings(angle=65.0, dmax=0.08, radius=1.0, max_radius=0.2, samples=12)
-DEFAULT_HIGH = BandSettings(angle=80.0, dmax=0.02, radius=1.0, max_radius=0.1, samples=12)
+# Resolutions: each band at the resolution its frequency needs (XeGTAO, Filament and HBAO run
+# AO at half resolution; MSSAO computes coarse scales on coarse buffers), upsampled depth- and
+# normal-aware in the combination pass.
+DEFAULT_LOW = BandSettings(
+    angle=50.0, dmax=0.25, radius=1.0, max_radius=0.4, samples=12, resolution=4
+)
+DEFAULT_MID = BandSettings(
+    angle=65.0, dmax=0.08, radius=1.0, max_radius=0.2, samples=12, resolution=2
+)
+DEFAULT_HIGH = BandSettings(
+    angle=80.0, dmax=0.02, radius=1.0, max_radius=0.1, samples=12, resolution=1
+)
 
 
 @dataclass(frozen=True)
@@ -492,11 +511,27 @@ class BandConstants(UniformBlock):
 
 @dataclass(frozen=True)
 class CombineConstants(UniformBlock):
-    """Packed constants of the combination pass: per-band weights, 0 for a disabled band."""
+    """Packed constants of the combination pass (``combine.frag``, ``reference.combine``).
+
+    ``weights``: per band (low, mid, high, unused), 0 for a disabled band. ``scales``: each band's
+    resolution divisor k. Upsampling a band of k > 1 weighs the 2x2 nearest band texels by
+    bilinear weight x exp(-(plane distance / sigma)^2) x max(n_i . n, 0)^normal_power with
+    sigma = tau * k * depth / focal_px: tau band texels' width at the pixel's depth.
+    """
 
     BLOCK: ClassVar[str] = "CombineConstants"
-    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (("vec4", "weights"),)
-    weights: np.ndarray  # (4,) float32: low, mid, high, unused
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("vec4", "weights"),
+        ("vec4", "scales"),
+        ("float", "focal_px"),
+        ("float", "tau"),
+        ("float", "normal_power"),
+    )
+    weights: np.ndarray  # (4,) float32
+    scales: np.ndarray  # (4,) float32
+    focal_px: float
+    tau: float = 0.0
+    normal_power: float = 0.0
     mode: Combine = Combine.PRODUCT
 
 
@@ -595,9 +630,27 @@ def band_constants(
     )
 
 
-def combine_constants(settings: SSOSettings) -> CombineConstants:
+# Upsampling tolerances (joint bilateral upsampling, Kopf et al. 2007, with the geometric
+# weights of depth-aware AO upsamplers such as HBAO's and Filament's): a band texel counts as the
+# same surface when it lies within about two band texels of the pixel's tangent plane and its
+# normal is within ~30 degrees (cos^8 30 deg = 0.32, cos^8 60 deg = 0.004).
+UPSAMPLE_TAU = 2.0
+UPSAMPLE_NORMAL_POWER = 8.0
+
+
+def combine_constants(settings: SSOSettings, focal_px: float = 1.0) -> CombineConstants:
+    """Constants of the combination pass; ``focal_px`` as for :func:`band_constants`, full size."""
     w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]
-    return CombineConstants(weights=np.array([*w, 0.0], np.float32), mode=settings.combine)
+    # A disabled band is a full-size texture of ones (renderer), so it needs no upsampling.
+    k = [float(settings.band(b).resolution) if settings.band(b).enabled else 1.0 for b in BANDS]
+    return CombineConstants(
+        weights=np.array([*w, 0.0], np.float32),
+        scales=np.array([*k, 1.0], np.float32),
+        focal_px=float(focal_px),
+        tau=UPSAMPLE_TAU,
+        normal_power=UPSAMPLE_NORMAL_POWER,
+        mode=settings.combine,
+    )
 
 
 def composite_constants(settings: SSOSettings) -> CompositeConstants:

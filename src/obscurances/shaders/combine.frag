@@ -1,23 +1,80 @@
-// Combination pass: the three band maps into the final obscurance map.
-// Reads:  u_low, u_mid, u_high (rgb = obscurance with bleeding, a = scalar; 1 = open),
-//         the CombineConstants block (per-band weights, 0 = band disabled).
-// Writes: rgb = combined obscurance with bleeding, a = combined scalar obscurance.
+// Combination pass: the three band maps, upsampled where needed, into the final obscurance map.
+// Reads:  u_position, u_normal (full-size G-buffer); per band: u_<band> (rgb = obscurance with
+//         bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position and
+//         u_<band>_normal, the downsampled G-buffer it was computed from; CombineConstants.
+// Writes: 0: rgb = combined obscurance with bleeding, a = combined scalar obscurance;
+//         1, 2, 3: the low, mid and high bands at full size (what maps.npz stores).
 // Follows: Sunyer et al. 2010, section 1 ("the final map combines the three layers"); the paper
 // does not say how, so SSO_COMBINE selects product, minimum or weighted mean (docs/algorithm.md).
+// Bands below full size are upsampled with joint bilateral weights (Kopf et al. 2007): bilinear
+// x tangent-plane distance x normal agreement, so a band never leaks across a depth edge.
 // The NumPy twin is obscurances.reference.combine.
 
 #include "combine_constants"
 
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
 uniform sampler2D u_low;
 uniform sampler2D u_mid;
 uniform sampler2D u_high;
+uniform sampler2D u_low_position;
+uniform sampler2D u_mid_position;
+uniform sampler2D u_high_position;
+uniform sampler2D u_low_normal;
+uniform sampler2D u_mid_normal;
+uniform sampler2D u_high_normal;
 
 layout(location = 0) out vec4 out_obscurance;
+layout(location = 1) out vec4 out_low;
+layout(location = 2) out vec4 out_mid;
+layout(location = 3) out vec4 out_high;
+
+vec4 sso_upsample(sampler2D band, sampler2D band_position, sampler2D band_normal, float k,
+                  ivec2 pixel, vec3 p, vec3 n) {
+    if (k == 1.0) return texelFetch(band, pixel, 0);
+    vec2 t = (vec2(pixel) + 0.5) / k - 0.5;  // pixel centre in band texel coordinates
+    ivec2 i0 = ivec2(floor(t));
+    vec2 f = t - vec2(i0);
+    ivec2 last = textureSize(band, 0) - 1;
+    float sigma = tau * k * (-p.z) / focal_px;  // world width of tau band texels at P's depth
+    vec4 sum = vec4(0.0);
+    float total = 0.0;
+    float nearest = 1e30;
+    vec4 fallback = vec4(1.0);
+    for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+            ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
+            vec4 bp = texelFetch(band_position, q, 0);
+            if (bp.w == 0.0) continue;
+            float plane = abs(dot(bp.xyz - p, n)) / sigma;
+            float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
+            float facing = max(dot(texelFetch(band_normal, q, 0).xyz, n), 0.0);
+            float w = bilinear * exp(-plane * plane) * pow(facing, normal_power);
+            vec4 value = texelFetch(band, q, 0);
+            sum += w * value;
+            total += w;
+            if (plane < nearest) {  // no texel agrees: take the one nearest P's plane
+                nearest = plane;
+                fallback = value;
+            }
+        }
+    }
+    return total > 1e-6 ? sum / total : fallback;
+}
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
-    vec4 b[3] = vec4[3](texelFetch(u_low, pixel, 0), texelFetch(u_mid, pixel, 0),
-                        texelFetch(u_high, pixel, 0));
+    vec4 center = texelFetch(u_position, pixel, 0);
+    if (center.w == 0.0) {
+        out_obscurance = out_low = out_mid = out_high = vec4(1.0);
+        return;
+    }
+    vec3 p = center.xyz;
+    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
+    vec4 b[3];
+    b[0] = sso_upsample(u_low, u_low_position, u_low_normal, scales[0], pixel, p, n);
+    b[1] = sso_upsample(u_mid, u_mid_position, u_mid_normal, scales[1], pixel, p, n);
+    b[2] = sso_upsample(u_high, u_high_position, u_high_normal, scales[2], pixel, p, n);
 #if SSO_COMBINE == SSO_COMBINE_PRODUCT
     vec4 o = vec4(1.0);
     for (int i = 0; i < 3; ++i) if (weights[i] > 0.0) o *= b[i];
@@ -31,4 +88,7 @@ void main() {
     o = w > 0.0 ? o / w : vec4(1.0);
 #endif
     out_obscurance = o;
+    out_low = b[0];
+    out_mid = b[1];
+    out_high = b[2];
 }

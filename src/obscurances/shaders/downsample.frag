@@ -1,0 +1,47 @@
+// Downsample pass: the G-buffer at 1/SSO_SCALE resolution, for bands computed below full size.
+// Reads:  u_position, u_normal, u_albedo at full resolution (see gbuffer.frag).
+// Writes: the same three targets at ceil(size / SSO_SCALE): each texel is the covered full-size
+//         texel of its SSO_SCALE x SSO_SCALE block nearest to the camera (first in scan order on
+//         ties), or background when the whole block is background.
+// Why a real texel and not an average: an average of positions or normals across a depth edge
+// is a point on no surface, and the band pass would find occluders that do not exist. Taking
+// the nearest keeps thin foreground detail, which the depth-aware upsampling then assigns back.
+// The NumPy twin is obscurances.reference.downsample.
+
+#ifndef SSO_SCALE
+#define SSO_SCALE 2
+#endif
+
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
+uniform sampler2D u_albedo;
+
+layout(location = 0) out vec4 out_position;
+layout(location = 1) out vec4 out_normal;
+layout(location = 2) out vec4 out_albedo;
+
+void main() {
+    ivec2 base = ivec2(gl_FragCoord.xy) * SSO_SCALE;
+    ivec2 size = textureSize(u_position, 0);
+    ivec2 best = ivec2(-1);
+    float best_depth = 0.0;
+    for (int dy = 0; dy < SSO_SCALE; ++dy) {
+        for (int dx = 0; dx < SSO_SCALE; ++dx) {
+            ivec2 q = base + ivec2(dx, dy);
+            if (q.x >= size.x || q.y >= size.y) continue;
+            vec4 p = texelFetch(u_position, q, 0);
+            if (p.w == 0.0) continue;
+            if (best.x < 0 || -p.z < best_depth) {
+                best = q;
+                best_depth = -p.z;
+            }
+        }
+    }
+    if (best.x < 0) {
+        out_position = out_normal = out_albedo = vec4(0.0);
+        return;
+    }
+    out_position = texelFetch(u_position, best, 0);
+    out_normal = texelFetch(u_normal, best, 0);
+    out_albedo = texelFetch(u_albedo, best, 0);
+}
