@@ -258,13 +258,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise SettingsError(f"--frames {args.frames} must be at least 1", "give a positive count")
     scene, camera, settings, renderer = _prepare(args)
     start = time.perf_counter()
-    renderer.render(camera, settings, args.size, timing=True)
+    renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
     while time.perf_counter() - start < args.warmup:
-        renderer.render(camera, settings, args.size, timing=True)
+        renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
     laps: dict[str, list[float]] = {}
     frames = []
     for _ in range(args.frames):
-        renderer.render(camera, settings, args.size, timing=True)
+        renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
         for k, v in renderer.timings_ms.items():
             laps.setdefault(k, []).append(v)
         frames.append(sum(renderer.timings_ms.values()))

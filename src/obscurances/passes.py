@@ -111,6 +111,7 @@ class _FullscreenPass:
         program: moderngl.Program,
         constants: UniformBlock | None,
         textures: dict[str, moderngl.Texture],
+        fbo: moderngl.Framebuffer | None = None,
     ) -> moderngl.Texture:
         if constants is not None:
             data = constants.pack()
@@ -127,7 +128,7 @@ class _FullscreenPass:
         vao = self._vaos.get(program.glo)
         if vao is None:
             vao = self._vaos[program.glo] = self.ctx.vertex_array(program, [])
-        self.fbo.use()
+        (fbo or self.fbo).use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         vao.render(moderngl.TRIANGLES, vertices=3)
         return self.output
@@ -343,22 +344,44 @@ class CombinePass(_FullscreenPass):
     FRAGMENT = "combine.frag"
     OUTPUTS = ((4, OBSCURANCE_DTYPE),) * 4
 
+    def resize(self, size: tuple[int, int]) -> None:
+        super().resize(size)  # releases everything, this pass's extra framebuffer too
+        if self._combined_only is None:
+            self._combined_only = self.ctx.framebuffer(color_attachments=self.outputs[:1])
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
+        self._combined_only: moderngl.Framebuffer | None = None
+        super().__init__(ctx, programs)
+
+    def release(self) -> None:
+        if self._combined_only is not None:
+            self._combined_only.release()
+            self._combined_only = None
+        super().release()
+
     def render(
         self,
         gbuffer: GBufferPass,
         bands: dict[str, moderngl.Texture],
         sources: dict[str, GBufferPass | DownsamplePass],
         constants: CombineConstants,
+        write_bands: bool = True,
     ) -> moderngl.Texture:
-        """``bands[b]`` was computed on ``sources[b]`` (the G-buffer or one of its levels)."""
+        """``bands[b]`` was computed on ``sources[b]`` (the G-buffer or one of its levels).
+
+        ``write_bands`` also writes the full-size bands (outputs 1 to 3), which only a reader of
+        the maps needs: a frame that is only displayed saves their bandwidth.
+        """
         self.resize(gbuffer.size)
-        program = self._program(constants, combine_defines(constants))
+        defines = {**combine_defines(constants), "SSO_WRITE_BANDS": int(write_bands)}
+        program = self._program(constants, defines)
         textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
         for b, texture in bands.items():
             textures[f"u_{b}"] = texture
             textures[f"u_{b}_position"] = sources[b].position
-            textures[f"u_{b}_normal"] = sources[b].normal
-        return self._draw(program, constants, textures)
+        return self._draw(
+            program, constants, textures, None if write_bands else self._combined_only
+        )
 
 
 class CompositePass(_FullscreenPass):

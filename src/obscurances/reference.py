@@ -253,7 +253,6 @@ def downsample(
 def upsample(
     band: np.ndarray,
     band_position: np.ndarray,
-    band_normal: np.ndarray,
     band_mask: np.ndarray,
     k: float,
     position: np.ndarray,
@@ -262,14 +261,13 @@ def upsample(
 ) -> np.ndarray:
     """A band map of 1/k size at full size, as ``sso_upsample`` in ``combine.frag``.
 
-    band : (h, w, 4); band_position, band_normal : (h, w, 3) and band_mask (h, w): the level
-    it was computed on; position, normal : (H, W, 3) full size. All top row first.
+    band : (h, w, 4); band_position (h, w, 3) and band_mask (h, w): the level it was computed
+    on; position, normal : (H, W, 3) full size. All top row first.
     """
     if k == 1:
         return np.asarray(band, F32)
     b = np.flipud(np.asarray(band, F32))
     bp = np.flipud(np.asarray(band_position, F32))
-    bn = np.flipud(np.asarray(band_normal, F32))
     bm = np.flipud(np.asarray(band_mask, bool))
     p = np.flipud(np.asarray(position, F32))
     n = np.flipud(np.asarray(normal, F32))
@@ -291,8 +289,8 @@ def upsample(
             ok = bm[qy, qx]
             plane = np.abs(((bp[qy, qx] - p) * n).sum(-1)) / sigma
             bil = (fx if i else 1 - fx) * (fy if j else 1 - fy)
-            facing = np.maximum((bn[qy, qx] * n).sum(-1), 0)
-            wt = np.where(ok, bil * np.exp(-plane * plane) * facing ** F32(c.normal_power), 0)
+            near_plane = F32(1.0) / (F32(1.0) + plane * plane)
+            wt = np.where(ok, bil * near_plane * near_plane, 0)
             value = b[qy, qx]
             total += wt[..., None] * value
             weight += wt
@@ -326,9 +324,7 @@ def combine(
             full[b] = np.asarray(bands[b], F32)
         else:
             s = sources[b]
-            full[b] = upsample(
-                bands[b], s["position"], s["normal"], s["mask"], k, position, normal, c
-            )
+            full[b] = upsample(bands[b], s["position"], s["mask"], k, position, normal, c)
     stack = [full[b] for b in ("low", "mid", "high")]
     wts = c.weights[:3]
     if c.mode == Combine.PRODUCT:

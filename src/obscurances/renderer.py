@@ -126,6 +126,7 @@ class Renderer:
         self.gbuffer = GBufferPass(self.ctx, self.programs)
         self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
         self.levels: dict[int, DownsamplePass] = {}
+        self._bands_kept = False
         self.combiner = CombinePass(self.ctx, self.programs)
         self.compositor = CompositePass(self.ctx, self.programs)
         self.scene: Scene | None = None
@@ -158,11 +159,18 @@ class Renderer:
     # ------------------------------------------------------------------------------------------
     @_current
     def render(
-        self, camera: Camera, settings: SSOSettings, size: tuple[int, int], timing: bool = False
+        self,
+        camera: Camera,
+        settings: SSOSettings,
+        size: tuple[int, int],
+        timing: bool = False,
+        keep_bands: bool = True,
     ) -> moderngl.Texture:
         """Render one frame of the current scene; returns the composite texture.
 
-        With ``timing``, ``ctx.finish()`` closes every pass and :attr:`timings_ms` holds
+        ``keep_bands`` writes the bands at full size too, as :meth:`read_maps` needs; a frame
+        that is only displayed or timed can skip that. With ``timing``, ``ctx.finish()`` closes
+        every pass and :attr:`timings_ms` holds
         wall-clock milliseconds per pass (GL timer queries are unreliable for draws on
         llvmpipe, which rasterises at the flush).
         """
@@ -186,6 +194,7 @@ class Renderer:
             focal_px(self.projection, size[1]),
             self.scene.mean_albedo,
             clock,
+            keep_bands,
         )
         self.timings_ms = clock.laps
         return self.compositor.output
@@ -223,6 +232,7 @@ class Renderer:
         focal: float,
         mean_albedo: np.ndarray,
         clock: _PassClock,
+        keep_bands: bool = True,
     ) -> None:
         size = self.gbuffer.size
         # Phase 1b: the G-buffer at each smaller size an enabled band asks for.
@@ -257,8 +267,9 @@ class Renderer:
 
         # Phase 3: combination, with the upsampling of the bands below full size.
         combined = self.combiner.render(
-            self.gbuffer, outputs, sources, combine_constants(settings, focal)
+            self.gbuffer, outputs, sources, combine_constants(settings, focal), keep_bands
         )
+        self._bands_kept = keep_bands
         clock.lap("combine")
 
         # Phase 4: composite.
@@ -269,6 +280,8 @@ class Renderer:
     @_current
     def read_maps(self, settings: SSOSettings) -> Maps:
         """Read the last frame back into :class:`Maps` (``settings`` as given to render)."""
+        if not self._bands_kept:
+            raise RuntimeError("read_maps needs a frame rendered with keep_bands=True")
         pos = read_texture(self.gbuffer.position)
         mask = pos[:, :, 3] > 0.0
         cover = mask[:, :, None]

@@ -515,8 +515,9 @@ class CombineConstants(UniformBlock):
 
     ``weights``: per band (low, mid, high, unused), 0 for a disabled band. ``scales``: each band's
     resolution divisor k. Upsampling a band of k > 1 weighs the 2x2 nearest band texels by
-    bilinear weight x exp(-(plane distance / sigma)^2) x max(n_i . n, 0)^normal_power with
-    sigma = tau * k * depth / focal_px: tau band texels' width at the pixel's depth.
+    bilinear weight x (1 + (plane distance / sigma)^2)^-2, the plane distance being a texel's
+    distance from the pixel's tangent plane and sigma = tau * k * depth / focal_px, the width
+    of tau band texels at the pixel's depth.
     """
 
     BLOCK: ClassVar[str] = "CombineConstants"
@@ -525,13 +526,11 @@ class CombineConstants(UniformBlock):
         ("vec4", "scales"),
         ("float", "focal_px"),
         ("float", "tau"),
-        ("float", "normal_power"),
     )
     weights: np.ndarray  # (4,) float32
     scales: np.ndarray  # (4,) float32
     focal_px: float
     tau: float = 0.0
-    normal_power: float = 0.0
     mode: Combine = Combine.PRODUCT
 
 
@@ -630,12 +629,10 @@ def band_constants(
     )
 
 
-# Upsampling tolerances (joint bilateral upsampling, Kopf et al. 2007, with the geometric
-# weights of depth-aware AO upsamplers such as HBAO's and Filament's): a band texel counts as the
-# same surface when it lies within about two band texels of the pixel's tangent plane and its
-# normal is within ~30 degrees (cos^8 30 deg = 0.32, cos^8 60 deg = 0.004).
-UPSAMPLE_TAU = 2.0
-UPSAMPLE_NORMAL_POWER = 8.0
+# Upsampling tolerance (joint bilateral upsampling, Kopf et al. 2007, with the tangent-plane
+# weight of depth-aware AO upsamplers such as HBAO's and Filament's): a band texel counts as the
+# same surface when it lies within about one band texel of the pixel's tangent plane.
+UPSAMPLE_TAU = 1.0
 
 
 def combine_constants(settings: SSOSettings, focal_px: float = 1.0) -> CombineConstants:
@@ -648,7 +645,6 @@ def combine_constants(settings: SSOSettings, focal_px: float = 1.0) -> CombineCo
         scales=np.array([*k, 1.0], np.float32),
         focal_px=float(focal_px),
         tau=UPSAMPLE_TAU,
-        normal_power=UPSAMPLE_NORMAL_POWER,
         mode=settings.combine,
     )
 
@@ -685,4 +681,7 @@ def band_defines(c: BandConstants) -> dict[str, int]:
 
 
 def combine_defines(c: CombineConstants) -> dict[str, int]:
-    return {**enum_defines(Combine), "SSO_COMBINE": int(c.mode)}
+    return {
+        **enum_defines(Combine),
+        "SSO_COMBINE": int(c.mode),
+    }

@@ -1,14 +1,21 @@
 // Combination pass: the three band maps, upsampled where needed, into the final obscurance map.
 // Reads:  u_position, u_normal (full-size G-buffer); per band: u_<band> (rgb = obscurance with
-//         bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position and
-//         u_<band>_normal, the downsampled G-buffer it was computed from; CombineConstants.
+//         bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position, the downsampled
+//         positions it was computed from; CombineConstants.
 // Writes: 0: rgb = combined obscurance with bleeding, a = combined scalar obscurance;
-//         1, 2, 3: the low, mid and high bands at full size (what maps.npz stores).
+//         1, 2, 3 (SSO_WRITE_BANDS): the low, mid and high bands at full size (maps.npz).
 // Follows: Sunyer et al. 2010, section 1 ("the final map combines the three layers"); the paper
 // does not say how, so SSO_COMBINE selects product, minimum or weighted mean (docs/algorithm.md).
 // Bands below full size are upsampled with joint bilateral weights (Kopf et al. 2007): bilinear
-// x tangent-plane distance x normal agreement, so a band never leaks across a depth edge.
+// x distance from the pixel's tangent plane, so a band never leaks across a depth edge, nor far
+// around a crease (a texel on the other face lies off P's plane by its distance to the crease).
+// The weight is rational, not exp: on llvmpipe exp and pow made this pass twice as slow, and a
+// normal weight on top cost a third more for what the plane distance already rejects.
 // The NumPy twin is obscurances.reference.combine.
+
+#ifndef SSO_WRITE_BANDS
+#define SSO_WRITE_BANDS 1
+#endif
 
 #include "combine_constants"
 
@@ -20,17 +27,16 @@ uniform sampler2D u_high;
 uniform sampler2D u_low_position;
 uniform sampler2D u_mid_position;
 uniform sampler2D u_high_position;
-uniform sampler2D u_low_normal;
-uniform sampler2D u_mid_normal;
-uniform sampler2D u_high_normal;
 
 layout(location = 0) out vec4 out_obscurance;
+#if SSO_WRITE_BANDS
 layout(location = 1) out vec4 out_low;
 layout(location = 2) out vec4 out_mid;
 layout(location = 3) out vec4 out_high;
+#endif
 
-vec4 sso_upsample(sampler2D band, sampler2D band_position, sampler2D band_normal, float k,
-                  ivec2 pixel, vec3 p, vec3 n) {
+vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel, vec3 p,
+                  vec3 n) {
     if (k == 1.0) return texelFetch(band, pixel, 0);
     vec2 t = (vec2(pixel) + 0.5) / k - 0.5;  // pixel centre in band texel coordinates
     ivec2 i0 = ivec2(floor(t));
@@ -48,8 +54,8 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, sampler2D band_normal
             if (bp.w == 0.0) continue;
             float plane = abs(dot(bp.xyz - p, n)) / sigma;
             float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
-            float facing = max(dot(texelFetch(band_normal, q, 0).xyz, n), 0.0);
-            float w = bilinear * exp(-plane * plane) * pow(facing, normal_power);
+            float near_plane = 1.0 / (1.0 + plane * plane);
+            float w = bilinear * near_plane * near_plane;
             vec4 value = texelFetch(band, q, 0);
             sum += w * value;
             total += w;
@@ -66,15 +72,18 @@ void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
     vec4 center = texelFetch(u_position, pixel, 0);
     if (center.w == 0.0) {
-        out_obscurance = out_low = out_mid = out_high = vec4(1.0);
+        out_obscurance = vec4(1.0);
+#if SSO_WRITE_BANDS
+        out_low = out_mid = out_high = vec4(1.0);
+#endif
         return;
     }
     vec3 p = center.xyz;
     vec3 n = texelFetch(u_normal, pixel, 0).xyz;
     vec4 b[3];
-    b[0] = sso_upsample(u_low, u_low_position, u_low_normal, scales[0], pixel, p, n);
-    b[1] = sso_upsample(u_mid, u_mid_position, u_mid_normal, scales[1], pixel, p, n);
-    b[2] = sso_upsample(u_high, u_high_position, u_high_normal, scales[2], pixel, p, n);
+    b[0] = sso_upsample(u_low, u_low_position, scales[0], pixel, p, n);
+    b[1] = sso_upsample(u_mid, u_mid_position, scales[1], pixel, p, n);
+    b[2] = sso_upsample(u_high, u_high_position, scales[2], pixel, p, n);
 #if SSO_COMBINE == SSO_COMBINE_PRODUCT
     vec4 o = vec4(1.0);
     for (int i = 0; i < 3; ++i) if (weights[i] > 0.0) o *= b[i];
@@ -88,7 +97,9 @@ void main() {
     o = w > 0.0 ? o / w : vec4(1.0);
 #endif
     out_obscurance = o;
+#if SSO_WRITE_BANDS
     out_low = b[0];
     out_mid = b[1];
     out_high = b[2];
+#endif
 }
