@@ -79,7 +79,7 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
                     help=f"disable the {band} band (it counts as fully open)",
                 )
                 continue
-            kind = int if f.name in ("samples", "resolution") else float
+            kind = int if f.type == "int" else float  # counts: samples, resolution, filter_radius
             group.add_argument(
                 f"--{band}-{f.name.replace('_', '-')}",
                 dest=f"{band}__{f.name}",
@@ -124,8 +124,13 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-direct", action="store_true", help="no direct light (--direct 0)")
 
 
-def settings_from_args(args: argparse.Namespace) -> SSOSettings:
-    settings = SSOSettings()
+def settings_from_args(args: argparse.Namespace, base: SSOSettings | None = None) -> SSOSettings:
+    """The settings the flags ask for, on top of ``base`` (``--settings FILE``) or the defaults."""
+    if base is None and getattr(args, "settings", None):
+        from .settings_io import load_settings
+
+        base = load_settings(args.settings)
+    settings = base or SSOSettings()
     for band in BANDS:
         changes = {}
         for f in dataclasses.fields(BandSettings):
@@ -169,6 +174,11 @@ def _add_scene_arguments(p: argparse.ArgumentParser) -> None:
     cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position, world units")
     cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at, world units")
     cam.add_argument("--up", type=_vec3, metavar="X,Y,Z", help="up direction; default 0,1,0")
+    p.add_argument(
+        "--settings",
+        metavar="FILE.toml",
+        help="start from a settings file (as the viewer saves them); flags override it",
+    )
     cam.add_argument(
         "--fov",
         type=float,
@@ -206,6 +216,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON only")
 
     sub.add_parser("scenes", help="list the built-in scenes")
+
+    # These import their heavy dependencies (Embree, matplotlib, GLFW, ImGui) only when run.
+    from .compare import add_compare_parser
+    from .trace import add_reference_parser
+    from .viewer import add_view_parser
+
+    add_reference_parser(sub)
+    add_compare_parser(sub)
+    add_view_parser(sub)
     return parser
 
 
@@ -305,7 +324,32 @@ def cmd_scenes(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"render": cmd_render, "bench": cmd_bench, "scenes": cmd_scenes}
+def cmd_view(args: argparse.Namespace) -> int:
+    from .viewer import run_view
+
+    return run_view(args)
+
+
+def cmd_reference(args: argparse.Namespace) -> int:
+    from .trace import run_reference
+
+    return run_reference(args)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import run_compare
+
+    return run_compare(args)
+
+
+COMMANDS = {
+    "render": cmd_render,
+    "bench": cmd_bench,
+    "scenes": cmd_scenes,
+    "reference": cmd_reference,
+    "compare": cmd_compare,
+    "view": cmd_view,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,266 @@
+"""Compare two frames' maps (SSO against a traced reference, or any two ``maps.npz``).
+
+Metrics, per map, over the pixels covered in **both** frames (``mask = a.mask & b.mask``); an
+RGB map counts each channel of each pixel once:
+
+* ``mae``  mean |a − b|;
+* ``rmse`` √(mean (a − b)²);
+* ``psnr`` 10 log10(1 / mean (a − b)²), data range 1 (``inf`` for identical maps);
+* ``bias`` mean (a − b): positive when ``a`` is brighter (less occluded) than ``b``;
+* ``ssim`` structural similarity (:func:`skimage.metrics.structural_similarity`, data range 1,
+  7×7 uniform window, RGB per channel): both images get the same value (1, open) on every pixel
+  outside ``mask``, the full SSIM map is computed (``full=True``) and averaged over ``mask`` pixels
+  only. Windows straddling a silhouette therefore see identical background in both images and
+  compare only the surface pixels' structure. Images smaller than 7 pixels use the largest odd
+  window that fits; ``None`` below 3 pixels.
+
+:func:`write_figures` draws, per map, A | B | signed error A − B (``coolwarm``, symmetric limits
+±max |A − B| over the mask, colour bar), titled with the MAE. RGB errors are the channel mean;
+pixels outside the mask are drawn in a pale blue-grey (:data:`BACKGROUND`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ObscuranceError, SettingsError
+
+MAP_NAMES: tuple[str, ...] = ("low", "mid", "high", "obscurance", "obscurance_rgb")
+SSIM_WINDOW = 7
+
+
+def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
+    """Arrays of a frame from a path to an ``.npz``, an ``NpzFile``, a mapping, or any object
+    with an ``arrays()`` method (:class:`~obscurances.renderer.Maps`,
+    :class:`~obscurances.trace.Reference`)."""
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        if not path.is_file():
+            raise ObscuranceError(
+                f"{label} file '{path}' does not exist",
+                "give the path of a maps.npz or reference.npz",
+            )
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                return {k: npz[k] for k in npz.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise ObscuranceError(
+                f"{label} file '{path}' is not a readable .npz ({type(exc).__name__})",
+                "give a maps.npz or reference.npz written by obscurances",
+            ) from None
+    if hasattr(source, "arrays") and callable(source.arrays):
+        return dict(source.arrays())
+    if hasattr(source, "files") and hasattr(source, "__getitem__"):  # NpzFile
+        return {k: source[k] for k in source.files}
+    if isinstance(source, Mapping):
+        return dict(source)
+    raise ObscuranceError(
+        f"cannot read {label} from a {type(source).__name__}",
+        "pass a .npz path, an NpzFile, a dict of arrays or a Maps",
+    )
+
+
+def _pair(a: Any, b: Any, names: Sequence[str]) -> tuple[dict, dict, np.ndarray]:
+    a, b = load_maps(a, "A"), load_maps(b, "B")
+    for label, m in (("A", a), ("B", b)):
+        missing = [k for k in ("mask", *names) if k not in m]
+        if missing:
+            raise ObscuranceError(
+                f"{label} has no '{missing[0]}' array",
+                "give maps.npz or reference.npz files written by obscurances",
+            )
+    ma, mb = np.asarray(a["mask"], bool), np.asarray(b["mask"], bool)
+    if ma.shape != mb.shape:
+        raise SettingsError(
+            f"A is {ma.shape[1]}x{ma.shape[0]} but B is {mb.shape[1]}x{mb.shape[0]} "
+            f"(mask shapes {ma.shape} and {mb.shape})",
+            "compare maps rendered at the same --size",
+        )
+    for name in names:
+        sa, sb = np.shape(a[name]), np.shape(b[name])
+        if sa != sb or sa[:2] != ma.shape:
+            raise SettingsError(
+                f"map '{name}' has shape {sa} in A and {sb} in B (masks {ma.shape})",
+                "compare maps rendered at the same --size",
+            )
+    mask = ma & mb
+    if not mask.any():
+        raise SettingsError("A and B have no covered pixel in common", "compare the same view")
+    return a, b, mask
+
+
+def ssim_masked(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float | None:
+    """SSIM of two [0, 1] maps averaged over ``mask`` (see the module docstring)."""
+    from skimage.metrics import structural_similarity
+
+    h, w = mask.shape
+    win = min(SSIM_WINDOW, h, w)
+    win -= 1 - win % 2  # odd
+    if win < 3:
+        return None
+    rgb = a.ndim == 3
+    cover = mask[:, :, None] if rgb else mask
+    a = np.where(cover, a, 1.0).astype(np.float64)
+    b = np.where(cover, b, 1.0).astype(np.float64)
+    _, smap = structural_similarity(
+        a, b, data_range=1.0, win_size=win, full=True, channel_axis=2 if rgb else None
+    )
+    if rgb:
+        smap = smap.mean(axis=2)
+    return float(smap[mask].mean())
+
+
+def map_metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> dict[str, float | None]:
+    """MAE, RMSE, PSNR, SSIM and bias of two maps over ``mask``."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    diff = (a - b)[mask]
+    mse = float(np.mean(diff**2))
+    return {
+        "mae": float(np.mean(np.abs(diff))),
+        "rmse": math.sqrt(mse),
+        "psnr": 10.0 * math.log10(1.0 / mse) if mse > 0 else math.inf,
+        "ssim": ssim_masked(a, b, mask),
+        "bias": float(np.mean(diff)),
+    }
+
+
+def compare_maps(a: Any, b: Any, names: Sequence[str] = MAP_NAMES) -> dict[str, dict]:
+    """Per map name: ``{"mae", "rmse", "psnr", "ssim", "bias"}`` of A against B (A − B), plus
+    ``"pixels"`` (the common mask's size). A and B: paths, NpzFiles, dicts or Maps."""
+    a, b, mask = _pair(a, b, names)
+    out: dict[str, dict] = {}
+    for name in names:
+        out[name] = {**map_metrics(a[name], b[name], mask), "pixels": int(mask.sum())}
+    return out
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else ("-inf" if value < 0 else None)
+    return value
+
+
+def to_json(metrics: dict, **extra: Any) -> str:
+    """Metrics as strict JSON (an infinite PSNR becomes the string "inf")."""
+    return json.dumps(_json_safe({**extra, **metrics}), indent=2)
+
+
+def write_figures(
+    a: Any,
+    b: Any,
+    out_dir: str | os.PathLike,
+    names: Sequence[str] = MAP_NAMES,
+    labels: tuple[str, str] = ("A", "B"),
+) -> list[Path]:
+    """One PNG per map, ``<out_dir>/<name>_compare.png``: A | B | signed error A − B."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    a, b, mask = _pair(a, b, names)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ObscuranceError(
+            f"cannot create '{out}' ({exc.strerror})", "choose a writable --out folder"
+        ) from None
+    h, w = mask.shape
+    paths = []
+    for name in names:
+        ia = _on_background(np.clip(np.asarray(a[name], np.float64), 0, 1), mask)
+        ib = _on_background(np.clip(np.asarray(b[name], np.float64), 0, 1), mask)
+        diff = np.asarray(a[name], np.float64) - np.asarray(b[name], np.float64)
+        if diff.ndim == 3:
+            diff = diff.mean(axis=2)
+        diff = np.where(mask, diff, np.nan)
+        mae = float(np.mean(np.abs(np.asarray(a[name], np.float64) - b[name])[mask]))
+        lim = max(float(np.nanmax(np.abs(diff))), 1e-6)
+        fig = Figure(figsize=(3 * 4.0, 4.0 * h / w + 0.8), dpi=100, layout="constrained")
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(1, 3)
+        gray = {"cmap": _gray(), "vmin": 0.0, "vmax": 1.0} if ia.ndim == 2 else {}
+        axes[0].imshow(ia, **gray)
+        axes[0].set_title(f"{labels[0]}: {name}")
+        axes[1].imshow(ib, **gray)
+        axes[1].set_title(f"{labels[1]}: {name}")
+        im = axes[2].imshow(diff, cmap=_coolwarm(), vmin=-lim, vmax=lim)
+        axes[2].set_title(f"{labels[0]} − {labels[1]}, MAE {mae:.4f}")
+        fig.colorbar(im, ax=axes[2], shrink=0.8)
+        for ax in axes:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        path = out / f"{name}_compare.png"
+        try:
+            fig.savefig(path)
+        except OSError as exc:
+            raise ObscuranceError(
+                f"cannot write '{path}' ({exc.strerror})", "choose a writable --out folder"
+            ) from None
+        paths.append(path)
+    return paths
+
+
+BACKGROUND = (0.80, 0.85, 0.93)  # figure colour of pixels outside the mask (an open map is white)
+
+
+def _on_background(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    if img.ndim == 3:
+        return np.where(mask[:, :, None], img, BACKGROUND)
+    return np.ma.masked_array(img, ~mask)
+
+
+def _gray():
+    from matplotlib import colormaps
+
+    return colormaps["gray"].with_extremes(bad=BACKGROUND)
+
+
+def _coolwarm():
+    from matplotlib import colormaps
+
+    return colormaps["coolwarm"].with_extremes(bad=BACKGROUND)
+
+
+# ----------------------------------------------------------------------------------------------
+def add_compare_parser(subparsers) -> argparse.ArgumentParser:
+    """The ``compare`` subcommand: ``obscurances compare A.npz B.npz [--out DIR]``."""
+    p = subparsers.add_parser(
+        "compare",
+        help="error metrics (MAE, RMSE, PSNR, SSIM, bias) of two maps.npz / reference.npz",
+        description="Compare the maps of A against B over the pixels covered in both and print "
+        "JSON per map; with --out also write A | B | error figures.",
+    )
+    p.add_argument("a", metavar="A.npz", help="first frame, e.g. an SSO render's maps.npz")
+    p.add_argument("b", metavar="B.npz", help="second frame, e.g. reference.npz")
+    p.add_argument("--out", metavar="DIR", default=None, help="write <map>_compare.png here")
+    return p
+
+
+def run_compare(args: argparse.Namespace, echo: Callable[[str], None] = print) -> int:
+    a = load_maps(args.a, "A")
+    b = load_maps(args.b, "B")
+    metrics = compare_maps(a, b)
+    extra = {"a": str(args.a), "b": str(args.b)}
+    for label, src in (("a_spp", a), ("b_spp", b)):
+        if "spp" in src:
+            extra[label] = int(np.asarray(src["spp"]))
+    if args.out:
+        paths = write_figures(a, b, args.out, labels=(Path(args.a).stem, Path(args.b).stem))
+        extra["figures"] = [str(p) for p in paths]
+    echo(to_json(metrics, **extra))
+    return 0

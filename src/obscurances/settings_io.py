@@ -1,0 +1,253 @@
+"""Settings files: :class:`~obscurances.settings.SSOSettings` as TOML.
+
+A settings file is the TOML form of :meth:`SSOSettings.to_dict`: the method and lighting
+settings as top-level keys, each band as a table (``[low]``, ``[mid]``, ``[high]``). Every key is
+optional (a missing one keeps its default) and every key is written with a comment giving its
+meaning, unit, range and default, so a saved file doubles as documentation::
+
+    transfer = "sqrt"
+    bleeding = 1.0
+
+    [low]
+    angle = 50.0
+    dmax = 0.25
+
+Reading uses the standard library's ``tomllib`` (``tomli`` on Python 3.10). Writing uses the tiny
+serializer below (flat tables of numbers, strings, booleans and arrays are all a settings file
+holds), so the package needs no TOML writer. ``dmax_abs = None`` (relative reach) is written as
+an absent key, since TOML has no null.
+
+Any problem with a file is a :class:`~obscurances.errors.SettingsError` that names the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+from .errors import SettingsError
+from .settings import BANDS, BandSettings, SSOSettings, _range_text
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = ["dumps_toml", "load_settings", "save_settings"]
+
+HEADER = (
+    "# obscurances settings (SSOSettings), read by 'obscurances render --settings FILE' and\n"
+    "# the viewer's Load button. Every key is optional: a missing key keeps its default.\n"
+)
+
+
+# ----------------------------------------------------------------------------------------------
+# Writing
+# ----------------------------------------------------------------------------------------------
+def _value(v: Any, where: str) -> str:
+    """One TOML value: bool, int, float, string or a flat array of those."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)  # shortest round-trip form: '0.05', '1e-05', '60.0' are all TOML floats
+    if isinstance(v, str):
+        return json.dumps(v)  # JSON escapes (\", \\, \n, \uXXXX) are valid TOML basic strings
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x, where) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} value of '{where}' as TOML")
+
+
+def _key(k: str) -> str:
+    bare = k and all(c.isalnum() or c in "-_" for c in k) and k.isascii()
+    return k if bare else json.dumps(k)
+
+
+def dumps_toml(data: dict[str, Any], comments: dict[str, str] | None = None) -> str:
+    """A flat TOML document: scalar and array keys first, then one table per dict value.
+
+    ``comments`` maps ``key`` or ``table.key`` to a comment line written above it; ``None``
+    values are left out (TOML has no null). Nested tables deeper than one level are refused.
+    """
+    comments = comments or {}
+    lines: list[str] = []
+
+    def put(prefix: str, items: dict[str, Any]) -> None:
+        for k, v in items.items():
+            if v is None or isinstance(v, dict):
+                continue
+            where = f"{prefix}{k}"
+            if where in comments:
+                lines.append(f"# {comments[where]}")
+            lines.append(f"{_key(k)} = {_value(v, where)}")
+
+    put("", data)
+    for k, v in data.items():
+        if isinstance(v, dict):
+            if any(isinstance(x, dict) for x in v.values()):
+                raise TypeError(f"table '{k}' is nested deeper than one level")
+            lines.append("")
+            lines.append(f"[{_key(k)}]")
+            put(f"{k}.", v)
+    return "\n".join(lines) + "\n"
+
+
+def _describe(meta: dict, default: Any) -> str:
+    unit = f" [{meta['unit']}]" if meta.get("unit") else ""
+    rng = _range_text(meta) if "lo" in meta else ""
+    if "choices" in meta:
+        rng = "one of " + ", ".join(m.name.lower() for m in meta["choices"])
+        default = default.name.lower()
+    elif isinstance(default, tuple):
+        default = ", ".join(f"{x:g}" for x in default)
+    elif isinstance(default, bool):
+        default = "true" if default else "false"
+    elif default is None:
+        default = "unset"
+    return f"{meta['help']}{unit}{'; ' + rng if rng else ''}; default {default}"
+
+
+def _comments() -> dict[str, str]:
+    defaults = SSOSettings()
+    out = {}
+    for f in dataclasses.fields(SSOSettings):
+        if f.name in BANDS:
+            continue
+        out[f.name] = _describe(f.metadata, getattr(defaults, f.name))
+    for band in BANDS:
+        for f in dataclasses.fields(BandSettings):
+            out[f"{band}.{f.name}"] = _describe(f.metadata, getattr(defaults.band(band), f.name))
+    return out
+
+
+def save_settings(settings: SSOSettings, path: str | os.PathLike) -> Path:
+    """Write ``settings`` (validated first) to ``path`` as TOML; returns the path.
+
+    Raises :class:`SettingsError` for invalid settings or a file that cannot be written.
+    """
+    p = Path(path)
+    settings.validate()
+    text = HEADER + "\n" + dumps_toml(settings.to_dict(), _comments())
+    try:
+        if p.parent != Path(""):
+            p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(f".{p.name}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, p)
+    except OSError as exc:
+        raise SettingsError(
+            f"cannot write settings file '{p}' ({exc.strerror or exc})", "choose a writable path"
+        ) from None
+    return p
+
+
+# ----------------------------------------------------------------------------------------------
+# Reading
+# ----------------------------------------------------------------------------------------------
+def _coerce(cls: type, data: dict[str, Any], prefix: str, path: Path) -> dict[str, Any]:
+    """Check TOML value types against the dataclass defaults; ints are accepted for floats."""
+    defaults = cls() if cls is BandSettings else SSOSettings()
+    out = dict(data)
+    names = {f.name: f for f in dataclasses.fields(cls)}
+    for key, value in data.items():
+        if key not in names or (cls is SSOSettings and key in BANDS):
+            continue  # unknown keys are reported by from_dict; bands are checked on their own
+        default = getattr(defaults, key)
+        label = f"{prefix}{key}"
+        if isinstance(default, enum.Enum):
+            ok = isinstance(value, str)
+            want = "a string"
+        elif isinstance(default, bool):
+            ok = isinstance(value, bool)
+            want = "true or false"
+        elif isinstance(default, int) or key == "samples":
+            ok = isinstance(value, int) and not isinstance(value, bool)
+            want = "a whole number"
+        elif isinstance(default, float) or (default is None and key == "dmax_abs"):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if ok:
+                out[key] = float(value)
+            want = "a number"
+        elif isinstance(default, tuple):
+            ok = (
+                isinstance(value, list)
+                and len(value) == len(default)
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+            )
+            if ok:
+                out[key] = [float(x) for x in value]
+            want = f"an array of {len(default)} numbers"
+        else:  # a new kind of field: left to SSOSettings to judge
+            ok, want = True, ""
+        if not ok:
+            raise SettingsError(
+                f"settings file '{path}': '{label}' = {value!r} is not {want}",
+                "fix that key or delete it to use the default",
+            )
+    return out
+
+
+def load_settings(path: str | os.PathLike) -> SSOSettings:
+    """Read a TOML settings file written by :func:`save_settings` (or by hand); validated.
+
+    Raises :class:`SettingsError` naming the file for a missing or unreadable file, invalid TOML,
+    an unknown key, a value of the wrong type or a value outside its documented range.
+    """
+    p = Path(path)
+    try:
+        with open(p, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise SettingsError(
+            f"settings file '{p}' does not exist",
+            "check the path (the viewer's Save button writes one)",
+        ) from None
+    except IsADirectoryError:
+        raise SettingsError(f"settings file '{p}' is a directory", "pass a .toml file") from None
+    except OSError as exc:
+        raise SettingsError(
+            f"cannot read settings file '{p}' ({exc.strerror or exc})", "check its permissions"
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SettingsError(
+            f"settings file '{p}' is not valid TOML ({exc})", "fix the syntax (see https://toml.io)"
+        ) from None
+    except UnicodeDecodeError:
+        raise SettingsError(f"settings file '{p}' is not UTF-8 text", "save it as UTF-8") from None
+
+    try:
+        data = _coerce(SSOSettings, data, "", p)
+        for band in BANDS:
+            if band in data:
+                if not isinstance(data[band], dict):
+                    raise SettingsError(
+                        f"settings file '{p}': '{band}' must be a table",
+                        f"write it as a [{band}] section",
+                    )
+                data[band] = _coerce(BandSettings, data[band], f"{band}.", p)
+        return SSOSettings.from_dict(data).validate()
+    except SettingsError as exc:
+        if str(p) in exc.problem:
+            raise
+        raise SettingsError(f"settings file '{p}': {_file_keys(exc.problem)}", exc.fix) from None
+
+
+def _file_keys(text: str) -> str:
+    """Validation messages name CLI flags; in a file the keys are ``low.angle``, ``bleeding``."""
+    text = re.sub(
+        r"--(low|mid|high)-([a-z][a-z-]*)",
+        lambda m: f"{m.group(1)}.{m.group(2).replace('-', '_')}",
+        text,
+    )
+    return re.sub(r"--([a-z][a-z-]*)", lambda m: m.group(1).replace("-", "_"), text)

@@ -1,0 +1,59 @@
+// Viewer display pass: one renderer texture (or a reference comparison) to the window.
+// Reads:  u_source - the view mode's texture (GL orientation, the size of the window);
+//         u_position - G-buffer position (w = coverage), for background, position and depth;
+//         u_reference - a reference obscurance map (any size, sampled by uv; r = obscurance).
+// Writes: display RGB into the default framebuffer. Linear colours (final, albedo) are
+//         sRGB-encoded exactly like obscurances.color.linear_to_srgb, and factor maps
+//         (obscurances, bleeding) are written as they are, like the PNGs of 'render'.
+// Modes are the VIEW_* defines that obscurances.viewer injects.
+
+uniform int u_mode;
+uniform sampler2D u_source;
+uniform sampler2D u_position;
+uniform sampler2D u_reference;
+uniform vec2 u_range;   // position: (scene diagonal, 0); depth: (near, far)
+uniform float u_gain;   // error view: error x gain saturates the colour
+
+layout(location = 0) out vec4 out_color;
+
+vec3 view_srgb_encode(vec3 c) {
+    c = clamp(c, 0.0, 1.0);
+    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, greaterThan(c, vec3(0.0031308)));
+}
+
+// Diverging error colour: white where SSO equals the reference, red where SSO is more open
+// (brighter), blue where it is darker.
+vec3 view_error_color(float e) {
+    float k = clamp(abs(e) * u_gain, 0.0, 1.0);
+    return e > 0.0 ? vec3(1.0, 1.0 - k, 1.0 - k) : vec3(1.0 - k, 1.0 - k, 1.0);
+}
+
+void main() {
+    ivec2 pixel = ivec2(gl_FragCoord.xy);
+    vec4 s = texelFetch(u_source, pixel, 0);
+    bool covered = texelFetch(u_position, pixel, 0).w > 0.0;
+    vec3 rgb;
+    if (u_mode == VIEW_LINEAR_RGB) {
+        rgb = view_srgb_encode(s.rgb);
+    } else if (u_mode == VIEW_FACTOR_RGB) {
+        rgb = clamp(s.rgb, 0.0, 1.0);
+    } else if (u_mode == VIEW_FACTOR_A) {
+        rgb = vec3(clamp(s.a, 0.0, 1.0));
+    } else if (u_mode == VIEW_POSITION) {
+        rgb = covered ? clamp(0.5 + s.xyz / u_range.x, 0.0, 1.0) : vec3(0.0);
+    } else if (u_mode == VIEW_NORMAL) {
+        rgb = covered ? 0.5 + 0.5 * s.xyz : vec3(0.0);
+    } else if (u_mode == VIEW_DEPTH) {
+        float t = clamp((-s.z - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
+        rgb = covered ? vec3(1.0 - t) : vec3(0.0);  // near = white
+    } else {
+        vec2 uv = (vec2(pixel) + 0.5) / vec2(textureSize(u_source, 0));
+        float ref = texture(u_reference, uv).r;
+        if (u_mode == VIEW_REFERENCE) {
+            rgb = vec3(clamp(ref, 0.0, 1.0));
+        } else {  // VIEW_ERROR: SSO's combined obscurance (alpha) minus the reference
+            rgb = covered ? view_error_color(s.a - ref) : vec3(0.0);
+        }
+    }
+    out_color = vec4(rgb, 1.0);
+}

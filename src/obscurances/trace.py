@@ -1,0 +1,787 @@
+"""Ray-traced reference obscurances at the pixels of an SSO G-buffer (Embree through embreex).
+
+What the reference computes
+---------------------------
+For every covered pixel of the SSO G-buffer, P is the pixel's camera-space position mapped to
+world space by the inverse of ``maps.view``, and n is the G-buffer's **flat** normal (the face
+normal, turned toward the camera) mapped the same way. From ``P + ε n`` we trace ``spp``
+cosine-weighted directions ω over the hemisphere of n and take the nearest hit distance d(ω).
+Per band b, with its reach ``d_max`` (``settings.resolved(diagonal).band(b).dmax_abs``) and the
+transfer function ρ (:func:`obscurances.reference.transfer`):
+
+* scalar band map      W_b = mean over rays of  [d < d_max ? ρ(d / d_max) : 1];
+* colour band map      C_b = mean over rays of  [d < d_max ? ρ(d / d_max) · mix(1, R(Q), β) : 1],
+
+where R(Q) is the linear diffuse colour of the surface hit (material base colour × vertex colour
+interpolated at the hit's barycentrics × texture sampled bilinearly at the interpolated uv, level
+0, decoded from sRGB before filtering: the G-buffer's albedo rule) times the band constants'
+``albedo_scale`` (1 / the scene's mean albedo when ``settings.normalize_bleeding``, else 1; taken
+from :func:`obscurances.settings.band_constants` with ``scene.mean_albedo``, so the rule cannot
+drift from the shader's), and β is ``settings.bleeding``: the same per-occluder contribution as
+``obscurance.frag``. An open direction contributes white; the composite multiplies the ambient
+light in afterwards. With normalisation on, an occluder brighter than the mean makes C_b exceed
+1, as in the SSO maps. Under cosine-weighted sampling (pdf cos θ / π) these means are unbiased
+estimates of W(P) = (1/π) ∫ ρ(d(P, ω)/d_max) cos θ dω (algorithm-and-peers 1.1, 1.3, 1.4).
+
+Each ray is traced **once**, with ``tfar`` = the largest ``d_max`` among the enabled bands, and
+all three bands are evaluated from the same hit distances (so the bands' noise is correlated; a
+band with a shorter reach counts the farther hits as open). A disabled band is 1 everywhere, as
+in the renderer. The SSO-only knobs (acceptance angle, screen radius, sample counts, estimator,
+bias, the bands' ``resolution``) play no part: the reference is the hemisphere integral they
+approximate, at every pixel.
+
+"True" combined map: the three traced band maps combined with the same mode and weights as the
+SSO pass (``settings.combine``, :func:`obscurances.reference.combine`), so that a comparison
+measures the screen-space estimator and not the choice of combination. ``final`` is
+:func:`obscurances.reference.composite` of the traced ``obscurance_rgb`` on the SSO G-buffer.
+
+Self-hits: the origin is moved along n by ε = 1e-4 × scene diagonal + 1e-5 × max(‖P‖∞, ‖P_cam‖)
+(the second term is about 80 float32 ulps of the coordinates, covering G-buffer interpolation
+noise far from the origin). Occluders nearer than ε are missed; relative to the smallest default
+reach (0.02 × diagonal) that is a 0.5 % shift at most.
+
+Sampling and determinism: plain independent cosine-weighted directions (no stratification, so
+the error falls as 1/√spp, which the tests check). The covered pixels are cut into fixed chunks of
+:data:`CHUNK_PIXELS` pixels, in row-major order; chunk k draws its directions from
+``np.random.default_rng([seed, 0x7ACE, k])``. The result depends on ``seed`` and ``spp`` only,
+not on the thread count. Chunks run on a thread pool: embreex releases the GIL while tracing
+(2 threads gave 1.2-1.5x over 1 on the project's 2-vCPU machine). Within a chunk, rays are
+traced sorted by direction cell for cache coherence and their results put back in place.
+
+Height-field reference (``heightfield=True``): the same rays traced against the G-buffer itself,
+what a perfect screen-space method could know. We triangulate the depth buffer: each 2×2 block of
+covered neighbouring pixels gives two triangles between their positions (split along the shorter
+3-D diagonal), and a triangle is dropped when its corners' depths differ by more than
+:data:`HEIGHTFIELD_DEPTH_RATIO` (max depth / min depth), so silhouettes are not bridged: the
+visible surfaces are thin shells, nothing is assumed behind them, and nothing outside the frame
+exists. Embree traces that mesh; a hit's colour is the G-buffer albedo interpolated between the
+hit triangle's three pixels. At a concave crease the triangles joining the last pixels of the two
+surfaces cut the corner by up to one pixel footprint, so pixels right at a crease come out a
+little darker than in the scene reference. We chose triangles over screen-space marching so that
+both references share one intersection code path, one offset rule and the very same rays.
+
+Alpha: textures' alpha is ignored (every triangle is opaque), as in the G-buffer pass.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import reference as ref
+from .color import srgb_to_linear
+from .errors import ObscuranceError, SettingsError
+from .scene import Scene
+from .settings import BANDS, SSOSettings, band_constants, combine_constants, composite_constants
+
+if TYPE_CHECKING:  # the renderer (moderngl) is imported only when a reference is made
+    from .renderer import Maps
+
+#: Covered pixels per work unit (and per random stream): fixed, so results do not depend on threads.
+CHUNK_PIXELS = 256
+#: Origin offset along the normal: this fraction of the scene diagonal ...
+OFFSET_DIAGONAL = 1e-4
+#: ... plus this fraction of the point's largest coordinate magnitude.
+OFFSET_RELATIVE = 1e-5
+#: Height field: a G-buffer triangle whose corners' depths differ by more than this ratio is a
+#: silhouette and is not built.
+HEIGHTFIELD_DEPTH_RATIO = 1.05
+
+_SORT_BINS = 6  # direction cells per axis for ray ordering within a chunk
+_STREAM = 0x7ACE  # separates the tracer's random streams from the SSO kernels' (settings.py)
+_SRGB_LUT = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
+
+
+def _embree():
+    try:
+        from embreex import mesh_construction, rtcore_scene
+    except ImportError as exc:
+        raise ObscuranceError(
+            f"the ray-traced reference needs embreex, which is not importable ({exc})",
+            "install it with 'pip install embreex'",
+        ) from None
+    return rtcore_scene, mesh_construction
+
+
+# ----------------------------------------------------------------------------------------------
+# Intersectors
+# ----------------------------------------------------------------------------------------------
+class _EmbreeMesh:
+    """One Embree scene over a single triangle mesh; ``intersect`` is safe from several threads."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        rtcore_scene, mesh_construction = _embree()
+        self.vertices = np.ascontiguousarray(vertices, np.float32)
+        self.faces = np.ascontiguousarray(faces, np.int32)
+        start = time.perf_counter()
+        self._scene = rtcore_scene.EmbreeScene()
+        self._mesh = mesh_construction.TriangleMesh(self._scene, self.vertices, self.faces)
+        # The first query commits (builds the BVH): do it here, single-threaded.
+        self._scene.run(np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32), output=1)
+        self.build_seconds = time.perf_counter() - start
+
+    def hits(self, origins: np.ndarray, directions: np.ndarray, tfar: float):
+        """Nearest hits: (distance, inf where none), primitive id, barycentrics u, v."""
+        n = origins.shape[0]
+        out = self._scene.run(
+            np.ascontiguousarray(origins, np.float32),
+            np.ascontiguousarray(directions, np.float32),
+            dists=np.full(n, tfar, np.float32),
+            output=1,
+        )
+        prim = out["primID"]
+        dist = np.where(prim >= 0, out["tfar"], np.float32(np.inf))
+        return dist, prim, out["u"], out["v"]
+
+
+class SceneTracer:
+    """The whole scene as one Embree mesh, with a per-triangle part index for hit colours.
+
+    ``colors(prim, u, v)`` is the linear diffuse colour R(Q) at Embree barycentrics
+    (Q = (1 − u − v)·p0 + u·p1 + v·p2).
+    """
+
+    def __init__(self, scene: Scene):
+        parts = [p for p in scene.parts if p.triangle_count > 0]
+        self.parts = parts
+        self.diagonal = scene.diagonal
+        self.mean_albedo = np.asarray(scene.mean_albedo, np.float64)
+        v_off = np.cumsum([0] + [p.positions.shape[0] for p in parts])
+        self.face_offset = np.cumsum([0] + [p.triangle_count for p in parts])
+        vertices = np.concatenate([p.positions for p in parts])
+        faces = np.concatenate(
+            [p.faces.astype(np.int64) + o for p, o in zip(parts, v_off[:-1], strict=True)]
+        )
+        self.tri_part = np.repeat(
+            np.arange(len(parts), dtype=np.int32), [p.triangle_count for p in parts]
+        )
+        self.base = np.array([p.base_color for p in parts], np.float32)
+        self.tri_base = np.take(self.base, self.tri_part, axis=0)  # (F, 3)
+        # Parts whose colour varies over the surface need barycentrics; the rest are a lookup.
+        self.varying = [
+            k
+            for k, p in enumerate(parts)
+            if p.colors is not None or (p.texture is not None and p.uvs is not None)
+        ]
+        self.mesh = _EmbreeMesh(vertices, faces)
+        self.triangle_count = int(faces.shape[0])
+
+    @property
+    def build_seconds(self) -> float:
+        return self.mesh.build_seconds
+
+    def hits(self, origins, directions, tfar):
+        return self.mesh.hits(origins, directions, tfar)
+
+    def colors(self, prim: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        out = np.take(self.tri_base, prim, axis=0)
+        if not self.varying:
+            return out
+        part = np.take(self.tri_part, prim)
+        for k in self.varying:
+            sel = np.nonzero(part == k)[0]
+            if sel.size == 0:
+                continue
+            p = self.parts[k]
+            f = p.faces[prim[sel] - self.face_offset[k]].astype(np.int64)
+            w = _weights(u[sel], v[sel])
+            col = out[sel]
+            if p.colors is not None:
+                col = col * _interp(p.colors, f, w)
+            if p.texture is not None and p.uvs is not None:
+                col = col * sample_texture(p.texture, _interp(p.uvs, f, w))
+            out[sel] = col
+        return out
+
+
+class HeightfieldTracer:
+    """The G-buffer's visible surfaces as a triangle mesh (see the module docstring)."""
+
+    def __init__(
+        self,
+        world_position: np.ndarray,
+        depth: np.ndarray,
+        albedo: np.ndarray,
+        mask: np.ndarray,
+        diagonal: float,
+        mean_albedo: np.ndarray | None = None,
+        max_depth_ratio: float = HEIGHTFIELD_DEPTH_RATIO,
+    ):
+        faces = heightfield_faces(world_position, depth, mask, max_depth_ratio)
+        if faces.shape[0] == 0:  # nothing to hit: a degenerate triangle far away keeps Embree happy
+            faces = np.zeros((1, 3), np.int64)
+        self.vertex_albedo = np.asarray(albedo, np.float32).reshape(-1, 3)
+        self.faces = faces
+        self.diagonal = float(diagonal)
+        if mean_albedo is None:
+            mean_albedo = np.asarray(albedo, np.float64)[np.asarray(mask, bool)].mean(axis=0)
+        self.mean_albedo = np.asarray(mean_albedo, np.float64)
+        self.mesh = _EmbreeMesh(np.asarray(world_position, np.float32).reshape(-1, 3), faces)
+        self.triangle_count = int(faces.shape[0])
+
+    @property
+    def build_seconds(self) -> float:
+        return self.mesh.build_seconds
+
+    def hits(self, origins, directions, tfar):
+        return self.mesh.hits(origins, directions, tfar)
+
+    def colors(self, prim, u, v):
+        return _interp(self.vertex_albedo, self.faces[prim], _weights(u, v))
+
+
+def heightfield_faces(
+    world_position: np.ndarray,
+    depth: np.ndarray,
+    mask: np.ndarray,
+    max_depth_ratio: float = HEIGHTFIELD_DEPTH_RATIO,
+) -> np.ndarray:
+    """(T, 3) int64 triangles over pixel indices (row-major) of a depth buffer.
+
+    Each 2×2 block of pixels gives two triangles, split along the block's shorter 3-D diagonal;
+    a triangle is kept when its three pixels are covered and max depth / min depth ≤
+    ``max_depth_ratio``.
+    """
+    h, w = mask.shape
+    if h < 2 or w < 2:
+        return np.zeros((0, 3), np.int64)
+    idx = np.arange(h * w).reshape(h, w)
+    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()  # top-left, top-right
+    c, d = idx[1:, :-1].ravel(), idx[1:, 1:].ravel()  # bottom-left, bottom-right
+    pos = np.asarray(world_position, np.float64).reshape(-1, 3)
+    z = np.asarray(depth, np.float64).ravel()
+    cover = np.asarray(mask, bool).ravel()
+    diag_ad = np.linalg.norm(pos[a] - pos[d], axis=1)
+    diag_bc = np.linalg.norm(pos[b] - pos[c], axis=1)
+    split_ad = diag_ad <= diag_bc
+    t1 = np.where(split_ad[:, None], np.c_[a, c, d], np.c_[a, c, b])
+    t2 = np.where(split_ad[:, None], np.c_[a, d, b], np.c_[b, c, d])
+    tris = np.concatenate([t1, t2])
+    ok = cover[tris].all(axis=1)
+    zt = np.where(ok[:, None], z[tris], 1.0)
+    ok &= zt.min(axis=1) > 0
+    ok &= zt.max(axis=1) <= max_depth_ratio * np.maximum(zt.min(axis=1), 1e-30)
+    return tris[ok].astype(np.int64)
+
+
+def _weights(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    u = u.astype(np.float32)
+    v = v.astype(np.float32)
+    return np.stack([1.0 - u - v, u, v], axis=-1)
+
+
+def _interp(values: np.ndarray, faces: np.ndarray, w: np.ndarray) -> np.ndarray:
+    return np.einsum("nk,nkc->nc", w, np.take(values, faces, axis=0)).astype(np.float32)
+
+
+def sample_texture(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Linear RGB of an sRGB (H, W, 4) uint8 texture at GL uvs, as ``reference._sample_bilinear``.
+
+    Same conventions (row 0 at the top is v = 1, repeat wrap, texel centres at +0.5, decode before
+    filtering), but it decodes only the four taps through a lookup table instead of the whole
+    image, so it costs nothing per call for large textures.
+    """
+    th, tw = texture.shape[:2]
+    uv = np.nan_to_num(np.asarray(uv, np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    x = uv[:, 0] * tw - 0.5
+    y = uv[:, 1] * th - 0.5
+    x0 = np.floor(x)
+    y0 = np.floor(y)
+    fx = (x - x0).astype(np.float32)[:, None]
+    fy = (y - y0).astype(np.float32)[:, None]
+    x0 = x0.astype(np.int64)
+    y0 = y0.astype(np.int64)
+
+    def at(yy: np.ndarray, xx: np.ndarray) -> np.ndarray:
+        return _SRGB_LUT[texture[th - 1 - yy % th, xx % tw, :3]]  # flip: v = 0 is the last row
+
+    return (at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy) + (
+        at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx
+    ) * fy
+
+
+# ----------------------------------------------------------------------------------------------
+# The estimator on arbitrary points
+# ----------------------------------------------------------------------------------------------
+@dataclass(eq=False)
+class PointObscurances:
+    """Traced obscurances at N points: per band (N,) scalar and (N, 3) colour, 1 = open."""
+
+    bands: dict[str, np.ndarray]
+    bands_rgb: dict[str, np.ndarray]
+    spp: int
+    rays: int
+    seconds: float
+    build_seconds: float
+
+    @property
+    def rays_per_second(self) -> float:
+        return self.rays / self.seconds if self.seconds > 0 else float("inf")
+
+
+def check_spp(spp: int) -> int:
+    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+        raise SettingsError(
+            f"--spp {spp} must be a whole number of at least 1", "give the rays per pixel, e.g. 256"
+        )
+    return int(spp)
+
+
+def default_offsets(points: np.ndarray, diagonal: float, scale: np.ndarray | None = None):
+    """ε per point: OFFSET_DIAGONAL × diagonal + OFFSET_RELATIVE × max(‖P‖∞, scale)."""
+    mag = np.abs(np.asarray(points, np.float64)).max(axis=1)
+    if scale is not None:
+        mag = np.maximum(mag, scale)
+    return OFFSET_DIAGONAL * float(diagonal) + OFFSET_RELATIVE * mag
+
+
+def cosine_directions(normals: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """(N, S, 3) float32 cosine-weighted directions around unit ``normals`` (N, 3).
+
+    ``xi`` (N, S, 2) uniform in [0, 1): r = √ξ₀, φ = 2πξ₁, local z = √(1 − ξ₀); the tangent frame
+    is the branchless one of Duff et al. (2017).
+    """
+    n = np.asarray(normals, np.float32)
+    sign = np.where(n[:, 2] >= 0, np.float32(1), np.float32(-1))
+    a = -1.0 / (sign + n[:, 2])
+    b = n[:, 0] * n[:, 1] * a
+    t = np.stack([1.0 + sign * n[:, 0] ** 2 * a, sign * b, -sign * n[:, 0]], axis=-1)
+    s = np.stack([b, sign + n[:, 1] ** 2 * a, -n[:, 1]], axis=-1)
+    r = np.sqrt(xi[..., 0])
+    phi = np.float32(2.0 * math.pi) * xi[..., 1]
+    x = (r * np.cos(phi))[..., None]
+    y = (r * np.sin(phi))[..., None]
+    z = np.sqrt(np.maximum(1.0 - xi[..., 0], 0.0))[..., None]
+    return (x * t[:, None] + y * s[:, None] + z * n[:, None]).astype(np.float32)
+
+
+def trace_points(
+    tracer: SceneTracer | HeightfieldTracer | Scene,
+    points: np.ndarray,
+    normals: np.ndarray,
+    settings: SSOSettings,
+    spp: int = 256,
+    seed: int = 0,
+    threads: int = 2,
+    progress: bool = False,
+    offsets: np.ndarray | None = None,
+    mean_albedo: np.ndarray | None = None,
+) -> PointObscurances:
+    """Traced band obscurances at world ``points`` (N, 3) with unit world ``normals`` (N, 3).
+
+    ``tracer`` is a :class:`SceneTracer`, a :class:`HeightfieldTracer` or a :class:`Scene`
+    (wrapped in a SceneTracer). Relative reaches refer to ``tracer.diagonal``. ``offsets`` (N,)
+    overrides the origin offset along the normal (default :func:`default_offsets`);
+    ``mean_albedo`` (3,) the colour-bleeding normalisation (default ``tracer.mean_albedo``).
+    Chunk k of :data:`CHUNK_PIXELS` points draws from ``default_rng([seed, 0x7ACE, k])``.
+    """
+    spp = check_spp(spp)
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise SettingsError(f"--threads {threads} must be at least 1", "give a thread count")
+    if isinstance(tracer, Scene):
+        tracer = SceneTracer(tracer)
+    settings = settings.validate().resolved(tracer.diagonal)
+    points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
+    normals = np.asarray(normals, np.float64).reshape(-1, 3)
+    if normals.shape != points.shape:
+        raise SettingsError(
+            f"normals have shape {normals.shape}, points {points.shape}", "pass one normal a point"
+        )
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = (normals / np.maximum(length, 1e-30)).astype(np.float32)
+    if offsets is None:
+        offsets = default_offsets(points, tracer.diagonal)
+    offsets = np.broadcast_to(np.asarray(offsets, np.float32), (points.shape[0],))
+    origins = (points + offsets[:, None] * normals).astype(np.float32)
+
+    enabled = [b for b in BANDS if settings.band(b).enabled]
+    dmax = {b: float(settings.band(b).dmax_abs) for b in enabled}
+    tfar = max(dmax.values())
+    bleed = np.float32(settings.bleeding)
+    if mean_albedo is None:
+        mean_albedo = tracer.mean_albedo
+    scale = band_constants(settings, enabled[0], tracer.diagonal, 1.0, 1, mean_albedo)
+    albedo_scale = np.asarray(scale.albedo_scale[:3], np.float32)
+    transfer = settings.transfer
+
+    n = points.shape[0]
+    bands = {b: np.ones(n, np.float32) for b in BANDS}
+    bands_rgb = {b: np.ones((n, 3), np.float32) for b in BANDS}
+    seed_word = int(seed) & 0xFFFFFFFF
+    chunks = [(k, k * CHUNK_PIXELS, min(n, (k + 1) * CHUNK_PIXELS)) for k in range(_ceil(n))]
+
+    def work(chunk: tuple[int, int, int]) -> int:
+        k, lo, hi = chunk
+        m = hi - lo
+        rng = np.random.default_rng([seed_word, _STREAM, k])
+        xi = rng.random((m, spp, 2), dtype=np.float32)
+        dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
+        # Trace in order of direction cell (stable: pixel order within a cell). Coherent rays
+        # share BVH nodes in cache: 1.2-1.4x faster on Sponza. Results are put back in place.
+        cell = np.clip(((dirs + 1.0) * (0.5 * _SORT_BINS)).astype(np.int16), 0, _SORT_BINS - 1)
+        key = (cell[:, 0] * _SORT_BINS + cell[:, 1]) * _SORT_BINS + cell[:, 2]
+        order = np.argsort(key, kind="stable")
+        # (np.take: several times faster than fancy indexing for row gathers)
+        orig = np.take(origins[lo:hi], order // spp, axis=0)
+        hits = tracer.hits(orig, np.take(dirs, order, axis=0), tfar)
+        dist, prim, u, v = (np.empty_like(a) for a in hits)
+        for dst, src in zip((dist, prim, u, v), hits, strict=True):
+            dst[order] = src
+        hit = prim >= 0
+        # Colours of every ray (misses read triangle 0 and are masked out: cheaper than gathers).
+        r = tracer.colors(np.where(hit, prim, 0), u, v)
+        mixcol = np.where(hit[:, None], (1.0 - bleed) + r * (albedo_scale * bleed), 1.0)
+        mixcol = mixcol.astype(np.float32, copy=False)
+        dist = dist.reshape(m, spp)
+        mixcol = mixcol.reshape(m, spp, 3)
+        # Per band: ρ of the rays that hit within its reach, 0 elsewhere (those count as open).
+        rho = np.zeros((m, len(enabled), spp), np.float32)
+        open_count = np.empty((m, len(enabled)), np.float32)
+        for j, b in enumerate(enabled):
+            inside = dist < dmax[b]
+            x = np.where(inside, dist / np.float32(dmax[b]), 0.0)
+            rho[:, j] = np.where(inside, ref.transfer(x, transfer), 0.0)
+            open_count[:, j] = spp - inside.sum(axis=1)
+        scalar = (rho.sum(axis=2, dtype=np.float64) + open_count) / spp
+        rgb = (np.matmul(rho, mixcol) + open_count[:, :, None]) / spp  # (m, bands, 3)
+        for j, b in enumerate(enabled):
+            bands[b][lo:hi] = scalar[:, j]
+            bands_rgb[b][lo:hi] = rgb[:, j]
+        return m * spp
+
+    start = time.perf_counter()
+    bar = _Progress(n * spp, enabled=progress)
+    if threads == 1 or len(chunks) == 1:
+        for c in chunks:
+            bar.advance(work(c))
+    else:
+        with ThreadPoolExecutor(max_workers=int(threads)) as pool:
+            futures = [pool.submit(work, c) for c in chunks]
+            try:
+                for fut in as_completed(futures):
+                    bar.advance(fut.result())
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()
+                raise
+    seconds = time.perf_counter() - start
+    bar.close()
+    return PointObscurances(bands, bands_rgb, spp, n * spp, seconds, tracer.build_seconds)
+
+
+def _ceil(n: int) -> int:
+    return (n + CHUNK_PIXELS - 1) // CHUNK_PIXELS
+
+
+class _Progress:
+    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
+
+    def __init__(self, total: int, enabled: bool, stream=None):
+        self.stream = stream or sys.stderr
+        self.total, self.done = max(int(total), 1), 0
+        self.enabled = bool(enabled) and _isatty(self.stream)
+        self.start = self.last = time.perf_counter()
+
+    def advance(self, count: int) -> None:
+        self.done += count
+        now = time.perf_counter()
+        if not self.enabled or (now - self.last < 0.2 and self.done < self.total):
+            return
+        self.last = now
+        frac = self.done / self.total
+        rate = self.done / max(now - self.start, 1e-9)
+        eta = (self.total - self.done) / max(rate, 1e-9)
+        bar = "#" * int(frac * 30)
+        self.stream.write(
+            f"\rtracing [{bar:<30}] {frac * 100:5.1f}% {rate / 1e6:5.2f} M rays/s, "
+            f"{eta:4.0f} s left"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+# ----------------------------------------------------------------------------------------------
+# The reference at the pixels of an SSO G-buffer
+# ----------------------------------------------------------------------------------------------
+@dataclass(eq=False)
+class Reference:
+    """A traced reference: :class:`Maps` in the SSO layout plus how it was made.
+
+    ``maps`` holds the SSO G-buffer (position, normal, albedo, mask, view, projection) and the
+    traced low/mid/high (+ ``_rgb``), obscurance, obscurance_rgb and final. :meth:`arrays` is the
+    content of ``reference.npz``: the arrays of ``maps.npz`` plus ``spp``, ``seed`` and
+    ``heightfield``.
+    """
+
+    maps: Maps
+    spp: int
+    seed: int
+    heightfield: bool
+    rays: int
+    seconds: float
+    build_seconds: float
+    triangles: int
+
+    @property
+    def rays_per_second(self) -> float:
+        return self.rays / self.seconds if self.seconds > 0 else float("inf")
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            **self.maps.arrays(),
+            "spp": np.asarray(self.spp, np.int64),
+            "seed": np.asarray(self.seed, np.int64),
+            "heightfield": np.asarray(self.heightfield),
+        }
+
+
+def gbuffer_points(maps: Maps) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """World positions, world unit normals (facing the camera) and camera-space distances of the
+    covered pixels (row-major), and the (K,) flat pixel indices they came from."""
+    mask = np.asarray(maps.mask, bool)
+    flat = np.flatnonzero(mask)
+    p_cam = np.asarray(maps.position, np.float64).reshape(-1, 3)[flat]
+    n_cam = np.asarray(maps.normal, np.float64).reshape(-1, 3)[flat]
+    flip = (n_cam * p_cam).sum(axis=1) > 0  # face the camera (the G-buffer already does)
+    n_cam[flip] *= -1
+    inv = np.linalg.inv(np.asarray(maps.view, np.float64))
+    p_world = p_cam @ inv[:3, :3].T + inv[:3, 3]
+    n_world = n_cam @ inv[:3, :3].T
+    n_world /= np.maximum(np.linalg.norm(n_world, axis=1, keepdims=True), 1e-30)
+    return p_world, n_world, np.linalg.norm(p_cam, axis=1), flat
+
+
+def trace_reference(
+    scene: Scene,
+    maps: Maps,
+    settings: SSOSettings,
+    spp: int = 256,
+    seed: int = 0,
+    heightfield: bool = False,
+    progress: bool = False,
+    threads: int = 2,
+) -> Reference:
+    """Ray-traced obscurances at the pixels of ``maps`` (an SSO frame of ``scene``).
+
+    Parameters
+    ----------
+    scene : the scene the maps were rendered from, in the world space of ``maps.view``.
+    maps : the SSO frame whose G-buffer gives the points, normals and albedo.
+    settings : the SSO settings; reaches refer to ``scene.diagonal``. The transfer function,
+        band switches and reaches, bleeding, combination and lighting are used.
+    spp : rays per pixel (≥ 1). seed : random seed of the ray directions.
+    heightfield : trace against the G-buffer's own surfaces instead of the scene.
+    progress : draw a progress bar on stderr when it is a terminal.
+    threads : worker threads (the result does not depend on it).
+
+    Returns
+    -------
+    :class:`Reference` (see the module docstring for the definitions).
+    """
+    from .renderer import Maps
+
+    spp = check_spp(spp)
+    settings = settings.validate().resolved(scene.diagonal)
+    mask = np.asarray(maps.mask, bool)
+    h, w = mask.shape
+    p_world, n_world, cam_dist, flat = gbuffer_points(maps)
+    if heightfield:
+        inv = np.linalg.inv(np.asarray(maps.view, np.float64))
+        all_cam = np.asarray(maps.position, np.float64).reshape(-1, 3)
+        tracer: SceneTracer | HeightfieldTracer = HeightfieldTracer(
+            (all_cam @ inv[:3, :3].T + inv[:3, 3]).reshape(h, w, 3),
+            -np.asarray(maps.position, np.float64)[:, :, 2],
+            maps.albedo,
+            mask,
+            scene.diagonal,
+            scene.mean_albedo,
+        )
+    else:
+        tracer = SceneTracer(scene)
+    traced = trace_points(
+        tracer,
+        p_world,
+        n_world,
+        settings,
+        spp=spp,
+        seed=seed,
+        threads=threads,
+        progress=progress,
+        offsets=default_offsets(p_world, scene.diagonal, cam_dist),
+    )
+
+    band4 = {}
+    for b in BANDS:
+        img = np.ones((h * w, 4), np.float32)
+        img[flat, :3] = traced.bands_rgb[b]
+        img[flat, 3] = traced.bands[b]
+        band4[b] = img.reshape(h, w, 4)
+    comb = combine_bands(band4, settings)
+    comb = np.where(mask[:, :, None], comb, np.float32(1.0)).astype(np.float32)
+    final = ref.composite(
+        maps.normal, maps.albedo, mask, comb[:, :, :3], composite_constants(settings)
+    )
+    out = Maps(
+        position=np.asarray(maps.position, np.float32),
+        normal=np.asarray(maps.normal, np.float32),
+        albedo=np.asarray(maps.albedo, np.float32),
+        mask=mask,
+        **{b: band4[b][:, :, 3] for b in BANDS},
+        **{f"{b}_rgb": band4[b][:, :, :3] for b in BANDS},
+        obscurance=comb[:, :, 3],
+        obscurance_rgb=comb[:, :, :3],
+        final=final,
+        view=np.asarray(maps.view, np.float32),
+        projection=np.asarray(maps.projection, np.float32),
+        settings=settings.to_json(),
+        timings_ms={"trace": traced.seconds * 1e3, "build": traced.build_seconds * 1e3},
+    )
+    return Reference(
+        maps=out,
+        spp=spp,
+        seed=int(seed),
+        heightfield=bool(heightfield),
+        rays=traced.rays,
+        seconds=traced.seconds,
+        build_seconds=traced.build_seconds,
+        triangles=tracer.triangle_count,
+    )
+
+
+def combine_bands(band4: dict[str, np.ndarray], settings: SSOSettings) -> np.ndarray:
+    """(H, W, 4) combination of full-size (H, W, 4) band maps by :func:`reference.combine`,
+    with the settings' mode and weights; every band at full size (the traced maps are, whatever
+    the SSO bands' resolution)."""
+    c = combine_constants(settings)
+    if hasattr(c, "scales"):
+        c = dataclasses.replace(c, scales=np.ones_like(c.scales))
+    out = ref.combine(band4, c)
+    return out[0] if isinstance(out, tuple) else out
+
+
+# ----------------------------------------------------------------------------------------------
+# Files and command line
+# ----------------------------------------------------------------------------------------------
+def write_reference(reference: Reference, out: str | os.PathLike) -> list[Path]:
+    """Write the PNGs of :func:`obscurances.output.write_outputs` and ``reference.npz`` into
+    ``out``, all or nothing (a temporary folder beside it, then ``os.replace``)."""
+    from PIL import Image
+
+    from .output import figure3, images
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ObscuranceError(f"--out '{out}' exists and is not a folder", "give a folder path")
+    parent = out.parent if out.parent != Path("") else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=parent))
+    except OSError as exc:
+        raise ObscuranceError(
+            f"cannot write to '{parent}' ({exc.strerror})", "choose a writable --out folder"
+        ) from None
+    try:
+        written = []
+        pngs = {**images(reference.maps), "panel": figure3(reference.maps)}
+        for stem, img in pngs.items():
+            Image.fromarray(img).save(tmp / f"{stem}.png")
+            written.append(f"{stem}.png")
+        np.savez_compressed(tmp / "reference.npz", **reference.arrays())
+        written.append("reference.npz")
+        out.mkdir(parents=True, exist_ok=True)
+        for name in written:
+            os.replace(tmp / name, out / name)
+    except OSError as exc:
+        raise ObscuranceError(
+            f"cannot write the outputs into '{out}' ({exc.strerror})",
+            "choose a writable --out folder with free space",
+        ) from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [out / n for n in written]
+
+
+def add_reference_parser(subparsers) -> argparse.ArgumentParser:
+    """The ``reference`` subcommand: the render flags plus --spp, --threads, --heightfield, --out.
+
+    ``--seed`` (a render flag) also seeds the ray directions; it does not change the traced maps'
+    meaning, only their noise.
+    """
+    from .cli import _add_scene_arguments
+
+    p = subparsers.add_parser(
+        "reference",
+        help="ray-trace reference obscurances at the pixels of the SSO G-buffer (embreex)",
+        description="Render the SSO G-buffer for the camera, trace SPP cosine-weighted rays per "
+        "pixel against the whole scene (or the depth buffer with --heightfield) and write "
+        "reference.npz (the maps.npz arrays plus spp) and the render PNGs.",
+    )
+    _add_scene_arguments(p)
+    p.add_argument("--spp", type=int, default=256, help="rays per pixel; default 256")
+    p.add_argument(
+        "--threads", type=int, default=2, help="tracing threads (same result for any); default 2"
+    )
+    p.add_argument(
+        "--heightfield",
+        action="store_true",
+        help="trace against the depth buffer as a height field instead of the scene",
+    )
+    p.add_argument(
+        "--out", default="reference", metavar="DIR", help="output folder; default ./reference"
+    )
+    return p
+
+
+def run_reference(args: argparse.Namespace, echo: Callable[[str], None] = print) -> int:
+    from .cli import _prepare
+
+    check_spp(args.spp)
+    if args.threads < 1:
+        raise SettingsError(f"--threads {args.threads} must be at least 1", "give a thread count")
+    scene, camera, settings, renderer = _prepare(args)
+    renderer.render(camera, settings, args.size)
+    maps = renderer.read_maps(settings)
+    seed = 0 if args.seed is None else int(args.seed)
+    result = trace_reference(
+        scene,
+        maps,
+        settings,
+        spp=args.spp,
+        seed=seed,
+        heightfield=args.heightfield,
+        progress=True,
+        threads=args.threads,
+    )
+    write_reference(result, args.out)
+    w, h = args.size
+    what = "height field" if args.heightfield else "scene"
+    echo(
+        f"{scene.name}: {result.triangles:,} triangles ({what}), {w}x{h}, {args.spp} spp, "
+        f"{result.rays:,} rays in {result.seconds:.1f} s = {result.rays_per_second / 1e6:.2f} M "
+        f"rays/s (BVH {result.build_seconds:.2f} s) -> {args.out}/"
+    )
+    return 0
