@@ -96,9 +96,25 @@ class Scene:
     def triangle_count(self) -> int:
         return sum(p.triangle_count for p in self.parts)
 
+    def _cached(self, name: str, compute):
+        """``compute()`` once per set of part arrays: the renderer asks for the bounds and the
+        mean albedo every frame, and a scan of Sponza's vertices costs 16 ms. Arrays are taken as
+        immutable: assign new ones (the viewer's animation does) rather than writing into them."""
+        key = tuple((id(p.positions), id(p.faces), id(p.colors), id(p.texture)) for p in self.parts)
+        cache = self.__dict__.setdefault("_cache", {})
+        if cache.get("key") != key:
+            cache.clear()
+            cache["key"] = key
+        if name not in cache:
+            cache[name] = compute()
+        return cache[name]
+
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) float64: [[xmin, ymin, zmin], [xmax, ymax, zmax]] over all referenced vertices."""
+        return self._cached("bounds", self._bounds).copy()
+
+    def _bounds(self) -> np.ndarray:
         lo = np.full(3, np.inf)
         hi = np.full(3, -np.inf)
         for part in self.parts:
@@ -116,23 +132,24 @@ class Scene:
         The average reflectivity that colour bleeding is measured against
         (:attr:`~obscurances.settings.SSOSettings.normalize_bleeding`).
         """
-        if getattr(self, "_mean_albedo", None) is None:
-            total, area = np.zeros(3), 0.0
-            for part in self.parts:
-                p = part.positions.astype(np.float64)
-                f = part.faces.astype(np.int64)
-                a = 0.5 * np.linalg.norm(
-                    np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1
-                )
-                colour = np.broadcast_to(part.base_color.astype(np.float64), (len(f), 3))
-                if part.colors is not None:
-                    colour = colour * part.colors[f].mean(axis=1)
-                if part.texture is not None and part.uvs is not None:
-                    colour = colour * srgb_to_linear(part.texture[:, :, :3] / 255.0).mean((0, 1))
-                total += (colour * a[:, None]).sum(axis=0)
-                area += a.sum()
-            self._mean_albedo = total / area if area > 0 else np.full(3, 0.5)
-        return self._mean_albedo
+        return self._cached("mean_albedo", self._mean_albedo).copy()
+
+    def _mean_albedo(self) -> np.ndarray:
+        total, area = np.zeros(3), 0.0
+        for part in self.parts:
+            p = part.positions.astype(np.float64)
+            f = part.faces.astype(np.int64)
+            a = 0.5 * np.linalg.norm(
+                np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1
+            )
+            colour = np.broadcast_to(part.base_color.astype(np.float64), (len(f), 3))
+            if part.colors is not None:
+                colour = colour * part.colors[f].mean(axis=1)
+            if part.texture is not None and part.uvs is not None:
+                colour = colour * srgb_to_linear(part.texture[:, :, :3] / 255.0).mean((0, 1))
+            total += (colour * a[:, None]).sum(axis=0)
+            area += a.sum()
+        return total / area if area > 0 else np.full(3, 0.5)
 
     @property
     def diagonal(self) -> float:
