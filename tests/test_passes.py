@@ -38,9 +38,10 @@ def _band(maps, b):
     return np.concatenate([getattr(maps, f"{b}_rgb"), getattr(maps, b)[..., None]], axis=-1)
 
 
-def _sources(renderer, maps, settings):
+def _sources(renderer, maps, settings, raw=False):
     """Per band, the G-buffer (full or downsampled, read back from the GPU) it was computed on,
-    and the raw band map at that size."""
+    and the band map at that size: as the combination read it (after the band's filter), or
+    ``raw`` as the obscurance pass wrote it."""
     out = {}
     for b in BANDS:
         k = settings.band(b).resolution if settings.band(b).enabled else 1
@@ -60,7 +61,8 @@ def _sources(renderer, maps, settings):
                 "albedo": read_texture(level.albedo, 3),
                 "mask": pos[..., 3] > 0,
             }
-        out[b] = (g, read_texture(renderer.bands[b].output))
+        texture = renderer.bands[b].output if raw else renderer.band_maps[b]
+        out[b] = (g, read_texture(texture))
     return out
 
 
@@ -73,14 +75,27 @@ def default_scene():
 @pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
 def test_obscurance_bands_match_reference(renderer, default_scene, transfer, estimator):
     settings = SSOSettings(transfer=transfer, estimator=estimator, seed=3).validate()
-    maps, _ = _render(renderer, default_scene, settings)
+    _check_bands(renderer, default_scene, settings, f"{transfer}_{estimator}")
+
+
+@pytest.mark.parametrize("pattern", ["tile", "hash", "ign"])
+@pytest.mark.parametrize("seed", [0, 7])
+def test_obscurance_bands_match_reference_for_every_pattern(renderer, default_scene, pattern, seed):
+    # The integer hashes are bit-exact twins; only cos and sin of the angle may differ by an
+    # ulp, so the tolerance stays that of the tile pattern.
+    settings = SSOSettings(pattern=pattern, seed=seed, estimator="hemisphere").validate()
+    _check_bands(renderer, default_scene, settings, f"{pattern}_{seed}")
+
+
+def _check_bands(renderer, scene, settings, name):
+    maps, _ = _render(renderer, scene, settings)
     assert maps.mask.mean() > 0.3
-    for b, (g, gpu) in _sources(renderer, maps, settings).items():
+    for b, (g, gpu) in _sources(renderer, maps, settings, raw=True).items():
         ref = reference.obscurance(
             g["position"], g["normal"], g["albedo"], g["mask"], renderer.constants[b]
         )
         assert (gpu[g["mask"]] < 0.999).any(), f"{b} band sees no occlusion at all"
-        assert_images_close(f"obscurance_{b}_{transfer}_{estimator}", gpu, ref, ATOL, FRACTION)
+        assert_images_close(f"obscurance_{b}_{name}", gpu, ref, ATOL, FRACTION)
 
 
 @pytest.mark.parametrize("k", [2, 3, 4])

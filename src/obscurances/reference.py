@@ -28,7 +28,11 @@ from .settings import (
     CombineConstants,
     CompositeConstants,
     Estimator,
+    FilterConstants,
+    Pattern,
     Transfer,
+    ign_fixed_point,
+    pcg2d,
 )
 
 F32 = np.float32
@@ -150,6 +154,47 @@ def transfer(x: np.ndarray, kind: Transfer) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------------------
+# pattern.glsl
+# ----------------------------------------------------------------------------------------------
+def ign(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Interleaved gradient noise of uint32 pixel coordinates as a uint32 fraction of 2³², in
+    0.32 fixed point exactly as ``sso_ign``."""
+    ax, ay, whole, fraction = (np.uint32(v) for v in ign_fixed_point())
+    f = ax * np.asarray(x, np.uint32) + ay * np.asarray(y, np.uint32)
+    high = ((f.astype(np.uint64) * np.uint64(fraction)) >> np.uint64(32)).astype(np.uint32)
+    return whole * f + high
+
+
+def _unit(bits: np.ndarray) -> np.ndarray:
+    return (bits >> np.uint32(8)).astype(F32) * F32(1.0 / 16777216.0)
+
+
+def pattern(px: np.ndarray, py: np.ndarray, c: BandConstants) -> np.ndarray:
+    """(..., 3) float32 (cos, sin, radius offset) of ``sso_pattern`` at GL pixel coordinates.
+
+    ``px``, ``py``: integer arrays of the same shape, x right and y up from the bottom-left
+    pixel (``gl_FragCoord``). The integer hashes are bit-exact twins of the shader's; cos and sin
+    are the only float functions that may differ (by an ulp or so).
+    """
+    px, py = np.asarray(px), np.asarray(py)
+    out = np.zeros((*px.shape, 3), F32)
+    if c.pattern == Pattern.TILE:
+        tile = c.tile
+        out[..., :2] = c.rotation[(px % tile) + tile * (py % tile), :2]
+        return out
+    vx = px.astype(np.uint32) + np.uint32(c.pattern_key[0])
+    vy = py.astype(np.uint32) + np.uint32(c.pattern_key[1])
+    if c.pattern == Pattern.HASH:
+        rx, ry = pcg2d(vx, vy)
+        hx, hy = ry, rx ^ ry  # the better-mixed word for the angle (see pattern.glsl)
+    else:
+        hx, hy = ign(vx, vy), ign(vy, vx)
+    angle = F32(6.2831855) * _unit(hx)
+    out[..., 0], out[..., 1], out[..., 2] = np.cos(angle), np.sin(angle), _unit(hy)
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
 # obscurance.frag
 # ----------------------------------------------------------------------------------------------
 def obscurance(
@@ -182,12 +227,18 @@ def obscurance(
         F32(c.min_radius_px),
         F32(c.max_radius_px),
     ).astype(F32)
-    tile = c.tile
-    rot = c.rotation[(px % tile) + tile * (py % tile), :2].astype(F32)
+    pat = pattern(px, py, c)
+    rot = pat[:, :2]
 
     total = np.zeros((len(px), 4), F32)
     accepted = np.zeros(len(px), F32)
-    for k in c.kernel[:, :2].astype(F32):
+    for i, row in enumerate(c.kernel.astype(F32)):
+        k = np.broadcast_to(row[:2], (len(px), 2))
+        if c.pattern != Pattern.TILE:  # the radius jittered within its ring i
+            u = row[3] + pat[:, 2]
+            t = (F32(i) + (u - np.floor(u))) / F32(c.samples)
+            k = k * np.sqrt(t / row[2])[:, None]
+        k = k.T
         ox = (rot[:, 0] * k[0] - rot[:, 1] * k[1]) * radius
         oy = (rot[:, 1] * k[0] + rot[:, 0] * k[1]) * radius
         qx = np.floor(px.astype(F32) + F32(0.5) + ox).astype(np.int64)
@@ -211,6 +262,80 @@ def obscurance(
         value = (total + (c.samples - accepted)[:, None]) / F32(c.samples)
     out[py, px] = value
     return np.flipud(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# filter.frag
+# ----------------------------------------------------------------------------------------------
+def filter(  # the shader's stem, like every twin here (shadows the builtin in this module)
+    band: np.ndarray,
+    position: np.ndarray,
+    normal: np.ndarray,
+    mask: np.ndarray,
+    c: FilterConstants,
+) -> np.ndarray:
+    """One band map smoothed depth- and normal-aware at its own size, as ``filter.frag``.
+
+    band : (h, w, 4) the band's map; position, normal (h, w, 3) and mask (h, w): the G-buffer
+    level it was computed on. All top row first. Two 1-D passes, along x then along y. Each
+    weighs the neighbour q at offset o ∈ [−R, R] of texel P by
+
+        w = min(R + 1 − |o|, plateau) · max(0, 1 − (|(p_q − p)·n| / σ)²)² · max(0, n·n_q)^(2^S),
+        σ = τ · (−p_z) / focal_px,
+
+    over covered neighbours on the image, fits the weighted least-squares line v = a + b·o and
+    returns it at o = 0 with the slope damped by the ridge λ,
+
+        v̂ = m_v − m_o · cov(o, v) / (var(o) + λ), clamped to the range of the weighted values;
+
+    background texels keep their value.
+    """
+    v = np.flipud(np.asarray(band, F32))
+    p = np.flipud(np.asarray(position, F32))
+    n = np.flipud(np.asarray(normal, F32))
+    cover = np.flipud(np.asarray(mask, bool))
+    h, w = cover.shape
+    depth = np.where(cover, -p[..., 2], F32(1.0))  # background: any value, masked below
+    inv_sigma = F32(c.focal_px) / (F32(c.tau) * depth)
+    rows, cols = np.mgrid[0:h, 0:w]
+    radius = int(c.radius)
+    for axis in (0, 1):
+        s0, s1, s2 = (np.zeros((h, w), F32) for _ in range(3))
+        sv, sov = np.zeros((h, w, 4), F32), np.zeros((h, w, 4), F32)
+        lo, hi = v.copy(), v.copy()
+        for o in range(-radius, radius + 1):
+            qy, qx = (rows, cols + o) if axis == 0 else (rows + o, cols)
+            ok = (qx >= 0) & (qx < w) & (qy >= 0) & (qy < h)
+            qx, qy = np.clip(qx, 0, w - 1), np.clip(qy, 0, h - 1)
+            ok &= cover[qy, qx]
+            plane = np.abs(((p[qy, qx] - p) * n).sum(-1, dtype=F32)) * inv_sigma
+            near_plane = np.maximum(F32(1.0) - plane * plane, F32(0.0))
+            agree = np.maximum((n * n[qy, qx]).sum(-1, dtype=F32), F32(0.0))
+            for _ in range(int(c.normal_squarings)):
+                agree = agree * agree
+            spatial = F32(min(radius + 1 - abs(o), c.plateau))
+            wt = spatial * (near_plane * near_plane) * agree
+            wt = np.where(ok, wt, F32(0.0)).astype(F32)
+            used = (wt > 0)[..., None]
+            value = v[qy, qx]
+            fo = F32(o)
+            s0 += wt
+            s1 += wt * fo
+            s2 += wt * fo * fo
+            sv += wt[..., None] * value
+            sov += (wt * fo)[..., None] * value
+            lo = np.where(used, np.minimum(lo, value), lo)
+            hi = np.where(used, np.maximum(hi, value), hi)
+        some = s0 > 0
+        s0 = np.where(some, s0, F32(1.0))
+        m_o = s1 / s0
+        var_o = s2 / s0 - m_o * m_o
+        m_v = sv / s0[..., None]
+        cov = sov / s0[..., None] - m_o[..., None] * m_v
+        line = m_v - m_o[..., None] * cov / (var_o + F32(c.ridge))[..., None]
+        out = np.clip(line, lo, hi)
+        v = np.where((cover & some)[..., None], out, v).astype(F32)
+    return np.flipud(v)
 
 
 # ----------------------------------------------------------------------------------------------

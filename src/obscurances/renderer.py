@@ -3,6 +3,7 @@
 1. G-buffer   - the scene drawn once into position, flat normal and albedo (MRT).
    Downsample - the G-buffer at each smaller size a band asks for (``--BAND-resolution``).
 2. Obscurance - one pass per frequency band (low, mid, high), each at its own size.
+   Filter     - each band smoothed depth- and normal-aware at its size (``--BAND-filter-radius``).
 3. Combine    - the bands, upsampled depth- and normal-aware, into one obscurance map.
 4. Composite  - albedo × (ambient × obscurance with bleeding + direct light).
 
@@ -26,6 +27,7 @@ from .passes import (
     CombinePass,
     CompositePass,
     DownsamplePass,
+    FilterPass,
     GBufferPass,
     ObscurancePass,
     read_texture,
@@ -34,10 +36,12 @@ from .scene import Scene
 from .settings import (
     BANDS,
     BandConstants,
+    FilterConstants,
     SSOSettings,
     band_constants,
     combine_constants,
     composite_constants,
+    filter_constants,
 )
 
 PASS_NAMES: tuple[str, ...] = (
@@ -46,6 +50,9 @@ PASS_NAMES: tuple[str, ...] = (
     "low",
     "mid",
     "high",
+    "low_filter",
+    "mid_filter",
+    "high_filter",
     "combine",
     "composite",
 )
@@ -59,7 +66,8 @@ class Maps:
     normal : (H, W, 3) float32 unit camera-space normal facing the camera, 0 on background.
     albedo : (H, W, 3) float32 linear diffuse colour, 0 on background.
     mask : (H, W) bool, True where a surface is.
-    low, mid, high : (H, W) float32 scalar obscurance per band, 1 = fully open.
+    low, mid, high : (H, W) float32 scalar obscurance per band (after its filter, upsampled to
+        full size), 1 = fully open.
     low_rgb, mid_rgb, high_rgb : (H, W, 3) float32 per-band obscurance with colour bleeding.
     obscurance : (H, W) float32 combined scalar obscurance, 1 = fully open.
     obscurance_rgb : (H, W, 3) float32 combined obscurance with colour bleeding.
@@ -125,6 +133,7 @@ class Renderer:
         self.programs = ProgramCache(self.ctx)
         self.gbuffer = GBufferPass(self.ctx, self.programs)
         self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
+        self.filters = {b: FilterPass(self.ctx, self.programs) for b in BANDS}
         self.levels: dict[int, DownsamplePass] = {}
         self._bands_kept = False
         self.combiner = CombinePass(self.ctx, self.programs)
@@ -132,6 +141,10 @@ class Renderer:
         self.scene: Scene | None = None
         self.timings_ms: dict[str, float] = {}
         self.constants: dict[str, BandConstants] = {}
+        self.filter_constants: dict[str, FilterConstants] = {}
+        # Per band, the texture the combination read: the filter's output, or the band's own
+        # where its filter is off (``bands[b].output`` stays the unfiltered band).
+        self.band_maps: dict[str, moderngl.Texture] = {}
 
     @property
     def max_size(self) -> int:
@@ -265,6 +278,18 @@ class Renderer:
                 outputs[b] = self.bands[b].output
             clock.lap(b)
 
+        # Phase 2b: each enabled band filtered at its own size, where its radius is not 0.
+        self.filter_constants = {}
+        for b in BANDS:
+            src = sources[b]
+            k = 1 if src is self.gbuffer else src.scale
+            fc = filter_constants(settings, b, focal / k)
+            self.filter_constants[b] = fc
+            if settings.band(b).enabled and fc.radius > 0:
+                outputs[b] = self.filters[b].render(src, outputs[b], fc)
+            clock.lap(f"{b}_filter")
+        self.band_maps = dict(outputs)
+
         # Phase 3: combination, with the upsampling of the bands below full size.
         combined = self.combiner.render(
             self.gbuffer, outputs, sources, combine_constants(settings, focal), keep_bands
@@ -309,7 +334,13 @@ class Renderer:
     @_current
     def release(self) -> None:
         self.gbuffer.release()
-        for p in (*self.bands.values(), *self.levels.values(), self.combiner, self.compositor):
+        for p in (
+            *self.bands.values(),
+            *self.filters.values(),
+            *self.levels.values(),
+            self.combiner,
+            self.compositor,
+        ):
             p.release()
         self.programs.clear()
 

@@ -12,8 +12,9 @@ Two types joined by pure functions (the split XeGTAO makes between ``GTAOSetting
   the same field list (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same
   objects, so no number lives in both Python and GLSL.
 
-Switches and counts (transfer function, estimator, combination mode, sample count) are GLSL
-``#define`` s, produced by :func:`band_defines` and friends from the enums below.
+Switches and counts (transfer function, estimator, combination mode, sample pattern, sample
+count, filter radius) are GLSL ``#define`` s, produced by :func:`band_defines` and friends from the
+enums and constants below.
 """
 
 from __future__ import annotations
@@ -58,6 +59,15 @@ class Combine(enum.IntEnum):
     PRODUCT = 0  #: O = O_low · O_mid · O_high: every band darkens; keeps each band's detail.
     MIN = 1  #: O = min(O_low, O_mid, O_high): the strongest band wins; no double counting.
     MEAN = 2  #: O = Σ w_b O_b / Σ w_b with each band's ``weight``.
+
+
+class Pattern(enum.IntEnum):
+    """Where each pixel's rotation of the sample kernel (and the offset of its radii) comes from
+    (docs/algorithm.md, "Sample patterns"; ``shaders/pattern.glsl``, ``reference.pattern``)."""
+
+    TILE = 0  #: a 4×4 table of stratified rotations, repeated: the paper's random-number texture.
+    HASH = 1  #: PCG2D integer hash of (pixel, seed, band): rotation and radial offset, no period.
+    IGN = 2  #: interleaved gradient noise (Jimenez 2014): neighbouring pixels spread evenly.
 
 
 def _choice(enum_cls: type[enum.IntEnum], value: Any) -> enum.IntEnum:
@@ -125,6 +135,11 @@ def flag_name(prefix: str, name: str) -> str:
     return f"--{prefix}-{stem}" if prefix else f"--{stem}"
 
 
+# Largest filter half-width (band pixels): 2 x 16 + 1 taps per axis is already far beyond what
+# any band needs (the low band at 1/4 size and radius 16 spans 132 full-size pixels).
+FILTER_MAX_RADIUS = 16
+
+
 @dataclass(frozen=True)
 class BandSettings:
     """One frequency band of the obscurance map (the paper, section 3 and Figure 3).
@@ -182,10 +197,18 @@ class BandSettings:
         1,
         8,
     )
+    filter_radius: int = _knob(
+        0,
+        "half-width of the band's depth- and normal-aware smoothing filter, in the band's own "
+        "pixels (0: off; 2 or more cancels the 4x4 rotation tile's pattern on a plane)",
+        "band pixels",
+        0,
+        FILTER_MAX_RADIUS,
+    )
     weight: float = _knob(1.0, "weight of this band in the 'mean' combination", "", 0.0, 100.0)
 
     def validate(self, band: str) -> BandSettings:
-        for name in ("samples", "resolution"):
+        for name in _INTEGER_FIELDS:
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
                 raise SettingsError(
@@ -199,6 +222,10 @@ class BandSettings:
         return float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax) * diagonal
 
 
+# Band fields that are counts (whole numbers): annotated ``int``.
+_INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.type == "int")
+
+
 # Default bands. The paper gives no numbers; these follow its description of what each band is
 # for (section 1): high = relief and corners (short reach, wide cone), mid = the larger parts of an
 # object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
@@ -207,14 +234,39 @@ class BandSettings:
 # Resolutions: each band at the resolution its frequency needs (XeGTAO, Filament and HBAO run
 # AO at half resolution; MSSAO computes coarse scales on coarse buffers), upsampled depth- and
 # normal-aware in the combination pass.
+# Filter radii (band pixels; docs/algorithm.md, "Per-band filter"): from radius 2 on, the filter
+# cancels the 4x4 rotation tile exactly on a plane (settings.filter_plateau). Low 3 (7 taps per
+# axis, 28 full-size pixels) and mid 2 (5 taps, 10 pixels): wide where the band's signal is smooth,
+# narrow where it has more detail; at 640x480 they cut the noise of the hemisphere estimator
+# (RMSE against 256 samples) to 0.43 and 0.5 of the unfiltered, and wider radii gain nothing. High
+# 0: its relief is a few pixels wide, its 4-pixel tile grain is fine, and at full size the two
+# filter draws would cost about as much as the band itself.
 DEFAULT_LOW = BandSettings(
-    angle=50.0, dmax=0.25, radius=1.0, max_radius=0.4, samples=12, resolution=4
+    angle=50.0,
+    dmax=0.25,
+    radius=1.0,
+    max_radius=0.4,
+    samples=12,
+    resolution=4,
+    filter_radius=3,
 )
 DEFAULT_MID = BandSettings(
-    angle=65.0, dmax=0.08, radius=1.0, max_radius=0.2, samples=12, resolution=2
+    angle=65.0,
+    dmax=0.08,
+    radius=1.0,
+    max_radius=0.2,
+    samples=12,
+    resolution=2,
+    filter_radius=2,
 )
 DEFAULT_HIGH = BandSettings(
-    angle=80.0, dmax=0.02, radius=1.0, max_radius=0.1, samples=12, resolution=1
+    angle=80.0,
+    dmax=0.02,
+    radius=1.0,
+    max_radius=0.1,
+    samples=12,
+    resolution=1,
+    filter_radius=0,
 )
 
 
@@ -250,6 +302,15 @@ class SSOSettings:
         metadata={
             "help": "band combination: product, min, mean (weighted by --BAND-weight)",
             "choices": Combine,
+        },
+    )
+    pattern: Pattern = field(
+        default=Pattern.TILE,
+        metadata={
+            "help": "per-pixel sample pattern: tile (a repeated 4x4 table of rotations, as the "
+            "paper's random-number texture), hash (PCG2D hash of pixel, seed and band: rotation "
+            "and radius offset, no period), ign (interleaved gradient noise, Jimenez 2014)",
+            "choices": Pattern,
         },
     )
     bleeding: float = _knob(
@@ -306,6 +367,7 @@ class SSOSettings:
         object.__setattr__(self, "transfer", _choice(Transfer, self.transfer))
         object.__setattr__(self, "estimator", _choice(Estimator, self.estimator))
         object.__setattr__(self, "combine", _choice(Combine, self.combine))
+        object.__setattr__(self, "pattern", _choice(Pattern, self.pattern))
         for name in ("ambient_color", "light_dir", "background"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
 
@@ -399,6 +461,8 @@ def _default_band(name: str) -> BandSettings:
 _STD140 = {  # glsl type: (base alignment, size) in bytes, for scalars and vectors
     "float": (4, 4),
     "int": (4, 4),
+    "uint": (4, 4),
+    "uvec2": (8, 8),
     "vec2": (8, 8),
     "vec3": (16, 12),
     "vec4": (16, 16),
@@ -443,7 +507,7 @@ class UniformBlock:
         buf = bytearray(self.nbytes())
         for base, name, offset, stride, count in self._layout():
             value = np.asarray(getattr(self, name))
-            dtype = np.int32 if base == "int" else np.float32
+            dtype = {"i": np.int32, "u": np.uint32}.get(base[0], np.float32)
             comps = _STD140[base][1] // 4
             rows = value.reshape(count, comps).astype(dtype)
             for i in range(count):
@@ -467,9 +531,11 @@ class BandConstants(UniformBlock):
 
     Read by ``obscurance.frag`` and ``reference.obscurance``.
 
-    ``kernel`` rows are (x, y, 0, 0) sample offsets in the unit disk; ``rotation`` rows are
-    (cos, sin, 0, 0) of the per-pixel rotation, indexed by ``(x % tile) + tile * (y % tile)`` in
-    GL pixel coordinates (origin bottom-left).
+    ``kernel`` rows are (x, y, t, u): a sample offset in the unit disk, t = r² and u its jitter
+    within its equal-area ring (:func:`sample_kernel`); ``rotation`` rows are (cos, sin, 0, 0) of
+    the per-pixel rotation of the ``tile`` pattern, indexed by ``(x % tile) + tile * (y % tile)``
+    in GL pixel coordinates (origin bottom-left). ``pattern_key`` (uint32 x 2) makes the ``hash``
+    and ``ign`` patterns differ per seed and band (:func:`pattern_key`).
     """
 
     BLOCK: ClassVar[str] = "BandConstants"
@@ -482,6 +548,7 @@ class BandConstants(UniformBlock):
         ("float", "cos_limit"),
         ("float", "bias"),
         ("float", "bleeding"),
+        ("uvec2", "pattern_key"),
         ("vec4", "albedo_scale"),
         ("vec4[]", "kernel"),
         ("vec4[]", "rotation"),
@@ -499,6 +566,8 @@ class BandConstants(UniformBlock):
     rotation: np.ndarray  # (tile * tile, 4) float32
     transfer: Transfer = Transfer.SQRT
     estimator: Estimator = Estimator.PAPER
+    pattern: Pattern = Pattern.TILE
+    pattern_key: np.ndarray = field(default_factory=lambda: np.zeros(2, np.uint32))
 
     @property
     def samples(self) -> int:
@@ -535,6 +604,38 @@ class CombineConstants(UniformBlock):
 
 
 @dataclass(frozen=True)
+class FilterConstants(UniformBlock):
+    """Packed constants of one band's edge-aware filter (``filter.frag``, ``reference.filter``).
+
+    ``focal_px`` is the band's own (pixels per world unit at depth 1 at the band's size), so
+    ``tau * depth / focal_px`` is the world width of ``tau`` band texels at that depth: a
+    neighbour farther than that from P's tangent plane gets no weight. ``ridge`` (tap²) damps
+    the slope of the local least-squares line. ``radius`` (taps each side, per axis),
+    ``normal_squarings`` (the normal weight is max(0, n·n_q) to the power 2^normal_squarings) and
+    ``plateau`` (the spatial weights are min(R + 1 − |o|, plateau), from ``radius`` and the
+    rotation ``tile`` by :func:`filter_plateau`) are counts, hence ``#define`` s
+    (:func:`filter_defines`).
+    """
+
+    BLOCK: ClassVar[str] = "FilterConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("float", "focal_px"),
+        ("float", "tau"),
+        ("float", "ridge"),
+    )
+    focal_px: float
+    tau: float
+    radius: int
+    ridge: float = 0.25
+    normal_squarings: int = 3
+    tile: int = field(default_factory=lambda: ROTATION_TILE)
+
+    @property
+    def plateau(self) -> int:
+        return filter_plateau(self.radius, self.tile)
+
+
+@dataclass(frozen=True)
 class CompositeConstants(UniformBlock):
     """Packed constants of the composite pass (linear RGB, camera-space light direction)."""
 
@@ -560,11 +661,14 @@ MIN_MEAN_ALBEDO = 0.02
 
 
 def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
-    """(samples, 4) float32 offsets in the unit disk, stratified in area and angle.
+    """(samples, 4) float32 rows (x, y, t, u): offsets in the unit disk, stratified in area and
+    angle, t = r² and u the jitter within the ring.
 
-    Sample i sits at radius √((i + u_i) / N) (equal-area rings, so image-space neighbours are
-    covered uniformly) and angle 2π(i·φ⁻¹ + v_i/N) (golden-ratio spacing). u, v come from a
-    generator seeded by (seed, band), so each band has its own, reproducible pattern.
+    Sample i sits at radius √t_i, t_i = (i + u_i) / N (equal-area rings, so image-space neighbours
+    are covered uniformly) and angle 2π(i·φ⁻¹ + v_i/N) (golden-ratio spacing). u, v come from a
+    generator seeded by (seed, band), so each band has its own, reproducible pattern. The ``hash``
+    and ``ign`` patterns replace u_i per pixel by fract(u_i + offset) (a Cranley-Patterson
+    rotation of the jitter: every sample stays in its ring), so they need t and u.
     """
     rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 1])
     i = np.arange(samples, dtype=np.float64)
@@ -574,6 +678,7 @@ def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
     a = 2.0 * math.pi * (i * golden + v / samples)
     out = np.zeros((samples, 4), np.float32)
     out[:, 0], out[:, 1] = r * np.cos(a), r * np.sin(a)
+    out[:, 2], out[:, 3] = (i + u) / samples, u
     return out
 
 
@@ -585,6 +690,56 @@ def rotation_tile(seed: int, band: str, tile: int = ROTATION_TILE) -> np.ndarray
     out = np.zeros((n, 4), np.float32)
     out[:, 0], out[:, 1] = np.cos(angles), np.sin(angles)
     return out
+
+
+# PCG2D (Jarzynski & Olano, "Hash Functions for GPU Rendering", JCGT 9(3), 2020), their PCG hash
+# for two 32-bit inputs: the LCG step of Numerical Recipes (Press et al., multiplier 1664525,
+# increment 1013904223) on both words, then two rounds of cross-multiplication and a 16-bit
+# xorshift. Handed to pattern.glsl as #defines (pattern_defines), so this is the only copy.
+PCG_MULTIPLIER = 1664525
+PCG_INCREMENT = 1013904223
+
+# Interleaved gradient noise (Jimenez, "Next Generation Post Processing in Call of Duty: Advanced
+# Warfare", SIGGRAPH 2014): ign(x, y) = fract(IGN_SCALE * fract(IGN_X * x + IGN_Y * y)). We
+# evaluate it in 0.32 fixed point (pattern_defines), so that the GPU and the NumPy twin agree bit
+# for bit; in float, a fused multiply-add on one side moves the inner fract by an ulp, which the
+# factor 52.98 turns into a visibly different rotation.
+IGN_X = 0.06711056
+IGN_Y = 0.00583715
+IGN_SCALE = 52.9829189
+
+
+def pcg2d(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """PCG2D of uint32 arrays (wrapping arithmetic), bit for bit ``sso_pcg2d`` in pattern.glsl."""
+    m, c = np.uint32(PCG_MULTIPLIER), np.uint32(PCG_INCREMENT)
+    x = np.asarray(x, np.uint32) * m + c
+    y = np.asarray(y, np.uint32) * m + c
+    x = x + y * m
+    y = y + x * m
+    x, y = x ^ (x >> np.uint32(16)), y ^ (y >> np.uint32(16))
+    x = x + y * m
+    y = y + x * m
+    x, y = x ^ (x >> np.uint32(16)), y ^ (y >> np.uint32(16))
+    return x, y
+
+
+def ign_fixed_point() -> tuple[int, int, int, int]:
+    """IGN's constants in 0.32 fixed point: (x step, y step, whole part of the scale, fraction
+    of the scale), for ``fract(s·f) = (whole·F + ⌊fraction·F / 2³²⌋) mod 2³²`` with F = f·2³²."""
+    whole = int(IGN_SCALE)
+    return (
+        round(IGN_X * 2**32),
+        round(IGN_Y * 2**32),
+        whole,
+        round((IGN_SCALE - whole) * 2**32),
+    )
+
+
+def pattern_key(seed: int, band: str) -> np.ndarray:
+    """(2,) uint32: the per-(seed, band) shift of the ``hash`` and ``ign`` pattern, itself
+    PCG2D of (seed, band index), so that bands and seeds see unrelated parts of the pattern."""
+    x, y = pcg2d(np.array([int(seed) & 0xFFFFFFFF]), np.array([BANDS.index(band)]))
+    return np.array([x[0], y[0]], np.uint32)
 
 
 def band_constants(
@@ -626,6 +781,8 @@ def band_constants(
         rotation=rotation_tile(settings.seed, band),
         transfer=settings.transfer,
         estimator=settings.estimator,
+        pattern=settings.pattern,
+        pattern_key=pattern_key(settings.seed, band),
     )
 
 
@@ -646,6 +803,48 @@ def combine_constants(settings: SSOSettings, focal_px: float = 1.0) -> CombineCo
         focal_px=float(focal_px),
         tau=UPSAMPLE_TAU,
         mode=settings.combine,
+    )
+
+
+# Filter tolerance: a neighbour counts as the same surface while it lies within FILTER_TAU band
+# texels of P's tangent plane (the footprint of one band texel at P's depth, as UPSAMPLE_TAU);
+# the weight falls to 0 there (Tukey's biweight), so nothing crosses a depth edge.
+FILTER_TAU = 1.0
+# Normal agreement: max(0, n·n_q)^8 (three squarings): 0.89 at 10°, 0.32 at 30°, 0.06 at 45°, so
+# the filter stops at creases, where the obscurance changes fastest.
+FILTER_NORMAL_SQUARINGS = 3
+# Ridge of the filter's local line (tap², the guided filter's epsilon, He et al. 2010): the slope
+# is cov(o, v) / (var(o) + ridge). A full window of radius 3 has var(o) = 2.5, a one-sided one 1,
+# so a quarter leaves real windows nearly unbiased and stops a window of two taps (var 0.25)
+# from extrapolating more than half the slope it sees. Chosen on the crease of
+# tests/test_analytic.py: the depth of its profile with low/mid radius 3 is 0.131 unfiltered,
+# 0.096 with a plain weighted mean, 0.113 with ridge 1 and 0.122 with 0.25.
+FILTER_RIDGE = 0.25
+
+
+def filter_plateau(radius: int, tile: int = ROTATION_TILE) -> int:
+    """Height of the filter's trapezoid of spatial weights min(R + 1 − |o|, plateau).
+
+    The trapezoid is a box of width a convolved with a box of width b, a + b − 1 = 2R + 1 taps,
+    a = min(tile, 2R + 2 − tile): a box as wide as the rotation tile, whose spectrum is zero at
+    the tile's period and its harmonics, so from R = tile / 2 on the tile is cancelled exactly on
+    a plane, and the other box tapers the weights to the window's edge (R = 3: the tent 1 2 3 4
+    3 2 1; R = 2: 1 2 2 2 1). Below that the window cannot hold the tile: a plain tent.
+    """
+    a = min(tile, 2 * radius + 2 - tile)
+    return a if a >= 1 else radius + 1
+
+
+def filter_constants(settings: SSOSettings, band: str, focal_px: float) -> FilterConstants:
+    """Constants of one band's filter; ``focal_px`` at the band's size (full-size focal / k)."""
+    radius = int(settings.band(band).filter_radius)
+    return FilterConstants(
+        focal_px=float(focal_px),
+        tau=FILTER_TAU,
+        ridge=FILTER_RIDGE,
+        radius=radius,
+        normal_squarings=FILTER_NORMAL_SQUARINGS,
+        tile=ROTATION_TILE,
     )
 
 
@@ -670,13 +869,39 @@ def enum_defines(*enums: type[enum.IntEnum]) -> dict[str, int]:
     return out
 
 
-def band_defines(c: BandConstants) -> dict[str, int]:
+def pattern_defines(c: BandConstants) -> dict[str, object]:
+    """The sample pattern's switch and the hash constants (uint literals) for pattern.glsl."""
+    ign_x, ign_y, ign_whole, ign_fraction = ign_fixed_point()
+    return {
+        **enum_defines(Pattern),
+        "SSO_PATTERN": int(c.pattern),
+        "SSO_TILE": c.tile,
+        "SSO_PCG_MULTIPLIER": f"{PCG_MULTIPLIER}u",
+        "SSO_PCG_INCREMENT": f"{PCG_INCREMENT}u",
+        "SSO_IGN_X": f"{ign_x}u",
+        "SSO_IGN_Y": f"{ign_y}u",
+        "SSO_IGN_WHOLE": f"{ign_whole}u",
+        "SSO_IGN_FRACTION": f"{ign_fraction}u",
+    }
+
+
+def band_defines(c: BandConstants) -> dict[str, object]:
     return {
         **enum_defines(Transfer, Estimator),
+        **pattern_defines(c),
         "SSO_SAMPLES": c.samples,
-        "SSO_TILE": c.tile,
         "SSO_TRANSFER": int(c.transfer),
         "SSO_ESTIMATOR": int(c.estimator),
+    }
+
+
+def filter_defines(c: FilterConstants, axis: int) -> dict[str, int]:
+    """``axis`` 0 filters along x, 1 along y (the filter is separable: two draws)."""
+    return {
+        "SSO_FILTER_RADIUS": c.radius,
+        "SSO_FILTER_NORMAL_SQUARINGS": c.normal_squarings,
+        "SSO_FILTER_AXIS": int(axis),
+        "SSO_FILTER_PLATEAU": c.plateau,
     }
 
 

@@ -5,7 +5,9 @@
 //         Background pixels are skipped and written as (1, 1, 1, 1).
 // Follows: Sunyer, Gumbau, Chover, Sbert, "Screen Space Obscurances" (CEIG 2010), section 3:
 //   sampling   - random neighbours of P in image space (no 3-D sample points, no reprojection),
-//                in a disk whose radius is d_max projected at P's depth, clamped;
+//                in a disk whose radius is d_max projected at P's depth, clamped; the kernel is
+//                rotated per pixel, and with the hash and ign patterns its radii jittered
+//                within their rings, by sso_pattern (pattern.glsl, SSO_PATTERN);
 //   acceptance - angle(S - P, n_P) < limit angle, |S - P| < d_max (and S above P's tangent plane
 //                by `bias`, our addition against float noise on flat surfaces);
 //   transfer   - rho(|S - P| / d_max), see transfer.glsl;
@@ -25,6 +27,7 @@
 
 #include "band_constants"
 #include "transfer.glsl"
+#include "pattern.glsl"
 
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
@@ -46,12 +49,21 @@ void main() {
     // Screen radius: d_max projected at P's depth, so the sampled neighbourhood covers the same
     // world-space reach near and far (the paper's distance-adaptive sampling).
     float radius = clamp(radius_scale * d_max * focal_px / (-p.z), min_radius_px, max_radius_px);
-    vec2 rot = rotation[(pixel.x % SSO_TILE) + SSO_TILE * (pixel.y % SSO_TILE)].xy;
+    vec3 pattern = sso_pattern(pixel);  // cos, sin of the rotation; radius stratum offset
+    vec2 rot = pattern.xy;
 
     vec4 sum = vec4(0.0);  // rgb: colour, a: scalar obscurance (the paper's 4-channel sum)
     float accepted = 0.0;  // the paper's divisor
     for (int i = 0; i < SSO_SAMPLES; ++i) {
         vec2 k = kernel[i].xy;
+#if SSO_PATTERN != SSO_PATTERN_TILE
+        // Radius jitter per pixel: the sample stays in its equal-area ring i, r^2 in
+        // [i/N, (i+1)/N), at fract(u_i + offset) across it instead of u_i (a Cranley-Patterson
+        // rotation of the jitter alone; shifting r^2 itself would move samples out of the rings
+        // their golden-angle spacing was made for, and costs 10 % more error).
+        float t = (float(i) + fract(kernel[i].w + pattern.z)) / float(SSO_SAMPLES);
+        k *= sqrt(t / kernel[i].z);
+#endif
         vec2 offset = vec2(rot.x * k.x - rot.y * k.y, rot.y * k.x + rot.x * k.y) * radius;
         ivec2 q = ivec2(floor(vec2(pixel) + 0.5 + offset));
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;  // off screen
