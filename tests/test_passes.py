@@ -194,3 +194,37 @@ def test_gbuffer_textures_and_vertex_colours(renderer):
     h, w = maps.mask.shape
     lower_left = maps.albedo[int(h * 0.7), int(w * 0.4)]
     assert lower_left[2] > 0.3 > lower_left[0]
+
+
+def test_upsampling_keeps_a_silhouette_from_leaking_onto_the_wall_behind(renderer):
+    # A wall at z = 0 and, 2 units in front, an L whose crease is dark; every band's reach is
+    # under 2, so the wall is open everywhere. Upsampled to full size, the wall pixels beside the
+    # silhouette must stay open even where their 2x2 band texels all lie on the L.
+    def quad(c):
+        return MeshPart(np.array(c, np.float32), [[0, 1, 2], [0, 2, 3]])
+
+    scene = Scene(
+        [
+            quad([(-6, -4.5, 0), (6, -4.5, 0), (6, 4.5, 0), (-6, 4.5, 0)]),
+            quad([(-1, -0.5, 3), (1, -0.5, 3), (1, -0.5, 2), (-1, -0.5, 2)]),
+            quad([(-1, -0.5, 2), (1, -0.5, 2), (1, 0.5, 2), (-1, 0.5, 2)]),
+        ],
+        "L",
+    ).validate()
+    settings = SSOSettings()
+    for b, reach in (("low", 1.0), ("mid", 0.4), ("high", 0.15)):
+        settings = settings.replace_band(b, dmax_abs=reach)
+    maps, _ = _render(
+        renderer, scene, settings, Camera((0, 1.2, 7), (0, 0, 1.5), fov=45), size=(160, 120)
+    )
+    inv = np.linalg.inv(maps.view.astype(np.float64))
+    z = (maps.position.astype(np.float64) @ inv[:3, :3].T + inv[:3, 3])[..., 2]
+    wall, near = maps.mask & (np.abs(z) < 1e-3), maps.mask & (z > 1.0)
+    ring = np.zeros_like(near)
+    for dy in range(-6, 7):  # wall pixels within 6 pixels (1.5 low-band texels) of the L
+        for dx in range(-6, 7):
+            ring |= np.roll(np.roll(near, dy, 0), dx, 1)
+    ring &= wall
+    assert ring.sum() > 100 and (maps.low[near] < 0.95).any()
+    for b in ("low", "mid"):
+        assert getattr(maps, b)[ring].min() == 1.0, b

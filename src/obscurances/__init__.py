@@ -14,7 +14,7 @@ from .camera import Camera
 from .errors import ObscuranceError
 from .renderer import Maps, Renderer
 from .scene import MeshPart, Scene
-from .settings import BandSettings, Combine, Estimator, SSOSettings, Transfer
+from .settings import BandSettings, Combine, Estimator, Pattern, SSOSettings, Transfer
 
 __all__ = [
     "BandSettings",
@@ -24,6 +24,7 @@ __all__ = [
     "Maps",
     "MeshPart",
     "ObscuranceError",
+    "Pattern",
     "Renderer",
     "SSOSettings",
     "Scene",

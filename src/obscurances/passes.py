@@ -138,11 +138,26 @@ class _FullscreenPass:
         return self.output
 
     def release(self) -> None:
+        """Free the output textures and framebuffer (a resize makes new ones)."""
         for obj in (self.fbo, *self.outputs):
             if obj is not None:
                 obj.release()
         self.outputs = []
         self.fbo = None
+
+    def forget_programs(self) -> None:
+        """Drop the vertex arrays bound to programs about to be released (shader reload)."""
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+
+    def release_all(self) -> None:
+        """Free every GL object of this pass."""
+        self.release()
+        self.forget_programs()
+        if self.ubo is not None:
+            self.ubo.release()
+            self.ubo = None
 
 
 class DownsamplePass(_FullscreenPass):
@@ -291,6 +306,12 @@ class GBufferPass:
         write_texture(self.position, np.concatenate([position * cover, cover], axis=2))
         write_texture(self.normal, np.concatenate([normal, cover], axis=2))
         write_texture(self.albedo, np.concatenate([albedo, cover], axis=2))
+
+    def forget_programs(self) -> None:
+        """Drop the parts' vertex arrays (bound to programs about to be released); the next
+        :meth:`set_scene` uploads the scene again."""
+        self._release_parts()
+        self._scene = None
 
     def _release_parts(self) -> None:
         for part in self._parts:

@@ -197,6 +197,22 @@ def pattern(px: np.ndarray, py: np.ndarray, c: BandConstants) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # obscurance.frag
 # ----------------------------------------------------------------------------------------------
+def occluder_colour(albedo: np.ndarray, albedo_scale: np.ndarray, bleeding: float) -> np.ndarray:
+    """(..., 3) float32 colour an occluder of linear ``albedo`` (..., 3) passes on.
+
+    ``albedo × albedo_scale`` (1 / the scene's mean albedo, or 1), divided by its largest channel
+    where that exceeds 1 (an occluder never sends more than an open direction; the hue stays),
+    then mixed toward white by 1 − ``bleeding`` — GLSL's mix(x, y, a) = x (1 − a) + y a. The
+    ray-traced reference (:mod:`obscurances.trace`) uses this same function.
+    """
+    col = np.asarray(albedo, F32) * np.asarray(albedo_scale, F32)
+    col = col / np.maximum(F32(1.0), col.max(axis=-1, keepdims=True))
+    return (F32(1.0 - bleeding) + col * F32(bleeding)).astype(F32)
+
+
+# ----------------------------------------------------------------------------------------------
+# obscurance.frag (main)
+# ----------------------------------------------------------------------------------------------
 def obscurance(
     position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray, c: BandConstants
 ) -> np.ndarray:
@@ -251,8 +267,7 @@ def obscurance(
         hgt = (v * n).sum(axis=1, dtype=F32)
         ok &= (d < c.d_max) & (hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))
         rho = transfer(np.where(ok, d / F32(c.d_max), 0), c.transfer)
-        # mix(1, albedo * albedo_scale, bleeding), as GLSL's mix(x, y, a) = x (1 - a) + y a
-        col = F32(1.0 - c.bleeding) + alb[qy, qx] * c.albedo_scale[:3] * F32(c.bleeding)
+        col = occluder_colour(alb[qy, qx], c.albedo_scale[:3], c.bleeding)
         total += np.where(ok[:, None], np.c_[rho[:, None] * col, rho], 0).astype(F32)
         accepted += ok
 
@@ -406,23 +421,27 @@ def upsample(
     sigma = np.where(sigma > 0, sigma, F32(1.0))  # background pixels: any value, masked later
     total = np.zeros((h, w, 4), F32)
     weight = np.zeros((h, w), F32)
-    nearest = np.full((h, w), np.inf, F32)
-    fallback = np.ones((h, w, 4), F32)
     for j in (0, 1):
         for i in (0, 1):
             qx, qy = np.clip(ix + i, 0, lw - 1), np.clip(iy + j, 0, lh - 1)
-            ok = bm[qy, qx]
             plane = np.abs(((bp[qy, qx] - p) * n).sum(-1)) / sigma
             bil = (fx if i else 1 - fx) * (fy if j else 1 - fy)
-            near_plane = F32(1.0) / (F32(1.0) + plane * plane)
-            wt = np.where(ok, bil * near_plane * near_plane, 0)
-            value = b[qy, qx]
-            total += wt[..., None] * value
+            on_plane = np.maximum(F32(1.0) - plane * plane, 0)  # Tukey's biweight
+            wt = np.where(bm[qy, qx], bil * on_plane * on_plane, 0).astype(F32)
+            total += wt[..., None] * b[qy, qx]
             weight += wt
-            closer = ok & (plane < nearest)
+    out = total / np.where(weight > 0, weight, 1)[..., None]
+    # No 2x2 texel on P's surface: the texel of the surrounding 4x4 nearest P's tangent plane.
+    nearest = np.full((h, w), np.inf, F32)
+    fallback = np.ones((h, w, 4), F32)
+    for j in (-1, 0, 1, 2):
+        for i in (-1, 0, 1, 2):
+            qx, qy = np.clip(ix + i, 0, lw - 1), np.clip(iy + j, 0, lh - 1)
+            plane = np.abs(((bp[qy, qx] - p) * n).sum(-1))
+            closer = bm[qy, qx] & (plane < nearest)
             nearest = np.where(closer, plane, nearest)
-            fallback = np.where(closer[..., None], value, fallback)
-    out = np.where(weight[..., None] > 1e-6, total / np.maximum(weight, 1e-30)[..., None], fallback)
+            fallback = np.where(closer[..., None], b[qy, qx], fallback)
+    out = np.where(weight[..., None] > 0, out, fallback)
     return np.flipud(out.astype(F32))
 
 

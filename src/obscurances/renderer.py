@@ -332,16 +332,33 @@ class Renderer:
         )
 
     @_current
-    def release(self) -> None:
-        self.gbuffer.release()
-        for p in (
+    def _image_pass_objects(self) -> list:
+        return [
             *self.bands.values(),
             *self.filters.values(),
             *self.levels.values(),
             self.combiner,
             self.compositor,
-        ):
-            p.release()
+        ]
+
+    @_current
+    def reload_shaders(self) -> None:
+        """Recompile every shader from disk on the next frame (the viewer's F5).
+
+        Set :data:`obscurances.gl.SHADER_DIR_ENV` to read them from a folder instead of the
+        installed package.
+        """
+        for p in self._image_pass_objects():
+            p.forget_programs()
+        self.gbuffer.forget_programs()
+        self.programs.clear()
+
+    @_current
+    def release(self) -> None:
+        """Free every GL object this renderer made."""
+        self.gbuffer.release()
+        for p in self._image_pass_objects():
+            p.release_all()
         self.programs.clear()
 
 

@@ -584,9 +584,10 @@ class CombineConstants(UniformBlock):
 
     ``weights``: per band (low, mid, high, unused), 0 for a disabled band. ``scales``: each band's
     resolution divisor k. Upsampling a band of k > 1 weighs the 2x2 nearest band texels by
-    bilinear weight x (1 + (plane distance / sigma)^2)^-2, the plane distance being a texel's
-    distance from the pixel's tangent plane and sigma = tau * k * depth / focal_px, the width
-    of tau band texels at the pixel's depth.
+    bilinear weight x max(1 - (plane distance / sigma)^2, 0)^2 (Tukey's biweight), the plane
+    distance being a texel's distance from the pixel's tangent plane and
+    sigma = tau * k * depth / focal_px, the width of tau band texels at the pixel's depth. When
+    no texel of the 2x2 gets weight, the texel of the surrounding 4x4 nearest the plane is used.
     """
 
     BLOCK: ClassVar[str] = "CombineConstants"
@@ -788,8 +789,10 @@ def band_constants(
 
 # Upsampling tolerance (joint bilateral upsampling, Kopf et al. 2007, with the tangent-plane
 # weight of depth-aware AO upsamplers such as HBAO's and Filament's): a band texel counts as the
-# same surface when it lies within about one band texel of the pixel's tangent plane.
-UPSAMPLE_TAU = 1.0
+# same surface when it lies within two band texels' width of the pixel's tangent plane (Tukey's
+# biweight: full weight on the plane, none beyond); two, so that the 2x2 footprint of a curved or
+# steeply slanted surface still finds its own texels.
+UPSAMPLE_TAU = 2.0
 
 
 def combine_constants(settings: SSOSettings, focal_px: float = 1.0) -> CombineConstants:

@@ -10,17 +10,18 @@ Per band b, with its reach ``d_max`` (``settings.resolved(diagonal).band(b).dmax
 transfer function ρ (:func:`obscurances.reference.transfer`):
 
 * scalar band map      W_b = mean over rays of  [d < d_max ? ρ(d / d_max) : 1];
-* colour band map      C_b = mean over rays of  [d < d_max ? ρ(d / d_max) · mix(1, R(Q), β) : 1],
+* colour band map      C_b = mean over rays of  [d < d_max ? ρ(d / d_max) · c(R(Q)) : 1],
 
 where R(Q) is the linear diffuse colour of the surface hit (material base colour × vertex colour
 interpolated at the hit's barycentrics × texture sampled bilinearly at the interpolated uv, level
 0, decoded from sRGB before filtering: the G-buffer's albedo rule) times the band constants'
 ``albedo_scale`` (1 / the scene's mean albedo when ``settings.normalize_bleeding``, else 1; taken
 from :func:`obscurances.settings.band_constants` with ``scene.mean_albedo``, so the rule cannot
-drift from the shader's), and β is ``settings.bleeding``: the same per-occluder contribution as
-``obscurance.frag``. An open direction contributes white; the composite multiplies the ambient
-light in afterwards. With normalisation on, an occluder brighter than the mean makes C_b exceed
-1, as in the SSO maps. Under cosine-weighted sampling (pdf cos θ / π) these means are unbiased
+drift from the shader's), and c is :func:`obscurances.reference.occluder_colour` (scaled to at
+most 1 per channel, then mixed toward white by 1 − β, β = ``settings.bleeding``): the same
+per-occluder contribution as ``obscurance.frag``. An open direction contributes white; the
+composite multiplies the ambient light in afterwards, so C_b never exceeds 1. Under
+cosine-weighted sampling (pdf cos θ / π) these means are unbiased
 estimates of W(P) = (1/π) ∫ ρ(d(P, ω)/d_max) cos θ dω (algorithm-and-peers 1.1, 1.3, 1.4).
 
 Each ray is traced **once**, with ``tfar`` = the largest ``d_max`` among the enabled bands, and
@@ -443,7 +444,7 @@ def trace_points(
         hit = prim >= 0
         # Colours of every ray (misses read triangle 0 and are masked out: cheaper than gathers).
         r = tracer.colors(np.where(hit, prim, 0), u, v)
-        mixcol = np.where(hit[:, None], (1.0 - bleed) + r * (albedo_scale * bleed), 1.0)
+        mixcol = np.where(hit[:, None], ref.occluder_colour(r, albedo_scale, bleed), 1.0)
         mixcol = mixcol.astype(np.float32, copy=False)
         dist = dist.reshape(m, spp)
         mixcol = mixcol.reshape(m, spp, 3)

@@ -9,8 +9,8 @@
 // Bands below full size are upsampled with joint bilateral weights (Kopf et al. 2007): bilinear
 // x distance from the pixel's tangent plane, so a band never leaks across a depth edge, nor far
 // around a crease (a texel on the other face lies off P's plane by its distance to the crease).
-// The weight is rational, not exp: on llvmpipe exp and pow made this pass twice as slow, and a
-// normal weight on top cost a third more for what the plane distance already rejects.
+// The plane weight is Tukey's biweight, not exp: on llvmpipe exp and pow made this pass twice
+// as slow, and a normal weight on top cost a third more for what the plane distance rejects.
 // The NumPy twin is obscurances.reference.combine.
 
 #ifndef SSO_WRITE_BANDS
@@ -45,8 +45,6 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel,
     float sigma = tau * k * (-p.z) / focal_px;  // world width of tau band texels at P's depth
     vec4 sum = vec4(0.0);
     float total = 0.0;
-    float nearest = 1e30;
-    vec4 fallback = vec4(1.0);
     for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 2; ++i) {
             ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
@@ -54,18 +52,30 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel,
             if (bp.w == 0.0) continue;
             float plane = abs(dot(bp.xyz - p, n)) / sigma;
             float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
-            float near_plane = 1.0 / (1.0 + plane * plane);
-            float w = bilinear * near_plane * near_plane;
-            vec4 value = texelFetch(band, q, 0);
-            sum += w * value;
+            // Tukey's biweight: exactly zero beyond sigma, so another surface never leaks in.
+            float on_plane = max(1.0 - plane * plane, 0.0);
+            float w = bilinear * on_plane * on_plane;
+            sum += w * texelFetch(band, q, 0);
             total += w;
-            if (plane < nearest) {  // no texel agrees: take the one nearest P's plane
+        }
+    }
+    if (total > 0.0) return sum / total;
+    // No texel of the 2x2 lies on P's surface (P is beside a silhouette, or on geometry thinner
+    // than a band texel): take the texel of the surrounding 4x4 nearest P's tangent plane.
+    float nearest = 1e30;
+    vec4 fallback = vec4(1.0);
+    for (int j = -1; j < 3; ++j) {
+        for (int i = -1; i < 3; ++i) {
+            ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
+            vec4 bp = texelFetch(band_position, q, 0);
+            float plane = abs(dot(bp.xyz - p, n));
+            if (bp.w != 0.0 && plane < nearest) {
                 nearest = plane;
-                fallback = value;
+                fallback = texelFetch(band, q, 0);
             }
         }
     }
-    return total > 1e-6 ? sum / total : fallback;
+    return fallback;
 }
 
 void main() {

@@ -13,7 +13,9 @@
 //   transfer   - rho(|S - P| / d_max), see transfer.glsl;
 //   colour     - each accepted occluder adds rho * its diffuse colour (mixed toward white by
 //                1 - bleeding), as colour-bleeding obscurances do (Mendez, Sbert, Cata 2003),
-//                relative to the scene's mean albedo when albedo_scale = 1 / mean albedo;
+//                relative to the scene's mean albedo when albedo_scale = 1 / mean albedo,
+//                scaled down to at most 1 per channel (hue kept): an occluder never sends
+//                more light than an open direction;
 //   final      - SSO_ESTIMATOR_PAPER: sum / accepted count (1 where none is accepted);
 //                SSO_ESTIMATOR_HEMISPHERE: open samples count as rho = 1, sum / all samples.
 // The NumPy twin is obscurances.reference.obscurance; keep the two in step.
@@ -34,6 +36,13 @@ uniform sampler2D u_normal;
 uniform sampler2D u_albedo;
 
 layout(location = 0) out vec4 out_obscurance;
+
+// The colour an accepted occluder passes on (twin: reference.occluder_colour).
+vec3 sso_occluder_colour(vec3 albedo) {
+    vec3 c = albedo * albedo_scale.rgb;
+    c /= max(1.0, max(c.r, max(c.g, c.b)));
+    return mix(vec3(1.0), c, bleeding);
+}
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
@@ -74,7 +83,7 @@ void main() {
         float h = dot(v, n);
         if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
         float rho = sso_transfer(d / d_max);
-        vec3 c = mix(vec3(1.0), texelFetch(u_albedo, q, 0).rgb * albedo_scale.rgb, bleeding);
+        vec3 c = sso_occluder_colour(texelFetch(u_albedo, q, 0).rgb);
         sum += vec4(rho * c, rho);
         accepted += 1.0;
     }
