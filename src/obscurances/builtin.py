@@ -387,6 +387,23 @@ def _default(triangles: int | None = None) -> Scene:
     return b.scene("default")
 
 
+def _slide(triangles: int | None = None) -> Scene:
+    """A box against a wall, which ``obscurances animate`` slides away (a disocclusion).
+
+    Parts: "floor" y = 0 over x in [-3, 3], z in [0, 3] (+Y) and "wall" z = 0 over x in [-3, 3],
+    y in [0, 2.5] (+Z), both light grey (0.8, 0.8, 0.78); "box" 1 × 1 × 1 over x in [-1.8, -0.8],
+    y in [0, 1], z in [0.01, 1.01], orange (0.8, 0.35, 0.08), no bottom face: 1 cm off the wall
+    so that its back face is not coplanar with it. 14 triangles. Its motion (a slide by
+    (2.4, 0, 0.9) and back) is in :mod:`obscurances.animation`: the wall the box hid comes into
+    view, the ghosting test of temporal accumulation.
+    """
+    b = _Builder()
+    b.add("floor", (0.8, 0.8, 0.78), _floor(-3, 3, 0, 3))
+    b.add("wall", (0.8, 0.8, 0.78), _grid((-3, 0, 0), (6, 0, 0), (0, 2.5, 0)))
+    b.add("box", (0.8, 0.35, 0.08), _box((-1.8, 0, 0.01), (-0.8, 1, 1.01), omit=("-y",)))
+    return b.scene("slide")
+
+
 # City: a fixed layout (so the view does not change with the triangle target); only the facade
 # tessellation density grows with ``triangles``.
 _CITY_COLORS = {
@@ -468,6 +485,7 @@ SCENES: dict[str, tuple[Callable[[int | None], Scene], str]] = {
     "wall": (_wall, "brick relief wall on a floor strip (paper Figure 1)"),
     "city": (_city, "64 coloured box buildings on a grey ground (paper Figure 5); city:400k"),
     "cornell": (_cornell, "Cornell box with red and green walls and two blocks, open to +Z"),
+    "slide": (_slide, "a box against a wall that 'animate' slides away (disocclusion)"),
     "plane": (_plane, "one white 4 x 4 quad facing +Z (test scene)"),
     "crease": (_crease, "white floor meeting a white wall at a right angle (test scene)"),
     "redwall": (_redwall, "white floor meeting a red wall at a right angle (test scene)"),

@@ -111,10 +111,23 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
                 help=f"{meta['help']}; default {','.join(f'{v:g}' for v in default)}",
             )
         elif isinstance(default, bool):
-            group.add_argument(flag, action="store_true", default=None, help=meta["help"])
-        elif f.name == "seed":
+            # --x / --no-x: a setting that is on (by default or in a settings file) can be
+            # switched off on the command line too.
             group.add_argument(
-                flag, type=int, default=None, help=f"{meta['help']}; default {default}"
+                flag,
+                action=argparse.BooleanOptionalAction,
+                default=None,
+                help=f"{meta['help']}; default {'on' if default else 'off'}",
+            )
+        elif isinstance(default, int):
+            group.add_argument(
+                flag,
+                type=int,
+                default=None,
+                metavar="N",
+                help=_describe(meta, default)
+                if "lo" in meta
+                else f"{meta['help']}; default {default}",
             )
         else:
             group.add_argument(
@@ -200,6 +213,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render a scene's maps, images and panel into a folder")
     _add_scene_arguments(p)
     p.add_argument("--out", default="out", metavar="DIR", help="output folder; default ./out")
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=1,
+        metavar="N",
+        help="render the view N times in a row; with --temporal the frames accumulate "
+        "(the maps are the last, accumulated frame's); default 1",
+    )
 
     p = sub.add_parser(
         "bench", help="time every pass over many frames (the scene counts as dynamic)"
@@ -220,11 +241,13 @@ def build_parser() -> argparse.ArgumentParser:
     # These import their heavy dependencies (Embree, matplotlib, GLFW, ImGui) only when run.
     from .compare import add_compare_parser
     from .trace import add_reference_parser
+    from .video import add_animate_parser
     from .viewer import add_view_parser
 
     add_reference_parser(sub)
     add_compare_parser(sub)
     add_view_parser(sub)
+    add_animate_parser(sub)
     return parser
 
 
@@ -257,9 +280,12 @@ def _prepare(args: argparse.Namespace):
 def cmd_render(args: argparse.Namespace) -> int:
     from .output import write_outputs
 
+    if args.frames < 1:
+        raise SettingsError(f"--frames {args.frames} must be at least 1", "give a positive count")
     scene, camera, settings, renderer = _prepare(args)
     renderer.render(camera, settings, args.size)  # compiles the programs: not timed
-    renderer.render(camera, settings, args.size, timing=True)
+    renderer.reset_history()
+    renderer.accumulate(camera, settings, args.size, args.frames, timing=True)
     maps = renderer.read_maps(settings)
     write_outputs(maps, args.out)
     passes = ", ".join(f"{k} {v:.1f}" for k, v in maps.timings_ms.items())
@@ -342,6 +368,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return run_compare(args)
 
 
+def cmd_animate(args: argparse.Namespace) -> int:
+    from .video import run_animate
+
+    return run_animate(args)
+
+
 COMMANDS = {
     "render": cmd_render,
     "bench": cmd_bench,
@@ -349,6 +381,7 @@ COMMANDS = {
     "reference": cmd_reference,
     "compare": cmd_compare,
     "view": cmd_view,
+    "animate": cmd_animate,
 }
 
 

@@ -6,6 +6,7 @@ class                    fragment shader      reference function
 :class:`GBufferPass`     ``gbuffer.frag``     :func:`reference.gbuffer`
 :class:`DownsamplePass`  ``downsample.frag``  :func:`reference.downsample`
 :class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
+:class:`TemporalPass`    ``temporal.frag``    :func:`reference.temporal`
 :class:`FilterPass`      ``filter.frag``      :func:`reference.filter`
 :class:`CombinePass`     ``combine.frag``     :func:`reference.combine`
 :class:`CompositePass`   ``composite.frag``   :func:`reference.composite`
@@ -19,7 +20,7 @@ constants as one :class:`~obscurances.settings.UniformBlock`. Textures are in GL
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
@@ -31,10 +32,12 @@ from .settings import (
     CombineConstants,
     CompositeConstants,
     FilterConstants,
+    TemporalConstants,
     UniformBlock,
     band_defines,
     combine_defines,
     filter_defines,
+    temporal_defines,
 )
 
 # Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
@@ -44,6 +47,8 @@ POSITION_DTYPE = "f4"
 NORMAL_DTYPE = "f2"
 ALBEDO_DTYPE = "f2"
 OBSCURANCE_DTYPE = "f4"
+# Motion vectors in pixels need fp32: fp16 keeps 11 bits, a quarter of a pixel at 500 pixels.
+MOTION_DTYPE = "f4"
 GL_SRGB8_ALPHA8 = 0x8C43
 
 
@@ -165,7 +170,9 @@ class DownsamplePass(_FullscreenPass):
     (``downsample.frag``, ``reference.downsample``).
 
     Outputs ``position``, ``normal``, ``albedo`` in the G-buffer's formats; each texel is the
-    covered texel of its k x k block nearest to the camera.
+    covered texel of its k x k block nearest to the camera. With ``motion`` (temporal
+    accumulation) also :attr:`motion`, RGBA32F: that texel's motion vector in this level's texels
+    from this texel's centre, its previous view depth and validity (``downsample.frag``).
     """
 
     FRAGMENT = "downsample.frag"
@@ -174,34 +181,79 @@ class DownsamplePass(_FullscreenPass):
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scale: int):
         super().__init__(ctx, programs)
         self.scale = int(scale)
+        self.motion: moderngl.Texture | None = None
+        self._motion_fbo: moderngl.Framebuffer | None = None
 
     position = property(lambda self: self.outputs[0])
     normal = property(lambda self: self.outputs[1])
     albedo = property(lambda self: self.outputs[2])
 
-    def render(self, gbuffer: GBufferPass) -> None:
+    def release(self) -> None:
+        for obj in (self._motion_fbo, self.motion):
+            if obj is not None:
+                obj.release()
+        self.motion = self._motion_fbo = None
+        super().release()
+
+    def render(self, gbuffer: GBufferPass, motion: bool = False) -> None:
         w, h = gbuffer.size
         k = self.scale
         self.resize(((w + k - 1) // k, (h + k - 1) // k))
-        program = self._program(None, {"SSO_SCALE": k})
-        self._draw(
-            program,
-            None,
-            {
-                "u_position": gbuffer.position,
-                "u_normal": gbuffer.normal,
-                "u_albedo": gbuffer.albedo,
-            },
-        )
+        defines = {"SSO_SCALE": k}
+        textures = {
+            "u_position": gbuffer.position,
+            "u_normal": gbuffer.normal,
+            "u_albedo": gbuffer.albedo,
+        }
+        fbo = None
+        if motion:
+            if self.motion is None:
+                self.motion = self.ctx.texture(self.size, 4, dtype=MOTION_DTYPE)
+                self.motion.filter = (moderngl.NEAREST, moderngl.NEAREST)
+                self._motion_fbo = self.ctx.framebuffer([*self.outputs, self.motion])
+            defines["SSO_MOTION"] = 1
+            textures["u_motion"] = gbuffer.motion
+            fbo = self._motion_fbo
+        self._draw(self._program(None, defines), None, textures, fbo)
 
 
 @dataclass(eq=False)
 class _GpuPart:
-    vao: moderngl.VertexArray
+    """One part on the GPU. ``positions`` is [current] or, once the part has moved with motion
+    vectors on, [current, previous frame's]: the two buffers swap roles at every move, so the
+    previous positions are never copied. ``moved``: the last :meth:`GBufferPass.set_scene`
+    moved it (the previous positions are ``positions[1]``)."""
+
+    part: MeshPart  # whose arrays are on the GPU (compared by identity, like Scene's cache)
     program: moderngl.Program
-    buffers: list[moderngl.Buffer]
+    positions: list[moderngl.Buffer]
+    normals: moderngl.Buffer | None  # smooth normals, rewritten when the part's change
+    attributes: list[tuple[moderngl.Buffer, str, str]]  # colours, uvs: never change
+    index: moderngl.Buffer
     texture: moderngl.Texture | None
     base_color: tuple[float, float, float]
+    moved: bool = False
+    vaos: dict[tuple[int, int], moderngl.VertexArray] = field(default_factory=dict)
+
+
+def _same_array(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    if a is b:
+        return True
+    return a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b)
+
+
+def _same_mesh(a: MeshPart, b: MeshPart) -> bool:
+    """``b`` is ``a`` with at most new positions (and normals). The other arrays are compared
+    by identity first: :meth:`Animation.scene_at <obscurances.animation.Animation.scene_at>`
+    shares them, so an animation's frame costs no comparison of values."""
+    return (
+        a.positions.shape == b.positions.shape
+        and _same_array(a.faces, b.faces)
+        and _same_array(a.colors, b.colors)
+        and _same_array(a.uvs, b.uvs)
+        and _same_array(a.texture, b.texture)
+        and np.array_equal(a.base_color, b.base_color)
+    )
 
 
 class GBufferPass:
@@ -209,7 +261,13 @@ class GBufferPass:
 
     Outputs (GL orientation): ``position`` RGBA32F (xyz camera space, w = 1 on surfaces, 0 on
     background), ``normal`` RGBA16F (unit, camera space, facing the camera), ``albedo`` RGBA16F
-    (linear RGB), plus a 24-bit depth buffer.
+    (linear RGB), plus a 24-bit depth buffer. With ``motion`` (temporal accumulation) also
+    ``motion`` RGBA32F: xy = previous window position − current one in pixels, z = the point's
+    previous view depth, w = 1 where it was in front of the previous camera.
+
+    A new Scene whose parts differ from the uploaded ones only by their position (and normal)
+    arrays, as an animation's frames do, is written into the existing buffers; any other scene
+    is uploaded anew, which :attr:`generation` counts (temporal history does not survive it).
     """
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
@@ -217,11 +275,15 @@ class GBufferPass:
         self.programs = programs
         self.size: tuple[int, int] | None = None
         self.position = self.normal = self.albedo = None
+        self.motion: moderngl.Texture | None = None
         self.depth: moderngl.Renderbuffer | None = None
         self.fbo: moderngl.Framebuffer | None = None
+        self._motion_fbo: moderngl.Framebuffer | None = None
         self._parts: list[_GpuPart] = []
         self._scene: Scene | None = None
         self._smooth = False
+        self._with_motion = False
+        self.generation = 0
 
     def resize(self, size: tuple[int, int]) -> None:
         if self.size == tuple(size):
@@ -236,13 +298,54 @@ class GBufferPass:
         self.depth = self.ctx.depth_renderbuffer(size)
         self.fbo = self.ctx.framebuffer([self.position, self.normal, self.albedo], self.depth)
 
-    def set_scene(self, scene: Scene, smooth_normals: bool = False) -> None:
-        """Upload a scene's parts (again only when the scene or the normal mode changes)."""
-        if scene is self._scene and smooth_normals == self._smooth:
-            return
+    def _ensure_motion_target(self) -> None:
+        if self.motion is None:
+            self.motion = self.ctx.texture(self.size, 4, dtype=MOTION_DTYPE)
+            self.motion.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._motion_fbo = self.ctx.framebuffer(
+                [self.position, self.normal, self.albedo, self.motion], self.depth
+            )
+
+    def set_scene(self, scene: Scene, smooth_normals: bool = False, motion: bool = False) -> None:
+        """Make ``scene`` the one drawn. The same Scene object again: nothing moved. A
+        successor whose parts have only new position (or normal) arrays: those are written into
+        the existing buffers, and with ``motion`` the previous positions stay bound as
+        ``in_prev_position``. Anything else (or a change of the normal mode or of ``motion``):
+        uploaded anew."""
+        if smooth_normals == self._smooth and motion == self._with_motion:
+            if scene is self._scene:
+                for gpu in self._parts:
+                    gpu.moved = False
+                return
+            pairs = list(zip(self._parts, scene.parts, strict=False))
+            if (
+                self._scene is not None
+                and len(scene.parts) == len(self._parts)
+                and all(_same_mesh(gpu.part, part) for gpu, part in pairs)
+            ):
+                for gpu, part in pairs:
+                    self._update(gpu, part)
+                self._scene = scene
+                return
         self._release_parts()
-        self._scene, self._smooth = scene, smooth_normals
+        self._scene, self._smooth, self._with_motion = scene, smooth_normals, motion
         self._parts = [self._upload(part, smooth_normals) for part in scene.parts]
+        self.generation += 1
+
+    def _update(self, gpu: _GpuPart, part: MeshPart) -> None:
+        """Write the new arrays of ``part`` (a successor of ``gpu.part``) into its buffers."""
+        moved = part.positions is not gpu.part.positions
+        gpu.moved = moved and self._with_motion  # previous positions bound where it matters
+        if moved:
+            data = np.ascontiguousarray(part.positions, np.float32).tobytes()
+            if self._with_motion:
+                if len(gpu.positions) == 1:
+                    gpu.positions.append(self.ctx.buffer(reserve=len(data)))
+                gpu.positions.reverse()  # last frame's becomes the previous; write the other
+            gpu.positions[0].write(data)
+        if self._smooth and part.smooth_normals() is not gpu.part.smooth_normals():
+            gpu.normals.write(np.ascontiguousarray(part.smooth_normals(), np.float32).tobytes())
+        gpu.part = part
 
     def _upload(self, part: MeshPart, smooth: bool) -> _GpuPart:
         textured = part.texture is not None and part.uvs is not None
@@ -251,20 +354,24 @@ class GBufferPass:
             "SSO_VERTEX_COLORS": int(part.colors is not None),
             "SSO_TEXTURED": int(textured),
         }
+        if self._with_motion:
+            defines["SSO_MOTION"] = 1
         program = self.programs.get("gbuffer.vert", "gbuffer.frag", defines)
-        buffers = [self.ctx.buffer(part.positions.tobytes())]
-        content = [(buffers[0], "3f", "in_position")]
+        positions = [self.ctx.buffer(np.ascontiguousarray(part.positions, np.float32).tobytes())]
+        normals = None
+        if smooth:
+            normals = self.ctx.buffer(
+                np.ascontiguousarray(part.smooth_normals(), np.float32).tobytes()
+            )
+        attributes = []
         for enabled, data, fmt, name in (
-            (smooth, part.smooth_normals() if smooth else None, "3f", "in_normal"),
             (part.colors is not None, part.colors, "3f", "in_color"),
             (textured, part.uvs, "2f", "in_uv"),
         ):
             if enabled:
-                buffers.append(self.ctx.buffer(np.ascontiguousarray(data, np.float32).tobytes()))
-                content.append((buffers[-1], fmt, name))
+                buffer = self.ctx.buffer(np.ascontiguousarray(data, np.float32).tobytes())
+                attributes.append((buffer, fmt, name))
         index = self.ctx.buffer(part.faces.tobytes())
-        buffers.append(index)
-        vao = self.ctx.vertex_array(program, content, index_buffer=index, index_element_size=4)
         texture = None
         if textured:
             img = np.flipud(part.texture)  # GL's first row is the image's bottom (uv v = 0)
@@ -277,24 +384,66 @@ class GBufferPass:
             texture.build_mipmaps()
             texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             texture.repeat_x = texture.repeat_y = True
-        return _GpuPart(vao, program, buffers, texture, tuple(float(c) for c in part.base_color))
+        base = tuple(float(c) for c in part.base_color)
+        return _GpuPart(part, program, positions, normals, attributes, index, texture, base)
 
-    def render(self, view: np.ndarray, projection: np.ndarray) -> None:
-        self.fbo.use()
-        self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+    def _vao(self, gpu: _GpuPart) -> moderngl.VertexArray:
+        """The part's vertex array for its current binding of positions (and previous ones)."""
+        current = gpu.positions[0]
+        previous = gpu.positions[1] if gpu.moved else current
+        key = (current.glo, previous.glo if self._with_motion else 0)
+        vao = gpu.vaos.get(key)
+        if vao is None:
+            content = [(current, "3f", "in_position")]
+            if self._with_motion:
+                content.append((previous, "3f", "in_prev_position"))
+            if gpu.normals is not None:
+                content.append((gpu.normals, "3f", "in_normal"))
+            content += gpu.attributes
+            vao = gpu.vaos[key] = self.ctx.vertex_array(
+                gpu.program, content, index_buffer=gpu.index, index_element_size=4
+            )
+        return vao
+
+    def render(
+        self,
+        view: np.ndarray,
+        projection: np.ndarray,
+        previous_view: np.ndarray | None = None,
+        previous_projection: np.ndarray | None = None,
+    ) -> None:
+        """Draw the scene; with motion vectors (``set_scene(..., motion=True)``) relative to the
+        previous frame's camera (by default this one: only moved parts have motion)."""
+        fbo = self.fbo
+        if self._with_motion:
+            self._ensure_motion_target()
+            fbo = self._motion_fbo
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
         # Two-sided: models are often not closed, and the normal is turned to the viewer anyway.
         self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-        view32 = np.ascontiguousarray(view.T, np.float32).tobytes()  # GL reads column-major
-        proj32 = np.ascontiguousarray(projection.T, np.float32).tobytes()
+
+        def gl(m: np.ndarray) -> bytes:
+            return np.ascontiguousarray(np.asarray(m).T, np.float32).tobytes()  # column-major
+
+        view32, proj32 = gl(view), gl(projection)
+        if self._with_motion:
+            prev_view32 = gl(view if previous_view is None else previous_view)
+            prev_proj32 = gl(projection if previous_projection is None else previous_projection)
         for part in self._parts:
-            part.program["u_view"].write(view32)
-            part.program["u_projection"].write(proj32)
-            part.program["u_base_color"].value = part.base_color
+            program = part.program
+            program["u_view"].write(view32)
+            program["u_projection"].write(proj32)
+            program["u_base_color"].value = part.base_color
+            if self._with_motion:
+                program["u_prev_view"].write(prev_view32)
+                program["u_prev_projection"].write(prev_proj32)
+                program["u_size"].value = tuple(float(x) for x in self.size)
             if part.texture is not None:
                 part.texture.use(0)
-                part.program["u_texture"].value = 0
-            part.vao.render(moderngl.TRIANGLES)
+                program["u_texture"].value = 0
+            self._vao(part).render(moderngl.TRIANGLES)
 
     def upload(
         self, position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray
@@ -314,18 +463,28 @@ class GBufferPass:
         self._scene = None
 
     def _release_parts(self) -> None:
-        for part in self._parts:
-            part.vao.release()
-            for b in part.buffers:
-                b.release()
-            if part.texture is not None:
-                part.texture.release()
+        for gpu in self._parts:
+            for vao in gpu.vaos.values():
+                vao.release()
+            buffers = [*gpu.positions, gpu.index, *(b for b, _, _ in gpu.attributes)]
+            for b in (*buffers, gpu.normals, gpu.texture):
+                if b is not None:
+                    b.release()
         self._parts = []
 
     def _release_targets(self) -> None:
-        for obj in (self.fbo, self.position, self.normal, self.albedo, self.depth):
+        for obj in (
+            self._motion_fbo,
+            self.fbo,
+            self.position,
+            self.normal,
+            self.albedo,
+            self.motion,
+            self.depth,
+        ):
             if obj is not None:
                 obj.release()
+        self.motion = self._motion_fbo = None
         self.size = None
 
     def release(self) -> None:
@@ -402,6 +561,77 @@ class FilterPass(_FullscreenPass):
             program = self._program(constants, filter_defines(constants, axis))
             self._draw(program, constants, {"u_band": values, **geometry}, target)
         return self.output
+
+
+class TemporalPass(_FullscreenPass):
+    """Phase 2b: one band blended with its history reprojected from the previous frame, at the
+    band's own size (``temporal.frag``, ``reference.temporal``).
+
+    Outputs, in two sets that swap every frame (this frame's are the next one's history):
+    ``output`` RGBA32F, the accumulated band (its layout); ``outputs[1]`` RGBA32F, xyz = the
+    texel's camera-space position, w = its history length in frames (0: none); ``outputs[2]``
+    RGBA16F, its normal. :attr:`history` is the set the last frame read.
+    """
+
+    FRAGMENT = "temporal.frag"
+    OUTPUTS = ((4, OBSCURANCE_DTYPE), (4, POSITION_DTYPE), (4, NORMAL_DTYPE))
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
+        self._sets: list[tuple[list[moderngl.Texture], moderngl.Framebuffer]] = []
+        self._last = 0  # the set written last
+        super().__init__(ctx, programs)
+
+    @property
+    def history(self) -> list[moderngl.Texture]:
+        return self._sets[1 - self._last][0] if self._sets else []
+
+    def resize(self, size: tuple[int, int]) -> None:
+        if self.size == tuple(size):
+            return
+        self.release()
+        for _ in range(2):
+            outputs = [self.ctx.texture(size, c, dtype=d) for c, d in self.OUTPUTS]
+            for t in outputs:
+                t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            fbo = self.ctx.framebuffer(color_attachments=outputs)
+            fbo.clear(0.0, 0.0, 0.0, 0.0)  # history length 0: nothing to reproject
+            self._sets.append((outputs, fbo))
+        self._last = 0
+        self.outputs, self.fbo = self._sets[0]
+
+    def release(self) -> None:
+        for outputs, fbo in self._sets:
+            for obj in (fbo, *outputs):
+                obj.release()
+        self._sets = []
+        self.outputs, self.fbo = [], None
+
+    def render(
+        self,
+        source: GBufferPass | DownsamplePass,
+        band: moderngl.Texture,
+        constants: TemporalConstants,
+        reset: bool = False,
+    ) -> moderngl.Texture:
+        """Blend ``band`` (computed on ``source``, whose ``motion`` it reads) with the history;
+        ``reset`` forgets the history first (a new scene, size or settings)."""
+        self.resize(source.size)
+        history, history_fbo = self._sets[self._last]
+        if reset:
+            history_fbo.clear(0.0, 0.0, 0.0, 0.0)
+        self._last = 1 - self._last
+        self.outputs, self.fbo = self._sets[self._last]
+        program = self._program(constants, temporal_defines(constants))
+        textures = {
+            "u_band": band,
+            "u_position": source.position,
+            "u_normal": source.normal,
+            "u_motion": source.motion,
+            "u_history": history[0],
+            "u_history_position": history[1],
+            "u_history_normal": history[2],
+        }
+        return self._draw(program, constants, textures)
 
 
 class CombinePass(_FullscreenPass):

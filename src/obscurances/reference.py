@@ -30,6 +30,7 @@ from .settings import (
     Estimator,
     FilterConstants,
     Pattern,
+    TemporalConstants,
     Transfer,
     ign_fixed_point,
     pcg2d,
@@ -42,25 +43,39 @@ F32 = np.float32
 # gbuffer.vert / gbuffer.frag
 # ----------------------------------------------------------------------------------------------
 def gbuffer(
-    scene: Scene, camera: Camera, size: tuple[int, int], smooth_normals: bool = False
+    scene: Scene,
+    camera: Camera,
+    size: tuple[int, int],
+    smooth_normals: bool = False,
+    previous: tuple[Scene, Camera] | None = None,
 ) -> dict[str, np.ndarray]:
     """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`.
 
     Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 and ``mask`` (H, W) bool,
-    top row first, camera space, with 0 on background.
+    top row first, camera space, with 0 on background. With ``previous`` = (the previous
+    frame's scene, whose parts match ``scene``'s one to one, and its camera) also ``motion``
+    (H, W, 4) as ``gbuffer.frag`` writes it with SSO_MOTION: xy = previous window position −
+    current pixel centre (GL pixels, y up), z = previous view depth, w = 1 where that is > 0.
     """
     w, h = size
     view = camera.view()
     proj = camera.projection(w / h)
+    if previous is not None:
+        prev_parts = previous[0].parts
+        prev_matrix = previous[1].projection(w / h) @ previous[1].view()
+        motion = np.zeros((h, w, 4), F32)
     depth = np.full((h, w), np.inf)
     position = np.zeros((h, w, 3), F32)
     normal = np.zeros((h, w, 3), F32)
     albedo = np.zeros((h, w, 3), F32)
     xs = np.arange(w) + 0.5
     ys = np.arange(h) + 0.5  # GL window y, bottom-up
-    for part in scene.parts:
+    for index, part in enumerate(scene.parts):
         cam = (view[:3, :3] @ part.positions.T.astype(np.float64)).T + view[:3, 3]
         clip = (proj @ np.c_[cam, np.ones(len(cam))].T).T
+        if previous is not None:
+            before = prev_parts[index].positions.astype(np.float64)
+            prev_clip = (prev_matrix @ np.c_[before, np.ones(len(before))].T).T
         win = np.c_[
             (clip[:, 0] / clip[:, 3] + 1) * 0.5 * w,
             (clip[:, 1] / clip[:, 3] + 1) * 0.5 * h,
@@ -117,8 +132,21 @@ def gbuffer(
             if part.texture is not None and part.uvs is not None:
                 col = col * _sample_bilinear(part.texture, wts @ part.uvs[f])
             albedo[r, g] = col
+            if previous is not None:
+                pc = wts @ prev_clip[f]  # perspective-correct, like every varying
+                ahead = pc[:, 3] > 0
+                pw = np.where(ahead, pc[:, 3], 1.0)
+                prev_x = (pc[:, 0] / pw * 0.5 + 0.5) * w
+                prev_y = (pc[:, 1] / pw * 0.5 + 0.5) * h
+                m = np.stack(
+                    [prev_x - (gx[inside] + 0.5), prev_y - (gy[inside] + 0.5), pc[:, 3], ahead], -1
+                )
+                motion[r, g] = np.where(ahead[:, None], m, 0.0)
     mask = np.isfinite(depth)
-    return {"position": position, "normal": normal, "albedo": albedo, "mask": mask}
+    out = {"position": position, "normal": normal, "albedo": albedo, "mask": mask}
+    if previous is not None:
+        out["motion"] = motion
+    return out
 
 
 def _sample_bilinear(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -357,14 +385,21 @@ def filter(  # the shader's stem, like every twin here (shadows the builtin in t
 # downsample.frag
 # ----------------------------------------------------------------------------------------------
 def downsample(
-    position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray, k: int
+    position: np.ndarray,
+    normal: np.ndarray,
+    albedo: np.ndarray,
+    mask: np.ndarray,
+    k: int,
+    motion: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The G-buffer at 1/k size, as ``downsample.frag``: per k x k block (aligned to the
     bottom-left, like GL's pixels) the covered texel nearest to the camera, first in scan order
     (rows bottom-up, then left to right) on ties; background where the block has none.
 
     Returns ``position``, ``normal``, ``albedo`` (h, w, 3) and ``mask`` (h, w), top row first,
-    with h = ceil(H / k), w = ceil(W / k).
+    with h = ceil(H / k), w = ceil(W / k). With the full-size ``motion`` (H, W, 4) of
+    :func:`gbuffer` also ``motion`` (h, w, 4): the chosen texel's, xy in level texels from the
+    level texel's centre (SSO_MOTION).
     """
     gl = [np.flipud(np.asarray(a, F32)) for a in (position, normal, albedo)]
     cover = np.flipud(np.asarray(mask, bool))
@@ -384,7 +419,134 @@ def downsample(
         for name, a in zip(("position", "normal", "albedo"), gl, strict=True)
     }
     out["mask"] = np.flipud(found)
+    if motion is not None:
+        m = np.flipud(np.asarray(motion, F32))[rows, cols]
+        ly, lx = np.mgrid[0:lh, 0:lw].astype(F32)
+        kk = F32(k)
+        mx = (cols.astype(F32) + F32(0.5) + m[..., 0]) / kk - (lx + F32(0.5))
+        my = (rows.astype(F32) + F32(0.5) + m[..., 1]) / kk - (ly + F32(0.5))
+        level = np.stack([mx, my, m[..., 2], m[..., 3]], -1)
+        valid = (found & (m[..., 3] != 0))[..., None]
+        out["motion"] = np.flipud(np.where(valid, level, 0).astype(F32))
     return out
+
+
+# ----------------------------------------------------------------------------------------------
+# temporal.frag
+# ----------------------------------------------------------------------------------------------
+def temporal(
+    band: np.ndarray,
+    position: np.ndarray,
+    normal: np.ndarray,
+    motion: np.ndarray,
+    mask: np.ndarray,
+    history: np.ndarray,
+    history_position: np.ndarray,
+    history_normal: np.ndarray,
+    c: TemporalConstants,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One band blended with its reprojected history, as ``temporal.frag``.
+
+    band : (h, w, 4) this frame's band; position, normal (h, w, 3), motion (h, w, 4) and mask
+    (h, w): the G-buffer level it was computed on; history (h, w, 4), history_position
+    (h, w, 4: xyz, history length) and history_normal (h, w, 3): what the previous frame's pass
+    wrote. All top row first.
+
+    For a covered texel P with motion (Δ, d, valid): c = P + ½ + Δ is its texel coordinate in
+    the previous frame and p' = ((c · ndc_scale − 1) · unproject · d, −d) its previous
+    camera-space position. Each history texel q of the 2 × 2 around c with a history weighs
+
+        w_q = bilinear · max(0, 1 − (|(p' − h_q) · n_q| / σ)²)² · max(0, n_q · R n)^(2^S),
+        σ = τ · d / focal_px,
+
+    the history is H = clamp(Σ w_q H_q / Σ w_q, lo, hi) with lo, hi the range of ``band``
+    over the (2r + 1)² texels around P (background ones hold 1), its length
+    n_h = (Σ w_q n_q / Σ w_q) · min(1, Σ w_q / coverage), and with
+    n = min(n_h + 1, frames) the result is (1 − 1/n) H + (1/n) band (band alone where n_h = 0).
+
+    Returns the accumulated band (h, w, 4), the next history position (h, w, 4: p, n) and
+    normal (h, w, 4: n, 1); background: band, 0, 0.
+    """
+    v = np.flipud(np.asarray(band, F32))
+    p = np.flipud(np.asarray(position, F32))
+    nrm = np.flipud(np.asarray(normal, F32))
+    mo = np.flipud(np.asarray(motion, F32))
+    cover = np.flipud(np.asarray(mask, bool))
+    hv = np.flipud(np.asarray(history, F32))
+    hp = np.flipud(np.asarray(history_position, F32))
+    hn = np.flipud(np.asarray(history_normal, F32))[..., :3]
+    h, w = cover.shape
+    out = v.copy()
+    out_position = np.zeros((h, w, 4), F32)
+    out_normal = np.zeros((h, w, 4), F32)
+    py, px = np.nonzero(cover)
+    current = v[py, px]
+    n = nrm[py, px]
+
+    lo, hi = current.copy(), current.copy()
+    r = int(c.clamp_radius)
+    for dy in range(-r, r + 1):
+        for dx in range(-r, r + 1):
+            qx, qy = px + dx, py + dy
+            ok = ((qx >= 0) & (qy >= 0) & (qx < w) & (qy < h))[:, None]  # background too
+            qx, qy = np.clip(qx, 0, w - 1), np.clip(qy, 0, h - 1)
+            lo = np.where(ok, np.minimum(lo, v[qy, qx]), lo)
+            hi = np.where(ok, np.maximum(hi, v[qy, qx]), hi)
+
+    m = mo[py, px]
+    valid = m[:, 3] != 0
+    cx = px.astype(F32) + F32(0.5) + m[:, 0]
+    cy = py.astype(F32) + F32(0.5) + m[:, 1]
+    d = np.where(valid, m[:, 2], F32(1.0))  # invalid motion: any depth, no history below
+    p_prev = np.stack(
+        [
+            (cx * F32(c.ndc_scale[0]) - F32(1.0)) * F32(c.unproject[0]) * d,
+            (cy * F32(c.ndc_scale[1]) - F32(1.0)) * F32(c.unproject[1]) * d,
+            -d,
+        ],
+        -1,
+    ).astype(F32)
+    rot = c.rotation[:, :3].astype(F32)
+    n_prev = (n @ rot.T).astype(F32)
+    inv_sigma = F32(c.focal_px) / (F32(c.tau) * d)
+    tx, ty = cx - F32(0.5), cy - F32(0.5)
+    ix, iy = np.floor(tx).astype(np.int64), np.floor(ty).astype(np.int64)
+    fx, fy = tx - ix, ty - iy
+    total = np.zeros(len(px), F32)
+    summed = np.zeros((len(px), 4), F32)
+    length = np.zeros(len(px), F32)
+    for j in (0, 1):
+        for i in (0, 1):
+            qx, qy = ix + i, iy + j
+            ok = valid & (qx >= 0) & (qy >= 0) & (qx < w) & (qy < h)
+            qx, qy = np.clip(qx, 0, w - 1), np.clip(qy, 0, h - 1)
+            tap = hp[qy, qx]
+            ok &= tap[:, 3] != 0
+            tn = hn[qy, qx]
+            plane = np.abs(((p_prev - tap[:, :3]) * tn).sum(-1, dtype=F32)) * inv_sigma
+            on_plane = np.maximum(F32(1.0) - plane * plane, F32(0.0))
+            agree = np.maximum((n_prev * tn).sum(-1, dtype=F32), F32(0.0))
+            for _ in range(int(c.normal_squarings)):
+                agree = agree * agree
+            same = (on_plane * on_plane) * agree
+            bil = (fx if i else F32(1.0) - fx) * (fy if j else F32(1.0) - fy)
+            wt = np.where(ok, bil * same, F32(0.0)).astype(F32)
+            summed += wt[:, None] * hv[qy, qx]
+            total += wt
+            length += wt * tap[:, 3]
+    some = total > 0
+    safe = np.where(some, total, F32(1.0))
+    history_value = np.where(some[:, None], summed / safe[:, None], F32(0.0))
+    history_value = np.clip(history_value, lo, hi)
+    cov = F32(c.coverage)
+    length = np.where(some, length * (np.minimum(safe, cov) / (cov * safe)), F32(0.0)).astype(F32)
+    frames = np.minimum(length + F32(1.0), F32(c.frames))
+    alpha = (F32(1.0) / frames)[:, None]
+    blended = (F32(1.0) - alpha) * history_value + alpha * current
+    out[py, px] = np.where((length > 0)[:, None], blended, current)
+    out_position[py, px] = np.c_[p[py, px], frames]
+    out_normal[py, px] = np.c_[n, np.ones(len(px), F32)]
+    return np.flipud(out), np.flipud(out_position), np.flipud(out_normal)
 
 
 # ----------------------------------------------------------------------------------------------

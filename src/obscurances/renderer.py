@@ -1,14 +1,20 @@
 """The SSO renderer: numbered phases over one G-buffer.
 
-1. G-buffer   - the scene drawn once into position, flat normal and albedo (MRT).
+1. G-buffer   - the scene drawn once into position, flat normal and albedo (MRT), and with
+                ``--temporal`` the motion vectors from the previous frame.
    Downsample - the G-buffer at each smaller size a band asks for (``--BAND-resolution``).
 2. Obscurance - one pass per frequency band (low, mid, high), each at its own size.
+   Temporal   - with ``--temporal``, each band blended with its reprojected history.
    Filter     - each band smoothed depth- and normal-aware at its size (``--BAND-filter-radius``).
 3. Combine    - the bands, upsampled depth- and normal-aware, into one obscurance map.
 4. Composite  - albedo × (ambient × obscurance with bleeding + direct light).
 
 :class:`Renderer` keeps the GL objects between frames (the viewer and the bench redraw every
-frame); :class:`Maps` is what one frame reads back, in the layout of ``maps.npz``.
+frame), and with temporal accumulation the history: frames rendered one after another with the
+same settings, size and scene (or an animation's successor of it, see
+:meth:`GBufferPass.set_scene <obscurances.passes.GBufferPass.set_scene>`) accumulate; any
+change starts afresh. :class:`Maps` is what one frame reads back, in the layout of
+``maps.npz``.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from .passes import (
     FilterPass,
     GBufferPass,
     ObscurancePass,
+    TemporalPass,
     read_texture,
 )
 from .scene import Scene
@@ -38,10 +45,12 @@ from .settings import (
     BandConstants,
     FilterConstants,
     SSOSettings,
+    TemporalConstants,
     band_constants,
     combine_constants,
     composite_constants,
     filter_constants,
+    temporal_constants,
 )
 
 PASS_NAMES: tuple[str, ...] = (
@@ -50,6 +59,9 @@ PASS_NAMES: tuple[str, ...] = (
     "low",
     "mid",
     "high",
+    "low_temporal",
+    "mid_temporal",
+    "high_temporal",
     "low_filter",
     "mid_filter",
     "high_filter",
@@ -133,6 +145,7 @@ class Renderer:
         self.programs = ProgramCache(self.ctx)
         self.gbuffer = GBufferPass(self.ctx, self.programs)
         self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
+        self.temporals = {b: TemporalPass(self.ctx, self.programs) for b in BANDS}
         self.filters = {b: FilterPass(self.ctx, self.programs) for b in BANDS}
         self.levels: dict[int, DownsamplePass] = {}
         self._bands_kept = False
@@ -142,6 +155,13 @@ class Renderer:
         self.timings_ms: dict[str, float] = {}
         self.constants: dict[str, BandConstants] = {}
         self.filter_constants: dict[str, FilterConstants] = {}
+        self.temporal_constants: dict[str, TemporalConstants] = {}
+        # Temporal accumulation: the frame index since the history began (0: no history; the
+        # sample pattern advances with it), what the history was made with (any change of it
+        # starts afresh), and the previous frame's camera (for the motion vectors).
+        self.frame = 0
+        self._history_key: tuple | None = None
+        self._previous: tuple[np.ndarray, np.ndarray] | None = None
         # Per band, the texture the combination read: the filter's output, or the band's own
         # where its filter is off (``bands[b].output`` stays the unfiltered band).
         self.band_maps: dict[str, moderngl.Texture] = {}
@@ -193,24 +213,59 @@ class Renderer:
         settings.validate()
         clock = _PassClock(self.ctx, timing)
 
-        # Phase 1: G-buffer.
+        # Phase 1: G-buffer (with motion vectors from the previous frame's camera and part
+        # positions when accumulating over time).
+        temporal = settings.temporal
         self.gbuffer.resize(size)
-        self.gbuffer.set_scene(self.scene, settings.smooth_normals)
+        self.gbuffer.set_scene(self.scene, settings.smooth_normals, motion=temporal)
         self.view = camera.view()
         self.projection = camera.projection(size[0] / size[1])
-        self.gbuffer.render(self.view, self.projection)
+        diagonal, mean_albedo = self.scene.diagonal, self.scene.mean_albedo
+        key = (settings, size, self.gbuffer.generation, diagonal, tuple(mean_albedo))
+        restart = not temporal or key != self._history_key or self._previous is None
+        self.frame = 0 if restart else self.frame + 1
+        self._history_key = key if temporal else None
+        previous = (self.view, self.projection) if restart else self._previous
+        self.gbuffer.render(self.view, self.projection, *previous)
+        self._previous = (self.view, self.projection)
         clock.lap("gbuffer")
 
         self._image_passes(
             settings,
-            self.scene.diagonal,
+            diagonal,
             focal_px(self.projection, size[1]),
-            self.scene.mean_albedo,
+            mean_albedo,
             clock,
             keep_bands,
+            temporal=(previous[0], previous[1], restart) if temporal else None,
         )
         self.timings_ms = clock.laps
         return self.compositor.output
+
+    def reset_history(self) -> None:
+        """Start temporal accumulation afresh at the next frame (as any change of settings,
+        size or scene does)."""
+        self._history_key = None
+
+    def accumulate(
+        self,
+        camera: Camera,
+        settings: SSOSettings,
+        size: tuple[int, int],
+        frames: int,
+        timing: bool = False,
+        keep_bands: bool = True,
+    ) -> moderngl.Texture:
+        """Render ``frames`` frames of the same view one after another (``render --frames N``):
+        with ``settings.temporal`` they accumulate, a still view converging to ``frames`` times
+        the samples (up to ``temporal_frames``). ``timing`` and ``keep_bands`` apply to the last
+        frame, whose composite texture is returned."""
+        if frames < 1:
+            raise SettingsError(f"--frames {frames} must be at least 1", "give a positive count")
+        for i in range(frames):
+            last = i == frames - 1
+            out = self.render(camera, settings, size, timing and last, keep_bands and last)
+        return out
 
     @_current
     def render_gbuffer_arrays(
@@ -234,6 +289,8 @@ class Renderer:
         self.projection = np.asarray(projection, np.float64)
         clock.lap("gbuffer")
         mean_albedo = np.asarray(albedo, np.float64)[mask].mean(axis=0)
+        # No motion vectors for a user's G-buffer: each call is a frame of its own.
+        self.frame, self._history_key, self._previous = 0, None, None
         self._image_passes(settings, diagonal, focal_px(self.projection, h), mean_albedo, clock)
         self.timings_ms = clock.laps
         return self.compositor.output
@@ -246,8 +303,12 @@ class Renderer:
         mean_albedo: np.ndarray,
         clock: _PassClock,
         keep_bands: bool = True,
+        temporal: tuple[np.ndarray, np.ndarray, bool] | None = None,
     ) -> None:
+        """Phases 1b to 4 on the G-buffer. ``temporal``: (previous view, previous projection,
+        restart) when accumulating over time, None for a frame of its own."""
         size = self.gbuffer.size
+        motion = temporal is not None
         # Phase 1b: the G-buffer at each smaller size an enabled band asks for.
         sources: dict[str, GBufferPass | DownsamplePass] = {}
         for b in BANDS:
@@ -258,7 +319,7 @@ class Renderer:
             if k not in self.levels:
                 self.levels[k] = DownsamplePass(self.ctx, self.programs, k)
             if self.levels[k] not in sources.values():  # once per frame per size
-                self.levels[k].render(self.gbuffer)
+                self.levels[k].render(self.gbuffer, motion)
             sources[b] = self.levels[k]
         clock.lap("downsample")
 
@@ -269,7 +330,9 @@ class Renderer:
         for b in BANDS:
             src = sources[b]
             k = 1 if src is self.gbuffer else src.scale
-            c = band_constants(settings, b, diagonal, focal / k, src.size[1], mean_albedo)
+            c = band_constants(
+                settings, b, diagonal, focal / k, src.size[1], mean_albedo, self.frame
+            )
             self.constants[b] = c
             if settings.band(b).enabled:
                 outputs[b] = self.bands[b].render(src, c)
@@ -278,7 +341,24 @@ class Renderer:
                 outputs[b] = self.bands[b].output
             clock.lap(b)
 
-        # Phase 2b: each enabled band filtered at its own size, where its radius is not 0.
+        # Phase 2b: with temporal accumulation, each enabled band blended with its history,
+        # before the filter: the history holds the raw band, whose per-frame range the
+        # neighbourhood clamp needs, and the filter then fits its lines to the converged signal.
+        self.temporal_constants = {}
+        if temporal is not None:
+            previous_view, previous_projection, restart = temporal
+            # Current camera space to the previous one, for the history's normals.
+            rotation = previous_view[:3, :3] @ self.view[:3, :3].T
+        for b in BANDS:
+            if temporal is not None and settings.band(b).enabled:
+                src = sources[b]
+                k = 1 if src is self.gbuffer else src.scale
+                tc = temporal_constants(settings, size, k, focal, previous_projection, rotation)
+                self.temporal_constants[b] = tc
+                outputs[b] = self.temporals[b].render(src, outputs[b], tc, restart)
+            clock.lap(f"{b}_temporal")
+
+        # Phase 2c: each enabled band filtered at its own size, where its radius is not 0.
         self.filter_constants = {}
         for b in BANDS:
             src = sources[b]
@@ -335,6 +415,7 @@ class Renderer:
     def _image_pass_objects(self) -> list:
         return [
             *self.bands.values(),
+            *self.temporals.values(),
             *self.filters.values(),
             *self.levels.values(),
             self.combiner,

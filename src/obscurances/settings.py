@@ -7,14 +7,15 @@ Two types joined by pure functions (the split XeGTAO makes between ``GTAOSetting
   in (degrees, fractions of the scene's bounding-box diagonal, pixels). Each field carries its
   documented range in ``metadata``; the CLI flags, their ``--help`` text and the validation are all
   generated from it.
-* :class:`BandConstants`, :class:`CombineConstants`, :class:`CompositeConstants` are what the
-  shaders read from a std140 uniform block. The GLSL declaration of each block is generated from
-  the same field list (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same
-  objects, so no number lives in both Python and GLSL.
+* :class:`BandConstants`, :class:`FilterConstants`, :class:`TemporalConstants`,
+  :class:`CombineConstants`, :class:`CompositeConstants` are what the shaders read from a std140
+  uniform block. The GLSL declaration of each block is generated from the same field list
+  (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same objects, so no number
+  lives in both Python and GLSL.
 
 Switches and counts (transfer function, estimator, combination mode, sample pattern, sample
-count, filter radius) are GLSL ``#define`` s, produced by :func:`band_defines` and friends from the
-enums and constants below.
+count, filter radius, history length, motion vectors on or off) are GLSL ``#define`` s,
+produced by :func:`band_defines` and friends from the enums and constants below.
 """
 
 from __future__ import annotations
@@ -362,6 +363,23 @@ class SSOSettings:
         },
     )
     seed: int = field(default=0, metadata={"help": "seed of the sample pattern"})
+    temporal: bool = field(
+        default=False,
+        metadata={
+            "help": "temporal accumulation: blend each band with its history reprojected from "
+            "the previous frame (motion vectors), rejected where the surface is not the same "
+            "(disocclusion); the sample pattern turns every frame, so a still view converges "
+            "to many more samples; any change of settings, scene or size starts afresh"
+        },
+    )
+    temporal_frames: int = _knob(
+        16,
+        "history length cap of temporal accumulation: the newest frame weighs at least 1/N "
+        "(longer: smoother, slower to follow change)",
+        "frames",
+        1,
+        256,
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "transfer", _choice(Transfer, self.transfer))
@@ -370,6 +388,9 @@ class SSOSettings:
         object.__setattr__(self, "pattern", _choice(Pattern, self.pattern))
         for name in ("ambient_color", "light_dir", "background"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        n = self.temporal_frames  # generated CLI flags parse numbers as floats: 16.0 is 16
+        if isinstance(n, float) and n.is_integer():
+            object.__setattr__(self, "temporal_frames", int(n))
 
     def band(self, name: str) -> BandSettings:
         return getattr(self, name)
@@ -383,6 +404,9 @@ class SSOSettings:
     def validate(self) -> SSOSettings:
         for name in BANDS:
             self.band(name).validate(name)
+        n = self.temporal_frames
+        if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
+            raise SettingsError("--temporal-frames must be an integer", "give a whole number")
         _check_ranges(self, "")
         for name in ("ambient_color", "background"):
             c = np.asarray(getattr(self, name))
@@ -637,6 +661,45 @@ class FilterConstants(UniformBlock):
 
 
 @dataclass(frozen=True)
+class TemporalConstants(UniformBlock):
+    """Packed constants of one band's temporal accumulation (``temporal.frag``,
+    ``reference.temporal``), at the band's own size (1/k of the image).
+
+    ``rotation`` rows (3 x vec4, w unused) turn a current camera-space direction into the
+    previous frame's camera space (R_prev R_curᵀ), for comparing normals. A texel coordinate c
+    of the band's level (texel units, origin at the bottom-left corner) and a previous view depth
+    d give the previous camera-space point ((c · ndc_scale − 1) · unproject · d, −d):
+    ``ndc_scale`` = 2k / (W, H) of the full image, ``unproject`` = (1 / P₀₀, 1 / P₁₁) of the
+    previous projection (a symmetric frustum, as :meth:`Camera.projection` makes).
+    ``focal_px`` is the band's own, so ``tau * depth / focal_px`` is the world width of ``tau``
+    band texels: a history texel farther than that from its tangent plane is another surface.
+    ``coverage``: the part of the 2 x 2 history footprint that must be P's surface for the
+    history to keep its whole length (less: proportionally shorter).
+    ``frames`` (the history cap N), ``normal_squarings`` and ``clamp_radius`` are counts, hence
+    ``#define`` s (:func:`temporal_defines`).
+    """
+
+    BLOCK: ClassVar[str] = "TemporalConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("vec4[]", "rotation"),
+        ("vec2", "ndc_scale"),
+        ("vec2", "unproject"),
+        ("float", "focal_px"),
+        ("float", "tau"),
+        ("float", "coverage"),
+    )
+    rotation: np.ndarray  # (3, 4) float32
+    ndc_scale: np.ndarray  # (2,) float32
+    unproject: np.ndarray  # (2,) float32
+    focal_px: float
+    tau: float
+    coverage: float
+    frames: int
+    normal_squarings: int = 3
+    clamp_radius: int = 1
+
+
+@dataclass(frozen=True)
 class CompositeConstants(UniformBlock):
     """Packed constants of the composite pass (linear RGB, camera-space light direction)."""
 
@@ -683,11 +746,14 @@ def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
     return out
 
 
-def rotation_tile(seed: int, band: str, tile: int = ROTATION_TILE) -> np.ndarray:
-    """(tile², 4) float32 (cos, sin) of per-pixel rotations, stratified over the full turn."""
+def rotation_tile(seed: int, band: str, tile: int = ROTATION_TILE, frame: int = 0) -> np.ndarray:
+    """(tile², 4) float32 (cos, sin) of per-pixel rotations, stratified over the full turn, all
+    turned by :func:`frame_angle` at ``frame`` of temporal accumulation."""
     rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])
     n = tile * tile
     angles = 2.0 * math.pi * (rng.permutation(n) + rng.random(n)) / n
+    if frame:
+        angles = angles + frame_angle(frame)
     out = np.zeros((n, 4), np.float32)
     out[:, 0], out[:, 1] = np.cos(angles), np.sin(angles)
     return out
@@ -736,11 +802,25 @@ def ign_fixed_point() -> tuple[int, int, int, int]:
     )
 
 
-def pattern_key(seed: int, band: str) -> np.ndarray:
-    """(2,) uint32: the per-(seed, band) shift of the ``hash`` and ``ign`` pattern, itself
-    PCG2D of (seed, band index), so that bands and seeds see unrelated parts of the pattern."""
-    x, y = pcg2d(np.array([int(seed) & 0xFFFFFFFF]), np.array([BANDS.index(band)]))
+def pattern_key(seed: int, band: str, frame: int = 0) -> np.ndarray:
+    """(2,) uint32: the per-(seed, band, frame) shift of the ``hash`` and ``ign`` pattern, itself
+    PCG2D of (seed, band index + 3 · frame), so that bands, seeds and the frames of temporal
+    accumulation see unrelated parts of the pattern (frame 0: the still image's key)."""
+    y = BANDS.index(band) + len(BANDS) * int(frame)
+    x, y = pcg2d(np.array([int(seed) & 0xFFFFFFFF]), np.array([y & 0xFFFFFFFF]))
     return np.array([x[0], y[0]], np.uint32)
+
+
+# Golden-ratio sequence (Weyl's equidistribution; the golden ratio is the "most irrational"
+# number, so any N consecutive terms of fract(f / phi) split the unit interval into gaps of at
+# most three lengths, the most even of all 1-D sequences): the tile pattern's turn per frame.
+GOLDEN_FRACTION = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def frame_angle(frame: int) -> float:
+    """Radians by which the ``tile`` pattern turns at ``frame`` of temporal accumulation:
+    2π · fract(frame · φ⁻¹), so that the rotations of consecutive frames interleave evenly."""
+    return 2.0 * math.pi * ((int(frame) * GOLDEN_FRACTION) % 1.0)
 
 
 def band_constants(
@@ -750,6 +830,7 @@ def band_constants(
     focal_px: float,
     height_px: int,
     mean_albedo: np.ndarray | None = None,
+    frame: int = 0,
 ) -> BandConstants:
     """The one function from settings to one band's GPU constants.
 
@@ -761,6 +842,8 @@ def band_constants(
     focal_px : pixels per world unit at depth 1, i.e. ``projection[1, 1] * height_px / 2``.
     height_px : image height in pixels.
     mean_albedo : (3,) linear mean diffuse colour of the scene, for ``normalize_bleeding``.
+    frame : frame index of temporal accumulation (0 after every reset, and always without it):
+        the sample pattern advances with it (:func:`frame_angle`, :func:`pattern_key`).
     """
     b = settings.band(band)
     d_max = b.reach(diagonal)
@@ -779,11 +862,11 @@ def band_constants(
         bleeding=float(settings.bleeding),
         albedo_scale=scale,
         kernel=sample_kernel(int(b.samples), settings.seed, band),
-        rotation=rotation_tile(settings.seed, band),
+        rotation=rotation_tile(settings.seed, band, frame=frame),
         transfer=settings.transfer,
         estimator=settings.estimator,
         pattern=settings.pattern,
-        pattern_key=pattern_key(settings.seed, band),
+        pattern_key=pattern_key(settings.seed, band, frame),
     )
 
 
@@ -851,6 +934,61 @@ def filter_constants(settings: SSOSettings, band: str, focal_px: float) -> Filte
     )
 
 
+# History tolerance: a history texel is the same surface as P's previous position while it lies
+# within TEMPORAL_TAU band texels of that texel's tangent plane (Tukey's biweight, as the
+# filter's FILTER_TAU): motion vectors are exact for rigid motion, so one texel is ample, and a
+# disocclusion (the wall behind an object that moved) is farther by the object's depth.
+TEMPORAL_TAU = 1.0
+# Normal agreement of history and P: max(0, n·n_h)^8 (three squarings, as the filter's): 0.89 at
+# 10°, 0.32 at 30°; a rolling sphere turns its facets by a few degrees a frame.
+TEMPORAL_NORMAL_SQUARINGS = 3
+# History is clamped into the range of the current frame's band over the (2r + 1)² texels
+# around P (neighbourhood clamping, Karis, "High-Quality Temporal Supersampling", SIGGRAPH 2014):
+# history that the present no longer supports (a contact shadow whose occluder moved away) is
+# pulled to the nearest value the present still shows, not dragged for N frames. Before the
+# filter the range of 3 x 3 raw texels is as wide as the per-frame noise, so it leaves a
+# converged mean alone.
+TEMPORAL_CLAMP_RADIUS = 1
+# A history keeps its whole length where at least half of its bilinear footprint is P's surface
+# (SVGF, Schied et al. 2017, keeps any history with valid taps; a coarse band texel beside a
+# crease has a quarter to a half of its footprint on the other face every frame, and shortening
+# it there each frame kept the low band's median history at 10 of 16 frames), and a
+# proportionally shorter one below: the wall beside the silhouette of an object that moved off
+# it reaches its history only through a sliver of the footprint, and starts nearly afresh.
+TEMPORAL_COVERAGE = 0.5
+
+
+def temporal_constants(
+    settings: SSOSettings,
+    size: tuple[int, int],
+    k: int,
+    focal_px: float,
+    previous_projection: np.ndarray,
+    rotation: np.ndarray,
+) -> TemporalConstants:
+    """Constants of one band's temporal accumulation at 1/``k`` of the image ``size`` (W, H).
+
+    ``focal_px`` is the full-size one (the band's is focal_px / k); ``previous_projection`` the
+    (4, 4) projection of the frame the history was made in; ``rotation`` the (3, 3) rotation
+    from the current camera space to the previous one.
+    """
+    w, h = size
+    p = np.asarray(previous_projection, np.float64)
+    rows = np.zeros((3, 4), np.float32)
+    rows[:, :3] = np.asarray(rotation, np.float64)
+    return TemporalConstants(
+        rotation=rows,
+        ndc_scale=np.array([2.0 * k / w, 2.0 * k / h], np.float32),
+        unproject=np.array([1.0 / p[0, 0], 1.0 / p[1, 1]], np.float32),
+        focal_px=float(focal_px) / k,
+        tau=TEMPORAL_TAU,
+        coverage=TEMPORAL_COVERAGE,
+        frames=int(settings.temporal_frames),
+        normal_squarings=TEMPORAL_NORMAL_SQUARINGS,
+        clamp_radius=TEMPORAL_CLAMP_RADIUS,
+    )
+
+
 def composite_constants(settings: SSOSettings) -> CompositeConstants:
     d = np.asarray(settings.light_dir, np.float64)
     d = d / np.linalg.norm(d)
@@ -905,6 +1043,14 @@ def filter_defines(c: FilterConstants, axis: int) -> dict[str, int]:
         "SSO_FILTER_NORMAL_SQUARINGS": c.normal_squarings,
         "SSO_FILTER_AXIS": int(axis),
         "SSO_FILTER_PLATEAU": c.plateau,
+    }
+
+
+def temporal_defines(c: TemporalConstants) -> dict[str, int]:
+    return {
+        "SSO_TEMPORAL_FRAMES": c.frames,
+        "SSO_TEMPORAL_NORMAL_SQUARINGS": c.normal_squarings,
+        "SSO_TEMPORAL_CLAMP_RADIUS": c.clamp_radius,
     }
 
 

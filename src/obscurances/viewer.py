@@ -39,10 +39,11 @@ from typing import Any
 
 import numpy as np
 
+from .animation import Animation, FixedBoundsScene
 from .api import frame_camera
 from .camera import Camera, auto_camera
 from .errors import EXIT_USER_ERROR, GLUnavailableError, ObscuranceError, SettingsError
-from .scene import MeshPart, Scene
+from .scene import Scene
 from .settings import BANDS, BandSettings, SSOSettings, _range_text, flag_name
 from .settings_io import load_settings, save_settings
 
@@ -132,8 +133,9 @@ def _configure_parser(p: argparse.ArgumentParser) -> None:
     v.add_argument(
         "--animate",
         action="store_true",
-        help="move an object every frame (the default scene's sphere rolls along the "
-        "red wall; other scenes get an orbiting sphere); P pauses",
+        help="move objects every frame, as 'obscurances animate' does (obscurances.animation: "
+        "the default scene's sphere rolls along the red wall, slide's box slides off its wall; "
+        "other scenes get an orbiting sphere); the camera stays yours; P pauses",
     )
     h = p.add_argument_group("headless and scripted runs")
     h.add_argument(
@@ -332,111 +334,6 @@ def camera_from_matrices(
             break
     fov = math.degrees(2.0 * math.atan(1.0 / float(projection[1, 1])))
     return Camera(tuple(eye), tuple(eye + forward * target_distance), tuple(up), fov)
-
-
-# ----------------------------------------------------------------------------------------------
-# Scenes: fixed bounds, animation
-# ----------------------------------------------------------------------------------------------
-class _FixedBoundsScene(Scene):
-    """A Scene whose bounds are computed once (``Scene.bounds`` runs ``np.unique`` per call, and
-    the renderer asks for the diagonal every frame); also keeps relative reaches fixed while
-    ``--animate`` moves an object."""
-
-    def __init__(
-        self, parts: list[MeshPart], name: str, bounds: np.ndarray, mean_albedo: np.ndarray
-    ):
-        super().__init__(parts, name)
-        self._fixed_bounds = np.asarray(bounds, np.float64)
-        self._fixed_albedo = np.asarray(mean_albedo, np.float64)
-
-    @property
-    def bounds(self) -> np.ndarray:  # type: ignore[override]
-        return self._fixed_bounds
-
-    @property
-    def mean_albedo(self) -> np.ndarray:  # type: ignore[override]
-        return self._fixed_albedo
-
-
-def _fixed(scene: Scene) -> _FixedBoundsScene:
-    return _FixedBoundsScene(scene.parts, scene.name, scene.bounds, scene.mean_albedo)
-
-
-class Animation:
-    """``--animate``: one object moves every frame (a new Scene per frame, see :meth:`scene_at`).
-
-    The built-in ``default`` scene's sphere rolls out of its corner along the red wall and back;
-    any other scene gets a grey sphere (radius 6 % of the diagonal) circling its centre.
-    """
-
-    PERIOD_S = 6.0
-
-    def __init__(self, scene: Scene):
-        from .builtin import _icosphere
-
-        self.base = scene
-        parts = list(scene.parts)
-        bounds = scene.bounds
-        names = [p.name for p in parts]
-        if scene.name == "default" and "sphere" in names:
-            self.index = names.index("sphere")
-            self.path = self._roll
-        else:
-            diag = scene.diagonal
-            r = 0.06 * diag
-            center = bounds.mean(axis=0)
-            self.orbit_center = center
-            self.orbit_radius = 0.3 * float(
-                max(bounds[1, 0] - bounds[0, 0], bounds[1, 2] - bounds[0, 2])
-            )
-            ball = _icosphere((0.0, 0.0, 0.0), r, 3)
-            parts.append(
-                MeshPart(
-                    ball.positions,
-                    ball.faces,
-                    (0.75, 0.75, 0.75),
-                    normals=ball.normals,
-                    name="animated sphere",
-                )
-            )
-            self.index = len(parts) - 1
-            self.path = self._circle
-            reach = self.orbit_radius + r
-            bounds = np.stack(
-                [np.minimum(bounds[0], center - reach), np.maximum(bounds[1], center + reach)]
-            )
-        self.parts = parts
-        self.rest = parts[self.index].positions.copy()
-        self.bounds = bounds
-        self.mean_albedo = Scene(parts, scene.name).mean_albedo  # at rest: fixed over time
-        self.name = f"{scene.name} (animated)"
-
-    def _roll(self, t: float) -> np.ndarray:
-        phase = 2.0 * math.pi * t / self.PERIOD_S
-        return np.array([0.0, 0.0, 1.4 * (1.0 - math.cos(phase))])
-
-    def _circle(self, t: float) -> np.ndarray:
-        phase = 2.0 * math.pi * t / self.PERIOD_S
-        return self.orbit_center + self.orbit_radius * np.array(
-            [math.cos(phase), 0.0, math.sin(phase)]
-        )
-
-    def scene_at(self, t: float) -> Scene:
-        """A new Scene object (GBufferPass.set_scene re-uploads only for a new object)."""
-        part = self.parts[self.index]
-        moved = MeshPart(
-            (self.rest + self.path(t)).astype(np.float32),
-            part.faces,
-            part.base_color,
-            part.colors,
-            part.uvs,
-            part.texture,
-            part.normals,
-            part.name,
-        )
-        parts = list(self.parts)
-        parts[self.index] = moved
-        return _FixedBoundsScene(parts, self.name, self.bounds, self.mean_albedo)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -676,7 +573,9 @@ class Viewer:
     # -- scene ---------------------------------------------------------------------------------
     def _set_scene(self, scene: Scene, reset_camera: bool = True) -> None:
         self.animation = Animation(scene) if self.args.animate else None
-        self.scene = _fixed(scene) if self.animation is None else self.animation.scene_at(0.0)
+        self.scene = (
+            FixedBoundsScene.of(scene) if self.animation is None else self.animation.scene_at(0.0)
+        )
         self.scene_name = scene.name
         self.triangles = self.scene.triangle_count
         if reset_camera:

@@ -1,8 +1,11 @@
 // Downsample pass: the G-buffer at 1/SSO_SCALE resolution, for bands computed below full size.
-// Reads:  u_position, u_normal, u_albedo at full resolution (see gbuffer.frag).
+// Reads:  u_position, u_normal, u_albedo at full resolution (see gbuffer.frag); SSO_MOTION:
+//         u_motion (xy in full-size pixels, z previous view depth, w validity).
 // Writes: the same three targets at ceil(size / SSO_SCALE): each texel is the covered full-size
 //         texel of its SSO_SCALE x SSO_SCALE block nearest to the camera (first in scan order on
-//         ties), or background when the whole block is background.
+//         ties), or background when the whole block is background. SSO_MOTION: 3: that texel's
+//         motion, xy in this level's texels from this texel's centre (the previous position of
+//         the very point this texel holds, which is not the block's centre), z and w as is.
 // Why a real texel and not an average: an average of positions or normals across a depth edge
 // is a point on no surface, and the band pass would find occluders that do not exist. Taking
 // the nearest keeps thin foreground detail, which the depth-aware upsampling then assigns back.
@@ -15,6 +18,13 @@
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
 uniform sampler2D u_albedo;
+#ifndef SSO_MOTION
+#define SSO_MOTION 0
+#endif
+#if SSO_MOTION
+uniform sampler2D u_motion;
+layout(location = 3) out vec4 out_motion;
+#endif
 
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
@@ -39,9 +49,17 @@ void main() {
     }
     if (best.x < 0) {
         out_position = out_normal = out_albedo = vec4(0.0);
+#if SSO_MOTION
+        out_motion = vec4(0.0);
+#endif
         return;
     }
     out_position = texelFetch(u_position, best, 0);
     out_normal = texelFetch(u_normal, best, 0);
     out_albedo = texelFetch(u_albedo, best, 0);
+#if SSO_MOTION
+    vec4 m = texelFetch(u_motion, best, 0);
+    vec2 previous = (vec2(best) + 0.5 + m.xy) / float(SSO_SCALE);  // in this level's texels
+    out_motion = m.w == 0.0 ? vec4(0.0) : vec4(previous - gl_FragCoord.xy, m.zw);
+#endif
 }

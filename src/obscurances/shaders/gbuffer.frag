@@ -4,6 +4,9 @@
 // Writes: 0: position  xyz camera space, w = 1 where a surface is (the clear leaves w = 0)
 //         1: normal    xyz unit camera-space normal facing the camera, w = 1
 //         2: albedo    rgb linear diffuse colour, a = 1
+//         3: motion    (SSO_MOTION) xy = previous window position - current one, in pixels,
+//                      z = the point's view depth (-z) in the previous frame, w = 1 where that
+//                      is in front of the previous camera (0: no history can match)
 // Follows: Sunyer et al. 2010, section 3. The paper makes flat normals in a geometry shader
 // (smooth normals let curved surfaces occlude themselves). We take the same per-face normal from
 // screen-space derivatives instead: the interpolated camera-space position of every fragment of a
@@ -20,6 +23,9 @@
 #ifndef SSO_TEXTURED
 #define SSO_TEXTURED 0
 #endif
+#ifndef SSO_MOTION
+#define SSO_MOTION 0
+#endif
 
 uniform vec3 u_base_color;
 #if SSO_TEXTURED
@@ -35,6 +41,11 @@ in vec3 v_color;
 #endif
 #if SSO_TEXTURED
 in vec2 v_uv;
+#endif
+#if SSO_MOTION
+uniform vec2 u_size;  // the targets' size in pixels
+in vec4 v_prev_clip;
+layout(location = 3) out vec4 out_motion;
 #endif
 
 layout(location = 0) out vec4 out_position;
@@ -61,4 +72,13 @@ void main() {
     out_position = vec4(v_position, 1.0);
     out_normal = vec4(n, 1.0);
     out_albedo = vec4(albedo, 1.0);
+#if SSO_MOTION
+    // clip.w = -z: the previous view depth, > 0 in front of the previous camera.
+    if (v_prev_clip.w > 0.0) {
+        vec2 prev = (v_prev_clip.xy / v_prev_clip.w * 0.5 + 0.5) * u_size;
+        out_motion = vec4(prev - gl_FragCoord.xy, v_prev_clip.w, 1.0);
+    } else {
+        out_motion = vec4(0.0);
+    }
+#endif
 }

@@ -1,0 +1,133 @@
+// Temporal pass: one band blended with its history, reprojected from the previous frame, at the
+// band's own resolution, between the band pass and its filter (docs/algorithm.md, "Temporal
+// accumulation").
+// Reads:  u_band (this frame's band: rgb = obscurance with bleeding, a = scalar; 1 = open);
+//         u_position, u_normal, u_motion: the G-buffer level the band was computed on
+//         (gbuffer.frag / downsample.frag: motion xy in this level's texels from the texel's
+//         centre, z = previous view depth, w = valid); u_history (the accumulated band of the
+//         previous frame), u_history_position (xyz = previous camera-space position, w =
+//         history length n in frames, 0 = none), u_history_normal; the TemporalConstants block.
+// Writes: 0: the accumulated band (u_band's layout); 1: (position, new history length);
+//         2: (normal, 1): the next frame's history. Background texels: u_band, length 0.
+// Not from Sunyer et al. 2010 (the paper recomputes every frame from scratch). Reverse
+// reprojection caching (Nehab, Sander, Lawrence, Tatarchuk, Isidoro, Graphics Hardware 2007):
+// P's position in the previous frame, from its motion vector, is looked up in the history,
+//   - bilinearly over the 2 x 2 history texels around it, each weighted by whether it is the
+//     same surface (the per-tap test of SVGF, Schied et al., HPG 2017): Tukey's biweight of its
+//     distance from P's previous position along its own normal, in units of tau level texels
+//     at P's previous depth (the plane test of combine.frag and filter.frag), times the
+//     agreement of its normal with P's, turned into the previous camera space, to the power
+//     2^SSO_TEMPORAL_NORMAL_SQUARINGS. A disocclusion (a wall an object uncovered) finds only
+//     the object's texels there, a plane away by its thickness: no weight, no history;
+//   - clamped into the range of this frame's band over the (2 SSO_TEMPORAL_CLAMP_RADIUS + 1)^2
+//     texels around P (Karis, "High-Quality Temporal Supersampling", SIGGRAPH 2014):
+//     history the present no longer shows (the contact shadow of an object that moved away) is
+//     pulled to the nearest value it does show instead of fading over many frames;
+//   - blended as an exponential moving average that starts as the plain mean of the frames so
+//     far: n = min(n_history + 1, SSO_TEMPORAL_FRAMES), result = (1 - 1/n) history + (1/n) band.
+//     n_history is the mean length of the taps that are the same surface, times
+//     min(1, total / coverage), total being the part of the bilinear footprint that is P's
+//     surface: a footprint that is at least `coverage` (one half) P's surface keeps its whole
+//     history (a coarse texel beside a crease), one that barely touches it (the wall beside the
+//     silhouette of an object that moved off it) or only half agrees (a normal turned by 30
+//     degrees) counts as proportionally shorter, and the present weighs more.
+// The NumPy twin is obscurances.reference.temporal; keep the two in step.
+
+#ifndef SSO_TEMPORAL_FRAMES
+#define SSO_TEMPORAL_FRAMES 16
+#endif
+#ifndef SSO_TEMPORAL_NORMAL_SQUARINGS
+#define SSO_TEMPORAL_NORMAL_SQUARINGS 3
+#endif
+#ifndef SSO_TEMPORAL_CLAMP_RADIUS
+#define SSO_TEMPORAL_CLAMP_RADIUS 1
+#endif
+
+#include "temporal_constants"
+
+uniform sampler2D u_band;
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
+uniform sampler2D u_motion;
+uniform sampler2D u_history;
+uniform sampler2D u_history_position;
+uniform sampler2D u_history_normal;
+
+layout(location = 0) out vec4 out_band;
+layout(location = 1) out vec4 out_position;
+layout(location = 2) out vec4 out_normal;
+
+void main() {
+    ivec2 pixel = ivec2(gl_FragCoord.xy);
+    vec4 center = texelFetch(u_position, pixel, 0);
+    vec4 current = texelFetch(u_band, pixel, 0);
+    if (center.w == 0.0) {  // background: no history to keep
+        out_band = current;
+        out_position = vec4(0.0);
+        out_normal = vec4(0.0);
+        return;
+    }
+    vec3 p = center.xyz;
+    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
+    ivec2 size = textureSize(u_position, 0);
+
+    // The range of the present around P. Background texels hold 1 (open): they can only widen
+    // the range upward beside a silhouette, never hide a contact shadow that has gone, and
+    // not fetching positions to skip them saves a third of this pass on llvmpipe.
+    vec4 lo = current, hi = current;
+    for (int dy = -SSO_TEMPORAL_CLAMP_RADIUS; dy <= SSO_TEMPORAL_CLAMP_RADIUS; ++dy) {
+        for (int dx = -SSO_TEMPORAL_CLAMP_RADIUS; dx <= SSO_TEMPORAL_CLAMP_RADIUS; ++dx) {
+            ivec2 q = pixel + ivec2(dx, dy);
+            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+            vec4 v = texelFetch(u_band, q, 0);
+            lo = min(lo, v);
+            hi = max(hi, v);
+        }
+    }
+
+    // P in the previous frame: its texel coordinate c there, and its camera-space position.
+    float length_history = 0.0;
+    vec4 history = vec4(0.0);
+    vec4 m = texelFetch(u_motion, pixel, 0);
+    if (m.w != 0.0) {
+        vec2 c = vec2(pixel) + 0.5 + m.xy;
+        float d = m.z;
+        vec3 p_prev = vec3((c * ndc_scale - 1.0) * unproject * d, -d);
+        vec3 n_prev = vec3(dot(rotation[0].xyz, n), dot(rotation[1].xyz, n),
+                           dot(rotation[2].xyz, n));
+        float inv_sigma = focal_px / (tau * d);  // 1 / the world width of tau texels at d
+        vec2 t = c - 0.5;  // in texel-centre coordinates
+        ivec2 i0 = ivec2(floor(t));
+        vec2 f = t - vec2(i0);
+        vec4 sum = vec4(0.0);
+        float total = 0.0;
+        for (int j = 0; j < 2; ++j) {
+            for (int i = 0; i < 2; ++i) {
+                ivec2 q = i0 + ivec2(i, j);
+                if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+                vec4 hp = texelFetch(u_history_position, q, 0);
+                if (hp.w == 0.0) continue;  // no history there
+                vec3 hn = texelFetch(u_history_normal, q, 0).xyz;
+                float plane = abs(dot(p_prev - hp.xyz, hn)) * inv_sigma;
+                float on_plane = max(1.0 - plane * plane, 0.0);
+                float agree = max(dot(n_prev, hn), 0.0);
+                for (int s = 0; s < SSO_TEMPORAL_NORMAL_SQUARINGS; ++s) agree *= agree;
+                float same = (on_plane * on_plane) * agree;
+                float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y) * same;
+                if (w == 0.0) continue;  // another surface: its value is not read
+                sum += w * texelFetch(u_history, q, 0);
+                total += w;
+                length_history += w * hp.w;
+            }
+        }
+        if (total > 0.0) {
+            history = clamp(sum / total, lo, hi);
+            length_history *= min(total, coverage) / (coverage * total);
+        }
+    }
+    float frames = min(length_history + 1.0, float(SSO_TEMPORAL_FRAMES));
+    float alpha = 1.0 / frames;
+    out_band = length_history > 0.0 ? (1.0 - alpha) * history + alpha * current : current;
+    out_position = vec4(p, frames);
+    out_normal = vec4(n, 1.0);
+}

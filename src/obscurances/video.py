@@ -1,0 +1,584 @@
+"""``obscurances animate``: an animated scene rendered frame by frame into a video, a GIF or PNGs.
+
+Every frame is the scene of :meth:`Animation.scene_at(t) <obscurances.animation.Animation>` seen
+by :meth:`~obscurances.animation.Animation.camera_at`, at t = start + i / fps, rendered by one
+:class:`~obscurances.renderer.Renderer` (so the frames share GL state, and history where the
+settings accumulate over time). Where ``--out`` points decides the format:
+
+* ``FILE.mp4``: H.264 through imageio's ffmpeg plugin (imageio-ffmpeg ships an ffmpeg binary in
+  its wheel: ``pip install 'obscurances[video]'``), 4:2:0 chroma, so a frame of odd width or
+  height is padded by repeating its last column or row.
+* ``FILE.gif``: through Pillow, each frame with its own 256-colour palette, dithered. GIF delays
+  are whole centiseconds, and Pillow merges identical consecutive frames into one longer frame.
+* ``DIR/`` (or a path without a suffix): PNGs ``DIR/frame_0000.png`` …; ``PATTERN.png`` with one
+  printf field, e.g. ``frames/f_%03d.png``, names them (ffmpeg's image-sequence convention, so
+  ``ffmpeg -i frames/f_%03d.png`` reads them back).
+
+All or nothing: frames are written to a temporary file or folder beside the destination and
+moved in only when the last one is done; an error or an interrupt leaves ``--out`` as it was
+(an earlier run's file, or an earlier sequence of the same pattern, stays until replaced whole).
+A progress bar goes to stderr when it is a terminal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+from PIL import Image
+
+from .animation import Animation, Orbit, Still, own_camera_path, own_motions
+from .color import to_srgb8
+from .errors import EXIT_USER_ERROR, ObscuranceError, SettingsError
+from .output import _missing_dirs, _remove_dirs, factor8, figure3, images
+from .settings import SSOSettings
+
+__all__ = ["MAPS", "Progress", "add_animate_parser", "main", "run_animate", "write_animation"]
+
+#: What each frame shows (``--map``): the lit image, a map, or the Figure 3 panel of all six.
+MAPS = ("final", "obscurance", "bleeding", "low", "mid", "high", "panel")
+# Maps that only exist at full size when the combination writes the bands (keep_bands).
+_NEEDS_BANDS = {"low", "mid", "high", "panel"}
+
+SEQUENCE_PATTERN = "frame_%04d.png"
+_FIELD = re.compile(r"%(0?\d*)d")
+MAX_FRAMES = 100_000
+MAX_FPS = 1000.0
+DEFAULT_FPS = 30.0
+
+
+# ----------------------------------------------------------------------------------------------
+# Destinations
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Target:
+    """Where frames go: ``kind`` is "mp4", "gif" or "png"; for "png", ``path`` is the folder and
+    ``pattern`` the printf file name of frame i."""
+
+    kind: str
+    path: Path
+    pattern: str = ""
+
+
+def parse_target(out: str | os.PathLike) -> Target:
+    """The :class:`Target` that ``--out`` names; :class:`ObscuranceError` when none."""
+    text = os.fspath(out)
+    path = Path(text)
+    suffix = path.suffix.lower()
+    folder_like = text.endswith(("/", os.sep)) or path.is_dir() or not suffix
+    if suffix in (".mp4", ".gif") and not folder_like:
+        return Target(suffix[1:], path)
+    if suffix == ".png" and not folder_like:
+        name = path.name.replace("%%", "")
+        if len(_FIELD.findall(name)) != 1 or "%" in _FIELD.sub("", name):
+            raise ObscuranceError(
+                f"--out '{text}' is a .png name without exactly one frame number field",
+                "give a pattern such as frames/f_%04d.png, or a folder such as frames/",
+            )
+        return Target("png", path.parent, path.name)
+    if folder_like:
+        if path.exists() and not path.is_dir():
+            raise ObscuranceError(f"--out '{text}' exists and is not a folder", "give a folder")
+        return Target("png", path, SEQUENCE_PATTERN)
+    raise ObscuranceError(
+        f"--out '{text}' is not an .mp4, a .gif, a .png pattern or a folder",
+        "give e.g. video.mp4, loop.gif, frames/ or frames/f_%04d.png",
+    )
+
+
+def _pattern_regex(pattern: str) -> re.Pattern[str]:
+    """The file names a printf pattern produces: its one field as digits, the rest literal."""
+    before, _width, after = _FIELD.split(pattern.replace("%%", "\0"), maxsplit=1)
+
+    def literal(text: str) -> str:
+        return re.escape(text.replace("\0", "%"))
+
+    return re.compile(literal(before) + r"\d+" + literal(after) + r"\Z")
+
+
+def _os_error(exc: OSError, where: Path) -> ObscuranceError:
+    return ObscuranceError(
+        f"cannot write '{where}' ({exc.strerror or exc})",
+        "choose a writable --out location with free space",
+    )
+
+
+class _Writer:
+    """Frames into a temporary file or folder beside the target, moved in by :meth:`commit`;
+    :meth:`abort` removes every trace (the folders it created too)."""
+
+    def __init__(self, target: Target, fps: float):
+        self.target, self.fps = target, fps
+        dest = target.path if target.kind == "png" else target.path.parent
+        self.created = _missing_dirs(dest.absolute())
+        home = target.path.parent  # the temporary output lies beside the target: same disk
+        if target.kind != "png" and target.path.is_dir():
+            raise ObscuranceError(
+                f"--out '{target.path}' is a folder", f"give a file name ending in .{target.kind}"
+            )
+        try:
+            home.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=home))
+        except OSError as exc:
+            _remove_dirs(self.created)
+            raise _os_error(exc, home) from None
+        self.count = 0
+
+    def append(self, frame: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _finish(self) -> None:
+        """Close the temporary output (the encoder's last write)."""
+
+    def commit(self) -> Path:
+        try:
+            self._finish()
+            self._move_in()
+        except OSError as exc:
+            self.abort()
+            raise _os_error(exc, self.target.path) from None
+        except BaseException:
+            self.abort()
+            raise
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        return self.target.path
+
+    def _move_in(self) -> None:
+        raise NotImplementedError
+
+    def abort(self) -> None:
+        self._close_quietly()
+        shutil.rmtree(self.tmp, ignore_errors=True)  # before the folders that hold it
+        _remove_dirs([d for d in self.created if d.exists()])  # a sequence's own may not yet
+
+    def _close_quietly(self) -> None:
+        pass
+
+
+class _FileWriter(_Writer):
+    """One file (mp4, gif): written as ``tmp/out.ext``, then ``os.replace``d over the target."""
+
+    def __init__(self, target: Target, fps: float):
+        super().__init__(target, fps)
+        self.partial = self.tmp / f"partial{target.path.suffix.lower()}"
+
+    def _move_in(self) -> None:
+        os.replace(self.partial, self.target.path)
+
+
+class _Mp4Writer(_FileWriter):
+    def __init__(self, target: Target, fps: float):
+        self.imageio = _imageio_ffmpeg()
+        super().__init__(target, fps)
+        self.writer: Any = None
+
+    def append(self, frame: np.ndarray) -> None:
+        # H.264 4:2:0 stores chroma per 2 x 2 block: both sides must be even.
+        h, w = frame.shape[:2]
+        frame = np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        if self.writer is None:
+            self.writer = self.imageio.get_writer(
+                self.partial,
+                format="FFMPEG",
+                mode="I",
+                fps=self.fps,
+                codec="libx264",
+                pixelformat="yuv420p",
+                quality=8,  # imageio's 0-10 scale; 8 keeps the obscurance gradients unbanded
+                macro_block_size=1,  # the size is made even above; no resizing
+                ffmpeg_log_level="error",
+            )
+        self.writer.append_data(frame)
+        self.count += 1
+
+    def _finish(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+
+    def _close_quietly(self) -> None:
+        try:
+            self._finish()
+        except Exception:  # the encoder may already be gone; its file is removed anyway
+            self.writer = None
+
+
+class _GifWriter(_FileWriter):
+    def __init__(self, target: Target, fps: float):
+        super().__init__(target, fps)
+        self.frames: list[Image.Image] = []
+
+    def append(self, frame: np.ndarray) -> None:
+        # Palette images as they come: a quarter of the memory of RGB frames held to the end.
+        self.frames.append(Image.fromarray(frame).quantize(colors=256))
+        self.count += 1
+
+    def _finish(self) -> None:
+        if not self.frames:
+            return
+        first, *rest = self.frames
+        first.save(
+            self.partial,
+            save_all=True,
+            append_images=rest,
+            duration=max(10, round(1000.0 / self.fps)),  # GIF delays are whole centiseconds
+            loop=0,
+        )
+        self.frames = []
+
+
+class _PngWriter(_Writer):
+    """A sequence: every frame into the temporary folder, then moved in together. Files of the
+    same pattern already in the folder (an earlier run's frames, maybe more of them) are moved
+    aside first and put back if anything fails, so the folder holds one whole sequence."""
+
+    def append(self, frame: np.ndarray) -> None:
+        Image.fromarray(frame).save(self.tmp / (self.target.pattern % self.count))
+        self.count += 1
+
+    def _move_in(self) -> None:
+        folder = self.target.path
+        folder.mkdir(parents=True, exist_ok=True)
+        match = _pattern_regex(self.target.pattern)
+        previous = self.tmp / "previous"
+        previous.mkdir()
+        old = [p.name for p in folder.iterdir() if match.match(p.name) and p.is_file()]
+        moved_old, moved_new = [], []
+        try:
+            for name in old:
+                os.replace(folder / name, previous / name)
+                moved_old.append(name)
+            for i in range(self.count):
+                name = self.target.pattern % i
+                os.replace(self.tmp / name, folder / name)
+                moved_new.append(name)
+        except BaseException:
+            for name in moved_new:
+                (folder / name).unlink(missing_ok=True)
+            for name in moved_old:
+                try:
+                    os.replace(previous / name, folder / name)
+                except OSError:
+                    pass
+            raise
+
+
+def _imageio_ffmpeg():
+    """imageio's v2 API with a working ffmpeg, or the error that says how to get one."""
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError) as exc:
+        raise ObscuranceError(
+            f"writing MP4 needs imageio and imageio-ffmpeg ({exc})",
+            "pip install 'obscurances[video]', or write a .gif or PNG frames instead",
+        ) from None
+    return imageio
+
+
+def _writer(target: Target, fps: float) -> _Writer:
+    return {"mp4": _Mp4Writer, "gif": _GifWriter, "png": _PngWriter}[target.kind](target, fps)
+
+
+# ----------------------------------------------------------------------------------------------
+# Progress
+# ----------------------------------------------------------------------------------------------
+class Progress:
+    """``animate  12/60 [#####.........]  3.1 fps, 15 s left`` on one line of ``stream``
+    (stderr), redrawn at most ten times a second; silent when the stream is not a terminal."""
+
+    WIDTH = 24
+
+    def __init__(self, total: int, stream: TextIO | None = None, label: str = "animate"):
+        self.total, self.label = total, label
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.start = time.perf_counter()
+        self._drawn = 0.0
+        self._shown = False
+
+    def update(self, done: int) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if done < self.total and now - self._drawn < 0.1:
+            return
+        self._drawn = now
+        elapsed = now - self.start
+        rate = done / elapsed if elapsed > 0 else 0.0
+        left = (self.total - done) / rate if rate > 0 else float("nan")
+        filled = round(self.WIDTH * done / max(self.total, 1))
+        bar = "#" * filled + "." * (self.WIDTH - filled)
+        eta = f", {left:.0f} s left" if math.isfinite(left) and done < self.total else ""
+        self.stream.write(
+            f"\r{self.label} {done:>{len(str(self.total))}}/{self.total} [{bar}] "
+            f"{rate:.1f} fps{eta}\x1b[K"
+        )
+        self.stream.flush()
+        self._shown = True
+
+    def close(self) -> None:
+        if self._shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._shown = False
+
+
+# ----------------------------------------------------------------------------------------------
+# Frames
+# ----------------------------------------------------------------------------------------------
+def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray:
+    """(H, W, 3) uint8 of the frame just rendered: sRGB final image, or a factor map as is."""
+    from .passes import read_texture
+
+    if which == "final":
+        return to_srgb8(read_texture(renderer.compositor.output, 3))
+    if which in ("obscurance", "bleeding"):
+        combined = read_texture(renderer.combiner.output)
+        img = factor8(combined[..., 3] if which == "obscurance" else combined[..., :3])
+    else:
+        maps = renderer.read_maps(settings)
+        img = figure3(maps) if which == "panel" else images(maps)[which]
+    return img if img.ndim == 3 else np.repeat(img[..., None], 3, axis=2)
+
+
+def check_timing(frames: int | None, fps: float, start: float) -> None:
+    """Raise :class:`SettingsError` for a frame count, rate or start time out of range."""
+    if frames is not None and not 1 <= frames <= MAX_FRAMES:
+        raise SettingsError(
+            f"--frames {frames} is outside 1..{MAX_FRAMES}", "give a positive frame count"
+        )
+    if not (math.isfinite(fps) and 0.0 < fps <= MAX_FPS):
+        raise SettingsError(f"--fps {fps:g} is outside (0, {MAX_FPS:g}]", "give e.g. --fps 30")
+    if not math.isfinite(start):
+        raise SettingsError(f"--start {start:g} is not a finite time", "give seconds, e.g. 0")
+
+
+def write_animation(
+    animation: Animation,
+    out: str | os.PathLike,
+    *,
+    size: tuple[int, int] = (800, 600),
+    frames: int | None = None,
+    fps: float = DEFAULT_FPS,
+    start: float = 0.0,
+    settings: SSOSettings | None = None,
+    image: str = "final",
+    renderer: Any = None,
+    progress: Progress | bool = False,
+) -> Path:
+    """Render ``frames`` frames of ``animation`` at t = start + i / fps and write them to
+    ``out`` (an .mp4, a .gif, a folder or a .png pattern; see the module docstring).
+
+    ``frames`` defaults to one loop (``animation.period`` × fps). ``image`` is one of
+    :data:`MAPS`. ``progress``: True draws a :class:`Progress` bar on stderr (when it is a
+    terminal), or pass your own. Returns the written path (the folder for PNGs). Raises
+    :class:`ObscuranceError` for bad input; nothing is left at ``out`` on any error.
+    """
+    from .renderer import Renderer
+
+    check_timing(frames, fps, start)
+    if image not in MAPS:
+        raise SettingsError(f"unknown --map '{image}'", f"use one of {', '.join(MAPS)}")
+    settings = (settings or SSOSettings()).validate()
+    count = frames if frames is not None else max(1, round(animation.period * fps))
+    target = parse_target(out)
+    renderer = renderer or Renderer()
+    size = renderer.check_size(size)
+    bar = progress if isinstance(progress, Progress) else Progress(count) if progress else None
+    writer = _writer(target, fps)
+    try:
+        for i in range(count):
+            t = start + i / fps
+            renderer.set_scene(animation.scene_at(t))
+            renderer.render(
+                animation.camera_at(t, size), settings, size, keep_bands=image in _NEEDS_BANDS
+            )
+            writer.append(_frame_image(renderer, settings, image))
+            if bar is not None:
+                bar.update(i + 1)
+    except OSError as exc:
+        writer.abort()
+        raise _os_error(exc, target.path) from None
+    except BaseException:
+        writer.abort()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return writer.commit()
+
+
+# ----------------------------------------------------------------------------------------------
+# Command line
+# ----------------------------------------------------------------------------------------------
+def _configure_parser(p: argparse.ArgumentParser) -> None:
+    from .cli import _add_scene_arguments
+
+    _add_scene_arguments(p)  # SCENE_OR_MODEL, --size, camera, --settings and every setting
+    a = p.add_argument_group("animation")
+    a.add_argument(
+        "--out",
+        default="animation.mp4",
+        metavar="PATH",
+        help="FILE.mp4 (H.264; needs the 'video' extra), FILE.gif, a folder DIR/ for PNGs "
+        f"{SEQUENCE_PATTERN.replace('%', '%%')}, or a pattern such as frames/f_%%04d.png; "
+        "written whole or not at all; default animation.mp4",
+    )
+    a.add_argument(
+        "--frames",
+        type=int,
+        default=None,
+        metavar="N",
+        help="number of frames; default one loop of the animation at --fps",
+    )
+    a.add_argument(
+        "--fps",
+        type=float,
+        default=DEFAULT_FPS,
+        metavar="F",
+        help=f"frames per second of animation time and of the video, range (0, {MAX_FPS:g}]; "
+        f"default {DEFAULT_FPS:g}",
+    )
+    a.add_argument(
+        "--start",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="animation time of the first frame; default 0",
+    )
+    a.add_argument(
+        "--map",
+        choices=MAPS,
+        default="final",
+        help="what each frame shows: the lit image, a map (as the PNGs of 'render') or the "
+        "Figure 3 panel; default final",
+    )
+    path = a.add_mutually_exclusive_group()
+    path.add_argument(
+        "--orbit",
+        action="store_true",
+        help="orbit the camera once round the target per loop (the default for scenes "
+        "without an animation of their own: every model file)",
+    )
+    path.add_argument(
+        "--still",
+        action="store_true",
+        help="keep the camera still, even where the scene has a camera path of its own",
+    )
+
+
+def add_animate_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``animate`` command to the CLI's subparsers; dispatch it with
+    :func:`run_animate`."""
+    p = subparsers.add_parser(
+        "animate",
+        help="render an animated scene (moving objects, a camera path) into an MP4, a GIF or "
+        "PNG frames",
+        description="Render frames of an animated scene at t = start + i / fps into a video, "
+        "a GIF or PNG frames. Built-in animated scenes move parts (default: the sphere rolls "
+        "along the red wall; slide: a box slides off its wall) or the camera (city: a dolly); "
+        "any other scene or model is orbited. Every render flag applies.",
+    )
+    _configure_parser(p)
+    return p
+
+
+def animation_from_args(args: argparse.Namespace) -> Animation:
+    """The :class:`Animation` that ``animate``'s scene and camera flags ask for."""
+    from .api import frame_camera
+    from .camera import Camera
+    from .loaders import load_scene
+
+    if not 0.0 < args.fov < 180.0:  # before frame_camera, which divides by sin(fov / 2); NaN too
+        raise SettingsError(
+            f"--fov = {args.fov:g} is outside (0, 180) degrees",
+            "give a vertical field of view such as 45",
+        )
+    scene = load_scene(args.scene)
+    motions = own_motions(scene)
+    own_path = own_camera_path(scene)
+    if args.still:
+        path = Still()
+    elif args.orbit or (not motions and own_path is None):
+        # One turn per loop of the moving parts, so that the video loops; 8 s for a static one.
+        path = Orbit(max((m.period for m in motions), default=8.0))
+    else:
+        path = own_path or Still()
+    camera = None
+    if args.eye or args.target or args.up:
+        framed = frame_camera(scene, args.size, args.fov)
+        camera = Camera(
+            args.eye or framed.eye, args.target or framed.target, args.up or framed.up, args.fov
+        )
+    return Animation(scene, motions, path, camera=camera, fov=args.fov)
+
+
+def run_animate(args: argparse.Namespace) -> int:
+    """Run ``obscurances animate``; raises :class:`ObscuranceError` for any user error."""
+    from .cli import settings_from_args
+    from .renderer import Renderer
+
+    check_timing(args.frames, args.fps, args.start)
+    target = parse_target(args.out)  # before the slow part: a bad --out fails at once
+    if target.kind == "mp4":
+        _imageio_ffmpeg()
+    settings = settings_from_args(args)
+    animation = animation_from_args(args)
+    renderer = Renderer()
+    renderer.check_size(args.size)
+    started = time.perf_counter()
+    count = args.frames if args.frames is not None else max(1, round(animation.period * args.fps))
+    path = write_animation(
+        animation,
+        args.out,
+        size=args.size,
+        frames=count,
+        fps=args.fps,
+        start=args.start,
+        settings=settings,
+        image=args.map,
+        renderer=renderer,
+        progress=True,
+    )
+    per_frame = (time.perf_counter() - started) / count * 1e3
+    w, h = args.size
+    print(
+        f"{animation.name}: {count} frames {w}x{h} at {args.fps:g} fps ({count / args.fps:.2f} s "
+        f"from t = {args.start:g} s), {per_frame:.0f} ms per frame -> {path}"
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m obscurances.video [SCENE] [options]``: the animate command on its own."""
+    from .cli import _Parser
+
+    parser = _Parser(prog="obscurances animate", description=__doc__.split("\n\n")[0])
+    _configure_parser(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_animate(args)
+    except ObscuranceError as exc:
+        print(f"obscurances: error: {exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("obscurances: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
