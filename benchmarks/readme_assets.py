@@ -40,6 +40,47 @@ def panel_image(scene: str, path: Path, camera: Camera | None = None, width: int
     print(f"wrote {path.relative_to(ROOT)}")
 
 
+def filter_pair(path: Path) -> None:
+    """The combined obscurance of the default scene without and with the per-band filters."""
+    from obscurances import SSOSettings
+    from obscurances.output import factor8, panel
+
+    off = SSOSettings()
+    for b in ("low", "mid", "high"):
+        off = off.replace_band(b, filter_radius=0)
+    maps_off = render_scene("default", size=(800, 600), settings=off)
+    maps_on = render_scene("default", size=(800, 600))
+    img = panel(
+        [
+            ("filters off", factor8(maps_off.obscurance)),
+            ("per-band filters (defaults)", factor8(maps_on.obscurance)),
+        ],
+        columns=2,
+        max_width=1200,
+    )
+    Image.fromarray(img).save(path, optimize=True)
+    print(f"wrote {path.relative_to(ROOT)}")
+
+
+def animation_gif(path: Path) -> None:
+    cmd = [
+        "obscurances",
+        "animate",
+        "default",
+        "--size",
+        "320x240",
+        "--frames",
+        "60",
+        "--fps",
+        "20",
+        "--temporal",
+        "--out",
+        str(path),
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    print(f"wrote {path.relative_to(ROOT)} ({' '.join(cmd)})")
+
+
 def bench(scene: str, extra: list[str], frames: int) -> dict:
     cmd = [
         "obscurances",
@@ -59,7 +100,11 @@ def bench(scene: str, extra: list[str], frames: int) -> dict:
 
 
 def table(results: list[dict]) -> str:
-    passes = ["gbuffer", "low", "mid", "high", "combine", "composite"]
+    passes = [
+        p
+        for p in results[0]["pass_ms_median"]
+        if max(r["pass_ms_median"].get(p, 0.0) for r in results) >= 0.05
+    ]  # skip passes that are off
     head = "| scene | triangles | " + " | ".join(passes) + " | frame ms | fps |"
     rows = [head, "|" + "---|" * (len(passes) + 4)]
     for r in results:
