@@ -1,16 +1,53 @@
-"""How close SSO gets to the ray-traced reference, against samples and against time.
+"""How close SSO gets to the ray-traced reference, knob by knob, and at what cost.
 
-    python benchmarks/quality.py [--size 400x300] [--scenes default,wall,sponza] [--quick]
-                                 [--spp 256] [--samples 4,8,16,32,64] [--out docs]
+    python benchmarks/quality.py [--size 400x300] [--scenes default,wall,sponza]
+                                 [--sweep-scenes default,cornell] [--quick] [--spp 256]
+                                 [--log FILE] [--out docs] [--report-only]
 
 For every scene (built-in: default, wall, city, cornell; from the shared models folder when it
-exists: sponza, sibenik, breakfast-room, cornell-box, bunny) the SSO G-buffer is rendered once and
-traced once at ``--spp`` rays per pixel (:func:`obscurances.trace.trace_reference`; the traced
-bands depend on neither the estimator nor the sample count, and each combination mode only
-recombines them). Then every estimator × combination mode × samples-per-band configuration is
-rendered, timed (median wall-clock frame of ``--frames`` frames with ``Renderer.render(timing=
-True)``, after a warm-up frame) and compared with :func:`obscurances.compare.compare_maps` (MAE,
-RMSE, SSIM, bias over the covered pixels). Two more numbers per scene bound what is reachable:
+exists: sponza, sibenik, breakfast-room, cornell-box, bunny) the SSO G-buffer of the current
+defaults (``SSOSettings()``, read at run time) is rendered once and traced once at ``--spp`` rays
+per pixel (:func:`obscurances.trace.trace_reference`). None of the knobs measured here changes
+what the reference computes (reaches, transfer function and bleeding stay those of the defaults);
+each combination mode only recombines the traced bands. Then a set of configurations is rendered
+and compared with :func:`obscurances.compare.compare_maps` (MAE, RMSE, PSNR, SSIM, bias of
+``obscurance``, ``obscurance_rgb`` and each band, over the covered pixels):
+
+* ``grid``: estimator x combination mode x samples per band (every band the same count), every
+  other knob at its default;
+* one-factor-at-a-time sweeps around a *centre*, the current defaults with the estimator set to
+  each of ``--sweep-estimators`` (by default both, so that the other estimator's defaults are
+  measured too):
+  - ``seed``: the centre with other seeds of the sample pattern (the spread of its error is the
+    noise floor of every comparison below);
+  - ``resolution``: the centre with every filter off, once at the default band resolutions and
+    once with every band at full size (issue 4, target 2);
+  - ``filter``: the centre (its filters as they are) against every filter off, with the samples
+    of the filtered bands multiplied by each of ``--filter-multipliers``, so that the unfiltered
+    error can be read at the filtered frame's cost (issue 6); ``filter_band``: a band whose
+    filter is off, with radius ``FILTER_TRY``; ``converged``: the same method unfiltered at
+    ``--converged-samples`` samples, the limit that more samples or a filter approach (every run
+    of that estimator records its ``noise_mae`` distance to it);
+  - ``pattern``: each sample pattern;
+  - ``angle``: each band's limit angle at each of ``--angles`` (and its default), one band at a
+    time;
+  - ``bandgrid`` (centres of ``--band-grid-estimators``, by default the defaults' estimator):
+    every band at each ``--angles`` x ``--band-grid-samples`` pair at once; a band's map depends
+    only on its own knobs, so this gives each band's error over angle and samples together.
+
+The report's "Choosing the defaults" section applies fixed rules to these numbers (an option
+replaces the current value only where it is better beyond the seed spread on most scenes, and
+the frame may not get dearer), so after the defaults change a re-run checks the new set.
+
+Timing: ``Renderer.render(timing=True, keep_bands=False)`` (wall clock per pass closed by
+``ctx.finish()``, as ``obscurances bench``), interleaved over all of a scene's configurations
+round by round (``--rounds``; one untimed frame after each switch, then ``--frames`` timed ones).
+``frame_ms`` and ``pass_ms`` are medians over the timed frames; ``band_ms`` is the band and
+filter passes' sum (the part of the frame the knobs change). The ``*_min`` twins are the fastest
+frame's: on a shared machine other load only ever adds time, so the cost comparisons (equal
+frame time, a band's cost) use them.
+
+Two more numbers per scene bound what is reachable:
 
 * reference noise: the RMSE of the reference itself, from a second trace at spp / 4 with another
   seed (RMSE² between them = σ²/(spp/4) + σ²/spp, so the reference's RMSE is that / √5);
@@ -18,19 +55,25 @@ RMSE, SSIM, bias over the covered pixels). Two more numbers per scene bound what
   method could know) compared with the scene reference: the visibility error no screen-space
   method avoids.
 
-Writes ``<out>/quality.md`` (tables, plots, a gallery), ``<out>/quality.json`` (every raw number)
-and the images under ``<out>/img/quality/``. Nothing in the report is typed by hand.
+Writes ``<out>/quality.md`` (tables, plots, a gallery), ``<out>/bench/quality.json`` (every raw
+number) and the images ``<out>/img/quality_*.png``; ``--report-only`` rewrites the report and
+plots from the JSON. Nothing in the report is typed by hand.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import json
+import math
 import os
 import platform
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,7 +83,7 @@ from obscurances import Camera, Renderer, SSOSettings
 from obscurances.api import frame_camera
 from obscurances.compare import compare_maps, to_json, write_figures
 from obscurances.loaders import load_scene
-from obscurances.settings import BANDS
+from obscurances.settings import BANDS, Pattern
 from obscurances.trace import combine_bands, trace_reference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,8 +100,21 @@ MODELS: dict[str, tuple[str, Camera | None]] = {
 ESTIMATORS = ("paper", "hemisphere")
 COMBINES = ("product", "min", "mean")
 SAMPLES = (4, 8, 16, 32, 64)
+PATTERNS = tuple(p.name.lower() for p in Pattern)
+ANGLES = (30.0, 45.0, 60.0, 75.0, 90.0)  # plus each band's default
+FILTER_MULTIPLIERS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
+SEEDS = (1, 2, 3)  # besides the centre's own
+BAND_GRID_SAMPLES = (4, 8, 12, 16, 32)
+SSIM_TOL = 0.01  # a band's choice may not lose more SSIM than this against the current one
+CONVERGED_SAMPLES = 256
+FILTER_TRY = 2  # filter radius tried on a band whose default is off (2 cancels the 4x4 tile)
 METRIC_MAPS = ("low", "mid", "high", "obscurance", "obscurance_rgb")
-GALLERY = ("paper", "product", 16)  # the configuration shown in the gallery (nearest samples)
+NOISE_MAPS = ("low", "mid", "high", "obscurance")
+BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
+JSON_NAME = Path("bench") / "quality.json"
+# Targets the report checks (the project's issues 4 and 6).
+ISSUE4_MAX_LOSS = 0.10  # multi-resolution may lose at most 10 % MAE against full size, unfiltered
+ISSUE6_MIN_GAIN = 0.30  # filtering: at least 30 % lower MAE at equal frame time, and higher SSIM
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -68,6 +124,10 @@ def _size(text: str) -> tuple[int, int]:
 
 def _ints(text: str) -> tuple[int, ...]:
     return tuple(int(p) for p in text.split(",") if p)
+
+
+def _floats(text: str) -> tuple[float, ...]:
+    return tuple(float(p) for p in text.split(",") if p)
 
 
 def _words(text: str) -> tuple[str, ...]:
@@ -85,36 +145,233 @@ def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--size", type=_size, default=None, help="WxH; default 400x300 (quick 200x150)")
     p.add_argument("--scenes", type=_words, default=None, help="comma list; default all found")
+    p.add_argument(
+        "--sweep-scenes",
+        type=_words,
+        default=None,
+        help="scenes that also get the one-factor sweeps; default all of --scenes",
+    )
     p.add_argument("--models", type=Path, default=_default_models(), help="shared models folder")
-    p.add_argument("--estimators", type=_words, default=ESTIMATORS)
-    p.add_argument("--combines", type=_words, default=COMBINES)
-    p.add_argument("--samples", type=_ints, default=None, help="per band; default 4,8,16,32,64")
+    p.add_argument("--estimators", type=_words, default=ESTIMATORS, help="grid estimators")
+    p.add_argument("--combines", type=_words, default=COMBINES, help="grid combination modes")
+    p.add_argument("--samples", type=_ints, default=None, help="grid; default 4,8,16,32,64")
+    p.add_argument(
+        "--sweep-estimators",
+        type=_words,
+        default=ESTIMATORS,
+        help="the sweeps' centres: the defaults with each of these estimators",
+    )
+    p.add_argument("--angles", type=_floats, default=ANGLES, help="limit angles (deg) per band")
+    p.add_argument("--patterns", type=_words, default=PATTERNS)
+    p.add_argument("--filter-multipliers", type=_floats, default=FILTER_MULTIPLIERS)
+    p.add_argument("--seeds", type=_ints, default=SEEDS, help="extra seeds of the centre")
+    p.add_argument(
+        "--band-grid-estimators",
+        type=_words,
+        default=None,
+        help="centres that also get every band at each --angles x --band-grid-samples; "
+        "default: the defaults' estimator",
+    )
+    p.add_argument("--band-grid-samples", type=_ints, default=BAND_GRID_SAMPLES)
+    p.add_argument("--converged-samples", type=int, default=CONVERGED_SAMPLES)
     p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
-    p.add_argument("--frames", type=int, default=None, help="timed frames per config; default 5")
+    p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
+    p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
     p.add_argument("--threads", type=int, default=2, help="tracing threads; default 2")
     p.add_argument("--no-heightfield", action="store_true", help="skip the height-field trace")
     p.add_argument("--no-noise", action="store_true", help="skip the reference-noise trace")
     p.add_argument(
         "--quick",
         action="store_true",
-        help="small check: 200x150, spp 64, samples 4,16,64, 2 frames (explicit flags win)",
+        help="small check: 200x150, spp 64, samples 4,16,64, 1 round of 1 frame "
+        "(explicit flags win)",
     )
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="report folder; default docs/")
+    p.add_argument("--log", type=Path, default=None, help="also append progress to this file")
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite the report from <out>/bench/quality.json",
+    )
     a = p.parse_args(argv)
-    quick = {"size": (200, 150), "spp": 64, "samples": (4, 16, 64), "frames": 2}
-    full = {"size": (400, 300), "spp": 256, "samples": SAMPLES, "frames": 5}
+    quick = {"size": (200, 150), "spp": 64, "samples": (4, 16, 64), "rounds": 1, "frames": 1}
+    full = {"size": (400, 300), "spp": 256, "samples": SAMPLES, "rounds": 3, "frames": 2}
     for key, value in (quick if a.quick else full).items():
         if getattr(a, key) is None:
             setattr(a, key, value)
     if a.scenes is None:
         a.scenes = BUILTIN + tuple(m for m, (f, _) in MODELS.items() if (a.models / f).is_file())
+    if a.sweep_scenes is None:
+        a.sweep_scenes = a.scenes
     return a
 
 
+_LOG: Path | None = None
+
+
 def log(text: str) -> None:
-    print(text, flush=True)
+    stamp = datetime.datetime.now().strftime("%H:%M:%S")
+    print(f"{stamp} {text}", flush=True)
+    if _LOG is not None:
+        with _LOG.open("a") as f:
+            f.write(f"{stamp} {text}\n")
 
 
+def _loadavg() -> list[float] | None:
+    try:
+        return [float(x) for x in Path("/proc/loadavg").read_text().split()[:3]]
+    except OSError:
+        return None
+
+
+def git_state() -> dict:
+    """HEAD and the files changed against it under src/."""
+    try:
+        run = {"cwd": ROOT, "capture_output": True, "text": True, "timeout": 30}
+        head = subprocess.run(["git", "rev-parse", "HEAD"], **run).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "src"], **run).stdout
+        return {"head": head, "changed_under_src": [d.strip() for d in dirty.splitlines()]}
+    except (OSError, subprocess.SubprocessError):
+        return {}
+
+
+# ----------------------------------------------------------------------------------------------
+# Configurations
+# ----------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class Config:
+    """One rendered configuration and the studies it belongs to (deduplicated by settings)."""
+
+    settings: SSOSettings
+    label: str
+    studies: list[dict]
+    timed: bool = True
+
+
+def describe(s: SSOSettings) -> dict:
+    """The knobs this report varies (and the reaches, as context), as plain JSON."""
+    return {
+        "estimator": s.estimator.name.lower(),
+        "combine": s.combine.name.lower(),
+        "pattern": s.pattern.name.lower(),
+        "seed": s.seed,
+        "bands": {
+            b: {
+                "angle": s.band(b).angle,
+                "samples": s.band(b).samples,
+                "resolution": s.band(b).resolution,
+                "filter_radius": s.band(b).filter_radius,
+                "dmax": s.band(b).dmax,
+                "enabled": s.band(b).enabled,
+            }
+            for b in BANDS
+        },
+    }
+
+
+def all_bands(s: SSOSettings, **changes) -> SSOSettings:
+    for b in BANDS:
+        s = s.replace_band(b, **changes)
+    return s
+
+
+def grid_settings(base: SSOSettings, estimator: str, combine: str, samples: int) -> SSOSettings:
+    return all_bands(base.replace(estimator=estimator, combine=combine), samples=int(samples))
+
+
+def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
+    """Every configuration of a scene, each settings once, with the studies it serves."""
+    configs: dict[str, Config] = {}
+
+    def add(s: SSOSettings, label: str, study: dict, timed: bool = True) -> None:
+        s = s.validate()
+        key = s.to_json()
+        if key not in configs:
+            configs[key] = Config(s, label, [], timed)
+        configs[key].studies.append(study)
+        configs[key].timed |= timed
+
+    for est in args.estimators:
+        for comb in args.combines:
+            for n in args.samples:
+                add(
+                    grid_settings(base, est, comb, n),
+                    f"{est}/{comb}/{n}",
+                    {"study": "grid", "estimator": est, "combine": comb, "samples": int(n)},
+                )
+    d = base.estimator.name.lower()
+    add(base, f"{d} centre", {"study": "centre", "center": d})
+    if not sweeps:
+        return list(configs.values())
+    for est in args.sweep_estimators:
+        c = base.replace(estimator=est)
+        add(c, f"{est} centre", {"study": "centre", "center": est})
+        add(c, f"{est} centre", {"study": "seed", "center": est, "value": c.seed})
+        for seed in args.seeds:
+            add(
+                c.replace(seed=seed),
+                f"{est} seed {seed}",
+                {"study": "seed", "center": est, "value": seed},
+            )
+        off = all_bands(c, filter_radius=0)
+        add(off, f"{est} filters off", {"study": "resolution", "center": est, "value": "multi"})
+        add(
+            all_bands(off, resolution=1),
+            f"{est} filters off, full size",
+            {"study": "resolution", "center": est, "value": "full"},
+        )
+        add(c, f"{est} centre", {"study": "filter", "center": est, "value": "on"})
+        for m in args.filter_multipliers:
+            s = off
+            for b in BANDS:
+                if c.band(b).filter_radius > 0:
+                    s = s.replace_band(b, samples=min(256, round(c.band(b).samples * m)))
+            add(
+                s,
+                f"{est} filters off, samples x{m:g}",
+                {"study": "filter", "center": est, "value": m},
+            )
+        for b in BANDS:  # a band whose filter is off by default, with one
+            if c.band(b).filter_radius == 0:
+                add(
+                    c.replace_band(b, filter_radius=FILTER_TRY),
+                    f"{est} {b} filter {FILTER_TRY}",
+                    {"study": "filter_band", "center": est, "band": b, "value": FILTER_TRY},
+                )
+        add(
+            all_bands(off, samples=int(args.converged_samples)),
+            f"{est} filters off, {args.converged_samples} samples",
+            {"study": "converged", "center": est, "value": int(args.converged_samples)},
+            timed=False,
+        )
+        for pat in args.patterns:
+            add(
+                c.replace(pattern=pat),
+                f"{est} pattern {pat}",
+                {"study": "pattern", "center": est, "value": pat},
+            )
+        for b in BANDS:
+            for a in sorted({*args.angles, c.band(b).angle}):
+                add(
+                    c.replace_band(b, angle=float(a)),
+                    f"{est} {b} angle {a:g}",
+                    {"study": "angle", "center": est, "band": b, "value": float(a)},
+                )
+        if est in (args.band_grid_estimators or (d,)):
+            # Every band at the same (angle, samples): each band's own map depends on its own
+            # knobs only, so these runs give each band's error over both at once.
+            for a in args.angles:
+                for n in args.band_grid_samples:
+                    add(
+                        all_bands(c, angle=float(a), samples=int(n)),
+                        f"{est} bands at {a:g}°, {n} samples",
+                        {"study": "bandgrid", "center": est, "angle": float(a), "samples": int(n)},
+                    )
+    return list(configs.values())
+
+
+# ----------------------------------------------------------------------------------------------
+# Measuring
 # ----------------------------------------------------------------------------------------------
 def load(name: str, models: Path, size: tuple[int, int]):
     if name in MODELS:
@@ -127,13 +384,6 @@ def load(name: str, models: Path, size: tuple[int, int]):
         scene, camera = load_scene(name), None
     camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
     return scene, camera
-
-
-def settings_for(base: SSOSettings, estimator: str, combine: str, samples: int) -> SSOSettings:
-    s = base.replace(estimator=estimator, combine=combine)
-    for b in BANDS:
-        s = s.replace_band(b, samples=int(samples))
-    return s.validate()
 
 
 def reference_for(ref_arrays: dict, base: SSOSettings, combine: str) -> dict:
@@ -150,15 +400,31 @@ def reference_for(ref_arrays: dict, base: SSOSettings, combine: str) -> dict:
     return out
 
 
-def time_frames(renderer: Renderer, camera, settings, size, frames: int) -> tuple[float, dict]:
-    renderer.render(camera, settings, size, timing=True)  # warm-up: compiles this config
-    totals, passes = [], {}
-    for _ in range(frames):
-        renderer.render(camera, settings, size, timing=True)
-        totals.append(sum(renderer.timings_ms.values()))
-        for k, v in renderer.timings_ms.items():
-            passes.setdefault(k, []).append(v)
-    return statistics.median(totals), {k: statistics.median(v) for k, v in passes.items()}
+def time_configs(renderer: Renderer, camera, size, runs: list[tuple[Config, dict]], args) -> None:
+    """Interleaved timing: per round, each configuration gets one untimed frame and then
+    ``args.frames`` timed ones; medians over all rounds go into each run record."""
+    timed = [(c, r) for c, r in runs if c.timed]
+    totals: dict[int, list[float]] = {id(r): [] for _, r in timed}
+    bands: dict[int, list[float]] = {id(r): [] for _, r in timed}
+    passes: dict[int, dict[str, list[float]]] = {id(r): {} for _, r in timed}
+    for _ in range(args.rounds):
+        for c, r in timed:
+            renderer.render(camera, c.settings, size, timing=True, keep_bands=False)
+            for _ in range(args.frames):
+                renderer.render(camera, c.settings, size, timing=True, keep_bands=False)
+                t = renderer.timings_ms
+                totals[id(r)].append(sum(t.values()))
+                bands[id(r)].append(sum(t.get(k, 0.0) for k in BAND_PASSES))
+                for k, v in t.items():
+                    passes[id(r)].setdefault(k, []).append(v)
+    for _, r in timed:
+        r["frame_ms"] = statistics.median(totals[id(r)])
+        r["band_ms"] = statistics.median(bands[id(r)])
+        r["band_ms_min"] = min(bands[id(r)])
+        r["frame_ms_min"] = min(totals[id(r)])
+        r["pass_ms_min"] = {k: min(v) for k, v in passes[id(r)].items()}
+        r["frame_ms_all"] = totals[id(r)]
+        r["pass_ms"] = {k: statistics.median(v) for k, v in passes[id(r)].items()}
 
 
 def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
@@ -180,26 +446,38 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
         f"{ref.rays_per_second / 1e6:.2f} M rays/s"
     )
     ref_arrays = ref.arrays()
-    refs = {c: reference_for(ref_arrays, base, c) for c in args.combines}
+    combines = sorted({*args.combines, base.combine.name.lower()})
+    refs = {c: reference_for(ref_arrays, base, c) for c in combines}
+    mask = np.asarray(ref_arrays["mask"], bool)
+    # How much each reference map is obscured (mean 1 − W over covered pixels): the scale that
+    # makes errors against different combination modes' references comparable.
+    occlusion = {
+        c: {k: float((1.0 - np.asarray(r[k], np.float64))[mask].mean()) for k in METRIC_MAPS}
+        for c, r in refs.items()
+    }
+    sweeps = name in args.sweep_scenes
     record = {
         "scene": name,
         "triangles": scene.triangle_count,
         "coverage": coverage,
+        "sweeps": sweeps,
         "camera": {"eye": camera.eye, "target": camera.target, "fov": camera.fov},
         "settings": json.loads(base.resolved(scene.diagonal).to_json()),
+        "diagonal": float(scene.diagonal),
         "reference": {
             "spp": ref.spp,
             "rays": ref.rays,
             "seconds": ref.seconds,
             "build_seconds": ref.build_seconds,
             "rays_per_second": ref.rays_per_second,
+            "occlusion": occlusion,
         },
         "runs": [],
     }
     if not args.no_noise:
         low_spp = max(1, args.spp // 4)
         noisy = trace_reference(scene, gmaps, base, spp=low_spp, seed=2, threads=args.threads)
-        m = compare_maps(noisy.arrays(), ref_arrays)
+        m = compare_maps(noisy.arrays(), refs[base.combine.name.lower()])
         # RMSE(noisy − ref)² = σ²/low + σ²/spp, so the reference's σ/√spp = RMSE / √(1 + spp/low).
         factor = 1.0 / np.sqrt(1.0 + args.spp / low_spp)
         record["reference"]["noise_rmse"] = {k: m[k]["rmse"] * factor for k in METRIC_MAPS}
@@ -214,84 +492,207 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
         record["heightfield"] = {
             "triangles": hf.triangles,
             "seconds": hf.seconds,
-            "metrics": compare_maps(hf.arrays(), refs.get("product", ref_arrays)),
+            "metrics": compare_maps(hf.arrays(), refs[base.combine.name.lower()]),
         }
         log(
-            f"[{name}]   height field vs scene: obscurance RMSE "
-            f"{record['heightfield']['metrics']['obscurance']['rmse']:.4f}"
+            f"[{name}]   height field vs scene: obscurance MAE "
+            f"{record['heightfield']['metrics']['obscurance']['mae']:.4f}"
         )
 
-    configs = [(e, c, n) for e in args.estimators for c in args.combines for n in args.samples]
-    want = (
-        GALLERY[0] if GALLERY[0] in args.estimators else args.estimators[0],
-        GALLERY[1] if GALLERY[1] in args.combines else args.combines[0],
-        min(args.samples, key=lambda n: abs(n - GALLERY[2])),
+    # The converged runs first: every run of the same estimator is also compared with them
+    # (``noise_mae``: the part of its error that more samples or a filter can remove).
+    configs = sorted(
+        build_configs(base, args, sweeps),
+        key=lambda c: not any(t["study"] == "converged" for t in c.studies),
     )
-    for i, (est, comb, n) in enumerate(configs, 1):
-        s = settings_for(base, est, comb, n)
-        ms, passes = time_frames(renderer, camera, s, size, args.frames)
+    converged: dict[str, np.ndarray] = {}
+    runs: list[tuple[Config, dict]] = []
+    default_key = base.to_json()
+    for i, c in enumerate(configs, 1):
+        s = c.settings
+        renderer.render(camera, s, size)
         maps = renderer.read_maps(s)
+        comb = s.combine.name.lower()
         metrics = compare_maps(maps, refs[comb])
-        record["runs"].append(
-            {
-                "estimator": est,
-                "combine": comb,
-                "samples": n,
-                "frame_ms": ms,
-                "pass_ms": passes,
-                "metrics": metrics,
+        run = {"label": c.label, "studies": c.studies, **describe(s), "metrics": metrics}
+        est = s.estimator.name.lower()
+        for t in c.studies:
+            if t["study"] == "converged":
+                converged[t["center"]] = {k: getattr(maps, k) for k in NOISE_MAPS}
+        if est in converged and s.combine == base.combine:
+            run["noise_mae"] = {
+                est: {
+                    k: float(np.abs(getattr(maps, k) - converged[est][k])[maps.mask].mean())
+                    for k in NOISE_MAPS
+                }
             }
-        )
+        record["runs"].append(run)
+        runs.append((c, run))
         o = metrics["obscurance"]
         log(
-            f"[{name}] {i}/{len(configs)} {est:10s} {comb:7s} {n:3d} samples: {ms:7.1f} ms, "
-            f"MAE {o['mae']:.4f} RMSE {o['rmse']:.4f} SSIM {o['ssim']:.3f} "
-            f"bias {o['bias']:+.4f}"
+            f"[{name}] {i}/{len(configs)} {c.label:40s} MAE {o['mae']:.4f} RMSE {o['rmse']:.4f} "
+            f"SSIM {o['ssim']:.3f} bias {o['bias']:+.4f}"
         )
-        if (est, comb, n) == want:
-            paths = write_figures(
-                maps,
-                refs[comb],
-                img_dir / name,
-                names=("obscurance", "obscurance_rgb"),
-                labels=(f"SSO {est}/{comb}/{n}", f"reference {args.spp} spp"),
-            )
-            record["gallery"] = [str(p.relative_to(args.out)) for p in paths]
-    record["plot"] = str(plot_scene(record, img_dir).relative_to(args.out))
+        if s.to_json() == default_key:
+            paths = []
+            with tempfile.TemporaryDirectory() as tmp:
+                for p in write_figures(
+                    maps,
+                    refs[comb],
+                    tmp,
+                    names=("obscurance", "obscurance_rgb"),
+                    labels=("SSO defaults", f"reference {args.spp} spp"),
+                ):
+                    dst = img_dir / f"quality_{name}_{p.stem.replace('_compare', '')}.png"
+                    shutil.move(str(p), dst)
+                    shrink_png(dst)
+                    paths.append(str(dst.relative_to(args.out)))
+            record["gallery"] = paths
+    log(f"[{name}] timing {sum(c.timed for c in configs)} configurations, {args.rounds} rounds ...")
+    time_configs(renderer, camera, size, runs, args)
+    record["loadavg_after"] = _loadavg()
     record["seconds"] = time.perf_counter() - t0
+    log(f"[{name}] done in {record['seconds']:.0f} s")
     return record
 
 
 # ----------------------------------------------------------------------------------------------
-def plot_scene(record: dict, img_dir: Path) -> Path:
+# Reading the record
+# ----------------------------------------------------------------------------------------------
+def find(rec: dict, study: str, **match) -> list[dict]:
+    """Runs of ``rec`` tagged with ``study`` whose tag has every key=value of ``match``."""
+    out = []
+    for run in rec["runs"]:
+        for tag in run["studies"]:
+            if tag["study"] == study and all(tag.get(k) == v for k, v in match.items()):
+                out.append((tag, run))
+                break
+    return out
+
+
+def one(rec: dict, study: str, **match) -> dict | None:
+    hits = find(rec, study, **match)
+    return hits[0][1] if hits else None
+
+
+def band_cost(run: dict) -> float:
+    """The band and filter passes' ms of a run for cost comparisons: the fastest timed frame's
+    (the machine is shared, and other load only ever adds time), the median where older
+    records have no minimum."""
+    return run.get("band_ms_min", run["band_ms"])
+
+
+def pass_cost(run: dict, name: str) -> float:
+    """One pass's ms for cost comparisons (its fastest timed frame; see :func:`band_cost`)."""
+    return run.get("pass_ms_min", run["pass_ms"]).get(name, 0.0)
+
+
+def metric(run: dict | None, name: str = "mae", map_name: str = "obscurance") -> float | None:
+    if run is None:
+        return None
+    return run["metrics"][map_name][name]
+
+
+def defaults_run(rec: dict, result: dict) -> dict | None:
+    """The run of the current defaults (the centre whose estimator is the default's)."""
+    return one(rec, "centre", center=result["meta"]["defaults"]["estimator"])
+
+
+def seed_spread(rec: dict, center: str, name: str = "mae", map_name: str = "obscurance"):
+    vals = [metric(r, name, map_name) for _, r in find(rec, "seed", center=center)]
+    return (max(vals) - min(vals)) if len(vals) > 1 else None
+
+
+def equal_time(rec: dict, center: str, map_name: str = "obscurance") -> dict | None:
+    """The unfiltered error at the filtered centre's band cost.
+
+    The band+filter cost of the unfiltered runs is fitted as a line in the sample multiplier m
+    (a pass costs a fixed part plus a part per sample); m* = where that line reaches the filtered
+    centre's cost, and the unfiltered metrics are interpolated piecewise linearly in m. Where m*
+    is beyond the largest multiplier measured, that one is used (which favours the unfiltered)."""
+    on = one(rec, "filter", center=center, value="on")
+    unf = sorted(
+        ((t["value"], r) for t, r in find(rec, "filter", center=center) if t["value"] != "on"),
+        key=lambda x: x[0],
+    )
+    if on is None or len(unf) < 2 or "band_ms" not in on:
+        return None
+    m = np.array([u[0] for u in unf], float)
+    cost = np.array([band_cost(u[1]) for u in unf], float)
+    slope, icpt = np.polyfit(m, cost, 1)
+    target = band_cost(on)
+    m_star = (target - icpt) / slope if slope > 0 else float(m[-1])
+    beyond = m_star > m[-1]
+    m_eval = float(np.clip(m_star, m[0], m[-1]))
+
+    def at(name):
+        return float(np.interp(m_eval, m, [u[1]["metrics"][map_name][name] for u in unf]))
+
+    same = unf[0][1] if unf[0][0] == 1.0 else None
+    # The unfiltered frame may also spend less than the budget: the best run within it.
+    within = [(k, r) for k, r in unf if k <= m_eval] or unf[:1]
+    best_m, best = min(within, key=lambda x: x[1]["metrics"][map_name]["mae"])
+    interp = {"mae": at("mae"), "ssim": at("ssim"), "rmse": at("rmse")}
+    if interp["mae"] < best["metrics"][map_name]["mae"]:
+        budget = {**interp, "multiplier": m_eval}
+    else:
+        budget = {k: best["metrics"][map_name][k] for k in ("mae", "ssim", "rmse")}
+        budget["multiplier"] = float(best_m)
+    return {
+        "filtered": on,
+        "same_samples": same,
+        "multiplier": float(m_star),
+        "multiplier_used": m_eval,
+        "beyond": bool(beyond),
+        "fit": [float(icpt), float(slope)],
+        **interp,
+        "budget": budget,
+    }
+
+
+# ----------------------------------------------------------------------------------------------
+# Plots
+# ----------------------------------------------------------------------------------------------
+def shrink_png(path: Path) -> None:
+    """Rewrite a figure as a 256-colour palette PNG (a third of the bytes; figures only)."""
+    from PIL import Image
+
+    with Image.open(path) as img:
+        small = img.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT)
+    small.save(path, optimize=True)
+
+
+def _figure(w, h):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 4), dpi=100, layout="constrained")
+    fig = Figure(figsize=(w, h), dpi=90, layout="constrained")
     FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_scene(record: dict, img_dir: Path) -> Path:
+    fig = _figure(11, 4)
     ax_n, ax_t = fig.subplots(1, 2)
     styles = {"product": "-", "min": "--", "mean": ":"}
     colors = {"paper": "tab:blue", "hemisphere": "tab:orange"}
     groups: dict[tuple[str, str], list[dict]] = {}
-    for run in record["runs"]:
-        groups.setdefault((run["estimator"], run["combine"]), []).append(run)
+    for tag, run in find(record, "grid"):
+        groups.setdefault((tag["estimator"], tag["combine"]), []).append((tag["samples"], run))
     for (est, comb), runs in groups.items():
-        runs = sorted(runs, key=lambda r: r["samples"])
-        x = [r["samples"] for r in runs]
-        t = [r["frame_ms"] for r in runs]
-        y = [r["metrics"]["obscurance"]["rmse"] for r in runs]
+        runs = sorted(runs, key=lambda r: r[0])
+        x = [n for n, _ in runs]
+        t = [r.get("frame_ms", math.nan) for _, r in runs]
+        y = [r["metrics"]["obscurance"]["mae"] for _, r in runs]
         kw = {"color": colors.get(est), "linestyle": styles.get(comb, "-"), "marker": "o"}
         ax_n.plot(x, y, label=f"{est}, {comb}", **kw)
         ax_t.plot(t, y, label=f"{est}, {comb}", **kw)
     for ax in (ax_n, ax_t):
-        noise = record["reference"].get("noise_rmse", {}).get("obscurance")
-        if noise is not None:
-            ax.axhline(noise, color="gray", linewidth=0.8, label="reference noise")
         hf = record.get("heightfield")
         if hf:
-            rmse = hf["metrics"]["obscurance"]["rmse"]
-            ax.axhline(rmse, color="black", linewidth=0.8, linestyle="-.", label="height field")
-        ax.set_ylabel("RMSE of the combined obscurance")
+            mae = hf["metrics"]["obscurance"]["mae"]
+            ax.axhline(mae, color="black", linewidth=0.8, linestyle="-.", label="height field")
+        ax.set_ylabel("MAE of the combined obscurance")
         ax.grid(True, alpha=0.3)
     ax_n.set_xscale("log", base=2)
     ax_n.set_xlabel("samples per pixel per band")
@@ -299,68 +700,537 @@ def plot_scene(record: dict, img_dir: Path) -> Path:
     ax_n.set_title(f"{record['scene']}: error vs samples")
     ax_t.set_title(f"{record['scene']}: error vs time")
     ax_t.legend(fontsize=8)
-    img_dir.mkdir(parents=True, exist_ok=True)
-    path = img_dir / f"{record['scene']}_error.png"
+    path = img_dir / f"quality_{record['scene']}_error.png"
     fig.savefig(path)
+    shrink_png(path)
     return path
 
 
+def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
+    """Per band: that band's MAE against its limit angle, relative to its default angle; and the
+    filter: combined MAE against band cost, unfiltered curve and filtered point, per scene."""
+    recs = [r for r in result["scenes"] if r.get("sweeps")]
+    if not recs:
+        return None
+    fig = _figure(15, 3.8)
+    axes = fig.subplots(1, 4)
+    cmap = __import__("matplotlib").colormaps["tab10"]
+    dflt = result["meta"]["defaults"]["bands"]
+    for i, rec in enumerate(recs):
+        col = cmap(i % 10)
+        for ax, b in zip(axes[:3], BANDS, strict=True):
+            pts = sorted((t["value"], r) for t, r in find(rec, "angle", center=center, band=b))
+            ref = [metric(r, "mae", b) for a, r in pts if a == dflt[b]["angle"]]
+            if not pts or not ref:
+                continue
+            ax.plot(
+                [a for a, _ in pts],
+                [metric(r, "mae", b) / ref[0] for _, r in pts],
+                marker="o",
+                color=col,
+                label=rec["scene"],
+            )
+        eq = equal_time(rec, center)
+        if eq:
+            unf = sorted(
+                (t["value"], r) for t, r in find(rec, "filter", center=center) if t["value"] != "on"
+            )
+            base = eq["filtered"]
+            axes[3].plot(
+                [band_cost(r) / band_cost(base) for _, r in unf],
+                [metric(r) / metric(base) for _, r in unf],
+                marker="o",
+                color=col,
+                label=rec["scene"],
+            )
+            axes[3].plot([1.0], [1.0], marker="*", markersize=14, color=col)
+    for ax, b in zip(axes[:3], BANDS, strict=True):
+        ax.axvline(dflt[b]["angle"], color="gray", linewidth=0.8)
+        ax.set_title(f"{b} band: MAE vs limit angle")
+        ax.set_xlabel("limit angle, degrees")
+        ax.set_ylabel(f"{b} MAE / at the default angle")
+        ax.grid(True, alpha=0.3)
+    axes[3].set_title("filters off, samples x m (lines) vs on (stars)")
+    axes[3].set_xlabel("band + filter ms / filtered defaults'")
+    axes[3].set_ylabel("combined MAE / filtered defaults'")
+    axes[3].grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    path = img_dir / f"quality_sweeps_{center}.png"
+    fig.savefig(path)
+    shrink_png(path)
+    return path
+
+
+# ----------------------------------------------------------------------------------------------
+# Report
+# ----------------------------------------------------------------------------------------------
 def _f(x, digits=4) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
 
-def write_report(result: dict, out: Path) -> Path:
+def _pct(x) -> str:
+    return "–" if x is None else f"{x * 100:+.1f} %"
+
+
+def _ms(run) -> str:
+    return "–" if run is None or "frame_ms" not in run else f"{run['frame_ms']:.1f}"
+
+
+def _geomean(xs) -> float | None:
+    xs = [x for x in xs if x is not None and x > 0]
+    return math.exp(sum(math.log(x) for x in xs) / len(xs)) if xs else None
+
+
+def _table(header: list[str], rows: list[list[str]], align: str | None = None) -> list[str]:
+    align = align or "l" + "r" * (len(header) - 1)
+    sep = ["---:" if a == "r" else "---" for a in align]
+    return [
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join(sep) + " |",
+        *("| " + " | ".join(r) + " |" for r in rows),
+    ]
+
+
+def defaults_text(d: dict) -> list[str]:
+    lines = [
+        f"`SSOSettings()` at run time: estimator `{d['estimator']}`, combination `{d['combine']}`, "
+        f"pattern `{d['pattern']}`, seed {d['seed']}.",
+        "",
+    ]
+    rows = [
+        [
+            b,
+            f"{d['bands'][b]['angle']:g}°",
+            f"{d['bands'][b]['samples']}",
+            f"1/{d['bands'][b]['resolution']}",
+            f"{d['bands'][b]['filter_radius']}",
+            f"{d['bands'][b]['dmax']:g}",
+        ]
+        for b in BANDS
+    ]
+    return lines + _table(
+        ["band", "limit angle", "samples", "resolution", "filter radius", "d_max (× diagonal)"],
+        rows,
+    )
+
+
+def summary_section(result: dict) -> list[str]:
+    d = result["meta"]["defaults"]
+    lines = [
+        "## The current defaults against the reference",
+        "",
+        f"Combined maps (`obscurance`, and `obscurance_rgb` with colour bleeding) of the defaults "
+        f"above. *Seed spread*: max − min MAE over the centre and seeds "
+        f"{', '.join(str(s) for s in result['meta']['seeds'])} of the sample pattern, the noise "
+        "floor of every difference in this report (scenes without the sweeps have none). "
+        "*Reference noise*: the reference's own RMSE. *Height field*: MAE of a perfect "
+        "screen-space method (rays against the depth buffer) against the scene reference.",
+        "",
+    ]
+    rows = []
+    for rec in result["scenes"]:
+        r = defaults_run(rec, result)
+        if r is None:  # a scene without sweeps: the grid run with the defaults' knobs, if any
+            continue
+        o, c = r["metrics"]["obscurance"], r["metrics"]["obscurance_rgb"]
+        hf = rec.get("heightfield", {}).get("metrics", {}).get("obscurance", {})
+        rows.append(
+            [
+                rec["scene"],
+                _f(o["mae"]),
+                _f(o["rmse"]),
+                _f(o["ssim"], 3),
+                f"{o['bias']:+.4f}",
+                _f(c["mae"]),
+                _f(c["ssim"], 3),
+                _ms(r),
+                _f(seed_spread(rec, d["estimator"])),
+                _f(rec["reference"].get("noise_rmse", {}).get("obscurance")),
+                _f(hf.get("mae")),
+            ]
+        )
+    lines += _table(
+        [
+            "scene",
+            "MAE",
+            "RMSE",
+            "SSIM",
+            "bias",
+            "rgb MAE",
+            "rgb SSIM",
+            "ms",
+            "seed spread",
+            "ref. noise",
+            "height field MAE",
+        ],
+        rows,
+    )
+    return lines
+
+
+def issue4_section(result: dict) -> list[str]:
+    lines = [
+        "## Issue 4, target 2: band resolutions",
+        "",
+        f"Target: the multi-resolution defaults lose no more than {ISSUE4_MAX_LOSS:.0%} of MAE "
+        "against every band at full size, both with every filter off (same samples, same angles). "
+        "Loss = MAE(multi) / MAE(full) − 1 on the combined obscurance; the last columns add the "
+        "filtered defaults against the same full-size, unfiltered frame.",
+        "",
+    ]
+    verdicts = {}
+    for est in result["meta"]["sweep_estimators"]:
+        rows, ok = [], []
+        for rec in result["scenes"]:
+            multi = one(rec, "resolution", center=est, value="multi")
+            full = one(rec, "resolution", center=est, value="full")
+            on = one(rec, "centre", center=est)
+            if multi is None or full is None:
+                continue
+            loss = metric(multi) / metric(full) - 1.0
+            loss_on = metric(on) / metric(full) - 1.0
+            small = [b for b in BANDS if multi["bands"][b]["resolution"] > 1]
+            per_band = ", ".join(
+                f"{b} {_pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
+            )
+            ok.append(loss <= ISSUE4_MAX_LOSS)
+            rows.append(
+                [
+                    rec["scene"],
+                    _f(metric(full)),
+                    _ms(full),
+                    _f(metric(multi)),
+                    _ms(multi),
+                    _pct(loss),
+                    "yes" if loss <= ISSUE4_MAX_LOSS else "**no**",
+                    per_band or "–",
+                    _f(metric(multi, "ssim"), 3) + " / " + _f(metric(full, "ssim"), 3),
+                    _f(metric(on)),
+                    _pct(loss_on),
+                ]
+            )
+        if not rows:
+            continue
+        verdicts[est] = (sum(ok), len(ok))
+        lines += [
+            "",
+            f"Estimator `{est}`"
+            + (" (the current default)" if est == result["meta"]["defaults"]["estimator"] else "")
+            + f": the target holds on {sum(ok)} of {len(ok)} scenes.",
+            "",
+            *_table(
+                [
+                    "scene",
+                    "full size MAE",
+                    "ms",
+                    "multi-res MAE",
+                    "ms",
+                    "loss",
+                    "≤ 10 %",
+                    "band MAE loss of the smaller bands",
+                    "SSIM multi / full",
+                    "filtered defaults MAE",
+                    "vs full",
+                ],
+                rows,
+            ),
+        ]
+    result.setdefault("verdicts", {})["issue4"] = verdicts
+    return lines
+
+
+def issue6_section(result: dict) -> list[str]:
+    lines = [
+        "## Issue 6: the per-band filter at equal frame time",
+        "",
+        f"Aim: at equal frame time, the filtered frame has at least {ISSUE6_MIN_GAIN:.0%} lower "
+        "MAE than the unfiltered single frame, and a higher SSIM, on every scene. *Filtered*: the "
+        "centre as it is. *Unfiltered*: every filter off, the samples of the filtered bands "
+        "multiplied by m. *Equal time*: the unfiltered error interpolated at the m where its "
+        "band passes cost what the filtered band + filter passes do (a line fitted through the "
+        "measured costs in m; every other pass of the frame is the same in both). *Best within "
+        "the time*: the lowest unfiltered MAE at that m or below (where more samples raise the "
+        "error, the unfiltered frame does better with fewer); the aim is judged against it. "
+        "*Distance to converged*: MAE against the same method unfiltered at the converged "
+        "sample count, the part of the error that more samples (or a filter) can remove: for an "
+        "unbiased estimator the noise, for `paper` also the change of its value with the sample "
+        "count. The rest of the error is the method's bias against the reference, which no "
+        "filter removes.",
+        "",
+    ]
+    verdicts = {}
+    for est in result["meta"]["sweep_estimators"]:
+        rows, ok, ok_eq = [], [], []
+        for rec in result["scenes"]:
+            eq = equal_time(rec, est)
+            if eq is None:
+                continue
+            on, same, bud = eq["filtered"], eq["same_samples"], eq["budget"]
+            gain_eq = 1.0 - metric(on) / eq["mae"]
+            gain = 1.0 - metric(on) / bud["mae"]
+            passed = gain >= ISSUE6_MIN_GAIN and metric(on, "ssim") > bud["ssim"]
+            ok.append(passed)
+            ok_eq.append(gain_eq >= ISSUE6_MIN_GAIN and metric(on, "ssim") > eq["ssim"])
+            rows.append(
+                [
+                    rec["scene"],
+                    _f(metric(on)),
+                    _f(metric(on, "ssim"), 3),
+                    f"{band_cost(on):.1f}",
+                    _f(metric(same)) + " / " + _f(metric(same, "ssim"), 3),
+                    "< 1 (timing noise)"
+                    if eq["multiplier"] < 1.0
+                    else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
+                    _f(eq["mae"]) + " / " + _f(eq["ssim"], 3),
+                    _pct(-gain_eq),
+                    f"{bud['multiplier']:.2f}: " + _f(bud["mae"]) + " / " + _f(bud["ssim"], 3),
+                    _pct(-gain),
+                    "yes" if passed else "**no**",
+                    _f(_noise_part(rec, est, on)) + " / " + _f(_noise_part(rec, est, same)),
+                ]
+            )
+        if not rows:
+            continue
+        verdicts[est] = (sum(ok), len(ok))
+        share, cut = [], []
+        for rec in result["scenes"]:
+            eq = equal_time(rec, est)
+            if eq is None or eq["same_samples"] is None:
+                continue
+            d_on = _noise_part(rec, est, eq["filtered"])
+            d_off = _noise_part(rec, est, eq["same_samples"])
+            if d_on is not None and d_off:
+                share.append(d_off / metric(eq["same_samples"]))
+                cut.append(1.0 - d_on / d_off)
+        lines += [
+            "",
+            f"Estimator `{est}`"
+            + (" (the current default)" if est == result["meta"]["defaults"]["estimator"] else "")
+            + f": the aim holds on {sum(ok)} of {len(ok)} scenes against the best unfiltered "
+            f"frame within the time ({sum(ok_eq)} of {len(ok_eq)} against the equal-time one)."
+            + (
+                f" The distance to the converged result is a median {statistics.median(share):.0%} "
+                "of the unfiltered frame's MAE, and the filter takes a median "
+                f"{statistics.median(cut):.0%} off that distance."
+                if share
+                else ""
+            ),
+            "",
+            *_table(
+                [
+                    "scene",
+                    "filtered MAE",
+                    "SSIM",
+                    "band ms (fastest frame)",
+                    "unfiltered, same samples: MAE / SSIM",
+                    "equal-time m",
+                    "unfiltered, equal time: MAE / SSIM",
+                    "MAE change",
+                    "best unfiltered within the time: m: MAE / SSIM",
+                    "MAE change",
+                    "aim met",
+                    "distance to converged, filtered / unfiltered",
+                ],
+                rows,
+            ),
+        ]
+    result.setdefault("verdicts", {})["issue6"] = verdicts
+    return lines
+
+
+def _noise_part(
+    rec: dict, center: str, run: dict | None, map_name: str = "obscurance"
+) -> float | None:
+    """MAE of a run's combined obscurance against the converged unfiltered run (stored)."""
+    if run is None:
+        return None
+    return run.get("noise_mae", {}).get(center, {}).get(map_name)
+
+
+def main_grid_section(result: dict) -> list[str]:
+    recs = result["scenes"]
     meta = result["meta"]
     lines = [
-        "# Quality: SSO against a ray-traced reference",
+        "## Estimator × combination × samples",
         "",
-        f"Generated by `{meta['command']}` on {meta['date']} ({meta['machine']}; GL: "
-        f"{meta['gl_renderer']}). Image size {meta['size'][0]}x{meta['size'][1]}, reference "
-        f"{meta['spp']} rays per pixel, frame times the median of {meta['frames']} frames. Raw "
-        "numbers: [quality.json](quality.json).",
+        "Every band at the same sample count, every other knob at its default. Each combination "
+        "mode is compared with the traced bands combined the same way, so the columns of one "
+        "mode measure how well SSO reproduces that mode, not which mode is right. Cells: MAE of "
+        "the combined obscurance, geometric mean over the scenes relative to the current "
+        "defaults' estimator and combination at the grid's sample count nearest theirs; then, "
+        "per mode and count, the number of scenes on which each estimator has the lower MAE.",
         "",
-        "**Reference** (`obscurances.trace`): at every covered pixel of the SSO G-buffer, "
-        "cosine-weighted rays over the flat normal's hemisphere against the whole scene (Embree), "
-        "nearest hit d, per band W = mean of ρ(d/d_max) (1 for no hit within d_max) and colour "
-        "bleeding as the SSO pass defines it; the combined map applies the same combination mode "
-        "to the traced bands. **Metrics** (`obscurances.compare`): over covered pixels; bias = "
-        "mean(SSO − reference), positive = SSO too bright; SSIM over the image with the "
-        "background equal in both, averaged over covered pixels. *Reference noise* is the "
-        "reference's own RMSE (no configuration can measurably beat it); *height field* is the "
-        "error of a perfect screen-space method (rays traced against the depth buffer only).",
-        "",
-        "## Summary",
-        "",
-        "| scene | triangles | best configuration (lowest RMSE) | RMSE | ms | "
-        "paper/product/16 RMSE | ms | height field RMSE | reference noise |",
-        "|---|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for rec in result["scenes"]:
-        best = min(rec["runs"], key=lambda r: r["metrics"]["obscurance"]["rmse"])
-        base = [
-            r
-            for r in rec["runs"]
-            if (r["estimator"], r["combine"]) == ("paper", "product") and r["samples"] == 16
-        ]
-        b = base[0] if base else None
-        b_ms = "–" if b is None else f"{b['frame_ms']:.1f}"
-        hf = rec.get("heightfield", {}).get("metrics", {}).get("obscurance", {}).get("rmse")
-        noise = rec["reference"].get("noise_rmse", {}).get("obscurance")
-        lines.append(
-            f"| {rec['scene']} | {rec['triangles']:,} | {best['estimator']}, {best['combine']}, "
-            f"{best['samples']} | {_f(best['metrics']['obscurance']['rmse'])} | "
-            f"{best['frame_ms']:.1f} | {_f(b and b['metrics']['obscurance']['rmse'])} | "
-            f"{b_ms} | {_f(hf)} | {_f(noise)} |"
+    d = meta["defaults"]
+    n_def = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
+    ref_vals = {
+        rec["scene"]: metric(
+            one(rec, "grid", estimator=d["estimator"], combine=d["combine"], samples=n_def)
         )
+        for rec in recs
+    }
+    header = ["estimator", "combine"] + [f"{n}" for n in meta["samples"]]
+    rows = []
+    for est in meta["estimators"]:
+        for comb in meta["combines"]:
+            row = [est, comb]
+            for n in meta["samples"]:
+                rel = [
+                    metric(one(rec, "grid", estimator=est, combine=comb, samples=n))
+                    / ref_vals[rec["scene"]]
+                    for rec in recs
+                    if ref_vals[rec["scene"]]
+                ]
+                row.append(_f(_geomean(rel), 3))
+            rows.append(row)
+    lines += [
+        f"MAE relative to `{d['estimator']}/{d['combine']}/{n_def}` (geometric mean over "
+        f"{len(recs)} scenes), by samples per band:",
+        "",
+        *_table(header, rows, "ll" + "r" * len(meta["samples"])),
+        "",
+    ]
+    # Estimator wins per combine and samples.
+    rows = []
+    for comb in meta["combines"]:
+        for n in meta["samples"]:
+            wins = {e: 0 for e in meta["estimators"]}
+            for rec in recs:
+                vals = {
+                    e: metric(one(rec, "grid", estimator=e, combine=comb, samples=n))
+                    for e in meta["estimators"]
+                }
+                wins[min(vals, key=vals.get)] += 1
+            rows.append([comb, str(n), *(str(wins[e]) for e in meta["estimators"])])
+    lines += [
+        "Scenes on which each estimator has the lower combined MAE:",
+        "",
+        *_table(
+            ["combine", "samples", *meta["estimators"]], rows, "ll" + "r" * len(meta["estimators"])
+        ),
+        "",
+    ]
+    # Per band: MAE and pass cost against samples (product runs; bands do not depend on the mode).
+    comb0 = d["combine"] if d["combine"] in meta["combines"] else meta["combines"][0]
+    for est in meta["estimators"]:
+        rows = []
+        for b in BANDS:
+            for n in meta["samples"]:
+                vals = [one(rec, "grid", estimator=est, combine=comb0, samples=n) for rec in recs]
+                rel = [
+                    metric(v, "mae", b)
+                    / metric(
+                        one(
+                            rec, "grid", estimator=est, combine=comb0, samples=max(meta["samples"])
+                        ),
+                        "mae",
+                        b,
+                    )
+                    for v, rec in zip(vals, recs, strict=True)
+                ]
+                ms = [pass_cost(v, b) + pass_cost(v, f"{b}_filter") for v in vals if "pass_ms" in v]
+                rows.append(
+                    [
+                        b,
+                        str(n),
+                        _f(statistics.mean(metric(v, "mae", b) for v in vals)),
+                        _f(_geomean(rel), 3),
+                        _f(statistics.mean(metric(v, "ssim", b) for v in vals), 3),
+                        _f(statistics.mean(metric(v, "bias", b) for v in vals)),
+                        _f(statistics.median(ms), 2) if ms else "–",
+                    ]
+                )
+        lines += [
+            f"Per band, estimator `{est}` (band map against the traced band; filters and "
+            "resolutions at their defaults): mean MAE over the scenes, MAE relative to the "
+            f"grid's largest count ({max(meta['samples'])}, geometric mean), mean SSIM, mean "
+            "bias, and the band's pass + filter ms (fastest frame, median over the scenes):",
+            "",
+            *_table(["band", "samples", "MAE", "rel. MAE", "SSIM", "bias", "ms"], rows, "llrrrrr"),
+            "",
+        ]
+    return lines
+
+
+def sweep_section(result: dict) -> list[str]:
+    meta = result["meta"]
+    recs = [r for r in result["scenes"] if r.get("sweeps")]
+    if not recs:
+        return []
+    lines = [
+        "## One factor at a time",
+        "",
+        f"Around each centre (the current defaults with estimator "
+        f"{' / '.join(f'`{e}`' for e in meta['sweep_estimators'])}), on "
+        f"{len(recs)} scenes ({', '.join(r['scene'] for r in recs)}). *Δ* is the change of the "
+        "combined MAE against the centre; it counts as a win (or loss) on a scene only where it "
+        "exceeds that scene's seed spread.",
+        "",
+    ]
+    for est in meta["sweep_estimators"]:
+        lines += [f"### Centre: estimator `{est}`", ""]
+        # Patterns.
+        rows = []
+        for pat in meta["patterns"]:
+            cells, wins, losses = [], 0, 0
+            for rec in recs:
+                r = one(rec, "pattern", center=est, value=pat)
+                c = one(rec, "centre", center=est)
+                dlt = metric(r) - metric(c)
+                sp = seed_spread(rec, est) or 0.0
+                wins += dlt < -sp
+                losses += dlt > sp
+                cells.append(f"{_f(metric(r))} / {_f(metric(r, 'ssim'), 3)} / {_ms(r)}")
+            rows.append([pat, *cells, f"{wins} / {losses}"])
+        lines += [
+            "Sample pattern: combined MAE / SSIM / ms per scene; scenes better / worse than the "
+            "centre beyond the seed spread:",
+            "",
+            *_table(["pattern", *(r["scene"] for r in recs), "better / worse"], rows),
+            "",
+        ]
+        # Angles.
+        for b in BANDS:
+            angles = sorted(
+                {t["value"] for rec in recs for t, _ in find(rec, "angle", center=est, band=b)}
+            )
+            rows = []
+            for a in angles:
+                cells, rel_b, rel_o = [], [], []
+                for rec in recs:
+                    r = one(rec, "angle", center=est, band=b, value=a)
+                    c = one(rec, "centre", center=est)
+                    cells.append(f"{_f(metric(r, 'mae', b))} / {_f(metric(r))}")
+                    rel_b.append(metric(r, "mae", b) / metric(c, "mae", b))
+                    rel_o.append(metric(r) / metric(c))
+                mark = " (default)" if a == meta["defaults"]["bands"][b]["angle"] else ""
+                rows.append(
+                    [f"{a:g}°{mark}", *cells, _f(_geomean(rel_b), 3), _f(_geomean(rel_o), 3)]
+                )
+            lines += [
+                f"Limit angle of the {b} band: {b} band MAE / combined MAE per scene; then both "
+                "relative to the centre (geometric mean over the scenes):",
+                "",
+                *_table(["angle", *(r["scene"] for r in recs), f"{b} rel.", "combined rel."], rows),
+                "",
+            ]
+    return lines
+
+
+def scene_sections(result: dict) -> list[str]:
+    lines = []
+    meta = result["meta"]
     for rec in result["scenes"]:
         r = rec["reference"]
         lines += [
             "",
-            f"## {rec['scene']}",
+            f"## Scene: {rec['scene']}",
             "",
-            f"{rec['triangles']:,} triangles, {rec['coverage']:.0%} of the pixels covered. "
+            f"{rec['triangles']:,} triangles, {rec['coverage']:.0%} of the pixels covered; "
+            f"sweeps: {'yes' if rec.get('sweeps') else 'no (grid only)'}. "
             f"Reference: {r['rays']:,} rays in {r['seconds']:.1f} s "
-            f"({r['rays_per_second'] / 1e6:.2f} M rays/s, BVH {r['build_seconds']:.2f} s).",
+            f"({r['rays_per_second'] / 1e6:.2f} M rays/s, BVH {r['build_seconds']:.2f} s). "
+            f"Run time of the scene: {rec['seconds']:.0f} s.",
         ]
         if "heightfield" in rec:
             m = rec["heightfield"]["metrics"]["obscurance"]
@@ -370,35 +1240,703 @@ def write_report(result: dict, out: Path) -> Path:
                 f"{_f(m['rmse'])}, SSIM {_f(m['ssim'], 3)}, bias {m['bias']:+.4f}."
             )
         if "noise_rmse" in r:
-            lines.append(f"Reference noise (RMSE): {_f(r['noise_rmse']['obscurance'])}.")
-        lines += [
-            "",
-            "| estimator | combine | samples | ms | MAE | RMSE | SSIM | bias | low RMSE | "
-            "mid RMSE | high RMSE | bleeding RMSE |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-        ]
-        for run in rec["runs"]:
+            n = r["noise_rmse"]
+            lines.append(
+                "Reference noise (RMSE): "
+                + ", ".join(f"{k} {_f(n[k])}" for k in METRIC_MAPS if k in n)
+                + "."
+            )
+        rows = []
+        for tag, run in sorted(
+            find(rec, "grid"), key=lambda x: (x[0]["estimator"], x[0]["combine"], x[0]["samples"])
+        ):
             m = run["metrics"]
             o = m["obscurance"]
-            lines.append(
-                f"| {run['estimator']} | {run['combine']} | {run['samples']} | "
-                f"{run['frame_ms']:.1f} | {_f(o['mae'])} | {_f(o['rmse'])} | {_f(o['ssim'], 3)} "
-                f"| {o['bias']:+.4f} | {_f(m['low']['rmse'])} | {_f(m['mid']['rmse'])} | "
-                f"{_f(m['high']['rmse'])} | {_f(m['obscurance_rgb']['rmse'])} |"
+            rows.append(
+                [
+                    tag["estimator"],
+                    tag["combine"],
+                    str(tag["samples"]),
+                    _ms(run),
+                    _f(o["mae"]),
+                    _f(o["rmse"]),
+                    _f(o["ssim"], 3),
+                    f"{o['bias']:+.4f}",
+                    *(f"{_f(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS),
+                    f"{_f(m['obscurance_rgb']['mae'])} / {_f(m['obscurance_rgb']['ssim'], 3)}",
+                ]
             )
-        lines += ["", f"![{rec['scene']} error]({rec['plot']})", ""]
-        for path in rec.get("gallery", []):
-            lines.append(f"![{rec['scene']} gallery]({path})")
+        lines += [
+            "",
+            *_table(
+                [
+                    "estimator",
+                    "combine",
+                    "samples",
+                    "ms",
+                    "MAE",
+                    "RMSE",
+                    "SSIM",
+                    "bias",
+                    "low MAE / bias",
+                    "mid MAE / bias",
+                    "high MAE / bias",
+                    "rgb MAE / SSIM",
+                ],
+                rows,
+                "lll" + "r" * 9,
+            ),
+        ]
+        if rec.get("plot"):
+            lines += ["", f"![{rec['scene']} error]({rec['plot']})"]
+        if rec.get("gallery"):
+            lines += ["", f"The current defaults against the reference ({meta['spp']} spp):", ""]
+            lines += [f"![{rec['scene']} gallery]({p})" for p in rec["gallery"]]
+    return lines
+
+
+def write_report(result: dict, out: Path) -> Path:
+    meta = result["meta"]
+    img_dir = out / "img"
+    for rec in result["scenes"]:
+        rec["plot"] = str(plot_scene(rec, img_dir).relative_to(out))
+    sweep_plots = {}
+    for est in meta["sweep_estimators"]:
+        p = plot_sweeps(result, est, img_dir)
+        if p:
+            sweep_plots[est] = str(p.relative_to(out))
+    sweep_scenes = [r["scene"] for r in result["scenes"] if r.get("sweeps")]
+    lines = [
+        "# Quality: SSO against a ray-traced reference",
+        "",
+        f"Generated by `{meta['command']}` on {meta['date']} ({meta['machine']}; GL: "
+        f"{meta['gl_renderer']}; code at {meta.get('git', {}).get('head', '?')[:10]}). Image "
+        f"size {meta['size'][0]}x{meta['size'][1]}, reference {meta['spp']} rays per pixel, frame "
+        f"times (*ms*) the median of {meta['rounds']} × {meta['frames']} frames interleaved over "
+        "each scene's configurations; the cost comparisons (equal frame time, a band's cost) use "
+        "each pass's fastest frame, since other load on the shared machine only adds time. Run "
+        f"time {meta['seconds'] / 60:.1f} min. Scenes: "
+        f"{', '.join(r['scene'] for r in result['scenes'])}; one-factor sweeps on "
+        f"{', '.join(sweep_scenes) if sweep_scenes else 'none'}. Raw numbers: "
+        f"[bench/quality.json](bench/quality.json).",
+        "",
+        "**Reference** (`obscurances.trace`): at every covered pixel of the SSO G-buffer, "
+        "cosine-weighted rays over the flat normal's hemisphere against the whole scene (Embree), "
+        "nearest hit d, per band W = mean of ρ(d/d_max) (1 for no hit within d_max) and colour "
+        "bleeding as the SSO pass defines it; the combined map applies the same combination mode "
+        "to the traced bands. The reference integrates the whole hemisphere, so a band's limit "
+        "angle is an error knob here, and its reaches d_max are the defaults' (they define what "
+        "is measured and are not tuned against themselves). **Metrics** "
+        "(`obscurances.compare`): over covered pixels; bias = mean(SSO − reference), positive = "
+        "SSO too bright; SSIM over the image with the background equal in both, averaged over "
+        "covered pixels. Frame times on llvmpipe on a 2-core machine shared with other work: "
+        "single frames vary by half their median, so differences in *ms* under about 15 % are "
+        "within their noise; the error metrics are deterministic (same numbers on every run).",
+        "",
+        "## The current defaults",
+        "",
+        *defaults_text(meta["defaults"]),
+        "",
+        *summary_section(result),
+        "",
+        *issue4_section(result),
+        "",
+        *issue6_section(result),
+        "",
+        *choice_section(result),
+        "",
+        *main_grid_section(result),
+        *sweep_section(result),
+    ]
+    for est, p in sweep_plots.items():
+        lines += [f"![sweeps around the {est} centre]({p})", ""]
+    lines += scene_sections(result)
     path = out / "quality.md"
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
+# ----------------------------------------------------------------------------------------------
+# Choosing the defaults
+# ----------------------------------------------------------------------------------------------
+def versus(recs, est, pick, base=None, map_name="obscurance") -> dict:
+    """``pick(rec)`` against ``base(rec)`` (default: the ``est`` centre), scene by scene: the
+    geometric-mean MAE ratio, scenes better / worse beyond the seed spread of ``map_name``, the
+    mean SSIM change and the median relative frame-time change."""
+    base = base or (lambda rec: one(rec, "centre", center=est))
+    ratios, dssim, dms, wins, losses = [], [], [], 0, 0
+    for rec in recs:
+        a, c = pick(rec), base(rec)
+        if a is None or c is None:
+            continue
+        d = metric(a, "mae", map_name) - metric(c, "mae", map_name)
+        spread = seed_spread(rec, est, "mae", map_name) or 0.0
+        wins += d < -spread
+        losses += d > spread
+        ratios.append(metric(a, "mae", map_name) / metric(c, "mae", map_name))
+        dssim.append(metric(a, "ssim", map_name) - metric(c, "ssim", map_name))
+        if "frame_ms" in a and "frame_ms" in c:
+            dms.append(a["frame_ms"] / c["frame_ms"] - 1.0)
+    return {
+        "n": len(ratios),
+        "ratio": _geomean(ratios),
+        "wins": wins,
+        "losses": losses,
+        "dssim": statistics.mean(dssim) if dssim else None,
+        "dms": statistics.median(dms) if dms else None,
+    }
+
+
+def _better(v: dict) -> bool:
+    """An option replaces the current one when it is better beyond the noise on more than half
+    of the scenes and better on the geometric mean."""
+    return v["n"] > 0 and v["ratio"] is not None and v["ratio"] < 1.0 and 2 * v["wins"] > v["n"]
+
+
+def _vs_cells(v: dict) -> list[str]:
+    return [
+        _pct(None if v["ratio"] is None else v["ratio"] - 1.0),
+        f"{v['wins']} / {v['losses']} of {v['n']}",
+        "–" if v["dssim"] is None else f"{v['dssim']:+.3f}",
+        _pct(v["dms"]),
+    ]
+
+
+VS_HEADER = ["MAE vs current", "better / worse", "SSIM change", "ms change"]
+
+
+def band_curve(rec: dict, est: str, band: str, comb: str) -> tuple[dict | None, list]:
+    """The filtered run of ``band`` and the unfiltered runs to hold it against, as
+    (samples of that band, run): the ``filter`` study where the centre filters the band, else
+    the centre and the grid (where the band is unfiltered) against the ``filter_band`` run."""
+    centre = one(rec, "centre", center=est)
+    if centre is None:
+        return None, []
+    if centre["bands"][band]["filter_radius"] > 0:
+        curve = [(r["bands"][band]["samples"], r) for t, r in find(rec, "filter", center=est)]
+        curve = [(n, r) for n, r in curve if r["bands"][band]["filter_radius"] == 0]
+        return centre, sorted(curve, key=lambda x: x[0])
+    filtered = one(rec, "filter_band", center=est, band=band)
+    curve = [(centre["bands"][band]["samples"], centre)] + [
+        (t["samples"], r) for t, r in find(rec, "grid", estimator=est, combine=comb)
+    ]
+    return filtered, sorted(curve, key=lambda x: x[0])
+
+
+def band_equal_time(rec: dict, est: str, band: str, comb: str) -> dict | None:
+    """Band MAE filtered against unfiltered at the same band cost (pass + filter ms), the
+    unfiltered cost fitted as a line in the band's samples and its MAE interpolated."""
+    filtered, curve = band_curve(rec, est, band, comb)
+    curve = [(n, r) for n, r in curve if "pass_ms" in r]
+    if filtered is None or "pass_ms" not in filtered or len(curve) < 2:
+        return None
+    n = np.array([c[0] for c in curve], float)
+    cost = np.array([pass_cost(c[1], band) for c in curve], float)
+    slope, icpt = np.polyfit(n, cost, 1)
+    target = pass_cost(filtered, band) + pass_cost(filtered, f"{band}_filter")
+    n_star = (target - icpt) / slope if slope > 0 else float(n[-1])
+    n_eval = float(np.clip(n_star, n[0], n[-1]))
+    mae = float(np.interp(n_eval, n, [metric(c[1], "mae", band) for c in curve]))
+    n_f = filtered["bands"][band]["samples"]
+    same = [r for k, r in curve if k == n_f]
+    # The unfiltered band may also spend less than the budget: its best MAE within it.
+    within = [metric(r, "mae", band) for k, r in curve if k <= n_eval]
+    return {
+        "filtered": filtered,
+        "samples_equal": float(n_star),
+        "beyond": bool(n_star > n[-1]),
+        "mae_equal": mae,
+        "mae_budget": min([mae, *within]),
+        "same": same[0] if same else None,
+        "cost": target,
+        "cost_unfiltered": float(icpt + slope * n_f),
+    }
+
+
+def choice_section(result: dict) -> list[str]:
+    meta = result["meta"]
+    d = meta["defaults"]
+    recs = [r for r in result["scenes"] if r.get("sweeps")]
+    if not recs:
+        return []
+    lines = [
+        "## Choosing the defaults",
+        "",
+        "Each knob is judged against the current defaults, one at a time, on the scenes with the "
+        "sweeps. An option replaces the current value when its combined (or, for a band's own "
+        "knobs, that band's) MAE is lower on the geometric mean over the scenes *and* lower "
+        "beyond the seed spread on more than half of them; otherwise the current value stays, "
+        "and where the two are within the spread the cheaper one is preferred. The "
+        "*better / worse* columns count scenes beyond the spread. *ms change*: median over the "
+        "scenes of the relative frame-time change (differences under about 10 % are noise). "
+        "One-factor choices can interact; the recommended set is measured as a whole when the "
+        "defaults in `settings.py` are changed and this script is run again (the tables above "
+        "are then about it).",
+        "",
+    ]
+    rec_settings: dict = {"bands": {b: {} for b in BANDS}}
+
+    # 1. Estimator: the centres against each other.
+    est = d["estimator"]
+    rows = []
+    choice = est
+    best_ratio = 1.0
+    vc = None
+    for e in meta["sweep_estimators"]:
+        if e == est:
+            continue
+        pick = lambda rec, e=e: one(rec, "centre", center=e)  # noqa: E731
+        v = versus(recs, est, pick)
+        vc = versus(recs, est, pick, map_name="obscurance_rgb")
+        bias = [metric(one(rec, "centre", center=e), "bias") for rec in recs]
+        rows.append([f"`{e}`", *_vs_cells(v), _f(statistics.mean(bias)), *_vs_cells(vc)[:3]])
+        if _better(v) and v["ratio"] < best_ratio:
+            choice, best_ratio = e, v["ratio"]
+    bias_d = [metric(one(rec, "centre", center=est), "bias") for rec in recs]
+    rows.insert(
+        0, [f"`{est}` (current)", "–", "–", "–", "–", _f(statistics.mean(bias_d)), "–", "–", "–"]
+    )
+    rec_settings["estimator"] = choice
+    lines += [
+        f"### Estimator: `{choice}`",
+        "",
+        "The centres (all other knobs at their defaults) against each other; mean bias over the "
+        "scenes (positive: too bright). The grid below repeats the comparison at every sample "
+        "count and combination mode.",
+        "",
+        *_table(
+            [
+                "estimator",
+                *VS_HEADER,
+                "mean bias",
+                "rgb MAE vs current",
+                "better / worse",
+                "rgb SSIM change",
+            ],
+            rows,
+        ),
+        "",
+        "The `hemisphere` estimator counts every sample that is not an accepted occluder as an "
+        "open direction. Its samples are spread uniformly over a disk of the image, not over "
+        "cosine-weighted directions: most of them land on P's own surface, while a nearby wall "
+        "that fills much of the hemisphere covers only a sliver of the disk, so it reads too "
+        "bright, and more samples do not change what it converges to. The `paper` estimator "
+        "averages over the occluders found: not the hemisphere integral either, and its value "
+        "changes with the sample count (a pixel that finds one occluder among many samples is "
+        "as dark as one that finds many), so its sample count is a bias knob as well as a "
+        "noise knob.",
+        "",
+    ]
+    hemi_bias = {
+        e: statistics.mean(metric(one(rec, "centre", center=e), "bias") for rec in recs)
+        for e in meta["sweep_estimators"]
+    }
+    if "hemisphere" in hemi_bias and "paper" in hemi_bias and vc is not None:
+        lines += [
+            f"Measured: mean bias {hemi_bias['hemisphere']:+.4f} for `hemisphere`, "
+            f"{hemi_bias['paper']:+.4f} for `paper`; the chosen estimator is `{choice}`"
+            + (
+                ", the same for the colour-bleeding map."
+                if _better(vc) == (choice != est)
+                else "; on the colour-bleeding map the comparison goes the other way, a trade-off."
+            ),
+            "",
+        ]
+    E = choice if choice in meta["sweep_estimators"] else est
+
+    # 2. Combination mode: grid, errors relative to each mode's own reference occlusion.
+    comb_d = d["combine"]
+    n_grid = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
+    rows, norm = [], {}
+    for comb in meta["combines"]:
+        vals, ssim, wins = [], [], 0
+        for rec in result["scenes"]:
+            r = one(rec, "grid", estimator=E, combine=comb, samples=n_grid)
+            occ = rec["reference"]["occlusion"][comb]["obscurance"]
+            vals.append(metric(r) / occ)
+            ssim.append(metric(r, "ssim"))
+            per = {
+                c: metric(one(rec, "grid", estimator=E, combine=c, samples=n_grid))
+                / rec["reference"]["occlusion"][c]["obscurance"]
+                for c in meta["combines"]
+            }
+            wins += min(per, key=per.get) == comb
+        norm[comb] = _geomean(vals)
+        occs = [rec["reference"]["occlusion"][comb]["obscurance"] for rec in result["scenes"]]
+        rows.append(
+            [
+                f"`{comb}`" + (" (current)" if comb == comb_d else ""),
+                _f(statistics.mean(occs)),
+                _f(norm[comb], 3),
+                _f(statistics.mean(ssim), 3),
+                f"{wins} of {len(result['scenes'])}",
+            ]
+        )
+    best_comb = min(norm, key=norm.get)
+    rec_settings["combine"] = comb_d
+    lines += [
+        f"### Combination: `{comb_d}` stays",
+        "",
+        f"Grid runs with estimator `{E}` at {n_grid} samples per band, on all "
+        f"{len(result['scenes'])} scenes. Each mode is compared with the traced bands combined "
+        "the same way, and the modes' references differ in how much they are obscured, so the "
+        "plain MAE favours the lightest mode; *relative MAE* divides it by the reference's mean "
+        "occlusion (mean 1 − W). *best on*: scenes where the mode has the lowest relative MAE.",
+        "",
+        *_table(["mode", "reference occlusion", "relative MAE", "SSIM", "best on"], rows),
+        "",
+        f"Lowest relative MAE: `{best_comb}`. The mode decides *what* is being approximated "
+        "(the paper's aim, every band's detail kept, is what `product` does; `min` and `mean` "
+        "let one band hide another), so it is not chosen on these numbers alone: it stays "
+        f"`{comb_d}` unless the relative error of another mode is much lower on most scenes.",
+        "",
+    ]
+
+    # 3. Angles per band, one at a time: the band's own MAE and the combined one.
+    lines += [
+        f"### Limit angle and samples per band (centre `{E}`)",
+        "",
+        "A band's map depends only on its own knobs. First each band's angle alone, the others "
+        "at their defaults: the band's own MAE (against its traced band), then the combined "
+        "MAE, against the current angle:",
+        "",
+    ]
+    rows = []
+    for b in BANDS:
+        cur = d["bands"][b]["angle"]
+        angles = sorted(
+            {t["value"] for rec in recs for t, _ in find(rec, "angle", center=E, band=b)}
+        )
+        for a in angles:
+            if a == cur:
+                continue
+            pick = lambda rec, a=a, b=b: one(rec, "angle", center=E, band=b, value=a)  # noqa: E731
+            vb = versus(recs, E, pick, map_name=b)
+            vo = versus(recs, E, pick)
+            rows.append([b, f"{a:g}°", *_vs_cells(vb)[:3], *_vs_cells(vo)[:3]])
+    lines += [
+        *_table(
+            [
+                "band",
+                "angle",
+                "band MAE vs current",
+                "better / worse",
+                "band SSIM change",
+                "combined MAE vs current",
+                "better / worse",
+                "combined SSIM change",
+            ],
+            rows,
+            "ll" + "r" * 6,
+        ),
+        "",
+    ]
+    # Angle x samples per band: the band grid (every band at the same pair), or else the
+    # one-factor angle runs and the grid's sample counts at the default angles.
+    has_grid = any(find(rec, "bandgrid", center=E) for rec in recs)
+    lines += [
+        "Then angle and samples together"
+        + (
+            " (every band at the same pair in one frame, each band read against its own traced "
+            "band)"
+            if has_grid
+            else " (the angles above at the default samples, and the grid's counts at the "
+            "default angles)"
+        )
+        + ": per cell the band's MAE relative to the current pair's (geometric mean over the "
+        "scenes) / its mean SSIM. The choice: among the pairs with no more samples than now "
+        f"(the frame may not get dearer) whose SSIM is at most {SSIM_TOL:g} below the current "
+        "one's, the current pair if its MAE is within the band's seed spread of the lowest, "
+        "else the pair with the fewest samples that is.",
+        "",
+    ]
+    for b in BANDS:
+        cur_a, cur_n = d["bands"][b]["angle"], d["bands"][b]["samples"]
+        cells = {}  # (angle, samples) -> per-scene runs
+
+        def runs_for(a, n, b=b, cur_a=cur_a, cur_n=cur_n):
+            out = []
+            for rec in recs:
+                if (a, n) == (cur_a, cur_n):
+                    r = one(rec, "centre", center=E)
+                elif has_grid:
+                    r = one(rec, "bandgrid", center=E, angle=a, samples=n)
+                elif n == cur_n:
+                    r = one(rec, "angle", center=E, band=b, value=a)
+                elif a == cur_a:
+                    r = one(rec, "grid", estimator=E, combine=comb_d, samples=n)
+                else:
+                    r = None
+                out.append(r)
+            return out
+
+        if has_grid:
+            angles = sorted({*meta["angles"], cur_a})
+            counts = sorted({*meta["band_grid_samples"], cur_n})
+        else:
+            angles = sorted(
+                {t["value"] for rec in recs for t, _ in find(rec, "angle", center=E, band=b)}
+                | {cur_a}
+            )
+            counts = sorted({*meta["samples"], cur_n})
+        for a in angles:
+            for n in counts:
+                rs = runs_for(a, n)
+                if all(r is not None for r in rs):
+                    cells[(a, n)] = rs
+        centre_runs = cells[(cur_a, cur_n)]
+        stats = {}
+        for key, rs in cells.items():
+            rel = _geomean(
+                [
+                    metric(r, "mae", b) / metric(c, "mae", b)
+                    for r, c in zip(rs, centre_runs, strict=True)
+                ]
+            )
+            stats[key] = (rel, statistics.mean(metric(r, "ssim", b) for r in rs))
+        spreads = [
+            (seed_spread(rec, E, "mae", b) or 0.0) / metric(one(rec, "centre", center=E), "mae", b)
+            for rec in recs
+        ]
+        tol = statistics.median(spreads)
+        ssim_cur = stats[(cur_a, cur_n)][1]
+        eligible = {k: v for k, v in stats.items() if v[1] >= ssim_cur - SSIM_TOL and k[1] <= cur_n}
+        lowest = min(v[0] for v in eligible.values())
+        near = [k for k, v in eligible.items() if v[0] <= lowest + tol]
+        chosen = (
+            (cur_a, cur_n)
+            if (cur_a, cur_n) in near
+            else min(near, key=lambda k: (k[1], stats[k][0]))
+        )
+        rec_settings["bands"][b]["angle"] = chosen[0]
+        rec_settings["bands"][b]["samples"] = chosen[1]
+        # What more samples than now would buy (not chosen: the frame may not get dearer).
+        dearer = {k: v for k, v in stats.items() if k[1] > cur_n and v[1] >= ssim_cur - SSIM_TOL}
+        richer = min(dearer, key=lambda k: stats[k][0]) if dearer else None
+        rows = []
+        for a in angles:
+            row = [f"{a:g}°" + (" (current)" if a == cur_a else "")]
+            for n in counts:
+                st = stats.get((a, n))
+                if st is None:
+                    row.append("")
+                    continue
+                txt = f"{st[0]:.3f} / {st[1]:.3f}"
+                if (a, n) == chosen:
+                    txt = f"**{txt}**"
+                if (a, n) == (cur_a, cur_n):
+                    txt += " (current)"
+                row.append(txt)
+            rows.append(row)
+        v = versus(
+            recs,
+            E,
+            lambda rec, c=chosen, cells=cells: cells[c][recs.index(rec)],
+            map_name=b,
+        )
+        more = ""
+        if richer is not None and stats[richer][0] < stats[chosen][0] - tol:
+            more = (
+                f"; with more samples than now, {richer[0]:g}° and {richer[1]} samples would "
+                f"reach {stats[richer][0]:.3f} of the current MAE"
+            )
+        lines += [
+            f"**{b}** (seed spread {tol:.3f} of its MAE; chosen: {chosen[0]:g}°, {chosen[1]} "
+            f"samples, band MAE {_pct(v['ratio'] - 1.0)}, better / worse beyond the spread on "
+            f"{v['wins']} / {v['losses']} of {v['n']} scenes{more}):",
+            "",
+            *_table(["angle \\ samples", *(str(n) for n in counts)], rows),
+            "",
+        ]
+
+    # 4. Samples per band at the default angles (the estimator x samples grid).
+    lines += [
+        f"Samples per band at the default angles (the grid, estimator `{E}`, combination "
+        f"`{comb_d}`; every band at the count): band MAE relative to the current count's "
+        "(geometric mean), mean band SSIM and bias, and the band's pass + filter ms (fastest "
+        "frame, median over the scenes):",
+        "",
+    ]
+    rows = []
+    for b in BANDS:
+        cur = d["bands"][b]["samples"]
+        counts = sorted({*meta["samples"], cur})
+        for n in counts:
+            ratios, ms, ss, bs = [], [], [], []
+            for rec in recs:
+                c = one(rec, "centre", center=E)
+                r = c if n == cur else one(rec, "grid", estimator=E, combine=comb_d, samples=n)
+                if r is None or c is None:
+                    continue
+                ratios.append(metric(r, "mae", b) / metric(c, "mae", b))
+                ss.append(metric(r, "ssim", b))
+                bs.append(metric(r, "bias", b))
+                if "pass_ms" in r:
+                    ms.append(pass_cost(r, b) + pass_cost(r, f"{b}_filter"))
+            rows.append(
+                [
+                    b,
+                    f"{n}" + (" (current)" if n == cur else ""),
+                    _f(_geomean(ratios), 3),
+                    _f(statistics.mean(ss), 3) if ss else "–",
+                    _f(statistics.mean(bs)) if bs else "–",
+                    _f(statistics.median(ms), 2) if ms else "–",
+                ]
+            )
+    lines += [
+        *_table(
+            ["band", "samples", "band MAE rel.", "band SSIM", "band bias", "ms"], rows, "llrrrr"
+        ),
+        "",
+    ]
+
+    # 5. Filter per band.
+    lines += [
+        f"### Filter per band (centre `{E}`)",
+        "",
+        "Band MAE of the band filtered (the centre, or the band with radius "
+        f"{FILTER_TRY} where the centre has it off) against the same band unfiltered: at the "
+        "same samples, and the lowest MAE the unfiltered band reaches without costing more than "
+        "the filtered one (pass + filter ms; the unfiltered cost fitted as a line in the band's "
+        "samples, its MAE interpolated at the equal cost, or lower at fewer samples, since with "
+        "some estimators more samples do not lower the error). On when it wins on more than "
+        "half of the scenes beyond the seed spread.",
+        "",
+    ]
+    rows = []
+    for b in BANDS:
+        cur = d["bands"][b]["filter_radius"]
+        same_r, eq_r, wins, losses, n = [], [], 0, 0, 0
+        radius = cur
+        costs = []
+        for rec in recs:
+            bt = band_equal_time(rec, E, b, comb_d)
+            if bt is None:
+                continue
+            n += 1
+            f_mae = metric(bt["filtered"], "mae", b)
+            radius = bt["filtered"]["bands"][b]["filter_radius"]
+            if bt["same"] is not None:
+                same_r.append(f_mae / metric(bt["same"], "mae", b))
+            eq_r.append(f_mae / bt["mae_budget"])
+            spread = seed_spread(rec, E, "mae", b) or 0.0
+            wins += f_mae < bt["mae_budget"] - spread
+            losses += f_mae > bt["mae_budget"] + spread
+            costs.append(bt["cost"] / bt["cost_unfiltered"] - 1.0)
+        on = n > 0 and 2 * wins > n and (_geomean(eq_r) or 1.0) < 1.0
+        rec_settings["bands"][b]["filter_radius"] = radius if on else 0
+        rows.append(
+            [
+                b,
+                f"{cur}",
+                f"{radius}",
+                _pct(None if not same_r else _geomean(same_r) - 1.0),
+                _pct(None if not eq_r else _geomean(eq_r) - 1.0),
+                f"{wins} / {losses} of {n}",
+                _pct(statistics.median(costs) if costs else None),
+                f"**{radius if on else 0}**",
+            ]
+        )
+    lines += [
+        *_table(
+            [
+                "band",
+                "current radius",
+                "radius tried",
+                "band MAE vs unfiltered, same samples",
+                "vs best unfiltered within its cost",
+                "better / worse",
+                "band cost of the filter",
+                "chosen radius",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+    # 6. Pattern.
+    rows, pat_choice, best_ratio = [], d["pattern"], 1.0
+    for pat in meta["patterns"]:
+        if pat == d["pattern"]:
+            continue
+        v = versus(recs, E, lambda rec, p=pat: one(rec, "pattern", center=E, value=p))
+        rows.append([f"`{pat}`", *_vs_cells(v)])
+        if _better(v) and v["ratio"] < best_ratio:
+            pat_choice, best_ratio = pat, v["ratio"]
+    rec_settings["pattern"] = pat_choice
+    lines += [
+        f"### Sample pattern: `{pat_choice}` (centre `{E}`, current `{d['pattern']}`)",
+        "",
+        *_table(["pattern", *VS_HEADER], rows),
+        "",
+    ]
+
+    # 7. Resolution: context from issue 4.
+    v4 = result.get("verdicts", {}).get("issue4", {}).get(E)
+    lines += [
+        "### Band resolutions stay",
+        "",
+        "Not a quality knob here but a speed one: the table of issue 4 above shows what the "
+        "smaller bands cost in error"
+        + (f" (the target holds on {v4[0]} of {v4[1]} scenes with `{E}`)." if v4 else "."),
+        "",
+    ]
+
+    # The set.
+    bands_txt = []
+    for b in BANDS:
+        r = rec_settings["bands"][b]
+        changed = [
+            f"{k}={r[k]:g}" if isinstance(r[k], float) else f"{k}={r[k]}"
+            for k in ("angle", "samples", "filter_radius")
+        ]
+        bands_txt.append(f"    {b}=dataclasses.replace(DEFAULT_{b.upper()}, {', '.join(changed)}),")
+    lines += [
+        "### The recommended set",
+        "",
+        "```python",
+        "SSOSettings(",
+        f'    estimator="{rec_settings["estimator"]}",',
+        f'    combine="{rec_settings["combine"]}",',
+        f'    pattern="{rec_settings["pattern"]}",',
+        *bands_txt,
+        ")",
+        "```",
+        "",
+    ]
+    same = (
+        rec_settings["estimator"] == d["estimator"]
+        and rec_settings["pattern"] == d["pattern"]
+        and all(
+            rec_settings["bands"][b][k] == d["bands"][b][k]
+            for b in BANDS
+            for k in ("angle", "samples", "filter_radius")
+        )
+    )
+    lines.append(
+        "These are the current defaults: no measured change beats them beyond the noise."
+        if same
+        else "Where this differs from the current defaults, the rows above say why."
+    )
+    result["recommended"] = rec_settings
+    return lines
+
+
+# ----------------------------------------------------------------------------------------------
 def main(argv=None) -> int:
+    global _LOG
     args = parse_args(argv)
     out: Path = args.out
-    img_dir = out / "img" / "quality"
+    _LOG = args.log
+    json_path = out / JSON_NAME
+    if args.report_only:
+        result = json.loads(json_path.read_text())
+        report = write_report(result, out)
+        log(f"quality: wrote {report} from {json_path}")
+        return 0
+    img_dir = out / "img"
     img_dir.mkdir(parents=True, exist_ok=True)
+    json_path.parent.mkdir(parents=True, exist_ok=True)
     renderer = Renderer()
     started = time.perf_counter()
     meta = {
@@ -407,27 +1945,40 @@ def main(argv=None) -> int:
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, "
         f"Python {platform.python_version()}",
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
+        "git": git_state(),
+        "loadavg_start": _loadavg(),
         "size": list(args.size),
         "spp": args.spp,
+        "rounds": args.rounds,
         "frames": args.frames,
         "samples": list(args.samples),
         "estimators": list(args.estimators),
         "combines": list(args.combines),
+        "sweep_estimators": list(args.sweep_estimators),
+        "angles": list(args.angles),
+        "patterns": list(args.patterns),
+        "filter_multipliers": list(args.filter_multipliers),
+        "seeds": list(args.seeds),
+        "band_grid_estimators": list(
+            args.band_grid_estimators or (SSOSettings().estimator.name.lower(),)
+        ),
+        "band_grid_samples": list(args.band_grid_samples),
+        "converged_samples": args.converged_samples,
+        "defaults": describe(SSOSettings()),
     }
     log(
-        f"quality: scenes {', '.join(args.scenes)}; {args.size[0]}x{args.size[1]}, "
-        f"reference {args.spp} spp, samples {args.samples}"
+        f"quality: scenes {', '.join(args.scenes)} (sweeps on {', '.join(args.sweep_scenes)}); "
+        f"{args.size[0]}x{args.size[1]}, reference {args.spp} spp, samples {args.samples}"
     )
     scenes = []
+    result = {"meta": meta, "scenes": scenes}
     for name in args.scenes:
         scenes.append(run_scene(name, args, renderer, img_dir))
-        result = {"meta": {**meta, "seconds": time.perf_counter() - started}, "scenes": scenes}
-        (out / "quality.json").write_text(to_json(result) + "\n")  # after every scene
+        result["meta"]["seconds"] = time.perf_counter() - started
+        json_path.write_text(to_json(result) + "\n")  # after every scene
     report = write_report(result, out)
-    log(
-        f"quality: wrote {report}, {out / 'quality.json'} and {img_dir}/ in "
-        f"{time.perf_counter() - started:.0f} s"
-    )
+    seconds = time.perf_counter() - started
+    log(f"quality: wrote {report}, {json_path} and {img_dir}/quality_* in {seconds:.0f} s")
     return 0
 
 

@@ -62,7 +62,8 @@ def test_crease_darkens_toward_the_corner(renderer, estimator):
     profile = _floor_profile(maps, "obscurance", edges)
     # Monotonic on average: each bin at least as open as the one nearer the wall (noise 0.01).
     assert np.all(np.diff(profile) > -0.01), profile
-    assert profile[-1] - profile[0] > 0.1, profile
+    # The hemisphere estimator counts every sample that found nothing as open: fainter.
+    assert profile[-1] - profile[0] > (0.1 if estimator == "paper" else 0.05), profile
 
 
 def test_red_wall_bleeds_onto_white_floor(renderer):
@@ -138,12 +139,15 @@ def test_smooth_normals_make_curved_surfaces_occlude_themselves(renderer):
     ico = _icosphere((0.0, 0.0, 0.0), 1.0, 1)  # 80 triangles
     scene = Scene([MeshPart(ico.positions, ico.faces, normals=ico.normals)], "sphere").validate()
     camera = Camera((0, 0, 4), (0, 0, 0))
-    flat = render_scene(scene, size=(96, 72), camera=camera, renderer=renderer)
+    wide = SSOSettings()  # a wide cone, in which a tilted normal finds the neighbouring facets
+    for b in ("low", "mid", "high"):
+        wide = wide.replace_band(b, angle=85.0)
+    flat = render_scene(scene, size=(96, 72), camera=camera, settings=wide, renderer=renderer)
     smooth = render_scene(
         scene,
         size=(96, 72),
         camera=camera,
-        settings=SSOSettings(smooth_normals=True),
+        settings=wide.replace(smooth_normals=True),
         renderer=renderer,
     )
     assert flat.obscurance[flat.mask].min() >= 0.99

@@ -146,9 +146,10 @@ def test_sso_changes_where_the_object_moved(renderer):
     assert 0.05 < moved.mean() < 0.5
     change = np.abs(a.obscurance - b.obscurance)
     assert change[moved].mean() > 0.05
-    # Wall and floor pixels far from both box positions change far less.
+    # Wall and floor pixels away from both box positions change less (the low band reaches a
+    # quarter of the scene, so they do change: the box is an occluder for them too).
     far = ~moved & a.mask
-    assert change[far].mean() < 0.5 * change[moved].mean()
+    assert change[far].mean() < 0.75 * change[moved].mean()
 
 
 # ------------------------------------------------------------------------------ writers

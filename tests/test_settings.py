@@ -11,6 +11,7 @@ import pytest
 from obscurances import Camera
 from obscurances.builtin import make
 from obscurances.errors import SettingsError
+from obscurances.renderer import Renderer
 from obscurances.settings import (
     BANDS,
     SSOSettings,
@@ -23,7 +24,11 @@ from obscurances.settings import (
 
 
 def test_uniform_block_sizes_match_the_compiled_shaders(renderer):
-    settings = SSOSettings().validate()
+    settings = SSOSettings()
+    for b in BANDS:  # one sample count, so that every band program has the same block size
+        settings = settings.replace_band(b, samples=12)
+    settings = settings.validate()
+    renderer = Renderer(renderer.ctx)  # its own program cache: only this frame's programs
     renderer.set_scene(make("plane"))
     renderer.render(Camera((0, 0, 5), (0, 0, 0)), settings, (32, 24))
     programs = list(renderer.programs._programs.values())

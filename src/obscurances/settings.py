@@ -227,11 +227,13 @@ class BandSettings:
 _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.type == "int")
 
 
-# Default bands. The paper gives no numbers; these follow its description of what each band is
-# for (section 1): high = relief and corners (short reach, wide cone), mid = the larger parts of an
+# Default bands. The paper gives no numbers; the reaches follow its description of what each band
+# is for (section 1): high = relief and corners (short reach), mid = the larger parts of an
 # object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
-# The sample counts and fractions are starting points until the quality report (docs/quality.md)
-# measures them against the ray-traced reference.
+# Estimator, combination, pattern, limit angles and sample counts are the ones docs/quality.md
+# ("Choosing the defaults") measured against the ray-traced reference on nine scenes: mid and
+# high at 45 degrees (not the 65/80 first guessed: a narrower cone drops the grazing neighbours
+# that the paper's estimator over-weights) and mid at 8 samples (12 bought nothing there).
 # Resolutions: each band at the resolution its frequency needs (XeGTAO, Filament and HBAO run
 # AO at half resolution; MSSAO computes coarse scales on coarse buffers), upsampled depth- and
 # normal-aware in the combination pass.
@@ -252,16 +254,16 @@ DEFAULT_LOW = BandSettings(
     filter_radius=3,
 )
 DEFAULT_MID = BandSettings(
-    angle=65.0,
+    angle=45.0,
     dmax=0.08,
     radius=1.0,
     max_radius=0.2,
-    samples=12,
+    samples=8,
     resolution=2,
     filter_radius=2,
 )
 DEFAULT_HIGH = BandSettings(
-    angle=80.0,
+    angle=45.0,
     dmax=0.02,
     radius=1.0,
     max_radius=0.1,
