@@ -59,23 +59,24 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel,
             total += w;
         }
     }
-    if (total > 0.0) return sum / total;
     // No texel of the 2x2 lies on P's surface (P is beside a silhouette, or on geometry thinner
-    // than a band texel): take the texel of the surrounding 4x4 nearest P's tangent plane.
+    // than a band texel): take the texel of the surrounding 4x4 nearest P's tangent plane. The
+    // loop's length is data-dependent on purpose: llvmpipe runs both sides of a branch for a
+    // whole block of pixels, but leaves a loop as soon as no pixel needs another turn, so the
+    // 0.4 % of pixels that need this search no longer make every pixel pay for it.
+    int turns = total > 0.0 ? 0 : 16;
     float nearest = 1e30;
     vec4 fallback = vec4(1.0);
-    for (int j = -1; j < 3; ++j) {
-        for (int i = -1; i < 3; ++i) {
-            ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
-            vec4 bp = texelFetch(band_position, q, 0);
-            float plane = abs(dot(bp.xyz - p, n));
-            if (bp.w != 0.0 && plane < nearest) {
-                nearest = plane;
-                fallback = texelFetch(band, q, 0);
-            }
+    for (int s = 0; s < turns; ++s) {
+        ivec2 q = clamp(i0 + ivec2(s % 4 - 1, s / 4 - 1), ivec2(0), last);
+        vec4 bp = texelFetch(band_position, q, 0);
+        float plane = abs(dot(bp.xyz - p, n));
+        if (bp.w != 0.0 && plane < nearest) {
+            nearest = plane;
+            fallback = texelFetch(band, q, 0);
         }
     }
-    return fallback;
+    return total > 0.0 ? sum / total : fallback;
 }
 
 void main() {
