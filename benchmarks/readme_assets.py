@@ -3,6 +3,7 @@
     python benchmarks/readme_assets.py [--frames 30] [--models ../shared/models]
 
 Writes docs/img/panel_default.png, docs/img/panel_sponza.png (when the shared models are there),
+docs/img/filter_pair.png, docs/img/animation.gif,
 docs/bench/*.json (the raw `obscurances bench --json` output) and rewrites the README between
 the markers ``<!-- bench:start -->`` and ``<!-- bench:end -->``.
 """
@@ -103,7 +104,7 @@ def table(results: list[dict]) -> str:
     passes = [
         p
         for p in results[0]["pass_ms_median"]
-        if max(r["pass_ms_median"].get(p, 0.0) for r in results) >= 0.05
+        if max(r["pass_ms_median"].get(p, 0.0) for r in results) >= 0.5
     ]  # skip passes that are off
     head = "| scene | triangles | " + " | ".join(passes) + " | frame ms | fps |"
     rows = [head, "|" + "---|" * (len(passes) + 4)]
@@ -139,6 +140,8 @@ def main() -> int:
             panel_image(
                 str(sponza), ROOT / "docs/img/panel_sponza.png", _camera_from_flags(SPONZA_CAMERA)
             )
+        filter_pair(ROOT / "docs/img/filter_pair.png")
+        animation_gif(ROOT / "docs/img/animation.gif")
 
     results = [bench("default", [], args.frames)]
     if sponza.exists():
