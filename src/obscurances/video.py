@@ -40,7 +40,7 @@ from PIL import Image
 
 from .animation import Animation, Orbit, Still, own_camera_path, own_motions
 from .color import to_srgb8
-from .errors import EXIT_USER_ERROR, ObscuranceError, SettingsError
+from .errors import ObscuranceError, SettingsError
 from .output import _missing_dirs, _remove_dirs, factor8, figure3, images
 from .settings import SSOSettings
 
@@ -564,20 +564,10 @@ def run_animate(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m obscurances.video [SCENE] [options]``: the animate command on its own."""
-    from .cli import _Parser
+    """``python -m obscurances.video [SCENE] [options]``: ``obscurances animate``."""
+    from .cli import main as cli_main
 
-    parser = _Parser(prog="obscurances animate", description=__doc__.split("\n\n")[0])
-    _configure_parser(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_animate(args)
-    except ObscuranceError as exc:
-        print(f"obscurances: error: {exc}", file=sys.stderr)
-        return EXIT_USER_ERROR
-    except KeyboardInterrupt:
-        print("obscurances: interrupted", file=sys.stderr)
-        return 130
+    return cli_main(["animate", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

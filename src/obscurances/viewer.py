@@ -42,7 +42,7 @@ import numpy as np
 from .animation import Animation, FixedBoundsScene
 from .api import frame_camera
 from .camera import Camera, auto_camera
-from .errors import EXIT_USER_ERROR, GLUnavailableError, ObscuranceError, SettingsError
+from .errors import GLUnavailableError, ObscuranceError, SettingsError
 from .scene import Scene
 from .settings import BANDS, BandSettings, SSOSettings, _range_text, flag_name
 from .settings_io import load_settings, save_settings
@@ -195,20 +195,10 @@ def run_view(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m obscurances.viewer [SCENE] [options]``: the view command on its own."""
-    from .cli import _Parser
+    """``python -m obscurances.viewer [SCENE] [options]``: ``obscurances view``."""
+    from .cli import main as cli_main
 
-    parser = _Parser(prog="obscurances view", description=__doc__.split("\n\n")[0])
-    _configure_parser(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_view(args)
-    except ObscuranceError as exc:
-        print(f"obscurances: error: {exc}", file=sys.stderr)
-        return EXIT_USER_ERROR
-    except KeyboardInterrupt:
-        print("obscurances: interrupted", file=sys.stderr)
-        return 130
+    return cli_main(["view", *(sys.argv[1:] if argv is None else argv)])
 
 
 # ----------------------------------------------------------------------------------------------
