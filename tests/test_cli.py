@@ -24,6 +24,9 @@ from obscurances.errors import EXIT_USER_ERROR, ObscuranceError
 from obscurances.output import write_outputs
 from obscurances.renderer import PASS_NAMES, Maps
 
+# The passes the default settings run (temporal accumulation and the high band's filter are off).
+DEFAULT_PASSES = tuple(p for p in PASS_NAMES if "temporal" not in p and p != "high_filter")
+
 W, H = 96, 72
 SIZE = f"{W}x{H}"
 PNGS = ("final", "obscurance", "low", "mid", "high", "bleeding", "panel")
@@ -164,8 +167,9 @@ def test_summary_line_names_model_triangles_size_and_pass_times(rendered):
     assert line.startswith("default: ")
     assert f"{triangles:,} triangles" in line
     assert SIZE in line
-    for name in PASS_NAMES:
+    for name in DEFAULT_PASSES:
         assert re.search(rf"\b{name} \d+(\.\d+)?\b", line), (name, line)
+    assert "temporal" not in line  # passes that are off are not timed
 
 
 # ------------------------------------------------------------------------------ bench and scenes
@@ -174,7 +178,7 @@ def test_bench_json():
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
     assert set(BENCH_KEYS) <= result.keys(), sorted(result)
-    assert set(result["pass_ms_median"]) == set(PASS_NAMES)
+    assert set(result["pass_ms_median"]) == set(DEFAULT_PASSES)
     assert all(v >= 0 for v in result["pass_ms_median"].values())
     assert result["frame_ms_median"] > 0 and result["fps"] > 0
     assert isinstance(result["gl_renderer"], str) and result["gl_renderer"]

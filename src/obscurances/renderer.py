@@ -356,7 +356,7 @@ class Renderer:
                 tc = temporal_constants(settings, size, k, focal, previous_projection, rotation)
                 self.temporal_constants[b] = tc
                 outputs[b] = self.temporals[b].render(src, outputs[b], tc, restart)
-            clock.lap(f"{b}_temporal")
+                clock.lap(f"{b}_temporal")
 
         # Phase 2c: each enabled band filtered at its own size, where its radius is not 0.
         self.filter_constants = {}
@@ -367,7 +367,7 @@ class Renderer:
             self.filter_constants[b] = fc
             if settings.band(b).enabled and fc.radius > 0:
                 outputs[b] = self.filters[b].render(src, outputs[b], fc)
-            clock.lap(f"{b}_filter")
+                clock.lap(f"{b}_filter")  # only passes that ran are timed
         self.band_maps = dict(outputs)
 
         # Phase 3: combination, with the upsampling of the bands below full size.
