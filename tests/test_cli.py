@@ -23,9 +23,17 @@ from obscurances.cli import main
 from obscurances.errors import EXIT_USER_ERROR, ObscuranceError
 from obscurances.output import write_outputs
 from obscurances.renderer import PASS_NAMES, Maps
+from obscurances.settings import SSOSettings
 
-# The passes the default settings run (temporal accumulation and the high band's filter are off).
-DEFAULT_PASSES = tuple(p for p in PASS_NAMES if "temporal" not in p and p != "high_filter")
+# The passes the default settings run: filters only where a band's radius is not 0, the history
+# blend only with temporal accumulation on.
+_D = SSOSettings()
+DEFAULT_PASSES = tuple(
+    p
+    for p in PASS_NAMES
+    if not (p.endswith("_filter") and _D.band(p[: -len("_filter")]).filter_radius == 0)
+    and not (p.endswith("_temporal") and not _D.temporal)
+)
 
 W, H = 96, 72
 SIZE = f"{W}x{H}"
