@@ -1975,7 +1975,9 @@ def main(argv=None) -> int:
     for name in args.scenes:
         scenes.append(run_scene(name, args, renderer, img_dir))
         result["meta"]["seconds"] = time.perf_counter() - started
-        json_path.write_text(to_json(result) + "\n")  # after every scene
+        # Compact: the raw numbers of nine scenes run to megabytes when indented.
+        compact = json.dumps(json.loads(to_json(result)), separators=(",", ":"))
+        json_path.write_text(compact + "\n")  # after every scene
     report = write_report(result, out)
     seconds = time.perf_counter() - started
     log(f"quality: wrote {report}, {json_path} and {img_dir}/quality_* in {seconds:.0f} s")
