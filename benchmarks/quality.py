@@ -65,6 +65,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import enum
 import json
 import math
 import os
@@ -174,6 +175,15 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     p.add_argument("--band-grid-samples", type=_ints, default=BAND_GRID_SAMPLES)
     p.add_argument("--converged-samples", type=int, default=CONVERGED_SAMPLES)
+    p.add_argument(
+        "--alternative",
+        action="append",
+        default=[],
+        metavar="LABEL:CHANGES",
+        help="also measure the defaults with these changes on every scene and set them against "
+        "the defaults in the summary, e.g. 'previous:mid.angle=65,mid.samples=12,high.angle=80' "
+        "(repeatable; BAND.FIELD or FIELD = value)",
+    )
     p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
     p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
     p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
@@ -275,6 +285,39 @@ def all_bands(s: SSOSettings, **changes) -> SSOSettings:
     return s
 
 
+def parse_alternative(text: str) -> tuple[str, str]:
+    label, sep, spec = text.partition(":")
+    if not sep or not label.strip() or not spec.strip():
+        raise SystemExit(f"quality.py: --alternative '{text}' is not LABEL:FIELD=VALUE,...")
+    return label.strip(), spec.strip()
+
+
+def apply_changes(base: SSOSettings, spec: str) -> SSOSettings:
+    """``base`` with ``spec`` ('mid.angle=65,estimator=hemisphere') applied, values typed like
+    the fields they replace."""
+
+    def typed(current, text: str):
+        if isinstance(current, bool):
+            return text.lower() in ("1", "true", "yes", "on")
+        if isinstance(current, enum.IntEnum) or isinstance(current, str):
+            return text
+        if isinstance(current, int):
+            return int(text)
+        return float(text)
+
+    s = base
+    for item in spec.split(","):
+        key, sep, value = (t.strip() for t in item.partition("="))
+        if not sep:
+            raise SystemExit(f"quality.py: '{item}' in --alternative is not FIELD=VALUE")
+        if "." in key:
+            band, name = key.split(".", 1)
+            s = s.replace_band(band, **{name: typed(getattr(s.band(band), name), value)})
+        else:
+            s = s.replace(**{key: typed(getattr(s, key), value)})
+    return s.validate()
+
+
 def grid_settings(base: SSOSettings, estimator: str, combine: str, samples: int) -> SSOSettings:
     return all_bands(base.replace(estimator=estimator, combine=combine), samples=int(samples))
 
@@ -301,6 +344,11 @@ def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
                 )
     d = base.estimator.name.lower()
     add(base, f"{d} centre", {"study": "centre", "center": d})
+    for text in args.alternative:
+        label, spec = parse_alternative(text)
+        add(
+            apply_changes(base, spec), label, {"study": "alternative", "label": label, "spec": spec}
+        )
     if not sweeps:
         return list(configs.values())
     for est in args.sweep_estimators:
@@ -868,6 +916,67 @@ def summary_section(result: dict) -> list[str]:
     return lines
 
 
+def alternatives_section(result: dict) -> list[str]:
+    """Each ``--alternative`` set against the current defaults, scene by scene."""
+    meta = result["meta"]
+    est = meta["defaults"]["estimator"]
+    lines = []
+    for alt in meta.get("alternatives", []):
+        label = alt["label"]
+        rows = []
+        for rec in result["scenes"]:
+            a, c = one(rec, "alternative", label=label), defaults_run(rec, result)
+            if a is None or c is None:
+                continue
+
+            def rel(run, m, k="mae", c=c):
+                return _pct(metric(run, k, m) / metric(c, k, m) - 1.0)
+
+            rows.append(
+                [
+                    rec["scene"],
+                    f"{_f(metric(a))} ({rel(a, 'obscurance')})",
+                    f"{_f(metric(a, 'mae', 'obscurance_rgb'))} ({rel(a, 'obscurance_rgb')})",
+                    f"{_f(metric(a, 'ssim'), 3)} / {_f(metric(c, 'ssim'), 3)}",
+                    f"{_f(metric(a, 'ssim', 'obscurance_rgb'), 3)} / "
+                    f"{_f(metric(c, 'ssim', 'obscurance_rgb'), 3)}",
+                    f"{metric(a, 'bias'):+.4f} / {metric(c, 'bias'):+.4f}",
+                    ", ".join(f"{b} {rel(a, b)}" for b in BANDS),
+                    f"{_ms(a)} / {_ms(c)}",
+                ]
+            )
+        if not rows:
+            continue
+        recs = [r for r in result["scenes"] if one(r, "alternative", label=label)]
+        pick = lambda rec, label=label: one(rec, "alternative", label=label)  # noqa: E731
+        base = lambda rec: defaults_run(rec, result)  # noqa: E731
+        v = versus(recs, est, pick, base)
+        vc = versus(recs, est, pick, base, map_name="obscurance_rgb")
+        lines += [
+            "",
+            f"**Alternative `{label}`** (the defaults with `{alt['spec']}`) against the current "
+            f"defaults: combined MAE {_pct(v['ratio'] - 1.0)} (geometric mean), better / worse "
+            f"beyond the seed spread on {v['wins']} / {v['losses']} of {v['n']} scenes; colour "
+            f"bleeding map {_pct(vc['ratio'] - 1.0)}, {vc['wins']} / {vc['losses']}. Per scene, "
+            "the alternative's value (its change) or alternative / current:",
+            "",
+            *_table(
+                [
+                    "scene",
+                    "MAE",
+                    "rgb MAE",
+                    "SSIM",
+                    "rgb SSIM",
+                    "bias",
+                    "band MAE change",
+                    "ms",
+                ],
+                rows,
+            ),
+        ]
+    return lines
+
+
 def issue4_section(result: dict) -> list[str]:
     lines = [
         "## Issue 4, target 2: band resolutions",
@@ -1338,6 +1447,7 @@ def write_report(result: dict, out: Path) -> Path:
         *defaults_text(meta["defaults"]),
         "",
         *summary_section(result),
+        *alternatives_section(result),
         "",
         *issue4_section(result),
         "",
@@ -1453,6 +1563,57 @@ def band_equal_time(rec: dict, est: str, band: str, comb: str) -> dict | None:
     }
 
 
+def whole_set_lines(result: dict) -> list[str]:
+    """The measured ``--alternative`` sets against the current ones, in the choice's terms:
+    combined, colour-bleeding and band MAE, where the rules above judge band by band."""
+    meta = result["meta"]
+    est = meta["defaults"]["estimator"]
+    out = []
+    low_bias = [
+        metric(defaults_run(rec, result), "bias", "low")
+        for rec in result["scenes"]
+        if defaults_run(rec, result)
+    ]
+    for alt in meta.get("alternatives", []):
+        label = alt["label"]
+        recs = [r for r in result["scenes"] if one(r, "alternative", label=label)]
+        if not recs:
+            continue
+        pick = lambda rec, label=label: one(rec, "alternative", label=label)  # noqa: E731
+        base = lambda rec: defaults_run(rec, result)  # noqa: E731
+        v = versus(recs, est, pick, base)
+        vc = versus(recs, est, pick, base, map_name="obscurance_rgb")
+        vb = {b: versus(recs, est, pick, base, map_name=b) for b in BANDS}
+        out += [
+            "",
+            f"As a whole against `{label}` (`{alt['spec']}`, measured on every scene; table "
+            f"under the summary): `{label}` has {_pct(v['ratio'] - 1.0)} combined MAE "
+            f"(better / worse on {v['wins']} / {v['losses']} of {v['n']}), "
+            f"{_pct(vc['ratio'] - 1.0)} on the colour-bleeding map ({vc['wins']} / "
+            f"{vc['losses']}), and band MAE "
+            + ", ".join(f"{b} {_pct(vb[b]['ratio'] - 1.0)}" for b in BANDS)
+            + ".",
+        ]
+        worse = [b for b in BANDS if vb[b]["ratio"] > 1.0 and 2 * vb[b]["losses"] > vb[b]["n"]]
+        if v["ratio"] < 1.0 and worse and low_bias:
+            out.append(
+                f"It is closer combined while its {' and '.join(worse)} band(s) are further "
+                "from their traced bands: its errors cancel in the product. The low band reads "
+                f"too bright (mean bias {statistics.mean(low_bias):+.4f} with the current "
+                "defaults; it misses occluders a screen-space method cannot see, see the height "
+                "field column), and darker higher bands make up for part of that. Which to "
+                "prefer is a choice, not a measurement: bands true to what they estimate, or a "
+                "combined map tuned to cancel an error that varies from scene to scene."
+            )
+        if 2 * v["wins"] > v["n"] and v["ratio"] < 1.0 and vc["losses"] <= vc["wins"]:
+            out.append(
+                f"On the combined maps, what a frame shows and what issues 4 and 6 measure, "
+                f"`{label}` is the better set: lower MAE on most scenes beyond the noise, and "
+                "the colour-bleeding map no worse on balance."
+            )
+    return out
+
+
 def choice_section(result: dict) -> list[str]:
     meta = result["meta"]
     d = meta["defaults"]
@@ -1468,7 +1629,7 @@ def choice_section(result: dict) -> list[str]:
         "beyond the seed spread on more than half of them; otherwise the current value stays, "
         "and where the two are within the spread the cheaper one is preferred. The "
         "*better / worse* columns count scenes beyond the spread. *ms change*: median over the "
-        "scenes of the relative frame-time change (differences under about 10 % are noise). "
+        "scenes of the relative frame-time change (differences under about 15 % are noise). "
         "One-factor choices can interact; the recommended set is measured as a whole when the "
         "defaults in `settings.py` are changed and this script is run again (the tables above "
         "are then about it).",
@@ -1799,11 +1960,13 @@ def choice_section(result: dict) -> list[str]:
         "same samples, and the lowest MAE the unfiltered band reaches without costing more than "
         "the filtered one (pass + filter ms; the unfiltered cost fitted as a line in the band's "
         "samples, its MAE interpolated at the equal cost, or lower at fewer samples, since with "
-        "some estimators more samples do not lower the error). On when it wins on more than "
-        "half of the scenes beyond the seed spread.",
+        "some estimators more samples do not lower the error). A filter that is on stays on "
+        "unless the unfiltered band beats it within its cost on more than half of the scenes "
+        "beyond the seed spread. One that is off is not switched on by this table, since it "
+        "makes the frame dearer: where it wins at equal cost, the row says what it would buy.",
         "",
     ]
-    rows = []
+    rows, options = [], []
     for b in BANDS:
         cur = d["bands"][b]["filter_radius"]
         same_r, eq_r, wins, losses, n = [], [], 0, 0, 0
@@ -1823,7 +1986,17 @@ def choice_section(result: dict) -> list[str]:
             wins += f_mae < bt["mae_budget"] - spread
             losses += f_mae > bt["mae_budget"] + spread
             costs.append(bt["cost"] / bt["cost_unfiltered"] - 1.0)
-        on = n > 0 and 2 * wins > n and (_geomean(eq_r) or 1.0) < 1.0
+        if cur > 0:  # on unless the unfiltered band is better within its cost
+            on = not (n > 0 and 2 * losses > n and (_geomean(eq_r) or 1.0) > 1.0)
+        else:  # an option only: it adds a filter's cost to the frame
+            on = False
+            if n > 0 and 2 * wins > n and (_geomean(eq_r) or 1.0) < 1.0:
+                options.append(
+                    f"the {b} band's filter at radius {radius} lowers its MAE by "
+                    f"{_pct(_geomean(eq_r) - 1.0)} against the best unfiltered band within the "
+                    f"same cost (better on {wins} of {n} scenes), for "
+                    f"{_pct(statistics.median(costs))} of the band's cost"
+                )
         rec_settings["bands"][b]["filter_radius"] = radius if on else 0
         rows.append(
             [
@@ -1852,6 +2025,8 @@ def choice_section(result: dict) -> list[str]:
             rows,
         ),
         "",
+        *(f"Option: {o}." for o in options),
+        *([""] if options else []),
     ]
 
     # 6. Pattern.
@@ -1918,6 +2093,7 @@ def choice_section(result: dict) -> list[str]:
         if same
         else "Where this differs from the current defaults, the rows above say why."
     )
+    lines += whole_set_lines(result)
     result["recommended"] = rec_settings
     return lines
 
@@ -1964,6 +2140,10 @@ def main(argv=None) -> int:
         ),
         "band_grid_samples": list(args.band_grid_samples),
         "converged_samples": args.converged_samples,
+        "alternatives": [
+            dict(zip(("label", "spec"), parse_alternative(t), strict=True))
+            for t in args.alternative
+        ],
         "defaults": describe(SSOSettings()),
     }
     log(
