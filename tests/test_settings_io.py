@@ -58,7 +58,7 @@ def test_the_file_documents_every_key(tmp_path):
     text = save_settings(SSOSettings(), tmp_path / "s.toml").read_text()
     assert "[low]" in text and "[mid]" in text and "[high]" in text
     assert "# limit angle between S - P and P's normal" in text
-    assert "[degrees]; (0, 90]; default 50.0" in text
+    assert f"[degrees]; (0, 90]; default {SSOSettings().low.angle}" in text
     assert "one of sqrt, linear, exp, ao; default sqrt" in text
     assert "dmax_abs" not in text.replace("# reach d_max in world units", "")  # None: no key
     for f in dataclasses.fields(SSOSettings):

@@ -231,9 +231,12 @@ _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.ty
 # is for (section 1): high = relief and corners (short reach), mid = the larger parts of an
 # object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
 # Estimator, combination, pattern, limit angles and sample counts are the ones docs/quality.md
-# ("Choosing the defaults") measured against the ray-traced reference on nine scenes: mid and
-# high at 45 degrees (not the 65/80 first guessed: a narrower cone drops the grazing neighbours
-# that the paper's estimator over-weights) and mid at 8 samples (12 bought nothing there).
+# ("Choosing the defaults") measured against the ray-traced reference on nine scenes. The limit
+# angles are judged on the combined map, the frame a user sees: a joint grid over the three bands'
+# angles put low 40, mid 70, high 65 degrees lowest (combined MAE about 12 % below the 50/45/45
+# that each band alone matched best). A narrow low cone keeps only what lies above P; wider mid and
+# high cones let the nearer bands find the occluders the low band misses (screen space cannot
+# see off-screen or hidden ones). Mid at 8 samples: 12 bought nothing there.
 # Resolutions: each band at the resolution its frequency needs (XeGTAO, Filament and HBAO run
 # AO at half resolution; MSSAO computes coarse scales on coarse buffers), upsampled depth- and
 # normal-aware in the combination pass.
@@ -245,7 +248,7 @@ _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.ty
 # 0: its relief is a few pixels wide, its 4-pixel tile grain is fine, and at full size the two
 # filter draws would cost about as much as the band itself.
 DEFAULT_LOW = BandSettings(
-    angle=50.0,
+    angle=40.0,
     dmax=0.25,
     radius=1.0,
     max_radius=0.4,
@@ -254,7 +257,7 @@ DEFAULT_LOW = BandSettings(
     filter_radius=3,
 )
 DEFAULT_MID = BandSettings(
-    angle=45.0,
+    angle=70.0,
     dmax=0.08,
     radius=1.0,
     max_radius=0.2,
@@ -263,7 +266,7 @@ DEFAULT_MID = BandSettings(
     filter_radius=2,
 )
 DEFAULT_HIGH = BandSettings(
-    angle=45.0,
+    angle=65.0,
     dmax=0.02,
     radius=1.0,
     max_radius=0.1,
