@@ -31,9 +31,11 @@ and compared with :func:`obscurances.compare.compare_maps` (MAE, RMSE, PSNR, SSI
   - ``pattern``: each sample pattern;
   - ``angle``: each band's limit angle at each of ``--angles`` (and its default), one band at a
     time;
-  - ``bandgrid`` (centres of ``--band-grid-estimators``, by default the defaults' estimator):
-    every band at each ``--angles`` x ``--band-grid-samples`` pair at once; a band's map depends
-    only on its own knobs, so this gives each band's error over angle and samples together.
+  - ``angleset`` (the defaults' estimator): the three bands' limit angles together, every
+    combination of ``ANGLE_SETS`` (and the defaults), untimed (angles do not change the cost):
+    the bands make up for each other in the combined map, so their angles are chosen together;
+  - ``samples`` (the defaults' estimator): one band's sample count at each of ``--sample-try``,
+    the other bands at their defaults, so that its effect on the combined map is read alone.
 
 The report's "Choosing the defaults" section applies fixed rules to these numbers (an option
 replaces the current value only where it is better beyond the seed spread on most scenes, and
@@ -66,6 +68,7 @@ import argparse
 import dataclasses
 import datetime
 import enum
+import itertools
 import json
 import math
 import os
@@ -105,7 +108,16 @@ PATTERNS = tuple(p.name.lower() for p in Pattern)
 ANGLES = (30.0, 45.0, 60.0, 75.0, 90.0)  # plus each band's default
 FILTER_MULTIPLIERS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0)
 SEEDS = (1, 2, 3)  # besides the centre's own
-BAND_GRID_SAMPLES = (4, 8, 12, 16, 32)
+# The joint limit-angle grid (degrees), each band's default added: 4 x 5 x 4 frames per scene.
+# Around the angles an earlier, finer exploration found best for the combined map (low 35-55,
+# mid 45-75, high 45-85); the one-factor ``--angles`` sweep covers 30-90 degrees band by band.
+ANGLE_SETS = {
+    "low": (35.0, 40.0, 45.0, 50.0),
+    "mid": (45.0, 60.0, 65.0, 70.0, 75.0),
+    "high": (45.0, 55.0, 65.0, 75.0),
+}
+SAMPLE_TRY = (4, 8, 12, 16)  # one band at a time, the others at their defaults
+ANGLE_SET_ROWS = 8  # rows of the joint angle table in the report
 SSIM_TOL = 0.01  # a band's choice may not lose more SSIM than this against the current one
 CONVERGED_SAMPLES = 256
 FILTER_TRY = 2  # filter radius tried on a band whose default is off (2 cancels the 4x4 tile)
@@ -167,13 +179,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--filter-multipliers", type=_floats, default=FILTER_MULTIPLIERS)
     p.add_argument("--seeds", type=_ints, default=SEEDS, help="extra seeds of the centre")
     p.add_argument(
-        "--band-grid-estimators",
-        type=_words,
-        default=None,
-        help="centres that also get every band at each --angles x --band-grid-samples; "
-        "default: the defaults' estimator",
+        "--sample-try",
+        type=_ints,
+        default=SAMPLE_TRY,
+        help="one band's samples at a time (the others at their defaults)",
     )
-    p.add_argument("--band-grid-samples", type=_ints, default=BAND_GRID_SAMPLES)
+    p.add_argument("--no-angle-sets", action="store_true", help="skip the joint limit-angle grid")
     p.add_argument("--converged-samples", type=int, default=CONVERGED_SAMPLES)
     p.add_argument(
         "--alternative",
@@ -405,16 +416,28 @@ def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
                     f"{est} {b} angle {a:g}",
                     {"study": "angle", "center": est, "band": b, "value": float(a)},
                 )
-        if est in (args.band_grid_estimators or (d,)):
-            # Every band at the same (angle, samples): each band's own map depends on its own
-            # knobs only, so these runs give each band's error over both at once.
-            for a in args.angles:
-                for n in args.band_grid_samples:
-                    add(
-                        all_bands(c, angle=float(a), samples=int(n)),
-                        f"{est} bands at {a:g}°, {n} samples",
-                        {"study": "bandgrid", "center": est, "angle": float(a), "samples": int(n)},
-                    )
+        if est != d:
+            continue
+        for b in BANDS:
+            for n in sorted({*args.sample_try, c.band(b).samples}):
+                add(
+                    c.replace_band(b, samples=int(n)),
+                    f"{est} {b} samples {n}",
+                    {"study": "samples", "center": est, "band": b, "value": int(n)},
+                )
+        if args.no_angle_sets:
+            continue
+        grids = [sorted({*ANGLE_SETS[b], c.band(b).angle}) for b in BANDS]
+        for angles in itertools.product(*grids):
+            s = c
+            for b, a in zip(BANDS, angles, strict=True):
+                s = s.replace_band(b, angle=float(a))
+            add(
+                s,
+                f"{est} angles " + "/".join(f"{a:g}" for a in angles),
+                {"study": "angleset", "center": est, "angles": [float(a) for a in angles]},
+                timed=False,
+            )
     return list(configs.values())
 
 
@@ -644,6 +667,19 @@ def metric(run: dict | None, name: str = "mae", map_name: str = "obscurance") ->
 def defaults_run(rec: dict, result: dict) -> dict | None:
     """The run of the current defaults (the centre whose estimator is the default's)."""
     return one(rec, "centre", center=result["meta"]["defaults"]["estimator"])
+
+
+def _geomean_seed_spread(recs: list[dict], center: str) -> float:
+    """The noise of a geometric mean over the scenes: max - min over the seeds of the centre of
+    the geometric-mean combined MAE, relative to its mean (0 without seed runs)."""
+    per_seed: dict[int, list[float]] = {}
+    for rec in recs:
+        for tag, run in find(rec, "seed", center=center):
+            per_seed.setdefault(tag["value"], []).append(metric(run))
+    means = [_geomean(v) for v in per_seed.values() if len(v) == len(recs)]
+    if len(means) < 2:
+        return 0.0
+    return (max(means) - min(means)) / statistics.mean(means)
 
 
 def seed_spread(rec: dict, center: str, name: str = "mae", map_name: str = "obscurance"):
@@ -1601,9 +1637,9 @@ def whole_set_lines(result: dict) -> list[str]:
                 "from their traced bands: its errors cancel in the product. The low band reads "
                 f"too bright (mean bias {statistics.mean(low_bias):+.4f} with the current "
                 "defaults; it misses occluders a screen-space method cannot see, see the height "
-                "field column), and darker higher bands make up for part of that. Which to "
-                "prefer is a choice, not a measurement: bands true to what they estimate, or a "
-                "combined map tuned to cancel an error that varies from scene to scene."
+                "field column), and darker higher bands make up for part of that. The rules "
+                "above judge the angles and sample counts on the combined map, the frame a user "
+                "sees; a band's own error is shown beside it, not chosen on."
             )
         if 2 * v["wins"] > v["n"] and v["ratio"] < 1.0 and vc["losses"] <= vc["wins"]:
             out.append(
@@ -1623,11 +1659,13 @@ def choice_section(result: dict) -> list[str]:
     lines = [
         "## Choosing the defaults",
         "",
-        "Each knob is judged against the current defaults, one at a time, on the scenes with the "
-        "sweeps. An option replaces the current value when its combined (or, for a band's own "
-        "knobs, that band's) MAE is lower on the geometric mean over the scenes *and* lower "
-        "beyond the seed spread on more than half of them; otherwise the current value stays, "
-        "and where the two are within the spread the cheaper one is preferred. The "
+        "Each knob is judged against the current defaults on the scenes with the sweeps: the "
+        "estimator, pattern, limit angles (the three together) and sample counts on the "
+        "combined map, what a frame shows; a band's filter on that band's own map, the one it "
+        "smooths. An option replaces the current value when its MAE is lower on the geometric "
+        "mean over the scenes *and* lower beyond the seed spread on more than half of them; "
+        "otherwise the current value stays, and where the two are within the noise the cheaper "
+        "one is preferred. The "
         "*better / worse* columns count scenes beyond the spread. *ms change*: median over the "
         "scenes of the relative frame-time change (differences under about 15 % are noise). "
         "One-factor choices can interact; the recommended set is measured as a whole when the "
@@ -1792,123 +1830,164 @@ def choice_section(result: dict) -> list[str]:
         ),
         "",
     ]
-    # Angle x samples per band: the band grid (every band at the same pair), or else the
-    # one-factor angle runs and the grid's sample counts at the default angles.
-    has_grid = any(find(rec, "bandgrid", center=E) for rec in recs)
-    lines += [
-        "Then angle and samples together"
-        + (
-            " (every band at the same pair in one frame, each band read against its own traced "
-            "band)"
-            if has_grid
-            else " (the angles above at the default samples, and the grid's counts at the "
-            "default angles)"
-        )
-        + ": per cell the band's MAE relative to the current pair's (geometric mean over the "
-        "scenes) / its mean SSIM. The choice: among the pairs with no more samples than now "
-        f"(the frame may not get dearer) whose SSIM is at most {SSIM_TOL:g} below the current "
-        "one's, the current pair if its MAE is within the band's seed spread of the lowest, "
-        "else the pair with the fewest samples that is.",
-        "",
-    ]
-    for b in BANDS:
-        cur_a, cur_n = d["bands"][b]["angle"], d["bands"][b]["samples"]
-        cells = {}  # (angle, samples) -> per-scene runs
+    # The three angles together (the angleset study): judged on the combined map, since the
+    # reference integrates the whole hemisphere and the bands make up for each other there.
+    cur_angles = [float(d["bands"][b]["angle"]) for b in BANDS]
+    sets = sorted({tuple(t["angles"]) for rec in recs for t, _ in find(rec, "angleset", center=E)})
+    angle_choice = cur_angles
+    if sets:
 
-        def runs_for(a, n, b=b, cur_a=cur_a, cur_n=cur_n):
-            out = []
-            for rec in recs:
-                if (a, n) == (cur_a, cur_n):
-                    r = one(rec, "centre", center=E)
-                elif has_grid:
-                    r = one(rec, "bandgrid", center=E, angle=a, samples=n)
-                elif n == cur_n:
-                    r = one(rec, "angle", center=E, band=b, value=a)
-                elif a == cur_a:
-                    r = one(rec, "grid", estimator=E, combine=comb_d, samples=n)
-                else:
-                    r = None
-                out.append(r)
-            return out
+        def pick_set(a):
+            return lambda rec: one(rec, "angleset", center=E, angles=list(a))
 
-        if has_grid:
-            angles = sorted({*meta["angles"], cur_a})
-            counts = sorted({*meta["band_grid_samples"], cur_n})
-        else:
-            angles = sorted(
-                {t["value"] for rec in recs for t, _ in find(rec, "angle", center=E, band=b)}
-                | {cur_a}
-            )
-            counts = sorted({*meta["samples"], cur_n})
-        for a in angles:
-            for n in counts:
-                rs = runs_for(a, n)
-                if all(r is not None for r in rs):
-                    cells[(a, n)] = rs
-        centre_runs = cells[(cur_a, cur_n)]
-        stats = {}
-        for key, rs in cells.items():
-            rel = _geomean(
+        scored = []
+        for a in sets:
+            if list(a) == cur_angles:
+                continue
+            v = versus(recs, E, pick_set(a))
+            if v["n"]:
+                scored.append((v["ratio"], a, v))
+        scored.sort(key=lambda x: x[0])
+        best = scored[0] if scored else None
+        if best is not None and _better(best[2]):
+            angle_choice = list(best[1])
+        spreads = [
+            (seed_spread(rec, E) or 0.0) / metric(one(rec, "centre", center=E)) for rec in recs
+        ]
+        rows = []
+        for _ratio, a, v in scored[:ANGLE_SET_ROWS]:
+            vc = versus(recs, E, pick_set(a), map_name="obscurance_rgb")
+            vb = {b: versus(recs, E, pick_set(a), map_name=b) for b in BANDS}
+            rows.append(
                 [
-                    metric(r, "mae", b) / metric(c, "mae", b)
-                    for r, c in zip(rs, centre_runs, strict=True)
+                    "/".join(f"{x:g}°" for x in a)
+                    + (" **(chosen)**" if list(a) == angle_choice else ""),
+                    *_vs_cells(v)[:3],
+                    _pct(vc["ratio"] - 1.0),
+                    ", ".join(f"{b} {_pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
                 ]
             )
-            stats[key] = (rel, statistics.mean(metric(r, "ssim", b) for r in rs))
-        spreads = [
-            (seed_spread(rec, E, "mae", b) or 0.0) / metric(one(rec, "centre", center=E), "mae", b)
-            for rec in recs
-        ]
-        tol = statistics.median(spreads)
-        ssim_cur = stats[(cur_a, cur_n)][1]
-        eligible = {k: v for k, v in stats.items() if v[1] >= ssim_cur - SSIM_TOL and k[1] <= cur_n}
-        lowest = min(v[0] for v in eligible.values())
-        near = [k for k, v in eligible.items() if v[0] <= lowest + tol]
-        chosen = (
-            (cur_a, cur_n)
-            if (cur_a, cur_n) in near
-            else min(near, key=lambda k: (k[1], stats[k][0]))
-        )
-        rec_settings["bands"][b]["angle"] = chosen[0]
-        rec_settings["bands"][b]["samples"] = chosen[1]
-        # What more samples than now would buy (not chosen: the frame may not get dearer).
-        dearer = {k: v for k, v in stats.items() if k[1] > cur_n and v[1] >= ssim_cur - SSIM_TOL}
-        richer = min(dearer, key=lambda k: stats[k][0]) if dearer else None
-        rows = []
-        for a in angles:
-            row = [f"{a:g}°" + (" (current)" if a == cur_a else "")]
-            for n in counts:
-                st = stats.get((a, n))
-                if st is None:
-                    row.append("")
-                    continue
-                txt = f"{st[0]:.3f} / {st[1]:.3f}"
-                if (a, n) == chosen:
-                    txt = f"**{txt}**"
-                if (a, n) == (cur_a, cur_n):
-                    txt += " (current)"
-                row.append(txt)
-            rows.append(row)
-        v = versus(
-            recs,
-            E,
-            lambda rec, c=chosen, cells=cells: cells[c][recs.index(rec)],
-            map_name=b,
-        )
-        more = ""
-        if richer is not None and stats[richer][0] < stats[chosen][0] - tol:
-            more = (
-                f"; with more samples than now, {richer[0]:g}° and {richer[1]} samples would "
-                f"reach {stats[richer][0]:.3f} of the current MAE"
-            )
+        worst = scored[-1] if scored else None
         lines += [
-            f"**{b}** (seed spread {tol:.3f} of its MAE; chosen: {chosen[0]:g}°, {chosen[1]} "
-            f"samples, band MAE {_pct(v['ratio'] - 1.0)}, better / worse beyond the spread on "
-            f"{v['wins']} / {v['losses']} of {v['n']} scenes{more}):",
+            "Then the three angles together: every combination of "
+            + ", ".join(
+                f"{b} {'/'.join(f'{x:g}' for x in sorted({*meta['angle_sets'][b], cur_angles[i]}))}"
+                for i, b in enumerate(BANDS)
+            )
+            + f" degrees ({len(sets)} sets), judged on the combined map, the frame a user sees. "
+            "The reference integrates the whole hemisphere, so an angle decides how much of it "
+            "a band sees, and in the product the bands make up for each other (the low band "
+            "misses what screen space cannot see; wider nearer bands find part of that "
+            "darkness), so the angles that bring each band closest to its own traced band (the "
+            "table above) are not the ones that bring the frame closest. The lowest set "
+            "replaces the current one when it is better on the geometric mean and beyond the "
+            "seed spread on more than half of the scenes. The "
+            f"{min(ANGLE_SET_ROWS, len(scored))} lowest of the {len(scored)} other sets, against "
+            f"the current {'/'.join(f'{x:g}°' for x in cur_angles)} (median seed spread "
+            f"{statistics.median(spreads):.1%} of the combined MAE):",
             "",
-            *_table(["angle \\ samples", *(str(n) for n in counts)], rows),
+            *_table(
+                [
+                    "low / mid / high",
+                    "combined MAE vs current",
+                    "better / worse",
+                    "SSIM change",
+                    "rgb MAE vs current",
+                    "band MAE vs current",
+                ],
+                rows,
+                "l" + "r" * 5,
+            ),
+            "",
+            (
+                f"Chosen: {'/'.join(f'{x:g}°' for x in angle_choice)}"
+                + (
+                    " (the current angles: no set is better beyond the noise on most scenes)."
+                    if angle_choice == cur_angles
+                    else "."
+                )
+                + (
+                    f" The farthest set, {'/'.join(f'{x:g}°' for x in worst[1])}, is "
+                    f"{_pct(worst[0] - 1.0)} off."
+                    if worst is not None
+                    else ""
+                )
+            ),
             "",
         ]
+    for i, b in enumerate(BANDS):
+        rec_settings["bands"][b]["angle"] = angle_choice[i]
+
+    # Samples, one band at a time (the samples study): also judged on the combined map. With
+    # the paper's estimator the count moves the value as well as the noise (fewer samples can
+    # bring a band closer to its traced band while the frame moves away), so a band's own
+    # error would mislead here as well.
+    tol_set = _geomean_seed_spread(recs, E)
+    lines += [
+        "Samples, one band at a time (the others at their defaults), on the combined map: a "
+        "count replaces the current one when it is better on the geometric mean and beyond the "
+        "seed spread on more than half of the scenes; a cheaper count also does when its "
+        "geometric-mean MAE is within the noise of that mean (the spread over the seeds of the "
+        f"centre's geometric mean, {tol_set:.1%}) and its SSIM at most {SSIM_TOL:g} lower. "
+        "*ms*: the band's pass + filter, fastest frame, median over the scenes.",
+        "",
+    ]
+    rows = []
+    for b in BANDS:
+        cur_n = int(d["bands"][b]["samples"])
+        counts = sorted(
+            {t["value"] for rec in recs for t, _ in find(rec, "samples", center=E, band=b)}
+        )
+        chosen = cur_n
+        better = None
+        for n in counts:
+            if n == cur_n:
+                continue
+            v = versus(
+                recs, E, lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)
+            )
+            if _better(v) and (better is None or v["ratio"] < better[1]):
+                better = (n, v["ratio"])
+        if better is not None:
+            chosen = better[0]
+        else:
+            cheaper = []
+            for n in counts:
+                if n >= cur_n:
+                    continue
+                v = versus(
+                    recs, E, lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)
+                )
+                if (
+                    v["ratio"] is not None
+                    and v["ratio"] - 1.0 <= tol_set
+                    and (v["dssim"] or 0.0) >= -SSIM_TOL
+                ):
+                    cheaper.append(n)
+            if cheaper:
+                chosen = min(cheaper)
+        rec_settings["bands"][b]["samples"] = chosen
+        for n in counts:
+            pick = lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)  # noqa: E731
+            v = versus(recs, E, pick)
+            ms = [
+                pass_cost(pick(rec), b) + pass_cost(pick(rec), f"{b}_filter")
+                for rec in recs
+                if pick(rec) is not None and "pass_ms" in pick(rec)
+            ]
+            label = f"{n}" + (" (current)" if n == cur_n else "")
+            if n == chosen:
+                label = f"**{label}**"
+            cells = ["–", "–", "–"] if n == cur_n else _vs_cells(v)[:3]
+            rows.append([b, label, *cells, _f(statistics.median(ms), 2) if ms else "–"])
+    lines += [
+        *_table(
+            ["band", "samples", "combined MAE vs current", "better / worse", "SSIM change", "ms"],
+            rows,
+            "ll" + "r" * 4,
+        ),
+        "",
+    ]
 
     # 4. Samples per band at the default angles (the estimator x samples grid).
     lines += [
@@ -2135,10 +2214,8 @@ def main(argv=None) -> int:
         "patterns": list(args.patterns),
         "filter_multipliers": list(args.filter_multipliers),
         "seeds": list(args.seeds),
-        "band_grid_estimators": list(
-            args.band_grid_estimators or (SSOSettings().estimator.name.lower(),)
-        ),
-        "band_grid_samples": list(args.band_grid_samples),
+        "sample_try": list(args.sample_try),
+        "angle_sets": None if args.no_angle_sets else ANGLE_SETS,
         "converged_samples": args.converged_samples,
         "alternatives": [
             dict(zip(("label", "spec"), parse_alternative(t), strict=True))
