@@ -435,7 +435,7 @@ class ObscurancesTool:
         from obscurances.passes import read_texture
 
         self.frame()
-        img = read_texture(self.renderer.compositor.output, 3)
+        img = read_texture(self.renderer.combiner.final, 3)
         Image.fromarray((np.clip(linear_to_srgb(img), 0, 1) * 255 + 0.5).astype(np.uint8)).save(
             path
         )

@@ -443,11 +443,11 @@ def test_f5_reloads_shaders_from_the_override_folder(display, tmp_path):
             assert proc.poll() is None, f"viewer exited early: {proc.communicate()[1]}"
             assert time.monotonic() < deadline, "no first screenshot"
             time.sleep(0.05)
-        composite = shaders / "composite.frag"
+        composite = shaders / "composite.glsl"
         text = composite.read_text()
-        marker = "out_color = vec4(albedo * light, 1.0);"
+        marker = "return albedo * light;"
         assert marker in text
-        composite.write_text(text.replace(marker, "out_color = vec4(1.0, 0.0, 1.0, 1.0);"))
+        composite.write_text(text.replace(marker, "return vec3(1.0, 0.0, 1.0);"))
         (tmp_path / "edited").touch()
         while not (tmp_path / "after.png").exists():
             assert proc.poll() is None, f"viewer exited early: {proc.communicate()[1]}"
@@ -463,7 +463,7 @@ def test_f5_reloads_shaders_from_the_override_folder(display, tmp_path):
     assert proc.returncode == 0, stderr
     before, after, kept = (png(tmp_path / f"{n}.png") for n in ("before", "after", "kept"))
     surface = np.abs(before.astype(int) - after.astype(int)).max(axis=2) > 0
-    assert surface.mean() > 0.3, "F5 did not pick up the edited composite.frag"
+    assert surface.mean() > 0.3, "F5 did not pick up the edited composite.glsl"
     np.testing.assert_array_equal(
         after[surface], np.broadcast_to([255, 0, 255], after[surface].shape)
     )

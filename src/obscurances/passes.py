@@ -8,13 +8,14 @@ class                    fragment shader      reference function
 :class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
 :class:`TemporalPass`    ``temporal.frag``    :func:`reference.temporal`
 :class:`FilterPass`      ``filter.frag``      :func:`reference.filter`
-:class:`CombinePass`     ``combine.frag``     :func:`reference.combine`
-:class:`CompositePass`   ``composite.frag``   :func:`reference.composite`
+:class:`CombinePass`     ``combine.frag``     :func:`reference.combine`, then
+                         (``composite.glsl``) :func:`reference.composite`
 =======================  ===================  ============================
 
 Every pass owns its output textures and framebuffer, reads its inputs as textures addressed with
 ``texelFetch`` (no filtering: each output pixel reads exact G-buffer texels) and takes its
-constants as one :class:`~obscurances.settings.UniformBlock`. Textures are in GL orientation
+constants as :class:`~obscurances.settings.UniformBlock` s (one, or a tuple of them bound to
+consecutive binding points). Textures are in GL orientation
 (row 0 at the bottom); :func:`read_texture` returns images top row first.
 """
 
@@ -67,6 +68,15 @@ def write_texture(texture: moderngl.Texture, image: np.ndarray) -> None:
     texture.write(np.ascontiguousarray(np.flipud(image), dtype=dtype).tobytes())
 
 
+Constants = UniformBlock | tuple[UniformBlock, ...] | None
+
+
+def _blocks(constants: Constants) -> tuple[UniformBlock, ...]:
+    if constants is None:
+        return ()
+    return constants if isinstance(constants, tuple) else (constants,)
+
+
 class _FullscreenPass:
     """A fragment pass drawn as one full-screen triangle into its output textures.
 
@@ -82,7 +92,7 @@ class _FullscreenPass:
         self.programs = programs
         self.outputs: list[moderngl.Texture] = []
         self.fbo: moderngl.Framebuffer | None = None
-        self.ubo: moderngl.Buffer | None = None
+        self.ubos: list[moderngl.Buffer] = []  # one per constants block, at its binding point
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
     @property
@@ -107,29 +117,32 @@ class _FullscreenPass:
         self.resize(size)
         self.fbo.clear(value, value, value, value)
 
-    def _program(self, constants: UniformBlock | None, defines: dict[str, int]) -> moderngl.Program:
+    def _program(self, constants: Constants, defines: dict[str, int]) -> moderngl.Program:
         includes = {}
-        if constants is not None:
-            block = constants.BLOCK
-            name = "".join(ch if ch.islower() else "_" + ch.lower() for ch in block).lstrip("_")
-            includes[name] = constants.glsl()
+        for c in _blocks(constants):
+            name = "".join(ch if ch.islower() else "_" + ch.lower() for ch in c.BLOCK).lstrip("_")
+            includes[name] = c.glsl()
         return self.programs.get("fullscreen.vert", self.FRAGMENT, defines, includes)
 
     def _draw(
         self,
         program: moderngl.Program,
-        constants: UniformBlock | None,
+        constants: Constants,
         textures: dict[str, moderngl.Texture],
         fbo: moderngl.Framebuffer | None = None,
     ) -> moderngl.Texture:
-        if constants is not None:
-            data = constants.pack()
-            if self.ubo is None or self.ubo.size != len(data):
-                if self.ubo is not None:
-                    self.ubo.release()
-                self.ubo = self.ctx.buffer(reserve=len(data))
-            self.ubo.write(data)
-            self.ubo.bind_to_uniform_block(0)
+        for unit, c in enumerate(_blocks(constants)):
+            data = c.pack()
+            if unit == len(self.ubos):
+                self.ubos.append(self.ctx.buffer(reserve=len(data)))
+            elif self.ubos[unit].size != len(data):
+                self.ubos[unit].release()
+                self.ubos[unit] = self.ctx.buffer(reserve=len(data))
+            self.ubos[unit].write(data)
+            self.ubos[unit].bind_to_uniform_block(unit)
+            # Every generated block says binding 0 (UniformBlock.glsl); the n-th of a pass's
+            # blocks reads binding point n.
+            program[c.BLOCK].binding = unit
         for unit, (name, texture) in enumerate(textures.items()):
             texture.use(unit)
             if name in program:
@@ -160,9 +173,9 @@ class _FullscreenPass:
         """Free every GL object of this pass."""
         self.release()
         self.forget_programs()
-        if self.ubo is not None:
-            self.ubo.release()
-            self.ubo = None
+        for ubo in self.ubos:
+            ubo.release()
+        self.ubos = []
 
 
 class DownsamplePass(_FullscreenPass):
@@ -635,28 +648,36 @@ class TemporalPass(_FullscreenPass):
 
 
 class CombinePass(_FullscreenPass):
-    """Phase 3: the bands, upsampled to full size where needed, into one obscurance map.
+    """Phases 3 and 4: the bands, upsampled to full size where needed, into one obscurance map,
+    and the lit image from it.
 
-    ``combine.frag``, twin of ``reference.combine``. Outputs: the combined map, then the low,
-    mid and high bands at full size.
+    ``combine.frag`` (which includes ``composite.glsl``), twin of ``reference.combine`` followed
+    by ``reference.composite``. Outputs: the combined map (:attr:`output`), the lit image
+    (:attr:`final`, linear RGB), then the low, mid and high bands at full size (:attr:`bands`).
+    One pass for both phases: the composite needs only the pixel's normal, albedo and combined
+    obscurance, and a pass of its own cost a full-screen draw that read four textures again
+    (measured in ``composite.glsl``).
     """
 
     FRAGMENT = "combine.frag"
-    OUTPUTS = ((4, OBSCURANCE_DTYPE),) * 4
+    OUTPUTS = ((4, OBSCURANCE_DTYPE),) * 5
+
+    final = property(lambda self: self.outputs[1])
+    bands = property(lambda self: self.outputs[2:])
 
     def resize(self, size: tuple[int, int]) -> None:
         super().resize(size)  # releases everything, this pass's extra framebuffer too
-        if self._combined_only is None:
-            self._combined_only = self.ctx.framebuffer(color_attachments=self.outputs[:1])
+        if self._without_bands is None:
+            self._without_bands = self.ctx.framebuffer(color_attachments=self.outputs[:2])
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
-        self._combined_only: moderngl.Framebuffer | None = None
+        self._without_bands: moderngl.Framebuffer | None = None
         super().__init__(ctx, programs)
 
     def release(self) -> None:
-        if self._combined_only is not None:
-            self._combined_only.release()
-            self._combined_only = None
+        if self._without_bands is not None:
+            self._without_bands.release()
+            self._without_bands = None
         super().release()
 
     def render(
@@ -665,45 +686,27 @@ class CombinePass(_FullscreenPass):
         bands: dict[str, moderngl.Texture],
         sources: dict[str, GBufferPass | DownsamplePass],
         constants: CombineConstants,
+        composite: CompositeConstants,
         write_bands: bool = True,
     ) -> moderngl.Texture:
         """``bands[b]`` was computed on ``sources[b]`` (the G-buffer or one of its levels).
 
-        ``write_bands`` also writes the full-size bands (outputs 1 to 3), which only a reader of
-        the maps needs: a frame that is only displayed saves their bandwidth.
+        ``write_bands`` also writes the full-size bands (:attr:`bands`), which only a reader of
+        the maps needs: a frame that is only displayed saves their bandwidth. Returns
+        :attr:`final`.
         """
         self.resize(gbuffer.size)
         defines = {**combine_defines(constants), "SSO_WRITE_BANDS": int(write_bands)}
-        program = self._program(constants, defines)
-        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
+        program = self._program((constants, composite), defines)
+        textures = {
+            "u_position": gbuffer.position,
+            "u_normal": gbuffer.normal,
+            "u_albedo": gbuffer.albedo,
+        }
         for b, texture in bands.items():
             textures[f"u_{b}"] = texture
             textures[f"u_{b}_position"] = sources[b].position
-        return self._draw(
-            program, constants, textures, None if write_bands else self._combined_only
+        self._draw(
+            program, (constants, composite), textures, None if write_bands else self._without_bands
         )
-
-
-class CompositePass(_FullscreenPass):
-    """Phase 4: albedo × (ambient × obscurance + direct).
-
-    ``composite.frag``, twin of ``reference.composite``.
-    """
-
-    FRAGMENT = "composite.frag"
-
-    def render(
-        self, gbuffer: GBufferPass, obscurance: moderngl.Texture, constants: CompositeConstants
-    ) -> moderngl.Texture:
-        self.resize(gbuffer.size)
-        program = self._program(constants, {})
-        return self._draw(
-            program,
-            constants,
-            {
-                "u_position": gbuffer.position,
-                "u_normal": gbuffer.normal,
-                "u_albedo": gbuffer.albedo,
-                "u_obscurance": obscurance,
-            },
-        )
+        return self.final

@@ -6,8 +6,8 @@
 2. Obscurance - one pass per frequency band (low, mid, high), each at its own size.
    Temporal   - with ``--temporal``, each band blended with its reprojected history.
    Filter     - each band smoothed depth- and normal-aware at its size (``--BAND-filter-radius``).
-3. Combine    - the bands, upsampled depth- and normal-aware, into one obscurance map.
-4. Composite  - albedo × (ambient × obscurance with bleeding + direct light).
+3. Combine    - the bands, upsampled depth- and normal-aware, into one obscurance map,
+4. Composite  - and in the same pass albedo × (ambient × obscurance with bleeding + direct light).
 
 :class:`Renderer` keeps the GL objects between frames (the viewer and the bench redraw every
 frame), and with temporal accumulation the history: frames rendered one after another with the
@@ -31,7 +31,6 @@ from .errors import SettingsError
 from .gl import ProgramCache, create_context, make_current
 from .passes import (
     CombinePass,
-    CompositePass,
     DownsamplePass,
     FilterPass,
     GBufferPass,
@@ -65,8 +64,7 @@ PASS_NAMES: tuple[str, ...] = (
     "low_filter",
     "mid_filter",
     "high_filter",
-    "combine",
-    "composite",
+    "combine",  # with the composite (phase 4), drawn by the same pass
 )
 
 
@@ -150,7 +148,6 @@ class Renderer:
         self.levels: dict[int, DownsamplePass] = {}
         self._bands_kept = False
         self.combiner = CombinePass(self.ctx, self.programs)
-        self.compositor = CompositePass(self.ctx, self.programs)
         self.scene: Scene | None = None
         self.timings_ms: dict[str, float] = {}
         self.constants: dict[str, BandConstants] = {}
@@ -240,7 +237,7 @@ class Renderer:
             temporal=(previous[0], previous[1], restart) if temporal else None,
         )
         self.timings_ms = clock.laps
-        return self.compositor.output
+        return self.combiner.final
 
     def reset_history(self) -> None:
         """Start temporal accumulation afresh at the next frame (as any change of settings,
@@ -293,7 +290,7 @@ class Renderer:
         self.frame, self._history_key, self._previous = 0, None, None
         self._image_passes(settings, diagonal, focal_px(self.projection, h), mean_albedo, clock)
         self.timings_ms = clock.laps
-        return self.compositor.output
+        return self.combiner.final
 
     def _image_passes(
         self,
@@ -370,16 +367,18 @@ class Renderer:
                 clock.lap(f"{b}_filter")  # only passes that ran are timed
         self.band_maps = dict(outputs)
 
-        # Phase 3: combination, with the upsampling of the bands below full size.
-        combined = self.combiner.render(
-            self.gbuffer, outputs, sources, combine_constants(settings, focal), keep_bands
+        # Phases 3 and 4: combination, with the upsampling of the bands below full size, and
+        # the composite, in one pass.
+        self.combiner.render(
+            self.gbuffer,
+            outputs,
+            sources,
+            combine_constants(settings, focal),
+            composite_constants(settings),
+            keep_bands,
         )
         self._bands_kept = keep_bands
         clock.lap("combine")
-
-        # Phase 4: composite.
-        self.compositor.render(self.gbuffer, combined, composite_constants(settings))
-        clock.lap("composite")
 
     # ------------------------------------------------------------------------------------------
     @_current
@@ -390,9 +389,9 @@ class Renderer:
         pos = read_texture(self.gbuffer.position)
         mask = pos[:, :, 3] > 0.0
         cover = mask[:, :, None]
-        bands = {b: read_texture(t) for b, t in zip(BANDS, self.combiner.outputs[1:], strict=True)}
+        bands = {b: read_texture(t) for b, t in zip(BANDS, self.combiner.bands, strict=True)}
         comb = read_texture(self.combiner.output)
-        final = read_texture(self.compositor.output, 3)
+        final = read_texture(self.combiner.final, 3)
         diag = self.scene.diagonal if self.scene is not None else 0.0
         resolved = settings if self.scene is None else settings.resolved(diag)
         return Maps(
@@ -419,7 +418,6 @@ class Renderer:
             *self.filters.values(),
             *self.levels.values(),
             self.combiner,
-            self.compositor,
         ]
 
     @_current

@@ -345,7 +345,7 @@ def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray
     from .passes import read_texture
 
     if which == "final":
-        return to_srgb8(read_texture(renderer.compositor.output, 3))
+        return to_srgb8(read_texture(renderer.combiner.final, 3))
     if which in ("obscurance", "bleeding"):
         combined = read_texture(renderer.combiner.output)
         img = factor8(combined[..., 3] if which == "obscurance" else combined[..., :3])

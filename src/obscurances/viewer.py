@@ -1043,7 +1043,7 @@ class Viewer:
     def _source_texture(self, mode: ViewMode):
         r = self.renderer
         return {
-            "final": lambda: r.compositor.output,
+            "final": lambda: r.combiner.final,
             "combined": lambda: r.combiner.output,
             "position": lambda: r.gbuffer.position,
             "normal": lambda: r.gbuffer.normal,

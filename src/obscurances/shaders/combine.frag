@@ -1,9 +1,11 @@
-// Combination pass: the three band maps, upsampled where needed, into the final obscurance map.
-// Reads:  u_position, u_normal (full-size G-buffer); per band: u_<band> (rgb = obscurance with
-//         bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position, the downsampled
-//         positions it was computed from; CombineConstants.
+// Combination pass: the three band maps, upsampled where needed, into the final obscurance map,
+// and the lit image from it (composite.glsl).
+// Reads:  u_position, u_normal, u_albedo (full-size G-buffer); per band: u_<band> (rgb =
+//         obscurance with bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position,
+//         the downsampled positions it was computed from; CombineConstants, CompositeConstants.
 // Writes: 0: rgb = combined obscurance with bleeding, a = combined scalar obscurance;
-//         1, 2, 3 (SSO_WRITE_BANDS): the low, mid and high bands at full size (maps.npz).
+//         1: the lit image, linear RGB (the background colour where no surface is);
+//         2, 3, 4 (SSO_WRITE_BANDS): the low, mid and high bands at full size (maps.npz).
 // Follows: Sunyer et al. 2010, section 1 ("the final map combines the three layers"); the paper
 // does not say how, so SSO_COMBINE selects product, minimum or weighted mean (docs/algorithm.md).
 // Bands below full size are upsampled with joint bilateral weights (Kopf et al. 2007): bilinear
@@ -11,16 +13,18 @@
 // around a crease (a texel on the other face lies off P's plane by its distance to the crease).
 // The plane weight is Tukey's biweight, not exp: on llvmpipe exp and pow made this pass twice
 // as slow, and a normal weight on top cost a third more for what the plane distance rejects.
-// The NumPy twin is obscurances.reference.combine.
+// The NumPy twins are obscurances.reference.combine and, for output 1, reference.composite.
 
 #ifndef SSO_WRITE_BANDS
 #define SSO_WRITE_BANDS 1
 #endif
 
 #include "combine_constants"
+#include "composite.glsl"
 
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
+uniform sampler2D u_albedo;
 uniform sampler2D u_low;
 uniform sampler2D u_mid;
 uniform sampler2D u_high;
@@ -29,10 +33,11 @@ uniform sampler2D u_mid_position;
 uniform sampler2D u_high_position;
 
 layout(location = 0) out vec4 out_obscurance;
+layout(location = 1) out vec4 out_color;
 #if SSO_WRITE_BANDS
-layout(location = 1) out vec4 out_low;
-layout(location = 2) out vec4 out_mid;
-layout(location = 3) out vec4 out_high;
+layout(location = 2) out vec4 out_low;
+layout(location = 3) out vec4 out_mid;
+layout(location = 4) out vec4 out_high;
 #endif
 
 vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel, vec3 p,
@@ -84,6 +89,7 @@ void main() {
     vec4 center = texelFetch(u_position, pixel, 0);
     if (center.w == 0.0) {
         out_obscurance = vec4(1.0);
+        out_color = background;
 #if SSO_WRITE_BANDS
         out_low = out_mid = out_high = vec4(1.0);
 #endif
@@ -108,6 +114,7 @@ void main() {
     o = w > 0.0 ? o / w : vec4(1.0);
 #endif
     out_obscurance = o;
+    out_color = vec4(sso_composite(n, texelFetch(u_albedo, pixel, 0).rgb, o.rgb), 1.0);
 #if SSO_WRITE_BANDS
     out_low = b[0];
     out_mid = b[1];
