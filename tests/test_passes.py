@@ -169,6 +169,37 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
     assert_images_close(f"gbuffer_albedo_{name}", maps.albedo, ref["albedo"], 2e-3, 0.01, both)
 
 
+@pytest.mark.parametrize("name", ["cornell", "default"])
+def test_back_face_culling_matches_reference_rasteriser(renderer, name):
+    scene = make(name)
+    settings = SSOSettings(cull_back_faces=True)
+    maps, camera = _render(renderer, scene, settings)
+    ref = reference.gbuffer(scene, camera, SIZE, cull_back_faces=True)
+    agree = ref["mask"] == maps.mask
+    assert agree.mean() > 0.99, f"coverage agrees on only {agree.mean():.2%} of pixels"
+    both = ref["mask"] & maps.mask
+    extent = np.abs(maps.position[both]).max()
+    assert_images_close(
+        f"culled_position_{name}", maps.position, ref["position"], 2e-4 * extent, 0.01, both
+    )
+
+
+def test_back_face_culling_drops_only_what_faces_away(renderer):
+    # One quad, counter-clockwise seen from +z: seen from behind it is there only when two-sided.
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    scene = Scene([MeshPart(pos, [[0, 1, 2], [0, 2, 3]])], "quad").validate()
+    for eye, culled_coverage in (((0, 0, 3), True), ((0, 0, -3), False)):
+        camera = Camera(eye, (0, 0, 0), fov=40)
+        two_sided, _ = _render(renderer, scene, SSOSettings(), camera)
+        culled, _ = _render(renderer, scene, SSOSettings(cull_back_faces=True), camera)
+        assert two_sided.mask.mean() > 0.2
+        if culled_coverage:
+            assert np.array_equal(culled.mask, two_sided.mask)
+            assert np.array_equal(culled.position, two_sided.position)
+        else:
+            assert not culled.mask.any()
+
+
 def test_gbuffer_textures_and_vertex_colours(renderer):
     # A quad with a 2x2 sRGB texture and per-vertex colours, seen head-on.
     tex = np.array(

@@ -424,9 +424,12 @@ class GBufferPass:
         projection: np.ndarray,
         previous_view: np.ndarray | None = None,
         previous_projection: np.ndarray | None = None,
+        cull_back_faces: bool = False,
     ) -> None:
         """Draw the scene; with motion vectors (``set_scene(..., motion=True)``) relative to the
-        previous frame's camera (by default this one: only moved parts have motion)."""
+        previous frame's camera (by default this one: only moved parts have motion).
+        ``cull_back_faces`` skips triangles that are clockwise on screen (faces are
+        counter-clockwise seen from the front, :class:`~obscurances.scene.MeshPart`)."""
         fbo = self.fbo
         if self._with_motion:
             self._ensure_motion_target()
@@ -434,8 +437,14 @@ class GBufferPass:
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
-        # Two-sided: models are often not closed, and the normal is turned to the viewer anyway.
-        self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        self.ctx.disable(moderngl.BLEND)
+        # Two-sided by default: models are often not closed, and the normal is turned to the
+        # viewer anyway.
+        if cull_back_faces:
+            self.ctx.front_face, self.ctx.cull_face = "ccw", "back"
+            self.ctx.enable(moderngl.CULL_FACE)
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
 
         def gl(m: np.ndarray) -> bytes:
             return np.ascontiguousarray(np.asarray(m).T, np.float32).tobytes()  # column-major

@@ -48,8 +48,10 @@ def gbuffer(
     size: tuple[int, int],
     smooth_normals: bool = False,
     previous: tuple[Scene, Camera] | None = None,
+    cull_back_faces: bool = False,
 ) -> dict[str, np.ndarray]:
-    """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`.
+    """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`; ``cull_back_faces``
+    skips the triangles that are clockwise on screen.
 
     Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 and ``mask`` (H, W) bool,
     top row first, camera space, with 0 on background. With ``previous`` = (the previous
@@ -91,7 +93,7 @@ def gbuffer(
                 continue
             a, b, c = win[f, :2]
             area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-            if area == 0:
+            if area == 0 or (cull_back_faces and area < 0):
                 continue
             x0, x1 = np.clip([min(a[0], b[0], c[0]) - 0.5, max(a[0], b[0], c[0]) + 0.5], 0, w)
             y0, y1 = np.clip([min(a[1], b[1], c[1]) - 0.5, max(a[1], b[1], c[1]) + 0.5], 0, h)

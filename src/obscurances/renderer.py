@@ -223,7 +223,9 @@ class Renderer:
         self.frame = 0 if restart else self.frame + 1
         self._history_key = key if temporal else None
         previous = (self.view, self.projection) if restart else self._previous
-        self.gbuffer.render(self.view, self.projection, *previous)
+        self.gbuffer.render(
+            self.view, self.projection, *previous, cull_back_faces=settings.cull_back_faces
+        )
         self._previous = (self.view, self.projection)
         clock.lap("gbuffer")
 

@@ -367,6 +367,14 @@ class SSOSettings:
             "(shows why the paper uses flat ones)"
         },
     )
+    cull_back_faces: bool = field(
+        default=False,
+        metadata={
+            "help": "skip triangles that face away from the camera in the G-buffer (a closed "
+            "model's back half: less rasterisation); off by default, since single-sided open "
+            "geometry (banners, leaves, a lone wall) vanishes seen from behind"
+        },
+    )
     seed: int = field(default=0, metadata={"help": "seed of the sample pattern"})
     temporal: bool = field(
         default=False,
