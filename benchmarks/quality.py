@@ -57,6 +57,11 @@ Two more numbers per scene bound what is reachable:
   method could know) compared with the scene reference: the visibility error no screen-space
   method avoids.
 
+After the scenes, ``benchmarks/quality_temporal.py`` measures temporal accumulation, flicker,
+the animated scenes and the cost of each feature (its own docstring; ``--no-temporal`` skips it),
+reusing the references traced here; its numbers go to ``result["temporal"]`` and its section
+follows the filter's issue 6 section.
+
 Writes ``<out>/quality.md`` (tables, plots, a gallery), ``<out>/bench/quality.json`` (every raw
 number) and the images ``<out>/img/quality_*.png``; ``--report-only`` rewrites the report and
 plots from the JSON. Nothing in the report is typed by hand.
@@ -125,6 +130,9 @@ METRIC_MAPS = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 NOISE_MAPS = ("low", "mid", "high", "obscurance")
 BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
 JSON_NAME = Path("bench") / "quality.json"
+# Each scene's traced reference (mask and combined maps), kept for quality_temporal.run: the
+# same camera and G-buffer of the same defaults, so it need not trace them again.
+REFERENCES: dict[str, dict] = {}
 # Targets the report checks (the project's issues 4 and 6).
 ISSUE4_MAX_LOSS = 0.10  # multi-resolution may lose at most 10 % MAE against full size, unfiltered
 ISSUE6_MIN_GAIN = 0.30  # filtering: at least 30 % lower MAE at equal frame time, and higher SSIM
@@ -204,8 +212,13 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="small check: 200x150, spp 64, samples 4,16,64, 1 round of 1 frame "
-        "(explicit flags win)",
+        help="small check: 200x150, spp 64, samples 4,16,64, 1 round of 1 frame, and the "
+        "temporal measurements' quick set (explicit flags win)",
+    )
+    p.add_argument(
+        "--no-temporal",
+        action="store_true",
+        help="skip the temporal measurements (benchmarks/quality_temporal.py)",
     )
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="report folder; default docs/")
     p.add_argument("--log", type=Path, default=None, help="also append progress to this file")
@@ -517,6 +530,10 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
         f"{ref.rays_per_second / 1e6:.2f} M rays/s"
     )
     ref_arrays = ref.arrays()
+    REFERENCES[name] = {
+        "spp": ref.spp,
+        **{k: ref_arrays[k] for k in ("mask", "obscurance", "obscurance_rgb")},
+    }
     combines = sorted({*args.combines, base.combine.name.lower()})
     refs = {c: reference_for(ref_arrays, base, c) for c in combines}
     mask = np.asarray(ref_arrays["mask"], bool)
@@ -1440,6 +1457,22 @@ def scene_sections(result: dict) -> list[str]:
     return lines
 
 
+def _temporal_module():
+    """benchmarks/quality_temporal.py, imported on first use (it imports this module)."""
+    here = str(Path(__file__).resolve().parent)
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    import quality_temporal
+
+    return quality_temporal
+
+
+def temporal_section(result: dict) -> list[str]:
+    if "temporal" not in result:
+        return []
+    return [*_temporal_module().section(result["temporal"]), ""]
+
+
 def write_report(result: dict, out: Path) -> Path:
     meta = result["meta"]
     img_dir = out / "img"
@@ -1489,6 +1522,7 @@ def write_report(result: dict, out: Path) -> Path:
         "",
         *issue6_section(result),
         "",
+        *temporal_section(result),
         *choice_section(result),
         "",
         *main_grid_section(result),
@@ -2229,12 +2263,19 @@ def main(argv=None) -> int:
     )
     scenes = []
     result = {"meta": meta, "scenes": scenes}
-    for name in args.scenes:
-        scenes.append(run_scene(name, args, renderer, img_dir))
+
+    def save() -> None:
         result["meta"]["seconds"] = time.perf_counter() - started
         # Compact: the raw numbers of nine scenes run to megabytes when indented.
         compact = json.dumps(json.loads(to_json(result)), separators=(",", ":"))
-        json_path.write_text(compact + "\n")  # after every scene
+        json_path.write_text(compact + "\n")
+
+    for name in args.scenes:
+        scenes.append(run_scene(name, args, renderer, img_dir))
+        save()  # after every scene
+    if not args.no_temporal:
+        result["temporal"] = _temporal_module().run(renderer, args, log=log, references=REFERENCES)
+        save()
     report = write_report(result, out)
     seconds = time.perf_counter() - started
     log(f"quality: wrote {report}, {json_path} and {img_dir}/quality_* in {seconds:.0f} s")
