@@ -178,6 +178,39 @@ def test_accumulation_cuts_flicker_at_least_four_times(renderer):
     assert single / accumulated >= 4.0, f"flicker {single:.4f} -> {accumulated:.4f}"
 
 
+def test_still_accumulation_is_the_mean_of_its_frames(renderer):
+    """On a still camera the first N frames of accumulation are the plain mean of the N frames'
+    bands, at every band size: each texel must read its own history. Measured from the coarse
+    texel's centre instead of by the point's displacement, the motion of a band below full size
+    read the history between neighbours every frame and the low band drifted brighter (0.03 on
+    the default scene after 32 frames)."""
+    scene = load_scene("default")
+    camera = frame_camera(scene, SIZE).with_clip_planes(scene.bounds)
+    renderer.set_scene(scene)
+    frames = 12
+    accumulating = _no_filters(SSOSettings(temporal=True, temporal_frames=frames))
+    single = accumulating.replace(temporal_frames=1)  # the same turning pattern, no history
+
+    def bands(settings: SSOSettings) -> list[dict[str, np.ndarray]]:
+        renderer.render(camera, settings.replace(temporal=False), SIZE)  # forget the history
+        out = []
+        for _ in range(frames):
+            renderer.render(camera, settings, SIZE)
+            maps = renderer.read_maps(settings)  # upsampling is linear in the band: a mean
+            out.append({b: getattr(maps, b) for b in BANDS})  # commutes with it
+        return out
+
+    mean = {b: np.mean([f[b] for f in bands(single)], axis=0) for b in BANDS}
+    last = bands(accumulating)[-1]
+    for b in BANDS:
+        k = accumulating.band(b).resolution
+        covered = mean[b] < 1.0  # covered pixels that see some occlusion
+        drift = float((last[b] - mean[b])[covered].mean())
+        # The neighbourhood clamp moves a few texels whose history lies outside the present's
+        # 3 x 3 range; that is the whole allowance, a tenth of the drift the old motion made.
+        assert abs(drift) < 0.004, f"{b} (1/{k}): accumulation {drift:+.4f} off the frames' mean"
+
+
 def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
     settings = SSOSettings(temporal=True)
     camera = _close(slide)
@@ -235,7 +268,7 @@ def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
                 assert np.all(out[1][uncovered, 3] < 1.01)
                 assert np.abs(out[0][uncovered] - raw[uncovered]).max() < 1e-3
     assert uncovered_texels > 100
-    for _ in range(4):  # the box stays
+    for _ in range(8):  # the box stays: a plain mean of 8 frames, 1/sqrt(8) of one's noise
         end = frame(2.0)
     world_start, world_end = world(start.position), world(end.position)
     on_box = start.mask & np.all(

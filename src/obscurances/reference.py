@@ -400,8 +400,8 @@ def downsample(
 
     Returns ``position``, ``normal``, ``albedo`` (h, w, 3) and ``mask`` (h, w), top row first,
     with h = ceil(H / k), w = ceil(W / k). With the full-size ``motion`` (H, W, 4) of
-    :func:`gbuffer` also ``motion`` (h, w, 4): the chosen texel's, xy in level texels from the
-    level texel's centre (SSO_MOTION).
+    :func:`gbuffer` also ``motion`` (h, w, 4): the chosen texel's, xy its displacement in level
+    texels (full-size motion / k), z and w as is (SSO_MOTION).
     """
     gl = [np.flipud(np.asarray(a, F32)) for a in (position, normal, albedo)]
     cover = np.flipud(np.asarray(mask, bool))
@@ -423,11 +423,10 @@ def downsample(
     out["mask"] = np.flipud(found)
     if motion is not None:
         m = np.flipud(np.asarray(motion, F32))[rows, cols]
-        ly, lx = np.mgrid[0:lh, 0:lw].astype(F32)
+        # The point's own displacement, not its previous position less this texel's centre:
+        # the level's history holds each texel's value at the texel (downsample.frag says why).
         kk = F32(k)
-        mx = (cols.astype(F32) + F32(0.5) + m[..., 0]) / kk - (lx + F32(0.5))
-        my = (rows.astype(F32) + F32(0.5) + m[..., 1]) / kk - (ly + F32(0.5))
-        level = np.stack([mx, my, m[..., 2], m[..., 3]], -1)
+        level = np.stack([m[..., 0] / kk, m[..., 1] / kk, m[..., 2], m[..., 3]], -1)
         valid = (found & (m[..., 3] != 0))[..., None]
         out["motion"] = np.flipud(np.where(valid, level, 0).astype(F32))
     return out

@@ -958,10 +958,14 @@ TEMPORAL_NORMAL_SQUARINGS = 3
 # History is clamped into the range of the current frame's band over the (2r + 1)² texels
 # around P (neighbourhood clamping, Karis, "High-Quality Temporal Supersampling", SIGGRAPH 2014):
 # history that the present no longer supports (a contact shadow whose occluder moved away) is
-# pulled to the nearest value the present still shows, not dragged for N frames. Before the
-# filter the range of 3 x 3 raw texels is as wide as the per-frame noise, so it leaves a
-# converged mean alone.
-TEMPORAL_CLAMP_RADIUS = 1
+# pulled to the nearest value the present still shows, not dragged for N frames. The range must
+# be as wide as one frame's noise, or it biases a converged mean: the paper's estimator reads
+# 1 (open) wherever a frame's samples find no occluder, so where occluders are rare all 9 texels
+# of a 3 x 3 range can be 1 and pull the dark mean up. Measured on the default scene, still
+# camera, 96 x 72, 12 frames, unfiltered: the mean offset from the frames' own mean is +0.011
+# (high band) with radius 1, +0.003 with 2 (25 texels), +0.0006 with 3
+# (test_still_accumulation_is_the_mean_of_its_frames); 2 costs 16 more band fetches a texel.
+TEMPORAL_CLAMP_RADIUS = 2
 # A history keeps its whole length where at least half of its bilinear footprint is P's surface
 # (SVGF, Schied et al. 2017, keeps any history with valid taps; a coarse band texel beside a
 # crease has a quarter to a half of its footprint on the other face every frame, and shortening

@@ -4,8 +4,14 @@
 // Writes: the same three targets at ceil(size / SSO_SCALE): each texel is the covered full-size
 //         texel of its SSO_SCALE x SSO_SCALE block nearest to the camera (first in scan order on
 //         ties), or background when the whole block is background. SSO_MOTION: 3: that texel's
-//         motion, xy in this level's texels from this texel's centre (the previous position of
-//         the very point this texel holds, which is not the block's centre), z and w as is.
+//         motion, xy its displacement in this level's texels (full-size motion / SSO_SCALE),
+//         z and w as is.
+// Why the displacement and not "previous position minus this texel's centre": the history of
+// this level stores each texel's value at the texel, wherever in its block the point it holds
+// lies, so the lookup must move from this texel by the point's own motion. Measured from the
+// centre instead, a still camera read the history up to (SSO_SCALE - 1) / (2 SSO_SCALE) texels
+// off, between neighbours, every frame, and the low band drifted brighter as it accumulated
+// (default scene, 32 frames: +0.032 against the mean of the frames).
 // Why a real texel and not an average: an average of positions or normals across a depth edge
 // is a point on no surface, and the band pass would find occluders that do not exist. Taking
 // the nearest keeps thin foreground detail, which the depth-aware upsampling then assigns back.
@@ -59,7 +65,6 @@ void main() {
     out_albedo = texelFetch(u_albedo, best, 0);
 #if SSO_MOTION
     vec4 m = texelFetch(u_motion, best, 0);
-    vec2 previous = (vec2(best) + 0.5 + m.xy) / float(SSO_SCALE);  // in this level's texels
-    out_motion = m.w == 0.0 ? vec4(0.0) : vec4(previous - gl_FragCoord.xy, m.zw);
+    out_motion = m.w == 0.0 ? vec4(0.0) : vec4(m.xy / float(SSO_SCALE), m.zw);
 #endif
 }

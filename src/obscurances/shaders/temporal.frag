@@ -3,15 +3,20 @@
 // accumulation").
 // Reads:  u_band (this frame's band: rgb = obscurance with bleeding, a = scalar; 1 = open);
 //         u_position, u_normal, u_motion: the G-buffer level the band was computed on
-//         (gbuffer.frag / downsample.frag: motion xy in this level's texels from the texel's
-//         centre, z = previous view depth, w = valid); u_history (the accumulated band of the
-//         previous frame), u_history_position (xyz = previous camera-space position, w =
-//         history length n in frames, 0 = none), u_history_normal; the TemporalConstants block.
+//         (gbuffer.frag / downsample.frag: motion xy = the displacement, in this level's
+//         texels, of the point the texel holds; z = previous view depth, w = valid);
+//         u_history (the accumulated band of the previous frame), u_history_position
+//         (xyz = previous camera-space position, w = history length n in frames, 0 = none),
+//         u_history_normal; the TemporalConstants block.
 // Writes: 0: the accumulated band (u_band's layout); 1: (position, new history length);
 //         2: (normal, 1): the next frame's history. Background texels: u_band, length 0.
 // Not from Sunyer et al. 2010 (the paper recomputes every frame from scratch). Reverse
 // reprojection caching (Nehab, Sander, Lawrence, Tatarchuk, Isidoro, Graphics Hardware 2007):
-// P's position in the previous frame, from its motion vector, is looked up in the history,
+// P's position in the previous frame, from its motion vector, is looked up in the history
+// (below full size a texel holds one point of its block, not its centre; the history holds it
+// at the texel too, so the texel centre moved by the point's motion is where to look, and the
+// previous position unprojected there is off the point by less than half a texel sideways,
+// well inside the plane test's tau = 1 texel),
 //   - bilinearly over the 2 x 2 history texels around it, each weighted by whether it is the
 //     same surface (the per-tap test of SVGF, Schied et al., HPG 2017): Tukey's biweight of its
 //     distance from P's previous position along its own normal, in units of tau level texels
