@@ -45,7 +45,7 @@
 #define SSO_TEMPORAL_NORMAL_SQUARINGS 3
 #endif
 #ifndef SSO_TEMPORAL_CLAMP_RADIUS
-#define SSO_TEMPORAL_CLAMP_RADIUS 1
+#define SSO_TEMPORAL_CLAMP_RADIUS 2
 #endif
 
 #include "temporal_constants"
