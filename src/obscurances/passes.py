@@ -12,11 +12,22 @@ class                    fragment shader      reference function
                          (``composite.glsl``) :func:`reference.composite`
 =======================  ===================  ============================
 
-Every pass owns its output textures and framebuffer, reads its inputs as textures addressed with
-``texelFetch`` (no filtering: each output pixel reads exact G-buffer texels) and takes its
+Every pass owns its output textures and framebuffer, reads exact texels of its inputs (no
+filtering: each output pixel reads exact G-buffer texels) and takes its
 constants as :class:`~obscurances.settings.UniformBlock` s (one, or a tuple of them bound to
 consecutive binding points). Textures are in GL orientation
 (row 0 at the bottom); :func:`read_texture` returns images top row first.
+
+Inputs are read-only images (``layout(rgba32f) readonly uniform image2D``, ``imageLoad``) where
+a shader declares them so, samplers (``texelFetch``) otherwise; :meth:`_FullscreenPass._draw`
+binds each by its declared type. The values are the same bits; the cost is not: on llvmpipe an
+``imageLoad`` costs much less than a ``texelFetch`` of the same texel (measured; why, in
+llvmpipe's generated code, was not investigated), and the image passes are bound by their reads. Measured on Crytek Sponza at 800x600 (in-process
+interleaved A/B, medians of 16 frames, two runs on a loaded 2-core machine): high band 88 -> 51
+and 96 -> 75 ms, mid 16.4 -> 12.8 and 17.3 -> 14.5, low 6.1 -> 4.8 and 6.4 -> 4.8, the filters
+24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63; every map bit for bit the same.
+A shader keeps at most 8 images (the least GL 4.5 guarantees a fragment shader): the
+combination, which reads 9 inputs, takes the pixel's own albedo through a sampler.
 """
 
 from __future__ import annotations
@@ -51,6 +62,7 @@ OBSCURANCE_DTYPE = "f4"
 # Motion vectors in pixels need fp32: fp16 keeps 11 bits, a quarter of a pixel at 500 pixels.
 MOTION_DTYPE = "f4"
 GL_SRGB8_ALPHA8 = 0x8C43
+GL_IMAGE_2D = 0x904D
 
 
 def read_texture(texture: moderngl.Texture, components: int | None = None) -> np.ndarray:
@@ -143,10 +155,18 @@ class _FullscreenPass:
             # Every generated block says binding 0 (UniformBlock.glsl); the n-th of a pass's
             # blocks reads binding point n.
             program[c.BLOCK].binding = unit
-        for unit, (name, texture) in enumerate(textures.items()):
-            texture.use(unit)
-            if name in program:
-                program[name].value = unit
+        samplers = images = 0  # image units and texture units are numbered apart
+        for name, texture in textures.items():
+            if name not in program:
+                continue
+            if program[name].gl_type == GL_IMAGE_2D:
+                texture.bind_to_image(images, read=True, write=False)
+                program[name].value = images
+                images += 1
+            else:
+                texture.use(samplers)
+                program[name].value = samplers
+                samplers += 1
         vao = self._vaos.get(program.glo)
         if vao is None:
             vao = self._vaos[program.glo] = self.ctx.vertex_array(program, [])

@@ -22,15 +22,17 @@
 #include "combine_constants"
 #include "composite.glsl"
 
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py);
+// the albedo, read once, through a sampler: a fragment shader may hold only 8 images in GL 4.5.
+layout(rgba32f) readonly uniform image2D u_position;
+layout(rgba16f) readonly uniform image2D u_normal;
 uniform sampler2D u_albedo;
-uniform sampler2D u_low;
-uniform sampler2D u_mid;
-uniform sampler2D u_high;
-uniform sampler2D u_low_position;
-uniform sampler2D u_mid_position;
-uniform sampler2D u_high_position;
+layout(rgba32f) readonly uniform image2D u_low;
+layout(rgba32f) readonly uniform image2D u_mid;
+layout(rgba32f) readonly uniform image2D u_high;
+layout(rgba32f) readonly uniform image2D u_low_position;
+layout(rgba32f) readonly uniform image2D u_mid_position;
+layout(rgba32f) readonly uniform image2D u_high_position;
 
 layout(location = 0) out vec4 out_obscurance;
 layout(location = 1) out vec4 out_color;
@@ -40,27 +42,27 @@ layout(location = 3) out vec4 out_mid;
 layout(location = 4) out vec4 out_high;
 #endif
 
-vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel, vec3 p,
+vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k, ivec2 pixel, vec3 p,
                   vec3 n) {
-    if (k == 1.0) return texelFetch(band, pixel, 0);
+    if (k == 1.0) return imageLoad(band, pixel);
     vec2 t = (vec2(pixel) + 0.5) / k - 0.5;  // pixel centre in band texel coordinates
     ivec2 i0 = ivec2(floor(t));
     vec2 f = t - vec2(i0);
-    ivec2 last = textureSize(band, 0) - 1;
+    ivec2 last = imageSize(band) - 1;
     float sigma = tau * k * (-p.z) / focal_px;  // world width of tau band texels at P's depth
     vec4 sum = vec4(0.0);
     float total = 0.0;
     for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 2; ++i) {
             ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
-            vec4 bp = texelFetch(band_position, q, 0);
+            vec4 bp = imageLoad(band_position, q);
             if (bp.w == 0.0) continue;
             float plane = abs(dot(bp.xyz - p, n)) / sigma;
             float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
             // Tukey's biweight: exactly zero beyond sigma, so another surface never leaks in.
             float on_plane = max(1.0 - plane * plane, 0.0);
             float w = bilinear * on_plane * on_plane;
-            sum += w * texelFetch(band, q, 0);
+            sum += w * imageLoad(band, q);
             total += w;
         }
     }
@@ -74,11 +76,11 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel,
     vec4 fallback = vec4(1.0);
     for (int s = 0; s < turns; ++s) {
         ivec2 q = clamp(i0 + ivec2(s % 4 - 1, s / 4 - 1), ivec2(0), last);
-        vec4 bp = texelFetch(band_position, q, 0);
+        vec4 bp = imageLoad(band_position, q);
         float plane = abs(dot(bp.xyz - p, n));
         if (bp.w != 0.0 && plane < nearest) {
             nearest = plane;
-            fallback = texelFetch(band, q, 0);
+            fallback = imageLoad(band, q);
         }
     }
     return total > 0.0 ? sum / total : fallback;
@@ -86,7 +88,7 @@ vec4 sso_upsample(sampler2D band, sampler2D band_position, float k, ivec2 pixel,
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
-    vec4 center = texelFetch(u_position, pixel, 0);
+    vec4 center = imageLoad(u_position, pixel);
     if (center.w == 0.0) {
         out_obscurance = vec4(1.0);
         out_color = background;
@@ -96,7 +98,7 @@ void main() {
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
+    vec3 n = imageLoad(u_normal, pixel).xyz;
     vec4 b[3];
     b[0] = sso_upsample(u_low, u_low_position, scales[0], pixel, p, n);
     b[1] = sso_upsample(u_mid, u_mid_position, scales[1], pixel, p, n);

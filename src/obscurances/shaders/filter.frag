@@ -56,23 +56,24 @@
 
 #include "filter_constants"
 
-uniform sampler2D u_band;
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+layout(rgba32f) readonly uniform image2D u_band;
+layout(rgba32f) readonly uniform image2D u_position;
+layout(rgba16f) readonly uniform image2D u_normal;
 
 layout(location = 0) out vec4 out_band;
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
-    vec4 center = texelFetch(u_position, pixel, 0);
-    vec4 own = texelFetch(u_band, pixel, 0);
+    vec4 center = imageLoad(u_position, pixel);
+    vec4 own = imageLoad(u_band, pixel);
     if (center.w == 0.0) {  // background: nothing to smooth
         out_band = own;
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
-    ivec2 size = textureSize(u_position, 0);
+    vec3 n = imageLoad(u_normal, pixel).xyz;
+    ivec2 size = imageSize(u_position);
     float inv_sigma = focal_px / (tau * (-p.z));
     ivec2 step = SSO_FILTER_AXIS == 0 ? ivec2(1, 0) : ivec2(0, 1);
     // Weighted sums for the least-squares line v = a + b o: of w, w o, w o^2, w v, w o v.
@@ -82,17 +83,17 @@ void main() {
     for (int o = -SSO_FILTER_RADIUS; o <= SSO_FILTER_RADIUS; ++o) {
         ivec2 q = pixel + o * step;
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
-        vec4 s = texelFetch(u_position, q, 0);
+        vec4 s = imageLoad(u_position, q);
         if (s.w == 0.0) continue;  // background brings nothing
         float plane = abs(dot(s.xyz - p, n)) * inv_sigma;
         float near_plane = max(1.0 - plane * plane, 0.0);
         if (near_plane == 0.0) continue;  // across a depth edge: its normal is not even read
-        float agree = max(dot(n, texelFetch(u_normal, q, 0).xyz), 0.0);
+        float agree = max(dot(n, imageLoad(u_normal, q).xyz), 0.0);
         for (int i = 0; i < SSO_FILTER_NORMAL_SQUARINGS; ++i) agree *= agree;
         float spatial = float(min(SSO_FILTER_RADIUS + 1 - abs(o), SSO_FILTER_PLATEAU));
         float w = spatial * (near_plane * near_plane) * agree;
         if (w == 0.0) continue;  // across a crease: its value is not read
-        vec4 v = texelFetch(u_band, q, 0);
+        vec4 v = imageLoad(u_band, q);
         float fo = float(o);
         s0 += w;
         s1 += w * fo;

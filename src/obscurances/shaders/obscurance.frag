@@ -31,9 +31,10 @@
 #include "transfer.glsl"
 #include "pattern.glsl"
 
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
-uniform sampler2D u_albedo;
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+layout(rgba32f) readonly uniform image2D u_position;
+layout(rgba16f) readonly uniform image2D u_normal;
+layout(rgba16f) readonly uniform image2D u_albedo;
 
 layout(location = 0) out vec4 out_obscurance;
 
@@ -46,14 +47,14 @@ vec3 sso_occluder_colour(vec3 albedo) {
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
-    vec4 center = texelFetch(u_position, pixel, 0);
+    vec4 center = imageLoad(u_position, pixel);
     if (center.w == 0.0) {  // background: nothing to light
         out_obscurance = vec4(1.0);
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
-    ivec2 size = textureSize(u_position, 0);
+    vec3 n = imageLoad(u_normal, pixel).xyz;
+    ivec2 size = imageSize(u_position);
 
     // Screen radius: d_max projected at P's depth, so the sampled neighbourhood covers the same
     // world-space reach near and far (the paper's distance-adaptive sampling).
@@ -76,14 +77,14 @@ void main() {
         vec2 offset = vec2(rot.x * k.x - rot.y * k.y, rot.y * k.x + rot.x * k.y) * radius;
         ivec2 q = ivec2(floor(vec2(pixel) + 0.5 + offset));
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;  // off screen
-        vec4 s = texelFetch(u_position, q, 0);
+        vec4 s = imageLoad(u_position, q);
         if (s.w == 0.0) continue;  // background: no occluder
         vec3 v = s.xyz - p;
         float d = length(v);
         float h = dot(v, n);
         if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
         float rho = sso_transfer(d / d_max);
-        vec3 c = sso_occluder_colour(texelFetch(u_albedo, q, 0).rgb);
+        vec3 c = sso_occluder_colour(imageLoad(u_albedo, q).rgb);
         sum += vec4(rho * c, rho);
         accepted += 1.0;
     }
