@@ -21,14 +21,15 @@
 #define SSO_SCALE 2
 #endif
 
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
-uniform sampler2D u_albedo;
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+layout(rgba32f) readonly uniform image2D u_position;
+layout(rgba16f) readonly uniform image2D u_normal;
+layout(rgba16f) readonly uniform image2D u_albedo;
 #ifndef SSO_MOTION
 #define SSO_MOTION 0
 #endif
 #if SSO_MOTION
-uniform sampler2D u_motion;
+layout(rgba32f) readonly uniform image2D u_motion;
 layout(location = 3) out vec4 out_motion;
 #endif
 
@@ -38,14 +39,14 @@ layout(location = 2) out vec4 out_albedo;
 
 void main() {
     ivec2 base = ivec2(gl_FragCoord.xy) * SSO_SCALE;
-    ivec2 size = textureSize(u_position, 0);
+    ivec2 size = imageSize(u_position);
     ivec2 best = ivec2(-1);
     float best_depth = 0.0;
     for (int dy = 0; dy < SSO_SCALE; ++dy) {
         for (int dx = 0; dx < SSO_SCALE; ++dx) {
             ivec2 q = base + ivec2(dx, dy);
             if (q.x >= size.x || q.y >= size.y) continue;
-            vec4 p = texelFetch(u_position, q, 0);
+            vec4 p = imageLoad(u_position, q);
             if (p.w == 0.0) continue;
             if (best.x < 0 || -p.z < best_depth) {
                 best = q;
@@ -60,11 +61,11 @@ void main() {
 #endif
         return;
     }
-    out_position = texelFetch(u_position, best, 0);
-    out_normal = texelFetch(u_normal, best, 0);
-    out_albedo = texelFetch(u_albedo, best, 0);
+    out_position = imageLoad(u_position, best);
+    out_normal = imageLoad(u_normal, best);
+    out_albedo = imageLoad(u_albedo, best);
 #if SSO_MOTION
-    vec4 m = texelFetch(u_motion, best, 0);
+    vec4 m = imageLoad(u_motion, best);
     out_motion = m.w == 0.0 ? vec4(0.0) : vec4(m.xy / float(SSO_SCALE), m.zw);
 #endif
 }

@@ -50,13 +50,14 @@
 
 #include "temporal_constants"
 
-uniform sampler2D u_band;
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
-uniform sampler2D u_motion;
-uniform sampler2D u_history;
-uniform sampler2D u_history_position;
-uniform sampler2D u_history_normal;
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+layout(rgba32f) readonly uniform image2D u_band;
+layout(rgba32f) readonly uniform image2D u_position;
+layout(rgba16f) readonly uniform image2D u_normal;
+layout(rgba32f) readonly uniform image2D u_motion;
+layout(rgba32f) readonly uniform image2D u_history;
+layout(rgba32f) readonly uniform image2D u_history_position;
+layout(rgba16f) readonly uniform image2D u_history_normal;
 
 layout(location = 0) out vec4 out_band;
 layout(location = 1) out vec4 out_position;
@@ -64,8 +65,8 @@ layout(location = 2) out vec4 out_normal;
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
-    vec4 center = texelFetch(u_position, pixel, 0);
-    vec4 current = texelFetch(u_band, pixel, 0);
+    vec4 center = imageLoad(u_position, pixel);
+    vec4 current = imageLoad(u_band, pixel);
     if (center.w == 0.0) {  // background: no history to keep
         out_band = current;
         out_position = vec4(0.0);
@@ -73,8 +74,8 @@ void main() {
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = texelFetch(u_normal, pixel, 0).xyz;
-    ivec2 size = textureSize(u_position, 0);
+    vec3 n = imageLoad(u_normal, pixel).xyz;
+    ivec2 size = imageSize(u_position);
 
     // The range of the present around P. Background texels hold 1 (open): they can only widen
     // the range upward beside a silhouette, never hide a contact shadow that has gone, and
@@ -84,7 +85,7 @@ void main() {
         for (int dx = -SSO_TEMPORAL_CLAMP_RADIUS; dx <= SSO_TEMPORAL_CLAMP_RADIUS; ++dx) {
             ivec2 q = pixel + ivec2(dx, dy);
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
-            vec4 v = texelFetch(u_band, q, 0);
+            vec4 v = imageLoad(u_band, q);
             lo = min(lo, v);
             hi = max(hi, v);
         }
@@ -93,7 +94,7 @@ void main() {
     // P in the previous frame: its texel coordinate c there, and its camera-space position.
     float length_history = 0.0;
     vec4 history = vec4(0.0);
-    vec4 m = texelFetch(u_motion, pixel, 0);
+    vec4 m = imageLoad(u_motion, pixel);
     if (m.w != 0.0) {
         vec2 c = vec2(pixel) + 0.5 + m.xy;
         float d = m.z;
@@ -110,9 +111,9 @@ void main() {
             for (int i = 0; i < 2; ++i) {
                 ivec2 q = i0 + ivec2(i, j);
                 if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
-                vec4 hp = texelFetch(u_history_position, q, 0);
+                vec4 hp = imageLoad(u_history_position, q);
                 if (hp.w == 0.0) continue;  // no history there
-                vec3 hn = texelFetch(u_history_normal, q, 0).xyz;
+                vec3 hn = imageLoad(u_history_normal, q).xyz;
                 float plane = abs(dot(p_prev - hp.xyz, hn)) * inv_sigma;
                 float on_plane = max(1.0 - plane * plane, 0.0);
                 float agree = max(dot(n_prev, hn), 0.0);
@@ -120,7 +121,7 @@ void main() {
                 float same = (on_plane * on_plane) * agree;
                 float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y) * same;
                 if (w == 0.0) continue;  // another surface: its value is not read
-                sum += w * texelFetch(u_history, q, 0);
+                sum += w * imageLoad(u_history, q);
                 total += w;
                 length_history += w * hp.w;
             }
