@@ -226,6 +226,23 @@ def test_flags_map_to_settings(tmp_path, capsys):
     assert s["low"]["dmax_abs"] > 0 and s["mid"]["dmax_abs"] > 0  # resolved from dmax
 
 
+@pytest.mark.parametrize(
+    ("flags", "temporal"),
+    [
+        ((), False),  # one frame: its first accumulated frame is the still image
+        (("--frames", "3"), True),  # a sequence accumulates by default
+        (("--frames", "3", "--no-temporal"), False),
+        (("--temporal",), True),
+    ],
+)
+def test_sequences_accumulate_unless_told_not_to(tmp_path, capsys, flags, temporal):
+    out = tmp_path / "out"
+    rc = main(["render", "plane", "--size", "48x36", "--out", str(out), *flags])
+    assert rc == 0, capsys.readouterr().err
+    with np.load(out / "maps.npz") as z:
+        assert json.loads(str(z["settings"]))["temporal"] is temporal
+
+
 def test_disabled_band_is_recorded_and_fully_open(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["render", "crease", "--size", "48x36", "--no-mid", "--out", str(out)]) == 0

@@ -127,7 +127,10 @@ def _env(display: str | None, **extra: str) -> dict[str, str]:
 
 
 def _command(*args: str) -> list[str]:
-    return [sys.executable, "-m", "obscurances.viewer", *args]
+    # --no-temporal: these tests compare the window with single offscreen frames and paused
+    # frames with each other, which accumulation (on by default in the viewer) would make
+    # converge instead of repeat; test_the_viewer_accumulates_by_default covers the default.
+    return [sys.executable, "-m", "obscurances.viewer", *args, "--no-temporal"]
 
 
 def view(display: str | None, cwd: Path, *args: str, check: bool = True, **env: str):
@@ -665,7 +668,7 @@ def test_settings_flags_apply_over_the_settings_file(tmp_path):
     )
     assert _settings_from_args(args) == expected
     plain = _parse("default", "--low-samples", "20")
-    assert _settings_from_args(plain) == settings_from_args(plain)
+    assert _settings_from_args(plain) == settings_from_args(plain, sequence=True)
     parser = argparse.ArgumentParser()
     _configure_parser(parser)
     assert parser.parse_args([]).scene == "default"
@@ -736,3 +739,12 @@ def test_animation_moves_only_the_sphere():
     other = Animation(load_scene("cornell"))
     assert other.scene_at(0.0).parts[-1].name == "animated sphere"
     assert len(other.scene_at(0.0).parts) == len(load_scene("cornell").parts) + 1
+
+
+def test_the_viewer_accumulates_by_default(tmp_path):
+    """A live view is a sequence of frames: temporal accumulation is on unless --no-temporal or
+    a settings file says otherwise (docs/quality.md, issue 6)."""
+    assert _settings_from_args(_parse("default")).temporal is True
+    assert _settings_from_args(_parse("default", "--no-temporal")).temporal is False
+    path = save_settings(SSOSettings(), tmp_path / "s.toml")  # temporal = false in the file
+    assert _settings_from_args(_parse("default", "--settings", str(path))).temporal is False

@@ -137,9 +137,19 @@ def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-direct", action="store_true", help="no direct light (--direct 0)")
 
 
-def settings_from_args(args: argparse.Namespace, base: SSOSettings | None = None) -> SSOSettings:
-    """The settings the flags ask for, on top of ``base`` (``--settings FILE``) or the defaults."""
-    if base is None and getattr(args, "settings", None):
+def settings_from_args(
+    args: argparse.Namespace, base: SSOSettings | None = None, sequence: bool = False
+) -> SSOSettings:
+    """The settings the flags ask for, on top of ``base`` (``--settings FILE``) or the defaults.
+
+    ``sequence``: the command shows a sequence of frames (``view``, ``animate``, ``render
+    --frames N`` with N > 1), where temporal accumulation is on unless ``--no-temporal`` or a
+    settings file says otherwise: docs/quality.md ("Issue 6: temporal accumulation") measured
+    it 15-31 times steadier and closer to the reference on most animated frames, while a single
+    frame gains nothing from it (its first frame is the still image) and would pay its passes.
+    """
+    from_file = base is None and getattr(args, "settings", None)
+    if from_file:
         from .settings_io import load_settings
 
         base = load_settings(args.settings)
@@ -164,6 +174,8 @@ def settings_from_args(args: argparse.Namespace, base: SSOSettings | None = None
         changes["bleeding"] = 0.0
     if args.no_direct:
         changes["direct"] = 0.0
+    if sequence and base is None and getattr(args, "temporal", None) is None:
+        changes["temporal"] = True
     return settings.replace(**changes).validate()
 
 
@@ -218,8 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         metavar="N",
-        help="render the view N times in a row; with --temporal the frames accumulate "
-        "(the maps are the last, accumulated frame's); default 1",
+        help="render the view N times in a row; from 2 on the frames accumulate (temporal "
+        "accumulation, unless --no-temporal; the maps are the last, accumulated frame's); "
+        "default 1",
     )
 
     p = sub.add_parser(
@@ -252,13 +265,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ----------------------------------------------------------------------------------------------
-def _prepare(args: argparse.Namespace):
+def _prepare(args: argparse.Namespace, sequence: bool = False):
     from .api import frame_camera
     from .camera import Camera
     from .loaders import load_scene
     from .renderer import Renderer
 
-    settings = settings_from_args(args)
+    settings = settings_from_args(args, sequence=sequence)
     if not 0.0 < args.fov < 180.0:  # before frame_camera, which divides by sin(fov / 2); NaN too
         raise SettingsError(
             f"--fov = {args.fov:g} is outside (0, 180) degrees",
@@ -282,7 +295,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise SettingsError(f"--frames {args.frames} must be at least 1", "give a positive count")
-    scene, camera, settings, renderer = _prepare(args)
+    scene, camera, settings, renderer = _prepare(args, sequence=args.frames > 1)
     renderer.render(camera, settings, args.size)  # compiles the programs: not timed
     renderer.reset_history()
     renderer.accumulate(camera, settings, args.size, args.frames, timing=True)

@@ -382,7 +382,9 @@ class SSOSettings:
             "help": "temporal accumulation: blend each band with its history reprojected from "
             "the previous frame (motion vectors), rejected where the surface is not the same "
             "(disocclusion); the sample pattern turns every frame, so a still view converges "
-            "to many more samples; any change of settings, scene or size starts afresh"
+            "to many more samples; any change of settings, scene or size starts afresh. Off "
+            "for a single frame; on by default for sequences (view, animate, render --frames "
+            "N > 1) unless --no-temporal"
         },
     )
     temporal_frames: int = _knob(

@@ -536,7 +536,7 @@ def run_animate(args: argparse.Namespace) -> int:
     target = parse_target(args.out)  # before the slow part: a bad --out fails at once
     if target.kind == "mp4":
         _imageio_ffmpeg()
-    settings = settings_from_args(args)
+    settings = settings_from_args(args, sequence=True)  # accumulates unless --no-temporal
     animation = animation_from_args(args)
     renderer = Renderer()
     renderer.check_size(args.size)

@@ -172,10 +172,11 @@ def add_view_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
 
 
 def _settings_from_args(args: argparse.Namespace) -> SSOSettings:
-    """cli.settings_from_args, which starts from ``--settings FILE`` when given."""
+    """cli.settings_from_args, which starts from ``--settings FILE`` when given; a live view is
+    a sequence of frames, so temporal accumulation is on unless ``--no-temporal``."""
     from .cli import settings_from_args
 
-    return settings_from_args(args)
+    return settings_from_args(args, sequence=True)
 
 
 def run_view(args: argparse.Namespace) -> int:
@@ -505,7 +506,7 @@ class Viewer:
         from .loaders import load_scene
 
         self.settings = _settings_from_args(args)
-        self.defaults = SSOSettings()
+        self.defaults = SSOSettings(temporal=True)  # a live view accumulates
         self.view_mode = _mode(args.view)
         self.replay = load_replay(args.replay) if args.replay else {}
         self.reference = ReferenceMaps(args.reference) if args.reference else None
