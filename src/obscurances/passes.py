@@ -25,7 +25,9 @@ binds each by its declared type. The values are the same bits; the cost is not: 
 llvmpipe's generated code, was not investigated), and the image passes are bound by their reads. Measured on Crytek Sponza at 800x600 (in-process
 interleaved A/B, medians of 16 frames, two runs on a loaded 2-core machine): high band 88 -> 51
 and 96 -> 75 ms, mid 16.4 -> 12.8 and 17.3 -> 14.5, low 6.1 -> 4.8 and 6.4 -> 4.8, the filters
-24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63; every map bit for bit the same.
+24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63, the downsampling 14.5 -> 11.9, the
+temporal passes (``--temporal``) a quarter less; every map bit for bit the same, still and
+temporal.
 A shader keeps at most 8 images (the least GL 4.5 guarantees a fragment shader): the
 combination, which reads 9 inputs, takes the pixel's own albedo through a sampler.
 """
