@@ -1246,7 +1246,8 @@ def _verdict_part(result, recs, cap, pct) -> list[str]:
             text += (
                 "For sequences of frames (the viewer, `animate`, `render --frames N`) the "
                 "flicker aim holds everywhere it was measured and moving scenes lose nothing, "
-                "so those should accumulate by default"
+                "so those accumulate by default (`cli.settings_from_args(sequence=True)`; "
+                "`--no-temporal` turns it off)"
                 + (
                     "."
                     if all(met)
