@@ -46,6 +46,8 @@ import time
 import traceback
 from pathlib import Path
 
+from _provenance import git_state, loadavg
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
 DEFAULT_PEER_PYTHON = Path("/work/peervenv/bin/python")
@@ -73,13 +75,6 @@ def _stats(ms: list[float]) -> dict:
         "fps": round(1000.0 / med, 3),
         "frames": len(ms),
     }
-
-
-def _loadavg() -> list[float] | None:
-    try:
-        return [float(x) for x in Path("/proc/loadavg").read_text().split()[:3]]
-    except OSError:
-        return None
 
 
 # ================================================================================================
@@ -524,7 +519,7 @@ def run(args: argparse.Namespace) -> dict:
             "platform": platform.platform(),
             "python": platform.python_version(),
             "cpus": os.cpu_count(),
-            "loadavg_start": _loadavg(),
+            "loadavg_start": loadavg(),
         },
         "model": str(args.model),
         "size": list(args.size),
@@ -536,9 +531,6 @@ def run(args: argparse.Namespace) -> dict:
         "not_run": [],
         "cases": {},
     }
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from cost_model import git_state
-
     result["git"] = git_state()
     scene = load_scene(str(args.model))
     result["triangles"] = scene.triangle_count
@@ -676,7 +668,7 @@ def run(args: argparse.Namespace) -> dict:
             entry["ratio_median"] = round(statistics.median(ratios), 3)
             entry["ratio_min"] = round(min(ratios), 3)
             entry["ratio_max"] = round(max(ratios), 3)
-    result["machine"]["loadavg_end"] = _loadavg()
+    result["machine"]["loadavg_end"] = loadavg()
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     return result
 

@@ -45,6 +45,8 @@ import sys
 import time
 from pathlib import Path
 
+from _provenance import git_state, loadavg
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
 INTERIOR = {"eye": [1150.0, 180.0, -60.0], "target": [-800.0, 420.0, 60.0], "fov": 60.0}
@@ -75,31 +77,6 @@ def _ints(text: str) -> tuple[int, ...]:
     return tuple(
         int(float(t.lower().replace("k", "e3").replace("m", "e6"))) for t in text.split(",")
     )
-
-
-def _loadavg() -> list[float] | None:
-    try:
-        return [float(x) for x in Path("/proc/loadavg").read_text().split()[:3]]
-    except OSError:
-        return None
-
-
-def git_state() -> dict:
-    """HEAD and the files changed against it: the code under test is edited concurrently."""
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=30
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "src"],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            timeout=30,
-        ).stdout.splitlines()
-        return {"head": head, "changed_under_src": [d.strip() for d in dirty]}
-    except (OSError, subprocess.SubprocessError):
-        return {}
 
 
 def _proc_status() -> dict[str, int]:
@@ -289,7 +266,7 @@ def run_bench(model: Path, frames: int) -> dict:
     )
     if p.returncode != 0:
         return {"command": " ".join(cmd), "error": p.stderr.strip()}
-    return {"command": " ".join(cmd), "result": json.loads(p.stdout), "loadavg_end": _loadavg()}
+    return {"command": " ".join(cmd), "result": json.loads(p.stdout), "loadavg_end": loadavg()}
 
 
 def fit_line(xs, ys) -> tuple[float, float]:
@@ -317,7 +294,7 @@ def run(args) -> dict:
             "platform": platform.platform(),
             "python": platform.python_version(),
             "cpus": os.cpu_count(),
-            "loadavg_start": _loadavg(),
+            "loadavg_start": loadavg(),
             "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS"),
         },
         "rounds": args.rounds,
@@ -402,7 +379,7 @@ def run(args) -> dict:
             diag_ms[s].append((time.perf_counter() - t) * 1e3)
         print(
             f"cost_model: round {r + 1}/{args.rounds} done "
-            f"({time.perf_counter() - t0:.0f} s, load {_loadavg()})",
+            f"({time.perf_counter() - t0:.0f} s, load {loadavg()})",
             file=sys.stderr,
         )
     for e in result["cases"].values():
@@ -415,7 +392,7 @@ def run(args) -> dict:
         result["scenes"][s]["scene_diagonal_property_ms_median"] = round(statistics.median(v), 3)
     for rd in renderers.values():
         rd.release()
-    result["machine"]["loadavg_after_timing"] = _loadavg()
+    result["machine"]["loadavg_after_timing"] = loadavg()
 
     # Fits: per pass, ms = a + b * megapixels over the resolution sweep; G-buffer vs triangles.
     fits = {}
@@ -456,7 +433,7 @@ def run(args) -> dict:
     if not args.no_bench and "sponza" in specs:
         result["target1_bench"] = run_bench(Path(args.model), args.bench_frames)
         print("cost_model: obscurances bench done", file=sys.stderr)
-    result["machine"]["loadavg_end"] = _loadavg()
+    result["machine"]["loadavg_end"] = loadavg()
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     return result
 

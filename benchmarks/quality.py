@@ -80,13 +80,13 @@ import os
 import platform
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _provenance import git_state, loadavg
 
 from obscurances import Camera, Renderer, SSOSettings
 from obscurances.api import frame_camera
@@ -249,24 +249,6 @@ def log(text: str) -> None:
     if _LOG is not None:
         with _LOG.open("a") as f:
             f.write(f"{stamp} {text}\n")
-
-
-def _loadavg() -> list[float] | None:
-    try:
-        return [float(x) for x in Path("/proc/loadavg").read_text().split()[:3]]
-    except OSError:
-        return None
-
-
-def git_state() -> dict:
-    """HEAD and the files changed against it under src/."""
-    try:
-        run = {"cwd": ROOT, "capture_output": True, "text": True, "timeout": 30}
-        head = subprocess.run(["git", "rev-parse", "HEAD"], **run).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "src"], **run).stdout
-        return {"head": head, "changed_under_src": [d.strip() for d in dirty.splitlines()]}
-    except (OSError, subprocess.SubprocessError):
-        return {}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -638,7 +620,7 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
             record["gallery"] = paths
     log(f"[{name}] timing {sum(c.timed for c in configs)} configurations, {args.rounds} rounds ...")
     time_configs(renderer, camera, size, runs, args)
-    record["loadavg_after"] = _loadavg()
+    record["loadavg_after"] = loadavg()
     record["seconds"] = time.perf_counter() - t0
     log(f"[{name}] done in {record['seconds']:.0f} s")
     return record
@@ -2235,7 +2217,7 @@ def main(argv=None) -> int:
         f"Python {platform.python_version()}",
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
         "git": git_state(),
-        "loadavg_start": _loadavg(),
+        "loadavg_start": loadavg(),
         "size": list(args.size),
         "spp": args.spp,
         "rounds": args.rounds,

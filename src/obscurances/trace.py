@@ -148,7 +148,25 @@ class _EmbreeMesh:
         return dist, prim, out["u"], out["v"]
 
 
-class SceneTracer:
+class _Tracer:
+    """What the estimator asks of a tracer: nearest ``hits`` and their ``colors``; ``mesh`` is
+    the one Embree mesh it traces against."""
+
+    mesh: _EmbreeMesh
+    triangle_count: int
+
+    @property
+    def build_seconds(self) -> float:
+        return self.mesh.build_seconds
+
+    def hits(self, origins: np.ndarray, directions: np.ndarray, tfar: float):
+        return self.mesh.hits(origins, directions, tfar)
+
+    def colors(self, prim: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class SceneTracer(_Tracer):
     """The whole scene as one Embree mesh, with a per-triangle part index for hit colours.
 
     ``colors(prim, u, v)`` is the linear diffuse colour R(Q) at Embree barycentrics
@@ -180,13 +198,6 @@ class SceneTracer:
         self.mesh = _EmbreeMesh(vertices, faces)
         self.triangle_count = int(faces.shape[0])
 
-    @property
-    def build_seconds(self) -> float:
-        return self.mesh.build_seconds
-
-    def hits(self, origins, directions, tfar):
-        return self.mesh.hits(origins, directions, tfar)
-
     def colors(self, prim: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         out = np.take(self.tri_base, prim, axis=0)
         if not self.varying:
@@ -208,7 +219,7 @@ class SceneTracer:
         return out
 
 
-class HeightfieldTracer:
+class HeightfieldTracer(_Tracer):
     """The G-buffer's visible surfaces as a triangle mesh (see the module docstring)."""
 
     def __init__(
@@ -232,13 +243,6 @@ class HeightfieldTracer:
         self.mean_albedo = np.asarray(mean_albedo, np.float64)
         self.mesh = _EmbreeMesh(np.asarray(world_position, np.float32).reshape(-1, 3), faces)
         self.triangle_count = int(faces.shape[0])
-
-    @property
-    def build_seconds(self) -> float:
-        return self.mesh.build_seconds
-
-    def hits(self, origins, directions, tfar):
-        return self.mesh.hits(origins, directions, tfar)
 
     def colors(self, prim, u, v):
         return _interp(self.vertex_albedo, self.faces[prim], _weights(u, v))
