@@ -413,13 +413,23 @@ def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
                 )
         if est != d:
             continue
+        # Every count at the centre's seed and the extra seeds (those untimed): a sample count
+        # moves the error by about as much as the seed does, so the rule reads seed means.
         for b in BANDS:
             for n in sorted({*args.sample_try, c.band(b).samples}):
-                add(
-                    c.replace_band(b, samples=int(n)),
-                    f"{est} {b} samples {n}",
-                    {"study": "samples", "center": est, "band": b, "value": int(n)},
-                )
+                for seed in (c.seed, *args.seeds):
+                    add(
+                        c.replace_band(b, samples=int(n)).replace(seed=seed),
+                        f"{est} {b} samples {n}, seed {seed}",
+                        {
+                            "study": "samples",
+                            "center": est,
+                            "band": b,
+                            "value": int(n),
+                            "seed": seed,
+                        },
+                        timed=seed == c.seed,
+                    )
         if args.no_angle_sets:
             continue
         grids = [sorted({*ANGLE_SETS[b], c.band(b).angle}) for b in BANDS]
@@ -1939,13 +1949,33 @@ def choice_section(result: dict) -> list[str]:
     # bring a band closer to its traced band while the frame moves away), so a band's own
     # error would mislead here as well.
     tol_set = _geomean_seed_spread(recs, E)
+    n_seeds = 1 + len(meta["seeds"])
+
+    def seed_mean(b: str, n: int):
+        """``pick(rec)``: the runs of ``b`` at ``n`` samples averaged over the seeds (errors),
+        with the centre seed's times."""
+
+        def pick(rec):
+            runs = [r for _, r in find(rec, "samples", center=E, band=b, value=n)]
+            if not runs:
+                return None
+            timed = next((r for r in runs if "frame_ms" in r), runs[0])
+            mean = {
+                m: {k: statistics.mean(r["metrics"][m][k] for r in runs) for k in ("mae", "ssim")}
+                for m in METRIC_MAPS
+            }
+            return {**timed, "metrics": mean}
+
+        return pick
+
     lines += [
-        "Samples, one band at a time (the others at their defaults), on the combined map: a "
-        "count replaces the current one when it is better on the geometric mean and beyond the "
-        "seed spread on more than half of the scenes; a cheaper count also does when its "
-        "geometric-mean MAE is within the noise of that mean (the spread over the seeds of the "
-        f"centre's geometric mean, {tol_set:.1%}) and its SSIM at most {SSIM_TOL:g} lower. "
-        "*ms*: the band's pass + filter, fastest frame, median over the scenes.",
+        "Samples, one band at a time (the others at their defaults), on the combined map, each "
+        f"count's error the mean over {n_seeds} seeds of the pattern: a count replaces the "
+        "current one when it is better on the geometric mean and beyond the seed spread on more "
+        "than half of the scenes; a cheaper count also does when its geometric-mean MAE is "
+        "within the noise of that mean (the spread over the seeds of the centre's geometric "
+        f"mean, {tol_set:.1%}) and its SSIM at most {SSIM_TOL:g} lower. *ms*: the band's pass "
+        "+ filter, fastest frame, median over the scenes.",
         "",
     ]
     rows = []
@@ -1956,12 +1986,11 @@ def choice_section(result: dict) -> list[str]:
         )
         chosen = cur_n
         better = None
+        current = seed_mean(b, cur_n)
         for n in counts:
             if n == cur_n:
                 continue
-            v = versus(
-                recs, E, lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)
-            )
+            v = versus(recs, E, seed_mean(b, n), current)
             if _better(v) and (better is None or v["ratio"] < better[1]):
                 better = (n, v["ratio"])
         if better is not None:
@@ -1971,9 +2000,7 @@ def choice_section(result: dict) -> list[str]:
             for n in counts:
                 if n >= cur_n:
                     continue
-                v = versus(
-                    recs, E, lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)
-                )
+                v = versus(recs, E, seed_mean(b, n), current)
                 if (
                     v["ratio"] is not None
                     and v["ratio"] - 1.0 <= tol_set
@@ -1984,8 +2011,8 @@ def choice_section(result: dict) -> list[str]:
                 chosen = min(cheaper)
         rec_settings["bands"][b]["samples"] = chosen
         for n in counts:
-            pick = lambda rec, n=n, b=b: one(rec, "samples", center=E, band=b, value=n)  # noqa: E731
-            v = versus(recs, E, pick)
+            pick = seed_mean(b, n)
+            v = versus(recs, E, pick, current)
             ms = [
                 pass_cost(pick(rec), b) + pass_cost(pick(rec), f"{b}_filter")
                 for rec in recs
