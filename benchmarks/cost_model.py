@@ -58,6 +58,7 @@ TARGET_FPS = 15.0  # issue 4, target 1
 TARGET_RATIO = 10.0  # issue 4, target 3
 DOC = ROOT / "docs" / "performance.md"
 PEERS_JSON = ROOT / "docs" / "bench" / "peers.json"
+QUALITY_VERDICTS = ROOT / "docs" / "bench" / "quality_verdicts.json"
 COST_JSON = ROOT / "docs" / "bench" / "cost_model.json"
 PLOT = ROOT / "docs" / "img" / "perf_cost_model.png"
 BYTES = {"f1": 1, "u1": 1, "i1": 1, "f2": 2, "u2": 2, "i2": 2, "f4": 4, "u4": 4, "i4": 4}
@@ -882,6 +883,27 @@ def _analysis(cost: dict | None, peers: dict | None) -> list[str]:
     return L
 
 
+def _target2_row() -> str:
+    """Target 2's row, from the verdicts benchmarks/quality.py wrote (docs/bench/)."""
+    path = QUALITY_VERDICTS
+    if not path.is_file():
+        return (
+            "| 2. the defaults lose ≤ 10 % MAE against full-size bands | not measured: run "
+            "`python benchmarks/quality.py` | – |"
+        )
+    v = json.loads(path.read_text())
+    est = v["defaults"]["estimator"]
+    t2 = v["issue4_target2"][est]
+    fails = ", ".join(f"{s} {x:+.1%}" for s, x in t2["loss"].items() if x > v["max_loss"])
+    status = "met" if t2["holds"] == t2["scenes"] else "not met"
+    return (
+        f"| 2. the defaults (bands at 1/4, 1/2, 1 of the size) lose ≤ {v['max_loss']:.0%} MAE "
+        "against every band at full size, unfiltered, both against the ray-traced reference "
+        f"(`{v['command']}`, {v['date']}; [quality.md](quality.md)) | holds on {t2['holds']} of "
+        f"{t2['scenes']} scenes" + (f"; fails on {fails}" if fails else "") + f" | {status} |"
+    )
+
+
 def write_doc(peers_path: Path = PEERS_JSON, cost_path: Path = COST_JSON, out: Path = DOC) -> None:
     peers = json.loads(peers_path.read_text()) if peers_path.exists() else None
     cost = json.loads(cost_path.read_text()) if cost_path.exists() else None
@@ -924,10 +946,7 @@ def write_doc(peers_path: Path = PEERS_JSON, cost_path: Path = COST_JSON, out: P
         )
     else:
         L.append("| 1. Sponza fps | not measured in this run | – |")
-    L.append(
-        "| 2. quality of the defaults vs the ray-traced reference | measured by "
-        "`benchmarks/quality.py`, see [quality.md](quality.md) | – |"
-    )
+    L.append(_target2_row())
     if peers:
         tr = peers.get("target_ratio", TARGET_RATIO)
         for case, per_tool in peers["cases"].items():

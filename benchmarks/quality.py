@@ -130,6 +130,7 @@ METRIC_MAPS = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 NOISE_MAPS = ("low", "mid", "high", "obscurance")
 BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
 JSON_NAME = Path("bench") / "quality.json"
+SUMMARY_NAME = Path("bench") / "quality_verdicts.json"  # what docs/performance.md quotes
 # Each scene's traced reference (mask and combined maps), kept for quality_temporal.run: the
 # same camera and G-buffer of the same defaults, so it need not trace them again.
 REFERENCES: dict[str, dict] = {}
@@ -678,17 +679,19 @@ def defaults_run(rec: dict, result: dict) -> dict | None:
     return one(rec, "centre", center=result["meta"]["defaults"]["estimator"])
 
 
-def _geomean_seed_spread(recs: list[dict], center: str) -> float:
-    """The noise of a geometric mean over the scenes: max - min over the seeds of the centre of
-    the geometric-mean combined MAE, relative to its mean (0 without seed runs)."""
+def _seed_mean_noise(recs: list[dict], center: str) -> tuple[float, int]:
+    """The noise of a difference between two seed means of the geometric-mean combined MAE:
+    the standard deviation over the centre's seeds of that geometric mean, relative to its mean,
+    times √(2 / n) for two means of n seeds each; and n. (0, 1) without seed runs."""
     per_seed: dict[int, list[float]] = {}
     for rec in recs:
         for tag, run in find(rec, "seed", center=center):
             per_seed.setdefault(tag["value"], []).append(metric(run))
     means = [_geomean(v) for v in per_seed.values() if len(v) == len(recs)]
     if len(means) < 2:
-        return 0.0
-    return (max(means) - min(means)) / statistics.mean(means)
+        return 0.0, 1
+    sigma = statistics.stdev(means) / statistics.mean(means)
+    return sigma * math.sqrt(2.0 / len(means)), len(means)
 
 
 def seed_spread(rec: dict, center: str, name: str = "mae", map_name: str = "obscurance"):
@@ -1032,7 +1035,7 @@ def issue4_section(result: dict) -> list[str]:
         "filtered defaults against the same full-size, unfiltered frame.",
         "",
     ]
-    verdicts = {}
+    verdicts, losses = {}, {}
     for est in result["meta"]["sweep_estimators"]:
         rows, ok = [], []
         for rec in result["scenes"]:
@@ -1048,6 +1051,7 @@ def issue4_section(result: dict) -> list[str]:
                 f"{b} {_pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
             )
             ok.append(loss <= ISSUE4_MAX_LOSS)
+            losses.setdefault(est, {})[rec["scene"]] = loss
             rows.append(
                 [
                     rec["scene"],
@@ -1090,6 +1094,7 @@ def issue4_section(result: dict) -> list[str]:
             ),
         ]
     result.setdefault("verdicts", {})["issue4"] = verdicts
+    result["verdicts"]["issue4_losses"] = losses
     return lines
 
 
@@ -1525,6 +1530,21 @@ def write_report(result: dict, out: Path) -> Path:
     lines += scene_sections(result)
     path = out / "quality.md"
     path.write_text("\n".join(lines) + "\n")
+    # The verdicts other reports quote (docs/performance.md, issue 4's target 2), small and
+    # readable beside the raw record.
+    summary = {
+        "command": meta["command"],
+        "date": meta["date"],
+        "git": meta.get("git", {}),
+        "defaults": meta["defaults"],
+        "max_loss": ISSUE4_MAX_LOSS,
+        "issue4_target2": {
+            est: {"holds": held, "scenes": n, "loss": result["verdicts"]["issue4_losses"][est]}
+            for est, (held, n) in result["verdicts"]["issue4"].items()
+        },
+        "recommended": result.get("recommended"),
+    }
+    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=1) + "\n")
     return path
 
 
@@ -1948,8 +1968,7 @@ def choice_section(result: dict) -> list[str]:
     # the paper's estimator the count moves the value as well as the noise (fewer samples can
     # bring a band closer to its traced band while the frame moves away), so a band's own
     # error would mislead here as well.
-    tol_set = _geomean_seed_spread(recs, E)
-    n_seeds = 1 + len(meta["seeds"])
+    tol_set, n_seeds = _seed_mean_noise(recs, E)
 
     def seed_mean(b: str, n: int):
         """``pick(rec)``: the runs of ``b`` at ``n`` samples averaged over the seeds (errors),
@@ -1973,9 +1992,11 @@ def choice_section(result: dict) -> list[str]:
         f"count's error the mean over {n_seeds} seeds of the pattern: a count replaces the "
         "current one when it is better on the geometric mean and beyond the seed spread on more "
         "than half of the scenes; a cheaper count also does when its geometric-mean MAE is "
-        "within the noise of that mean (the spread over the seeds of the centre's geometric "
-        f"mean, {tol_set:.1%}) and its SSIM at most {SSIM_TOL:g} lower. *ms*: the band's pass "
-        "+ filter, fastest frame, median over the scenes.",
+        "higher by no more than the noise of a difference of two such seed means (the standard "
+        "deviation over the seeds of the centre's geometric mean times √(2 / "
+        f"{n_seeds}): {tol_set:.1%}) and its SSIM at most {SSIM_TOL:g} lower: the frame gets "
+        "cheaper only where its loss cannot be told from the choice of seed. *ms*: the band's "
+        "pass + filter, fastest frame, median over the scenes.",
         "",
     ]
     rows = []
