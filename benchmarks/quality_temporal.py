@@ -1207,10 +1207,26 @@ def _verdict_part(result, recs, cap, pct) -> list[str]:
                 f"control (largest single pixel {g['off_minus_on_max']:.3f}, control "
                 f"{c['off_minus_on_max']:.3f}, one frame's noise): "
                 + (
-                    f"{excess:+.4f} beyond the control, a ghost."
+                    f"{excess:+.4f} beyond the control."
                     if excess > GHOST_TOL
-                    else "no darkness beyond the control's, so the history rejection leaves no "
-                    "ghost at the disocclusion."
+                    else "no darkness beyond the control's."
+                )
+            )
+            # Darker than off is a ghost only where it is darker than the truth: the pixels
+            # beside a box that just moved may still be obscured by it (the reference says).
+            tail_on, tail_off = g["ref_minus_on_p95"], g["ref_minus_off_p95"]
+            closer = abs(g["ref_minus_on_mean"]) < abs(g["ref_minus_off_mean"])
+            text += (
+                f" Against the reference there, the accumulated frame is "
+                f"{'closer' if closer else 'farther'} on the mean (reference − frame "
+                f"{g['ref_minus_on_mean']:+.4f} on, {g['ref_minus_off_mean']:+.4f} off), and "
+                f"its 95th percentile of darkness beyond the truth is {tail_on:.4f} against "
+                f"{tail_off:.4f} off: "
+                + (
+                    f"a faint ghost in the tail ({tail_on - tail_off:+.4f}): some of these "
+                    "pixels keep a darkness the present scene does not have."
+                    if tail_on - tail_off > GHOST_TOL
+                    else "no ghost."
                 )
             )
         lines += [text, ""]
