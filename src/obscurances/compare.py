@@ -199,7 +199,7 @@ def write_figures(
         axes[1].imshow(ib, **gray)
         axes[1].set_title(f"{labels[1]}: {name}")
         im = axes[2].imshow(diff, cmap=_coolwarm(), vmin=-lim, vmax=lim)
-        axes[2].set_title(f"{labels[0]} − {labels[1]}, MAE {mae:.4f}")
+        axes[2].set_title(f"{labels[0]} − {labels[1]}\nMAE {mae:.4f}")
         fig.colorbar(im, ax=axes[2], shrink=0.8)
         for ax in axes:
             ax.set_xticks([])
