@@ -60,6 +60,11 @@ from .settings import (
 POSITION_DTYPE = "f4"
 NORMAL_DTYPE = "f2"
 ALBEDO_DTYPE = "f2"
+# Bands stay fp32 although fp16 would do for values in [0, 1] (mean change of the combined map
+# 3e-4 to 6e-4): measured on llvmpipe with the bands in RGBA16F, the frame got slower, not
+# faster (Sponza 800x600 162 -> 166 ms, default scene 65 -> 71 ms; combination +14 %, filters up
+# to +15 %; separate processes alternated, 6 rounds): its half-float reads and writes cost more
+# than the bytes they save.
 OBSCURANCE_DTYPE = "f4"
 # Motion vectors in pixels need fp32: fp16 keeps 11 bits, a quarter of a pixel at 500 pixels.
 MOTION_DTYPE = "f4"
