@@ -131,6 +131,7 @@ NOISE_MAPS = ("low", "mid", "high", "obscurance")
 BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
 JSON_NAME = Path("bench") / "quality.json"
 SUMMARY_NAME = Path("bench") / "quality_verdicts.json"  # what docs/performance.md quotes
+JSON_DIGITS = 6  # significant digits of the raw record's floats
 # Each scene's traced reference (mask and combined maps), kept for quality_temporal.run: the
 # same camera and G-buffer of the same defaults, so it need not trace them again.
 REFERENCES: dict[str, dict] = {}
@@ -2242,6 +2243,18 @@ def choice_section(result: dict) -> list[str]:
 
 
 # ----------------------------------------------------------------------------------------------
+def _significant(obj, digits: int = JSON_DIGITS):
+    """``obj`` with every float rounded to ``digits`` significant digits (the report prints at
+    most four decimals of metrics in [0, 1] and one of milliseconds)."""
+    if isinstance(obj, float):
+        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else obj
+    if isinstance(obj, dict):
+        return {k: _significant(v, digits) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_significant(v, digits) for v in obj]
+    return obj
+
+
 def main(argv=None) -> int:
     global _LOG
     args = parse_args(argv)
@@ -2296,8 +2309,9 @@ def main(argv=None) -> int:
 
     def save() -> None:
         result["meta"]["seconds"] = time.perf_counter() - started
-        # Compact: the raw numbers of nine scenes run to megabytes when indented.
-        compact = json.dumps(json.loads(to_json(result)), separators=(",", ":"))
+        # Compact: the raw numbers of nine scenes run to megabytes when indented, and to half
+        # as much again with every float's 17 digits.
+        compact = json.dumps(_significant(json.loads(to_json(result))), separators=(",", ":"))
         json_path.write_text(compact + "\n")
 
     for name in args.scenes:
