@@ -6,6 +6,8 @@ on ``sys.path``); standard library only, since bench_peers.py also runs in the p
 
 from __future__ import annotations
 
+import os
+import platform
 import subprocess
 from pathlib import Path
 
@@ -31,3 +33,13 @@ def git_state() -> dict:
         return {"head": head, "changed_under_src": [d.strip() for d in dirty.splitlines()]}
     except (OSError, subprocess.SubprocessError):
         return {}
+
+
+def machine() -> dict:
+    """The machine a benchmark ran on, and its load when it started."""
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "loadavg_start": loadavg(),
+    }

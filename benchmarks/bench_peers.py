@@ -35,7 +35,6 @@ import datetime
 import json
 import math
 import os
-import platform
 import select
 import shutil
 import statistics
@@ -46,7 +45,7 @@ import time
 import traceback
 from pathlib import Path
 
-from _provenance import git_state, loadavg
+from _provenance import git_state, loadavg, machine
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
@@ -515,12 +514,7 @@ def run(args: argparse.Namespace) -> dict:
         "what": "per-frame wall-clock ms, same mesh, camera and size, interleaved round-robin",
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
         "started": datetime.datetime.now().isoformat(timespec="seconds"),
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "cpus": os.cpu_count(),
-            "loadavg_start": loadavg(),
-        },
+        "machine": machine(),
         "model": str(args.model),
         "size": list(args.size),
         "rounds": args.rounds,

@@ -37,7 +37,6 @@ import argparse
 import datetime
 import json
 import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -45,7 +44,7 @@ import sys
 import time
 from pathlib import Path
 
-from _provenance import git_state, loadavg
+from _provenance import git_state, loadavg, machine
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
@@ -291,13 +290,7 @@ def run(args) -> dict:
         "pass closed by ctx.finish()), interleaved over all cases",
         "command": " ".join(["python", *sys.argv]),
         "started": datetime.datetime.now().isoformat(timespec="seconds"),
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "cpus": os.cpu_count(),
-            "loadavg_start": loadavg(),
-            "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS"),
-        },
+        "machine": {**machine(), "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS")},
         "rounds": args.rounds,
         "frames_per_round": args.frames,
         "warmup_s": args.warmup,
