@@ -25,7 +25,7 @@ from obscurances.builtin import make
 from obscurances.camera import auto_camera
 from obscurances.cli import build_parser, settings_from_args
 from obscurances.errors import SettingsError
-from obscurances.passes import read_texture
+from obscurances.passes import read_gbuffer, read_texture
 from obscurances.scene import MeshPart, Scene
 from obscurances.settings import BANDS, FilterConstants
 
@@ -40,9 +40,7 @@ def _level(renderer, settings, b, maps):
     k = settings.band(b).resolution
     if k == 1:
         return {"position": maps.position, "normal": maps.normal, "mask": maps.mask}
-    pos = read_texture(renderer.levels[k].position)
-    normal = read_texture(renderer.levels[k].normal, 3)
-    return {"position": pos[..., :3], "normal": normal, "mask": pos[..., 3] > 0}
+    return read_gbuffer(renderer.levels[k])
 
 
 def _frame(renderer, scene, settings, camera=None, size=SIZE):

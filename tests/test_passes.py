@@ -14,7 +14,7 @@ import pytest
 from obscurances import Camera, SSOSettings, reference
 from obscurances.builtin import make
 from obscurances.camera import auto_camera
-from obscurances.passes import read_texture
+from obscurances.passes import read_gbuffer, read_texture
 from obscurances.scene import MeshPart, Scene
 from obscurances.settings import BANDS, combine_constants, composite_constants
 
@@ -53,14 +53,7 @@ def _sources(renderer, maps, settings, raw=False):
                 "mask": maps.mask,
             }
         else:
-            level = renderer.levels[k]
-            pos = read_texture(level.position)
-            g = {
-                "position": pos[..., :3],
-                "normal": read_texture(level.normal, 3),
-                "albedo": read_texture(level.albedo, 3),
-                "mask": pos[..., 3] > 0,
-            }
+            g = read_gbuffer(renderer.levels[k])
         texture = renderer.bands[b].output if raw else renderer.band_maps[b]
         out[b] = (g, read_texture(texture))
     return out
@@ -102,17 +95,12 @@ def _check_bands(renderer, scene, settings, name):
 def test_downsample_matches_reference(renderer, default_scene, k):
     settings = SSOSettings().replace_band("low", resolution=k).replace_band("mid", resolution=1)
     maps, _ = _render(renderer, default_scene, settings, size=(97, 71))  # not multiples of k
-    level = renderer.levels[k]
     ref = reference.downsample(maps.position, maps.normal, maps.albedo, maps.mask, k)
-    pos = read_texture(level.position)
-    assert pos.shape[:2] == ref["mask"].shape == (-(-71 // k), -(-97 // k))
-    assert np.array_equal(pos[..., 3] > 0, ref["mask"])
-    for name, gpu in (
-        ("position", pos[..., :3]),
-        ("normal", read_texture(level.normal, 3)),
-        ("albedo", read_texture(level.albedo, 3)),
-    ):
-        assert_images_close(f"downsample_{k}_{name}", gpu, ref[name], 0.0)
+    level = read_gbuffer(renderer.levels[k])
+    assert level["mask"].shape == ref["mask"].shape == (-(-71 // k), -(-97 // k))
+    assert np.array_equal(level["mask"], ref["mask"])
+    for name in ("position", "normal", "albedo"):
+        assert_images_close(f"downsample_{k}_{name}", level[name], ref[name], 0.0)
 
 
 @pytest.mark.parametrize("combine", ["product", "min", "mean"])

@@ -28,8 +28,10 @@ Crytek Sponza at 800x600 (in-process interleaved A/B, medians of 16 frames, two 
 4.8 and 6.4 -> 4.8, the filters 24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63, the
 downsampling 14.5 -> 11.9, the temporal passes (``--temporal``) a quarter less; every map bit for
 bit the same, still and temporal. A shader keeps at most 8 images (the least GL 4.5 guarantees a
-fragment shader): the combination, which reads 9 inputs, takes the pixel's own albedo through a
-sampler.
+fragment shader); the combination reads exactly 8.
+
+The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w the albedo's code,
+``albedo.glsl``, 0 on background) and ``normal`` (RGBA16F). :func:`read_gbuffer` unpacks it.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
+from . import reference
 from .gl import ProgramCache
 from .scene import MeshPart, Scene
 from .settings import (
@@ -55,11 +58,12 @@ from .settings import (
 )
 
 # Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
-# centimetres that high-frequency relief lives in at fp16. Normals and albedo are unit-range and
-# fp16 is enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding).
+# centimetres that high-frequency relief lives in at fp16. Normals are unit-range and fp16 is
+# enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding). The albedo
+# rides in the position's w, 8 bits a channel (albedo.glsl: one read per sample brings position
+# and colour; Crytek Sponza 800x600 on llvmpipe, median frame 165 -> 148 ms, docs/algorithm.md).
 POSITION_DTYPE = "f4"
 NORMAL_DTYPE = "f2"
-ALBEDO_DTYPE = "f2"
 # Bands stay fp32 although fp16 would do for values in [0, 1] (mean change of the combined map
 # 3e-4 to 6e-4): measured on llvmpipe with the bands in RGBA16F, the frame got slower, not
 # faster (Sponza 800x600 162 -> 166 ms, default scene 65 -> 71 ms; combination +14 %, filters up
@@ -79,6 +83,20 @@ def read_texture(texture: moderngl.Texture, components: int | None = None) -> np
     a = np.frombuffer(texture.read(), dtype=dtype).reshape(h, w, texture.components)
     a = np.flipud(a).astype(np.float32)
     return a if components is None else a[:, :, :components]
+
+
+def read_gbuffer(source: GBufferPass | DownsamplePass) -> dict[str, np.ndarray]:
+    """The G-buffer (or a level of it) unpacked, top row first: ``position``, ``normal``,
+    ``albedo`` (H, W, 3) float32, 0 on background, and ``mask`` (H, W) bool."""
+    pos = read_texture(source.position)
+    mask = pos[:, :, 3] > 0.0
+    cover = mask[:, :, None]
+    return {
+        "position": np.where(cover, pos[:, :, :3], 0.0).astype(np.float32),
+        "normal": np.where(cover, read_texture(source.normal, 3), 0.0).astype(np.float32),
+        "albedo": np.where(cover, reference.decode_albedo(pos[:, :, 3]), 0.0).astype(np.float32),
+        "mask": mask,
+    }
 
 
 def write_texture(texture: moderngl.Texture, image: np.ndarray) -> None:
@@ -209,14 +227,14 @@ class DownsamplePass(_FullscreenPass):
     """Phase 1b: the G-buffer at 1/k size for the bands below full resolution
     (``downsample.frag``, ``reference.downsample``).
 
-    Outputs ``position``, ``normal``, ``albedo`` in the G-buffer's formats; each texel is the
-    covered texel of its k x k block nearest to the camera. With ``motion`` (temporal
+    Outputs ``position`` (w: albedo code) and ``normal`` in the G-buffer's formats; each texel
+    is the covered texel of its k x k block nearest to the camera. With ``motion`` (temporal
     accumulation) also :attr:`motion`, RGBA32F: that texel's motion vector in this level's texels
     from this texel's centre, its previous view depth and validity (``downsample.frag``).
     """
 
     FRAGMENT = "downsample.frag"
-    OUTPUTS = ((4, POSITION_DTYPE), (4, NORMAL_DTYPE), (4, ALBEDO_DTYPE))
+    OUTPUTS = ((4, POSITION_DTYPE), (4, NORMAL_DTYPE))
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scale: int):
         super().__init__(ctx, programs)
@@ -226,7 +244,6 @@ class DownsamplePass(_FullscreenPass):
 
     position = property(lambda self: self.outputs[0])
     normal = property(lambda self: self.outputs[1])
-    albedo = property(lambda self: self.outputs[2])
 
     def release(self) -> None:
         for obj in (self._motion_fbo, self.motion):
@@ -240,11 +257,7 @@ class DownsamplePass(_FullscreenPass):
         k = self.scale
         self.resize(((w + k - 1) // k, (h + k - 1) // k))
         defines = {"SSO_SCALE": k}
-        textures = {
-            "u_position": gbuffer.position,
-            "u_normal": gbuffer.normal,
-            "u_albedo": gbuffer.albedo,
-        }
+        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
         fbo = None
         if motion:
             if self.motion is None:
@@ -297,13 +310,14 @@ def _same_mesh(a: MeshPart, b: MeshPart) -> bool:
 
 
 class GBufferPass:
-    """Phase 1: draw the scene once into position, normal and albedo targets (``gbuffer.frag``).
+    """Phase 1: draw the scene once into position and normal targets (``gbuffer.frag``).
 
-    Outputs (GL orientation): ``position`` RGBA32F (xyz camera space, w = 1 on surfaces, 0 on
-    background), ``normal`` RGBA16F (unit, camera space, facing the camera), ``albedo`` RGBA16F
-    (linear RGB), plus a 24-bit depth buffer. With ``motion`` (temporal accumulation) also
-    ``motion`` RGBA32F: xy = previous window position − current one in pixels, z = the point's
-    previous view depth, w = 1 where it was in front of the previous camera.
+    Outputs (GL orientation): ``position`` RGBA32F (xyz camera space, w = the linear albedo's
+    code, ``albedo.glsl``: >= 1 on surfaces, 0 on background), ``normal`` RGBA16F (unit, camera
+    space, facing the camera), plus a 24-bit depth buffer. With ``motion`` (temporal
+    accumulation) also ``motion`` RGBA32F: xy = previous window position − current one in
+    pixels, z = the point's previous view depth, w = 1 where it was in front of the previous
+    camera.
 
     A new Scene whose parts differ from the uploaded ones only by their position (and normal)
     arrays, as an animation's frames do, is written into the existing buffers; any other scene
@@ -314,7 +328,7 @@ class GBufferPass:
         self.ctx = ctx
         self.programs = programs
         self.size: tuple[int, int] | None = None
-        self.position = self.normal = self.albedo = None
+        self.position = self.normal = None
         self.motion: moderngl.Texture | None = None
         self.depth: moderngl.Renderbuffer | None = None
         self.fbo: moderngl.Framebuffer | None = None
@@ -332,18 +346,17 @@ class GBufferPass:
         self.size = tuple(size)
         self.position = self.ctx.texture(size, 4, dtype=POSITION_DTYPE)
         self.normal = self.ctx.texture(size, 4, dtype=NORMAL_DTYPE)
-        self.albedo = self.ctx.texture(size, 4, dtype=ALBEDO_DTYPE)
-        for t in (self.position, self.normal, self.albedo):
+        for t in (self.position, self.normal):
             t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.depth = self.ctx.depth_renderbuffer(size)
-        self.fbo = self.ctx.framebuffer([self.position, self.normal, self.albedo], self.depth)
+        self.fbo = self.ctx.framebuffer([self.position, self.normal], self.depth)
 
     def _ensure_motion_target(self) -> None:
         if self.motion is None:
             self.motion = self.ctx.texture(self.size, 4, dtype=MOTION_DTYPE)
             self.motion.filter = (moderngl.NEAREST, moderngl.NEAREST)
             self._motion_fbo = self.ctx.framebuffer(
-                [self.position, self.normal, self.albedo, self.motion], self.depth
+                [self.position, self.normal, self.motion], self.depth
             )
 
     def set_scene(self, scene: Scene, smooth_normals: bool = False, motion: bool = False) -> None:
@@ -501,9 +514,9 @@ class GBufferPass:
         h, w = mask.shape
         self.resize((w, h))
         cover = mask.astype(np.float32)[:, :, None]
-        write_texture(self.position, np.concatenate([position * cover, cover], axis=2))
+        code = np.where(mask, reference.encode_albedo(albedo), 0.0)[:, :, None]
+        write_texture(self.position, np.concatenate([position * cover, code], axis=2))
         write_texture(self.normal, np.concatenate([normal, cover], axis=2))
-        write_texture(self.albedo, np.concatenate([albedo, cover], axis=2))
 
     def forget_programs(self) -> None:
         """Drop the parts' vertex arrays (bound to programs about to be released); the next
@@ -527,7 +540,6 @@ class GBufferPass:
             self.fbo,
             self.position,
             self.normal,
-            self.albedo,
             self.motion,
             self.depth,
         ):
@@ -562,7 +574,6 @@ class ObscurancePass(_FullscreenPass):
             {
                 "u_position": gbuffer.position,
                 "u_normal": gbuffer.normal,
-                "u_albedo": gbuffer.albedo,
             },
         )
 
@@ -737,7 +748,6 @@ class CombinePass(_FullscreenPass):
         textures = {
             "u_position": gbuffer.position,
             "u_normal": gbuffer.normal,
-            "u_albedo": gbuffer.albedo,
         }
         for b, texture in bands.items():
             textures[f"u_{b}"] = texture

@@ -42,6 +42,23 @@ F32 = np.float32
 # ----------------------------------------------------------------------------------------------
 # gbuffer.vert / gbuffer.frag
 # ----------------------------------------------------------------------------------------------
+def encode_albedo(albedo: np.ndarray) -> np.ndarray:
+    """(...) float32 code of a linear ``albedo`` (..., 3), as ``albedo.glsl``'s
+    ``sso_encode_albedo`` writes it into the position's w: each channel clamped to [0, 1],
+    c = floor(255 sqrt(a) + 0.5), and r + 256 g + 65536 b + 1 (an integer, exact in fp32)."""
+    a = np.clip(np.asarray(albedo, F32), F32(0), F32(1))
+    c = np.floor(np.sqrt(a) * F32(255) + F32(0.5)).astype(np.uint32)
+    return (c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16)).astype(F32) + F32(1)
+
+
+def decode_albedo(code: np.ndarray) -> np.ndarray:
+    """(..., 3) float32 linear albedo of a covered texel's w (``sso_decode_albedo``): (c / 255)^2
+    per channel. Background (w = 0) decodes to garbage: mask it."""
+    u = np.maximum(np.asarray(code, F32), F32(1)).astype(np.uint32) - np.uint32(1)
+    c = np.stack([u & 255, (u >> 8) & 255, (u >> 16) & 255], -1).astype(F32) / F32(255)
+    return c * c
+
+
 def gbuffer(
     scene: Scene,
     camera: Camera,
@@ -53,8 +70,9 @@ def gbuffer(
     """Rasterise ``scene`` like :class:`~obscurances.passes.GBufferPass`; ``cull_back_faces``
     skips the triangles that are clockwise on screen.
 
-    Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 and ``mask`` (H, W) bool,
-    top row first, camera space, with 0 on background. With ``previous`` = (the previous
+    Returns ``position``, ``normal``, ``albedo`` (H, W, 3) float32 (the albedo at the G-buffer's
+    8 bits a channel, :func:`encode_albedo`) and ``mask`` (H, W) bool, top row first, camera
+    space, with 0 on background. With ``previous`` = (the previous
     frame's scene, whose parts match ``scene``'s one to one, and its camera) also ``motion``
     (H, W, 4) as ``gbuffer.frag`` writes it with SSO_MOTION: xy = previous window position −
     current pixel centre (GL pixels, y up), z = previous view depth, w = 1 where that is > 0.
@@ -145,6 +163,8 @@ def gbuffer(
                 )
                 motion[r, g] = np.where(ahead[:, None], m, 0.0)
     mask = np.isfinite(depth)
+    # The albedo as the G-buffer keeps it: 8 bits a channel, square-root encoded (albedo.glsl).
+    albedo = np.where(mask[:, :, None], decode_albedo(encode_albedo(albedo)), F32(0))
     out = {"position": position, "normal": normal, "albedo": albedo, "mask": mask}
     if previous is not None:
         out["motion"] = motion

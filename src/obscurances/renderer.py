@@ -36,6 +36,7 @@ from .passes import (
     GBufferPass,
     ObscurancePass,
     TemporalPass,
+    read_gbuffer,
     read_texture,
 )
 from .scene import Scene
@@ -388,19 +389,17 @@ class Renderer:
         """Read the last frame back into :class:`Maps` (``settings`` as given to render)."""
         if not self._bands_kept:
             raise RuntimeError("read_maps needs a frame rendered with keep_bands=True")
-        pos = read_texture(self.gbuffer.position)
-        mask = pos[:, :, 3] > 0.0
-        cover = mask[:, :, None]
+        g = read_gbuffer(self.gbuffer)
         bands = {b: read_texture(t) for b, t in zip(BANDS, self.combiner.bands, strict=True)}
         comb = read_texture(self.combiner.output)
         final = read_texture(self.combiner.final, 3)
         diag = self.scene.diagonal if self.scene is not None else 0.0
         resolved = settings if self.scene is None else settings.resolved(diag)
         return Maps(
-            position=np.where(cover, pos[:, :, :3], 0.0),
-            normal=np.where(cover, read_texture(self.gbuffer.normal, 3), 0.0),
-            albedo=np.where(cover, read_texture(self.gbuffer.albedo, 3), 0.0),
-            mask=mask,
+            position=g["position"],
+            normal=g["normal"],
+            albedo=g["albedo"],
+            mask=g["mask"],
             **{b: bands[b][:, :, 3] for b in BANDS},
             **{f"{b}_rgb": bands[b][:, :, :3] for b in BANDS},
             obscurance=comb[:, :, 3],

@@ -62,7 +62,7 @@ class ViewMode:
     key: str
     label: str
     kind: str  # VIEW_<kind> in view.frag
-    source: str  # final | combined | low | mid | high | position | normal | albedo
+    source: str  # final | combined | low | mid | high | position | normal
     needs_reference: bool = False
 
 
@@ -75,7 +75,7 @@ VIEW_MODES: tuple[ViewMode, ...] = (
     ViewMode("high", "high-frequency band", "FACTOR_A", "high"),
     ViewMode("position", "camera-space position (0.5 + p / diagonal)", "POSITION", "position"),
     ViewMode("normal", "camera-space normal (0.5 + n / 2)", "NORMAL", "normal"),
-    ViewMode("albedo", "albedo", "LINEAR_RGB", "albedo"),
+    ViewMode("albedo", "albedo", "ALBEDO", "position"),
     ViewMode("depth", "depth (near white, far black)", "DEPTH", "position"),
     ViewMode("sso", "compare: SSO obscurance", "FACTOR_A", "combined", True),
     ViewMode("reference", "compare: reference", "REFERENCE", "combined", True),
@@ -88,6 +88,7 @@ _VIEW_KINDS = (
     "POSITION",
     "NORMAL",
     "DEPTH",
+    "ALBEDO",
     "REFERENCE",
     "ERROR",
 )
@@ -1048,7 +1049,6 @@ class Viewer:
             "combined": lambda: r.combiner.output,
             "position": lambda: r.gbuffer.position,
             "normal": lambda: r.gbuffer.normal,
-            "albedo": lambda: r.gbuffer.albedo,
             **{b: (lambda b=b: r.bands[b].output) for b in BANDS},
         }[mode.source]()
 

@@ -1,8 +1,9 @@
 // Combination pass: the three band maps, upsampled where needed, into the final obscurance map,
 // and the lit image from it (composite.glsl).
-// Reads:  u_position, u_normal, u_albedo (full-size G-buffer); per band: u_<band> (rgb =
-//         obscurance with bleeding, a = scalar; 1 = open) at 1/k size, with u_<band>_position,
-//         the downsampled positions it was computed from; CombineConstants, CompositeConstants.
+// Reads:  u_position (w: albedo, albedo.glsl), u_normal (full-size G-buffer); per band:
+//         u_<band> (rgb = obscurance with bleeding, a = scalar; 1 = open) at 1/k size, with
+//         u_<band>_position, the downsampled positions it was computed from; CombineConstants,
+//         CompositeConstants.
 // Writes: 0: rgb = combined obscurance with bleeding, a = combined scalar obscurance;
 //         1: the lit image, linear RGB (the background colour where no surface is);
 //         2, 3, 4 (SSO_WRITE_BANDS): the low, mid and high bands at full size (maps.npz).
@@ -21,12 +22,12 @@
 
 #include "combine_constants"
 #include "composite.glsl"
+#include "albedo.glsl"
 
-// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py);
-// the albedo, read once, through a sampler: a fragment shader may hold only 8 images in GL 4.5.
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+// Eight, the most GL 4.5 guarantees a fragment shader.
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rgba16f) readonly uniform image2D u_normal;
-uniform sampler2D u_albedo;
 layout(rgba32f) readonly uniform image2D u_low;
 layout(rgba32f) readonly uniform image2D u_mid;
 layout(rgba32f) readonly uniform image2D u_high;
@@ -116,7 +117,7 @@ void main() {
     o = w > 0.0 ? o / w : vec4(1.0);
 #endif
     out_obscurance = o;
-    out_color = vec4(sso_composite(n, texelFetch(u_albedo, pixel, 0).rgb, o.rgb), 1.0);
+    out_color = vec4(sso_composite(n, sso_decode_albedo(center.w), o.rgb), 1.0);
 #if SSO_WRITE_BANDS
     out_low = b[0];
     out_mid = b[1];

@@ -1,9 +1,10 @@
 // Downsample pass: the G-buffer at 1/SSO_SCALE resolution, for bands computed below full size.
-// Reads:  u_position, u_normal, u_albedo at full resolution (see gbuffer.frag); SSO_MOTION:
+// Reads:  u_position (w: albedo code and coverage, albedo.glsl), u_normal at full resolution
+//         (see gbuffer.frag); SSO_MOTION:
 //         u_motion (xy in full-size pixels, z previous view depth, w validity).
-// Writes: the same three targets at ceil(size / SSO_SCALE): each texel is the covered full-size
+// Writes: the same two targets at ceil(size / SSO_SCALE): each texel is the covered full-size
 //         texel of its SSO_SCALE x SSO_SCALE block nearest to the camera (first in scan order on
-//         ties), or background when the whole block is background. SSO_MOTION: 3: that texel's
+//         ties), or background when the whole block is background. SSO_MOTION: 2: that texel's
 //         motion, xy its displacement in this level's texels (full-size motion / SSO_SCALE),
 //         z and w as is.
 // Why the displacement and not "previous position minus this texel's centre": the history of
@@ -24,18 +25,16 @@
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rgba16f) readonly uniform image2D u_normal;
-layout(rgba16f) readonly uniform image2D u_albedo;
 #ifndef SSO_MOTION
 #define SSO_MOTION 0
 #endif
 #if SSO_MOTION
 layout(rgba32f) readonly uniform image2D u_motion;
-layout(location = 3) out vec4 out_motion;
+layout(location = 2) out vec4 out_motion;
 #endif
 
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
-layout(location = 2) out vec4 out_albedo;
 
 void main() {
     ivec2 base = ivec2(gl_FragCoord.xy) * SSO_SCALE;
@@ -55,7 +54,7 @@ void main() {
         }
     }
     if (best.x < 0) {
-        out_position = out_normal = out_albedo = vec4(0.0);
+        out_position = out_normal = vec4(0.0);
 #if SSO_MOTION
         out_motion = vec4(0.0);
 #endif
@@ -63,7 +62,6 @@ void main() {
     }
     out_position = imageLoad(u_position, best);
     out_normal = imageLoad(u_normal, best);
-    out_albedo = imageLoad(u_albedo, best);
 #if SSO_MOTION
     vec4 m = imageLoad(u_motion, best);
     out_motion = m.w == 0.0 ? vec4(0.0) : vec4(m.xy / float(SSO_SCALE), m.zw);

@@ -1,10 +1,10 @@
-// G-buffer pass, fragment stage: one draw, three render targets (MRT).
+// G-buffer pass, fragment stage: one draw, two render targets (MRT; three with SSO_MOTION).
 // Reads:  interpolated camera-space position, optional smooth normal, vertex colour, uv;
 //         u_base_color (linear RGB), u_texture (sRGB texture, decoded by the sampler).
-// Writes: 0: position  xyz camera space, w = 1 where a surface is (the clear leaves w = 0)
+// Writes: 0: position  xyz camera space, w = the albedo's code (albedo.glsl), >= 1 where a
+//                      surface is (the clear leaves w = 0)
 //         1: normal    xyz unit camera-space normal facing the camera, w = 1
-//         2: albedo    rgb linear diffuse colour, a = 1
-//         3: motion    (SSO_MOTION) xy = previous window position - current one, in pixels,
+//         2: motion    (SSO_MOTION) xy = previous window position - current one, in pixels,
 //                      z = the point's view depth (-z) in the previous frame, w = 1 where that
 //                      is in front of the previous camera (0: no history can match)
 // Follows: Sunyer et al. 2010, section 3. The paper makes flat normals in a geometry shader
@@ -32,6 +32,8 @@ uniform vec3 u_base_color;
 uniform sampler2D u_texture;
 #endif
 
+#include "albedo.glsl"
+
 in vec3 v_position;
 #if SSO_SMOOTH_NORMALS
 in vec3 v_normal;
@@ -45,12 +47,11 @@ in vec2 v_uv;
 #if SSO_MOTION
 uniform vec2 u_size;  // the targets' size in pixels
 in vec4 v_prev_clip;
-layout(location = 3) out vec4 out_motion;
+layout(location = 2) out vec4 out_motion;
 #endif
 
 layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec4 out_normal;
-layout(location = 2) out vec4 out_albedo;
 
 void main() {
 #if SSO_SMOOTH_NORMALS
@@ -69,9 +70,8 @@ void main() {
 #if SSO_TEXTURED
     albedo *= texture(u_texture, v_uv).rgb;
 #endif
-    out_position = vec4(v_position, 1.0);
+    out_position = vec4(v_position, sso_encode_albedo(albedo));
     out_normal = vec4(n, 1.0);
-    out_albedo = vec4(albedo, 1.0);
 #if SSO_MOTION
     // clip.w = -z: the previous view depth, > 0 in front of the previous camera.
     if (v_prev_clip.w > 0.0) {

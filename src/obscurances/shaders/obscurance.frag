@@ -1,6 +1,7 @@
 // Obscurance pass: one frequency band of Screen Space Obscurances.
-// Reads:  u_position (xyz camera space, w = coverage), u_normal (unit camera-space flat normal),
-//         u_albedo (linear diffuse), the BandConstants block (obscurances.settings).
+// Reads:  u_position (xyz camera space, w = the linear diffuse colour's code, albedo.glsl, 0 on
+//         background), u_normal (unit camera-space flat normal), the BandConstants block
+//         (obscurances.settings).
 // Writes: rgb = obscurance with colour bleeding, a = scalar obscurance; 1 = fully open.
 //         Background pixels are skipped and written as (1, 1, 1, 1).
 // Follows: Sunyer, Gumbau, Chover, Sbert, "Screen Space Obscurances" (CEIG 2010), section 3:
@@ -30,11 +31,11 @@
 #include "band_constants"
 #include "transfer.glsl"
 #include "pattern.glsl"
+#include "albedo.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rgba16f) readonly uniform image2D u_normal;
-layout(rgba16f) readonly uniform image2D u_albedo;
 
 layout(location = 0) out vec4 out_obscurance;
 
@@ -84,7 +85,7 @@ void main() {
         float h = dot(v, n);
         if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
         float rho = sso_transfer(d / d_max);
-        vec3 c = sso_occluder_colour(imageLoad(u_albedo, q).rgb);
+        vec3 c = sso_occluder_colour(sso_decode_albedo(s.w));
         sum += vec4(rho * c, rho);
         accepted += 1.0;
     }

@@ -1,6 +1,7 @@
 // Viewer display pass: one renderer texture (or a reference comparison) to the window.
 // Reads:  u_source - the view mode's texture (GL orientation, the size of the window);
-//         u_position - G-buffer position (w = coverage), for background, position and depth;
+//         u_position - G-buffer position (w = albedo code, 0 on background: albedo.glsl), for
+//                      background, position, depth and albedo;
 //         u_reference - a reference obscurance map (any size, sampled by uv; r = obscurance).
 // Writes: display RGB into the default framebuffer. Linear colours (final, albedo) are
 //         sRGB-encoded exactly like obscurances.color.linear_to_srgb, and factor maps
@@ -15,6 +16,8 @@ uniform vec2 u_range;   // position: (scene diagonal, 0); depth: (near, far)
 uniform float u_gain;   // error view: error x gain saturates the colour
 
 layout(location = 0) out vec4 out_color;
+
+#include "albedo.glsl"
 
 vec3 view_srgb_encode(vec3 c) {
     c = clamp(c, 0.0, 1.0);
@@ -43,6 +46,8 @@ void main() {
         rgb = covered ? clamp(0.5 + s.xyz / u_range.x, 0.0, 1.0) : vec3(0.0);
     } else if (u_mode == VIEW_NORMAL) {
         rgb = covered ? 0.5 + 0.5 * s.xyz : vec3(0.0);
+    } else if (u_mode == VIEW_ALBEDO) {  // u_source is the position texture
+        rgb = covered ? view_srgb_encode(sso_decode_albedo(s.w)) : vec3(0.0);
     } else if (u_mode == VIEW_DEPTH) {
         float t = clamp((-s.z - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
         rgb = covered ? vec3(1.0 - t) : vec3(0.0);  // near = white
