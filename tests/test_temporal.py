@@ -26,7 +26,7 @@ from obscurances.animation import Animation
 from obscurances.api import frame_camera
 from obscurances.errors import SettingsError
 from obscurances.loaders import load_scene
-from obscurances.passes import read_texture
+from obscurances.passes import read_gbuffer, read_texture
 from obscurances.settings import BANDS, pattern_key, rotation_tile
 
 from .conftest import assert_images_close
@@ -94,19 +94,23 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
         expected = reference.temporal(
             read_texture(renderer.bands[b].output),
             pos[..., :3],
-            read_texture(src.normal, 3),
+            read_gbuffer(src)["normal"],
             read_texture(src.motion),
             pos[..., 3] > 0,
             history[0],
             history[1],
-            history[2][..., :3],
+            reference.decode_normal(history[2]),
             renderer.temporal_constants[b],
         )
         assert history[1][..., 3].max() == pytest.approx(2.0, abs=0.05)  # two frames behind
         for name, gpu, ref_out in zip(
             ("band", "position", "normal"), temporal.outputs, expected, strict=True
         ):
-            assert_images_close(f"temporal_{b}_{name}", read_texture(gpu), ref_out, 1e-4, 0.005)
+            out = read_texture(gpu)
+            if name == "normal":  # the G-buffer's octahedral code; background: length 0
+                covered = read_texture(temporal.outputs[1])[..., 3:] > 0
+                out = np.where(covered, reference.decode_normal(out), 0.0)
+            assert_images_close(f"temporal_{b}_{name}", out, ref_out, 1e-4, 0.005)
 
 
 # ------------------------------------------------------------------------------ off is off
@@ -253,12 +257,12 @@ def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
             expected = reference.temporal(
                 raw,
                 now[..., :3],
-                read_texture(src.normal, 3),
+                read_gbuffer(src)["normal"],
                 read_texture(src.motion),
                 now[..., 3] > 0,
                 history[0],
                 without_box,
-                history[2][..., :3],
+                reference.decode_normal(history[2]),
                 renderer.temporal_constants[b],
             )
             if not uncovered.any():

@@ -31,7 +31,8 @@ bit the same, still and temporal. A shader keeps at most 8 images (the least GL 
 fragment shader); the combination reads exactly 8.
 
 The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w the albedo's code,
-``albedo.glsl``, 0 on background) and ``normal`` (RGBA16F). :func:`read_gbuffer` unpacks it.
+``albedo.glsl``, 0 on background) and ``normal`` (RG16F, octahedral, ``normal.glsl``).
+:func:`read_gbuffer` unpacks it.
 """
 
 from __future__ import annotations
@@ -59,7 +60,8 @@ from .settings import (
 
 # Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
 # centimetres that high-frequency relief lives in at fp16. Normals are unit-range and fp16 is
-# enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding). The albedo
+# enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding), two
+# channels of it octahedrally encoded (normal.glsl: one render target half as wide). The albedo
 # rides in the position's w, 8 bits a channel (albedo.glsl: one read per sample brings position
 # and colour; Crytek Sponza 800x600 on llvmpipe, median frame 165 -> 148 ms, docs/algorithm.md).
 POSITION_DTYPE = "f4"
@@ -91,10 +93,12 @@ def read_gbuffer(source: GBufferPass | DownsamplePass) -> dict[str, np.ndarray]:
     pos = read_texture(source.position)
     mask = pos[:, :, 3] > 0.0
     cover = mask[:, :, None]
+    normal = reference.decode_normal(read_texture(source.normal))
+    albedo = reference.decode_albedo(pos[:, :, 3])
     return {
         "position": np.where(cover, pos[:, :, :3], 0.0).astype(np.float32),
-        "normal": np.where(cover, read_texture(source.normal, 3), 0.0).astype(np.float32),
-        "albedo": np.where(cover, reference.decode_albedo(pos[:, :, 3]), 0.0).astype(np.float32),
+        "normal": np.where(cover, normal, 0.0).astype(np.float32),
+        "albedo": np.where(cover, albedo, 0.0).astype(np.float32),
         "mask": mask,
     }
 
@@ -234,7 +238,7 @@ class DownsamplePass(_FullscreenPass):
     """
 
     FRAGMENT = "downsample.frag"
-    OUTPUTS = ((4, POSITION_DTYPE), (4, NORMAL_DTYPE))
+    OUTPUTS = ((4, POSITION_DTYPE), (2, NORMAL_DTYPE))
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, scale: int):
         super().__init__(ctx, programs)
@@ -313,11 +317,11 @@ class GBufferPass:
     """Phase 1: draw the scene once into position and normal targets (``gbuffer.frag``).
 
     Outputs (GL orientation): ``position`` RGBA32F (xyz camera space, w = the linear albedo's
-    code, ``albedo.glsl``: >= 1 on surfaces, 0 on background), ``normal`` RGBA16F (unit, camera
-    space, facing the camera), plus a 24-bit depth buffer. With ``motion`` (temporal
-    accumulation) also ``motion`` RGBA32F: xy = previous window position − current one in
-    pixels, z = the point's previous view depth, w = 1 where it was in front of the previous
-    camera.
+    code, ``albedo.glsl``: >= 1 on surfaces, 0 on background), ``normal`` RG16F (unit, camera
+    space, facing the camera, octahedral: ``normal.glsl``), plus a 24-bit depth buffer. With
+    ``motion`` (temporal accumulation) also ``motion`` RGBA32F: xy = previous window position −
+    current one in pixels, z = the point's previous view depth, w = 1 where it was in front of
+    the previous camera.
 
     A new Scene whose parts differ from the uploaded ones only by their position (and normal)
     arrays, as an animation's frames do, is written into the existing buffers; any other scene
@@ -345,7 +349,7 @@ class GBufferPass:
         self._release_targets()
         self.size = tuple(size)
         self.position = self.ctx.texture(size, 4, dtype=POSITION_DTYPE)
-        self.normal = self.ctx.texture(size, 4, dtype=NORMAL_DTYPE)
+        self.normal = self.ctx.texture(size, 2, dtype=NORMAL_DTYPE)
         for t in (self.position, self.normal):
             t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.depth = self.ctx.depth_renderbuffer(size)
@@ -516,7 +520,8 @@ class GBufferPass:
         cover = mask.astype(np.float32)[:, :, None]
         code = np.where(mask, reference.encode_albedo(albedo), 0.0)[:, :, None]
         write_texture(self.position, np.concatenate([position * cover, code], axis=2))
-        write_texture(self.normal, np.concatenate([normal, cover], axis=2))
+        safe = np.where(cover, normal, np.float32([0, 0, 1]))  # background: any unit vector
+        write_texture(self.normal, np.where(cover, reference.encode_normal(safe), 0.0))
 
     def forget_programs(self) -> None:
         """Drop the parts' vertex arrays (bound to programs about to be released); the next
@@ -630,11 +635,12 @@ class TemporalPass(_FullscreenPass):
     Outputs, in two sets that swap every frame (this frame's are the next one's history):
     ``output`` RGBA32F, the accumulated band (its layout); ``outputs[1]`` RGBA32F, xyz = the
     texel's camera-space position, w = its history length in frames (0: none); ``outputs[2]``
-    RGBA16F, its normal. :attr:`history` is the set the last frame read.
+    RG16F, its normal (the G-buffer's octahedral code). :attr:`history` is the set the last
+    frame read.
     """
 
     FRAGMENT = "temporal.frag"
-    OUTPUTS = ((4, OBSCURANCE_DTYPE), (4, POSITION_DTYPE), (4, NORMAL_DTYPE))
+    OUTPUTS = ((4, OBSCURANCE_DTYPE), (4, POSITION_DTYPE), (2, NORMAL_DTYPE))
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
         self._sets: list[tuple[list[moderngl.Texture], moderngl.Framebuffer]] = []

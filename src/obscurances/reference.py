@@ -51,6 +51,26 @@ def encode_albedo(albedo: np.ndarray) -> np.ndarray:
     return (c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16)).astype(F32) + F32(1)
 
 
+def encode_normal(normal: np.ndarray) -> np.ndarray:
+    """(..., 2) float32 octahedral code of unit vectors (..., 3), as ``normal.glsl``'s
+    ``sso_encode_normal`` (Cigolle et al., JCGT 2014); the G-buffer stores it in fp16."""
+    n = np.asarray(normal, F32)
+    p = n[..., :2] / np.abs(n).sum(-1, keepdims=True)
+    sign = np.where(p >= 0, F32(1), F32(-1))
+    folded = (F32(1) - np.abs(p[..., ::-1])) * sign
+    return np.where(n[..., 2:3] >= 0, p, folded).astype(F32)
+
+
+def decode_normal(code: np.ndarray) -> np.ndarray:
+    """(..., 3) float32 unit vectors of octahedral codes (..., 2) (``sso_decode_normal``)."""
+    e = np.asarray(code, F32)[..., :2]
+    z = F32(1) - np.abs(e[..., 0]) - np.abs(e[..., 1])
+    sign = np.where(e >= 0, F32(1), F32(-1))
+    xy = np.where((z < 0)[..., None], (F32(1) - np.abs(e[..., ::-1])) * sign, e)
+    v = np.concatenate([xy, z[..., None]], -1)
+    return (v / np.linalg.norm(v, axis=-1, keepdims=True)).astype(F32)
+
+
 def decode_albedo(code: np.ndarray) -> np.ndarray:
     """(..., 3) float32 linear albedo of a covered texel's w (``sso_decode_albedo``): (c / 255)^2
     per channel. Background (w = 0) decodes to garbage: mask it."""
@@ -165,6 +185,9 @@ def gbuffer(
     mask = np.isfinite(depth)
     # The albedo as the G-buffer keeps it: 8 bits a channel, square-root encoded (albedo.glsl).
     albedo = np.where(mask[:, :, None], decode_albedo(encode_albedo(albedo)), F32(0))
+    # The normal as the G-buffer keeps it: octahedral, in fp16 (normal.glsl).
+    stored = decode_normal(encode_normal(normal[mask]).astype(np.float16))
+    normal[mask] = stored
     out = {"position": position, "normal": normal, "albedo": albedo, "mask": mask}
     if previous is not None:
         out["motion"] = motion
@@ -486,7 +509,8 @@ def temporal(
     n = min(n_h + 1, frames) the result is (1 − 1/n) H + (1/n) band (band alone where n_h = 0).
 
     Returns the accumulated band (h, w, 4), the next history position (h, w, 4: p, n) and
-    normal (h, w, 4: n, 1); background: band, 0, 0.
+    normal (h, w, 3: n, which the GPU keeps as the G-buffer's octahedral code); background:
+    band, 0, 0.
     """
     v = np.flipud(np.asarray(band, F32))
     p = np.flipud(np.asarray(position, F32))
@@ -499,7 +523,7 @@ def temporal(
     h, w = cover.shape
     out = v.copy()
     out_position = np.zeros((h, w, 4), F32)
-    out_normal = np.zeros((h, w, 4), F32)
+    out_normal = np.zeros((h, w, 3), F32)
     py, px = np.nonzero(cover)
     current = v[py, px]
     n = nrm[py, px]
@@ -566,7 +590,7 @@ def temporal(
     blended = (F32(1.0) - alpha) * history_value + alpha * current
     out[py, px] = np.where((length > 0)[:, None], blended, current)
     out_position[py, px] = np.c_[p[py, px], frames]
-    out_normal[py, px] = np.c_[n, np.ones(len(px), F32)]
+    out_normal[py, px] = n
     return np.flipud(out), np.flipud(out_position), np.flipud(out_normal)
 
 

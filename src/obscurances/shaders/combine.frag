@@ -23,11 +23,12 @@
 #include "combine_constants"
 #include "composite.glsl"
 #include "albedo.glsl"
+#include "normal.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 // Eight, the most GL 4.5 guarantees a fragment shader.
 layout(rgba32f) readonly uniform image2D u_position;
-layout(rgba16f) readonly uniform image2D u_normal;
+layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 layout(rgba32f) readonly uniform image2D u_low;
 layout(rgba32f) readonly uniform image2D u_mid;
 layout(rgba32f) readonly uniform image2D u_high;
@@ -43,8 +44,8 @@ layout(location = 3) out vec4 out_mid;
 layout(location = 4) out vec4 out_high;
 #endif
 
-vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k, ivec2 pixel, vec3 p,
-                  vec3 n) {
+vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k, ivec2 pixel,
+                  vec3 p, vec3 n) {
     if (k == 1.0) return imageLoad(band, pixel);
     vec2 t = (vec2(pixel) + 0.5) / k - 0.5;  // pixel centre in band texel coordinates
     ivec2 i0 = ivec2(floor(t));
@@ -99,7 +100,7 @@ void main() {
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = imageLoad(u_normal, pixel).xyz;
+    vec3 n = sso_decode_normal(imageLoad(u_normal, pixel).xy);
     vec4 b[3];
     b[0] = sso_upsample(u_low, u_low_position, scales[0], pixel, p, n);
     b[1] = sso_upsample(u_mid, u_mid_position, scales[1], pixel, p, n);

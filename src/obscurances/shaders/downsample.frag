@@ -1,5 +1,6 @@
 // Downsample pass: the G-buffer at 1/SSO_SCALE resolution, for bands computed below full size.
-// Reads:  u_position (w: albedo code and coverage, albedo.glsl), u_normal at full resolution
+// Reads:  u_position (w: albedo code and coverage, albedo.glsl), u_normal (octahedral,
+//         normal.glsl) at full resolution
 //         (see gbuffer.frag); SSO_MOTION:
 //         u_motion (xy in full-size pixels, z previous view depth, w validity).
 // Writes: the same two targets at ceil(size / SSO_SCALE): each texel is the covered full-size
@@ -24,7 +25,7 @@
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_position;
-layout(rgba16f) readonly uniform image2D u_normal;
+layout(rg16f) readonly uniform image2D u_normal;
 #ifndef SSO_MOTION
 #define SSO_MOTION 0
 #endif
@@ -34,7 +35,7 @@ layout(location = 2) out vec4 out_motion;
 #endif
 
 layout(location = 0) out vec4 out_position;
-layout(location = 1) out vec4 out_normal;
+layout(location = 1) out vec2 out_normal;
 
 void main() {
     ivec2 base = ivec2(gl_FragCoord.xy) * SSO_SCALE;
@@ -54,14 +55,15 @@ void main() {
         }
     }
     if (best.x < 0) {
-        out_position = out_normal = vec4(0.0);
+        out_position = vec4(0.0);
+        out_normal = vec2(0.0);
 #if SSO_MOTION
         out_motion = vec4(0.0);
 #endif
         return;
     }
     out_position = imageLoad(u_position, best);
-    out_normal = imageLoad(u_normal, best);
+    out_normal = imageLoad(u_normal, best).xy;
 #if SSO_MOTION
     vec4 m = imageLoad(u_motion, best);
     out_motion = m.w == 0.0 ? vec4(0.0) : vec4(m.xy / float(SSO_SCALE), m.zw);

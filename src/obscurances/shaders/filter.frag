@@ -55,11 +55,12 @@
 #endif
 
 #include "filter_constants"
+#include "normal.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_band;
 layout(rgba32f) readonly uniform image2D u_position;
-layout(rgba16f) readonly uniform image2D u_normal;
+layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 
 layout(location = 0) out vec4 out_band;
 
@@ -72,7 +73,7 @@ void main() {
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = imageLoad(u_normal, pixel).xyz;
+    vec3 n = sso_decode_normal(imageLoad(u_normal, pixel).xy);
     ivec2 size = imageSize(u_position);
     float inv_sigma = focal_px / (tau * (-p.z));
     ivec2 step = SSO_FILTER_AXIS == 0 ? ivec2(1, 0) : ivec2(0, 1);
@@ -88,7 +89,7 @@ void main() {
         float plane = abs(dot(s.xyz - p, n)) * inv_sigma;
         float near_plane = max(1.0 - plane * plane, 0.0);
         if (near_plane == 0.0) continue;  // across a depth edge: its normal is not even read
-        float agree = max(dot(n, imageLoad(u_normal, q).xyz), 0.0);
+        float agree = max(dot(n, sso_decode_normal(imageLoad(u_normal, q).xy)), 0.0);
         for (int i = 0; i < SSO_FILTER_NORMAL_SQUARINGS; ++i) agree *= agree;
         float spatial = float(min(SSO_FILTER_RADIUS + 1 - abs(o), SSO_FILTER_PLATEAU));
         float w = spatial * (near_plane * near_plane) * agree;

@@ -3,7 +3,7 @@
 //         u_base_color (linear RGB), u_texture (sRGB texture, decoded by the sampler).
 // Writes: 0: position  xyz camera space, w = the albedo's code (albedo.glsl), >= 1 where a
 //                      surface is (the clear leaves w = 0)
-//         1: normal    xyz unit camera-space normal facing the camera, w = 1
+//         1: normal    unit camera-space normal facing the camera, octahedral (normal.glsl)
 //         2: motion    (SSO_MOTION) xy = previous window position - current one, in pixels,
 //                      z = the point's view depth (-z) in the previous frame, w = 1 where that
 //                      is in front of the previous camera (0: no history can match)
@@ -33,6 +33,7 @@ uniform sampler2D u_texture;
 #endif
 
 #include "albedo.glsl"
+#include "normal.glsl"
 
 in vec3 v_position;
 #if SSO_SMOOTH_NORMALS
@@ -51,7 +52,7 @@ layout(location = 2) out vec4 out_motion;
 #endif
 
 layout(location = 0) out vec4 out_position;
-layout(location = 1) out vec4 out_normal;
+layout(location = 1) out vec2 out_normal;
 
 void main() {
 #if SSO_SMOOTH_NORMALS
@@ -71,7 +72,7 @@ void main() {
     albedo *= texture(u_texture, v_uv).rgb;
 #endif
     out_position = vec4(v_position, sso_encode_albedo(albedo));
-    out_normal = vec4(n, 1.0);
+    out_normal = sso_encode_normal(n);
 #if SSO_MOTION
     // clip.w = -z: the previous view depth, > 0 in front of the previous camera.
     if (v_prev_clip.w > 0.0) {

@@ -32,10 +32,11 @@
 #include "transfer.glsl"
 #include "pattern.glsl"
 #include "albedo.glsl"
+#include "normal.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_position;
-layout(rgba16f) readonly uniform image2D u_normal;
+layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 
 layout(location = 0) out vec4 out_obscurance;
 
@@ -54,7 +55,7 @@ void main() {
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = imageLoad(u_normal, pixel).xyz;
+    vec3 n = sso_decode_normal(imageLoad(u_normal, pixel).xy);
     ivec2 size = imageSize(u_position);
 
     // Screen radius: d_max projected at P's depth, so the sampled neighbourhood covers the same

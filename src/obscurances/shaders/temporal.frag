@@ -9,7 +9,8 @@
 //         (xyz = previous camera-space position, w = history length n in frames, 0 = none),
 //         u_history_normal; the TemporalConstants block.
 // Writes: 0: the accumulated band (u_band's layout); 1: (position, new history length);
-//         2: (normal, 1): the next frame's history. Background texels: u_band, length 0.
+//         2: the normal's octahedral code: the next frame's history. Background texels:
+//         u_band, length 0.
 // Not from Sunyer et al. 2010 (the paper recomputes every frame from scratch). Reverse
 // reprojection caching (Nehab, Sander, Lawrence, Tatarchuk, Isidoro, Graphics Hardware 2007):
 // P's position in the previous frame, from its motion vector, is looked up in the history
@@ -49,19 +50,20 @@
 #endif
 
 #include "temporal_constants"
+#include "normal.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_band;
 layout(rgba32f) readonly uniform image2D u_position;
-layout(rgba16f) readonly uniform image2D u_normal;
+layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 layout(rgba32f) readonly uniform image2D u_motion;
 layout(rgba32f) readonly uniform image2D u_history;
 layout(rgba32f) readonly uniform image2D u_history_position;
-layout(rgba16f) readonly uniform image2D u_history_normal;
+layout(rg16f) readonly uniform image2D u_history_normal;  // octahedral, like u_normal
 
 layout(location = 0) out vec4 out_band;
 layout(location = 1) out vec4 out_position;
-layout(location = 2) out vec4 out_normal;
+layout(location = 2) out vec2 out_normal;
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
@@ -70,11 +72,11 @@ void main() {
     if (center.w == 0.0) {  // background: no history to keep
         out_band = current;
         out_position = vec4(0.0);
-        out_normal = vec4(0.0);
+        out_normal = vec2(0.0);
         return;
     }
     vec3 p = center.xyz;
-    vec3 n = imageLoad(u_normal, pixel).xyz;
+    vec3 n = sso_decode_normal(imageLoad(u_normal, pixel).xy);
     ivec2 size = imageSize(u_position);
 
     // The range of the present around P. Background texels hold 1 (open): they can only widen
@@ -113,7 +115,7 @@ void main() {
                 if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
                 vec4 hp = imageLoad(u_history_position, q);
                 if (hp.w == 0.0) continue;  // no history there
-                vec3 hn = imageLoad(u_history_normal, q).xyz;
+                vec3 hn = sso_decode_normal(imageLoad(u_history_normal, q).xy);
                 float plane = abs(dot(p_prev - hp.xyz, hn)) * inv_sigma;
                 float on_plane = max(1.0 - plane * plane, 0.0);
                 float agree = max(dot(n_prev, hn), 0.0);
@@ -135,5 +137,5 @@ void main() {
     float alpha = 1.0 / frames;
     out_band = length_history > 0.0 ? (1.0 - alpha) * history + alpha * current : current;
     out_position = vec4(p, frames);
-    out_normal = vec4(n, 1.0);
+    out_normal = imageLoad(u_normal, pixel).xy;  // its code, copied exactly
 }

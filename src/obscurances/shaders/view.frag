@@ -18,6 +18,7 @@ uniform float u_gain;   // error view: error x gain saturates the colour
 layout(location = 0) out vec4 out_color;
 
 #include "albedo.glsl"
+#include "normal.glsl"
 
 vec3 view_srgb_encode(vec3 c) {
     c = clamp(c, 0.0, 1.0);
@@ -45,7 +46,7 @@ void main() {
     } else if (u_mode == VIEW_POSITION) {
         rgb = covered ? clamp(0.5 + s.xyz / u_range.x, 0.0, 1.0) : vec3(0.0);
     } else if (u_mode == VIEW_NORMAL) {
-        rgb = covered ? 0.5 + 0.5 * s.xyz : vec3(0.0);
+        rgb = covered ? 0.5 + 0.5 * sso_decode_normal(s.xy) : vec3(0.0);  // octahedral
     } else if (u_mode == VIEW_ALBEDO) {  // u_source is the position texture
         rgb = covered ? view_srgb_encode(sso_decode_albedo(s.w)) : vec3(0.0);
     } else if (u_mode == VIEW_DEPTH) {
