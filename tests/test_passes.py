@@ -157,6 +157,52 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
     assert_images_close(f"gbuffer_albedo_{name}", maps.albedo, ref["albedo"], 2e-3, 0.01, both)
 
 
+def test_albedo_code_keeps_8_bits_and_marks_surfaces():
+    codes = np.arange(256, dtype=np.float32) / 255
+    grey = np.repeat((codes * codes)[:, None], 3, axis=1)  # every decodable level, per channel
+    assert np.array_equal(reference.decode_albedo(reference.encode_albedo(grey)), grey)
+    rng = np.random.default_rng(0)
+    albedo = rng.random((1000, 3), np.float32)
+    code = reference.encode_albedo(albedo)
+    assert code.min() >= 1.0 and np.array_equal(code, np.round(code))  # w > 0: a surface
+    step = 2 * np.sqrt(albedo) / 255 + 1 / 255**2  # one code step at a, and the lowest step
+    assert np.all(np.abs(reference.decode_albedo(code) - albedo) <= step / 2 + 1e-7)
+    outside = np.array([[-0.5, 1.5, 2.0]], np.float32)
+    assert np.array_equal(reference.decode_albedo(reference.encode_albedo(outside)), [[0, 1, 1]])
+
+
+def test_octahedral_normal_code_round_trips_at_fp16():
+    rng = np.random.default_rng(1)
+    n = rng.normal(size=(5000, 3)).astype(np.float32)
+    n = np.concatenate([n, np.eye(3, dtype=np.float32), -np.eye(3, dtype=np.float32)])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    exact = reference.decode_normal(reference.encode_normal(n))
+    assert np.abs(exact - n).max() < 1e-6
+    stored = reference.decode_normal(reference.encode_normal(n).astype(np.float16))
+    assert np.abs(stored - n).max() < 1e-3  # what the RG16F target keeps
+    assert np.array_equal(stored[-6:], n[-6:])  # the axes are exact
+
+
+def test_gbuffer_upload_and_read_back_are_the_codes(renderer):
+    # A user's G-buffer (compute_obscurances) goes through the same encodings as a drawn one.
+    rng = np.random.default_rng(2)
+    h, w = 6, 5
+    mask = rng.random((h, w)) > 0.3
+    position = rng.normal(size=(h, w, 3)).astype(np.float32) * mask[..., None]
+    normal = rng.normal(size=(h, w, 3)).astype(np.float32)
+    normal /= np.linalg.norm(normal, axis=2, keepdims=True)
+    albedo = rng.random((h, w, 3), np.float32)
+    renderer.gbuffer.upload(position, normal, albedo, mask)
+    g = read_gbuffer(renderer.gbuffer)
+    assert np.array_equal(g["mask"], mask)
+    assert np.array_equal(g["position"], position)
+    stored_albedo = reference.decode_albedo(reference.encode_albedo(albedo))
+    assert np.array_equal(g["albedo"][mask], stored_albedo[mask])
+    stored_normal = reference.decode_normal(reference.encode_normal(normal).astype(np.float16))
+    assert np.abs(g["normal"][mask] - stored_normal[mask]).max() < 1e-6
+    assert not g["albedo"][~mask].any() and not g["normal"][~mask].any()
+
+
 @pytest.mark.parametrize("name", ["cornell", "default"])
 def test_back_face_culling_matches_reference_rasteriser(renderer, name):
     scene = make(name)
