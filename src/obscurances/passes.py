@@ -289,6 +289,7 @@ class _GpuPart:
     index: moderngl.Buffer
     texture: moderngl.Texture | None
     base_color: tuple[float, float, float]
+    albedo_code: float  # base_color's code (albedo.glsl), drawn as is by a part of one colour
     moved: bool = False
     vaos: dict[tuple[int, int], moderngl.VertexArray] = field(default_factory=dict)
 
@@ -442,7 +443,8 @@ class GBufferPass:
             texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             texture.repeat_x = texture.repeat_y = True
         base = tuple(float(c) for c in part.base_color)
-        return _GpuPart(part, program, positions, normals, attributes, index, texture, base)
+        code = float(reference.encode_albedo(np.asarray(base, np.float32)))
+        return _GpuPart(part, program, positions, normals, attributes, index, texture, base, code)
 
     def _vao(self, gpu: _GpuPart) -> moderngl.VertexArray:
         """The part's vertex array for its current binding of positions (and previous ones)."""
@@ -501,7 +503,10 @@ class GBufferPass:
             program = part.program
             program["u_view"].write(view32)
             program["u_projection"].write(proj32)
-            program["u_base_color"].value = part.base_color
+            if "u_albedo_code" in program:  # one colour: gbuffer.frag writes the code as is
+                program["u_albedo_code"].value = part.albedo_code
+            else:
+                program["u_base_color"].value = part.base_color
             if self._with_motion:
                 program["u_prev_view"].write(prev_view32)
                 program["u_prev_projection"].write(prev_proj32)

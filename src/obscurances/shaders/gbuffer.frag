@@ -1,6 +1,7 @@
 // G-buffer pass, fragment stage: one draw, two render targets (MRT; three with SSO_MOTION).
 // Reads:  interpolated camera-space position, optional smooth normal, vertex colour, uv;
-//         u_base_color (linear RGB), u_texture (sRGB texture, decoded by the sampler).
+//         u_base_color (linear RGB), u_texture (sRGB texture, decoded by the sampler), or for a
+//         part of one colour u_albedo_code.
 // Writes: 0: position  xyz camera space, w = the albedo's code (albedo.glsl), >= 1 where a
 //                      surface is (the clear leaves w = 0)
 //         1: normal    unit camera-space normal facing the camera, octahedral (normal.glsl)
@@ -27,7 +28,14 @@
 #define SSO_MOTION 0
 #endif
 
+#if SSO_VERTEX_COLORS || SSO_TEXTURED
 uniform vec3 u_base_color;
+#else
+// A part of one colour: its code, encoded once per draw (GBufferPass, with
+// reference.encode_albedo, the twin of sso_encode_albedo). Per fragment it cost 3 of the 53 ms
+// this pass takes on Crytek Sponza at 800x600 (llvmpipe).
+uniform float u_albedo_code;
+#endif
 #if SSO_TEXTURED
 uniform sampler2D u_texture;
 #endif
@@ -55,15 +63,17 @@ layout(location = 0) out vec4 out_position;
 layout(location = 1) out vec2 out_normal;
 
 void main() {
+    // Not normalised: the octahedral code divides by the vector's own length (normal.glsl).
 #if SSO_SMOOTH_NORMALS
-    vec3 n = normalize(v_normal);
+    vec3 n = v_normal;
     // Two-sided: a back face shows its other side.
     if (!gl_FrontFacing) n = -n;
 #else
-    vec3 n = normalize(cross(dFdx(v_position), dFdy(v_position)));
+    vec3 n = cross(dFdx(v_position), dFdy(v_position));
     // Derivative order fixes the sign by screen orientation, not winding: turn it to the viewer.
     if (dot(n, v_position) > 0.0) n = -n;
 #endif
+#if SSO_VERTEX_COLORS || SSO_TEXTURED
     vec3 albedo = u_base_color;
 #if SSO_VERTEX_COLORS
     albedo *= v_color;
@@ -72,6 +82,9 @@ void main() {
     albedo *= texture(u_texture, v_uv).rgb;
 #endif
     out_position = vec4(v_position, sso_encode_albedo(albedo));
+#else
+    out_position = vec4(v_position, u_albedo_code);
+#endif
     out_normal = sso_encode_normal(n);
 #if SSO_MOTION
     // clip.w = -z: the previous view depth, > 0 in front of the previous camera.
