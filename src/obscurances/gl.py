@@ -3,6 +3,7 @@
 Contexts: :func:`create_context` makes a headless OpenGL 4.5 core context through EGL (Mesa
 llvmpipe on a machine without a GPU, the GPU driver elsewhere). The viewer wraps the context of its
 own window with ``window=True``. Nothing else in the package calls ``moderngl.create_context``.
+On llvmpipe it also keeps freed heap memory mapped between frames (:func:`keep_freed_heap`).
 
 Shaders are package data files (``obscurances/shaders``). :func:`shader_source` does three things
 only, leaving the rest to GLSL's own preprocessor: it prepends ``#version 450 core``, injects
@@ -12,6 +13,7 @@ includes (the uniform-block declarations, :meth:`~obscurances.settings.UniformBl
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 from importlib import resources
@@ -45,7 +47,40 @@ def create_context(window: bool = False) -> moderngl.Context:
             "install Mesa's EGL and DRI drivers (apt-get install libegl1 libgl1-mesa-dri) or a "
             "GPU driver with EGL",
         ) from None
+    if "llvmpipe" in ctx.info["GL_RENDERER"]:
+        keep_freed_heap()
     return ctx
+
+
+# Software rasterisers allocate a frame's working memory on the CPU heap and free it when the
+# frame is drawn: Mesa llvmpipe's per-scene bins hold every triangle of every 64x64 tile, tens of
+# megabytes for a big model. glibc gives the top of its heap back to the kernel once more than
+# 128 KiB lies free there (M_TRIM_THRESHOLD), so every frame faulted those pages in again.
+# Measured on Crytek Sponza at 800x600 (llvmpipe, 2 cores, `obscurances bench`, two alternated
+# runs each): G-buffer 61.0 / 59.3 -> 49.1 / 48.7 ms, downsampling 5.2 / 5.0 -> 3.6 / 3.7 ms,
+# frame 134 / 131 -> 121 / 121 ms. The heap keeps its peak instead: after ten frames RSS 305 -> 334
+# MB, the peak (VmHWM) 350 -> 334 MB.
+KEEP_FREED_HEAP_BYTES = 1 << 30
+M_TRIM_THRESHOLD = -1  # glibc's malloc.h
+KEEP_HEAP_ENV = "OBSCURANCES_KEEP_FREED_HEAP"  # "0": leave the process's allocator alone
+
+
+def keep_freed_heap() -> bool:
+    """Ask glibc to keep up to :data:`KEEP_FREED_HEAP_BYTES` of freed heap mapped instead of
+    returning it to the kernel after every frame. Called by :func:`create_context` for llvmpipe.
+
+    A process-wide setting: set ``OBSCURANCES_KEEP_FREED_HEAP=0`` to leave the allocator as it
+    is. Returns whether it was set (False off glibc, where nothing is changed).
+    """
+    if os.environ.get(KEEP_HEAP_ENV, "1") == "0":
+        return False
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # not glibc (musl, macOS): nothing to set
+        return False
+    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    return bool(mallopt(M_TRIM_THRESHOLD, KEEP_FREED_HEAP_BYTES))
 
 
 def make_current(ctx: moderngl.Context) -> None:
