@@ -58,12 +58,12 @@ vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k
         for (int i = 0; i < 2; ++i) {
             ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
             vec4 bp = imageLoad(band_position, q);
-            if (bp.w == 0.0) continue;
             float plane = abs(dot(bp.xyz - p, n)) / sigma;
             float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
             // Tukey's biweight: exactly zero beyond sigma, so another surface never leaks in.
             float on_plane = max(1.0 - plane * plane, 0.0);
-            float w = bilinear * on_plane * on_plane;
+            // A select, not `continue`, for background texels (obscurance.frag says why).
+            float w = bp.w != 0.0 ? bilinear * on_plane * on_plane : 0.0;
             sum += w * imageLoad(band, q);
             total += w;
         }

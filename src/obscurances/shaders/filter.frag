@@ -83,26 +83,28 @@ void main() {
     vec4 lo = own, hi = own;  // range of the values with weight (P's own always has some)
     for (int o = -SSO_FILTER_RADIUS; o <= SSO_FILTER_RADIUS; ++o) {
         ivec2 q = pixel + o * step;
-        if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+        // Selects, not `continue`: llvmpipe runs every lane of a loop body whatever the branches,
+        // and the masks of each `continue` cost more than what they skip (obscurance.frag).
+        // Off screen, the loads are invalid and their values unused.
+        bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
         vec4 s = imageLoad(u_position, q);
-        if (s.w == 0.0) continue;  // background brings nothing
         float plane = abs(dot(s.xyz - p, n)) * inv_sigma;
-        float near_plane = max(1.0 - plane * plane, 0.0);
-        if (near_plane == 0.0) continue;  // across a depth edge: its normal is not even read
+        float near_plane = max(1.0 - plane * plane, 0.0);  // 0 across a depth edge
         float agree = max(dot(n, sso_decode_normal(imageLoad(u_normal, q).xy)), 0.0);
-        for (int i = 0; i < SSO_FILTER_NORMAL_SQUARINGS; ++i) agree *= agree;
+        for (int i = 0; i < SSO_FILTER_NORMAL_SQUARINGS; ++i) agree *= agree;  // 0 across a crease
         float spatial = float(min(SSO_FILTER_RADIUS + 1 - abs(o), SSO_FILTER_PLATEAU));
-        float w = spatial * (near_plane * near_plane) * agree;
-        if (w == 0.0) continue;  // across a crease: its value is not read
+        // Background brings nothing.
+        float w = inside && s.w != 0.0 ? spatial * (near_plane * near_plane) * agree : 0.0;
+        bool used = w != 0.0;
         vec4 v = imageLoad(u_band, q);
         float fo = float(o);
         s0 += w;
         s1 += w * fo;
         s2 += w * fo * fo;
-        sv += w * v;
-        sov += (w * fo) * v;
-        lo = min(lo, v);
-        hi = max(hi, v);
+        sv += used ? w * v : vec4(0.0);
+        sov += used ? (w * fo) * v : vec4(0.0);
+        lo = used ? min(lo, v) : lo;
+        hi = used ? max(hi, v) : hi;
     }
     if (s0 == 0.0) {
         out_band = own;

@@ -78,17 +78,20 @@ void main() {
 #endif
         vec2 offset = vec2(rot.x * k.x - rot.y * k.y, rot.y * k.x + rot.x * k.y) * radius;
         ivec2 q = ivec2(floor(vec2(pixel) + 0.5 + offset));
-        if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;  // off screen
-        vec4 s = imageLoad(u_position, q);
-        if (s.w == 0.0) continue;  // background: no occluder
+        vec4 s = imageLoad(u_position, q);  // off screen: an invalid load, its value unused
         vec3 v = s.xyz - p;
         float d = length(v);
         float h = dot(v, n);
-        if (d >= d_max || h <= d * cos_limit || h <= bias) continue;
+        // Accepted: on screen, a surface (not background), inside d_max, inside the limit angle
+        // and above P's tangent plane by the bias. A select, not `continue`: llvmpipe runs every
+        // lane of a loop body whatever the branches, and its masks for each `continue` cost more
+        // than the few operations they skip (mid band 5.7 -> 4.0 ms on Crytek Sponza 800x600).
+        bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
+        bool ok = inside && s.w != 0.0 && d < d_max && h > d * cos_limit && h > bias;
         float rho = sso_transfer(d / d_max);
         vec3 c = sso_occluder_colour(sso_decode_albedo(s.w));
-        sum += vec4(rho * c, rho);
-        accepted += 1.0;
+        sum += ok ? vec4(rho * c, rho) : vec4(0.0);
+        accepted += ok ? 1.0 : 0.0;
     }
 #if SSO_ESTIMATOR == SSO_ESTIMATOR_PAPER
     out_obscurance = accepted > 0.0 ? sum / accepted : vec4(1.0);

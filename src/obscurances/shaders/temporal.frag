@@ -86,10 +86,12 @@ void main() {
     for (int dy = -SSO_TEMPORAL_CLAMP_RADIUS; dy <= SSO_TEMPORAL_CLAMP_RADIUS; ++dy) {
         for (int dx = -SSO_TEMPORAL_CLAMP_RADIUS; dx <= SSO_TEMPORAL_CLAMP_RADIUS; ++dx) {
             ivec2 q = pixel + ivec2(dx, dy);
-            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+            // Selects, not `continue` (obscurance.frag says why); off screen the load is
+            // invalid and unused.
+            bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
             vec4 v = imageLoad(u_band, q);
-            lo = min(lo, v);
-            hi = max(hi, v);
+            lo = inside ? min(lo, v) : lo;
+            hi = inside ? max(hi, v) : hi;
         }
     }
 
@@ -112,9 +114,8 @@ void main() {
         for (int j = 0; j < 2; ++j) {
             for (int i = 0; i < 2; ++i) {
                 ivec2 q = i0 + ivec2(i, j);
-                if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+                bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
                 vec4 hp = imageLoad(u_history_position, q);
-                if (hp.w == 0.0) continue;  // no history there
                 vec3 hn = sso_decode_normal(imageLoad(u_history_normal, q).xy);
                 float plane = abs(dot(p_prev - hp.xyz, hn)) * inv_sigma;
                 float on_plane = max(1.0 - plane * plane, 0.0);
@@ -122,10 +123,11 @@ void main() {
                 for (int s = 0; s < SSO_TEMPORAL_NORMAL_SQUARINGS; ++s) agree *= agree;
                 float same = (on_plane * on_plane) * agree;
                 float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y) * same;
-                if (w == 0.0) continue;  // another surface: its value is not read
-                sum += w * imageLoad(u_history, q);
-                total += w;
-                length_history += w * hp.w;
+                // hp.w = 0: no history there; w = 0: another surface. Selects, not `continue`.
+                bool used = inside && hp.w != 0.0 && w != 0.0;
+                sum += used ? w * imageLoad(u_history, q) : vec4(0.0);
+                total += used ? w : 0.0;
+                length_history += used ? w * hp.w : 0.0;
             }
         }
         if (total > 0.0) {
