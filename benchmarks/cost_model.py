@@ -826,11 +826,18 @@ def _analysis(cost: dict | None, peers: dict | None) -> list[str]:
         L.append(s)
     bench = cost.get("target1_bench", {}).get("result")
     if bench:
+        laps = bench.get("pass_sum_ms_median")
         L += [
             f"- Target 1 (`obscurances bench`, Sponza {bench['size'][0]}x{bench['size'][1]}): "
-            f"{_f(bench['frame_ms_median'])} ms median = **{_f(bench['fps'], 2)} fps** against "
-            f"the target of {_f(cost['targets']['fps'], 0)} fps "
-            f"({'met' if bench['fps'] >= cost['targets']['fps'] else 'not met'})."
+            f"{_f(bench['frame_ms_median'])} ms median frame = **{_f(bench['fps'], 2)} fps** "
+            f"against the target of {_f(cost['targets']['fps'], 0)} fps "
+            f"({'met' if bench['fps'] >= cost['targets']['fps'] else 'not met'}); a frame is "
+            "`Renderer.render` and one `ctx.finish()`, as an application draws it"
+            + (
+                f" (the same passes timed one by one, a finish after each, sum to {_f(laps)} ms)."
+                if laps
+                else "."
+            )
         ]
     if peers and sp:
         a = peers["cases"].get("interior", {}).get("obscurances")

@@ -106,19 +106,19 @@ def table(results: list[dict]) -> str:
         for p in results[0]["pass_ms_median"]
         if max(r["pass_ms_median"].get(p, 0.0) for r in results) >= 0.5
     ]  # skip passes that are off
-    head = "| scene | triangles | " + " | ".join(passes) + " | frame ms | fps |"
-    rows = [head, "|" + "---|" * (len(passes) + 4)]
+    head = "| scene | triangles | " + " | ".join(passes) + " | passes' sum | frame ms | fps |"
+    rows = [head, "|" + "---|" * (len(passes) + 5)]
     for r in results:
         cells = [f"{r['pass_ms_median'][p]:.1f}" for p in passes]
         rows.append(
             f"| {r['scene']} | {r['triangles']:,} | "
             + " | ".join(cells)
-            + f" | {r['frame_ms_median']:.1f} | {r['fps']:.1f} |"
+            + f" | {r['pass_sum_ms_median']:.1f} | {r['frame_ms_median']:.1f} | {r['fps']:.1f} |"
         )
     renderer = sorted({r["gl_renderer"] for r in results})
     rows.append("")
     rows.append(
-        f"Medians of {results[0]['frames']} frames at 800×600, milliseconds per pass, "
+        f"Medians of {results[0]['frames']} frames at 800×600 in milliseconds, "
         f"on {', '.join(renderer)} ({results[0]['timing']}). Produced by "
         "`python benchmarks/readme_assets.py`; the commands and raw JSON are in "
         "`docs/bench/`."

@@ -42,6 +42,7 @@ OUTPUT_FILES = {f"{n}.png" for n in PNGS} | {"maps.npz"}
 BANDS = ("low", "mid", "high")
 BENCH_KEYS = (
     "pass_ms_median",
+    "pass_sum_ms_median",
     "frame_ms_median",
     "fps",
     "gl_renderer",
@@ -189,6 +190,8 @@ def test_bench_json():
     assert set(result["pass_ms_median"]) == set(DEFAULT_PASSES)
     assert all(v >= 0 for v in result["pass_ms_median"].values())
     assert result["frame_ms_median"] > 0 and result["fps"] > 0
+    assert result["fps"] == pytest.approx(1000 / result["frame_ms_median"], rel=1e-3)
+    assert result["pass_sum_ms_median"] > 0  # the laps' frames are timed apart from the frames
     assert isinstance(result["gl_renderer"], str) and result["gl_renderer"]
     assert result["triangles"] == builtin.make("plane").triangle_count
     assert result["size"] == [64, 48]

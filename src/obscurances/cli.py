@@ -319,13 +319,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
     while time.perf_counter() - start < args.warmup:
         renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
+    # Two kinds of frame, alternated: one drawn as an application draws it (every pass
+    # submitted, one ctx.finish() at the end, where a viewer swaps), which gives the frame time,
+    # and one with a ctx.finish() after every pass, which gives each pass's share (the finishes
+    # keep the driver from overlapping one pass with the next, so those laps sum to more).
     laps: dict[str, list[float]] = {}
-    frames = []
+    sums, frames = [], []
     for _ in range(args.frames):
         renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
         for k, v in renderer.timings_ms.items():
             laps.setdefault(k, []).append(v)
-        frames.append(sum(renderer.timings_ms.values()))
+        sums.append(sum(renderer.timings_ms.values()))
+        renderer.ctx.finish()
+        start = time.perf_counter()
+        renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
+        renderer.ctx.finish()
+        frames.append((time.perf_counter() - start) * 1e3)
     frame_ms = statistics.median(frames)
     result = {
         "scene": scene.name,
@@ -333,14 +342,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
         "size": list(args.size),
         "frames": args.frames,
         "pass_ms_median": {k: round(statistics.median(v), 3) for k, v in laps.items()},
+        "pass_sum_ms_median": round(statistics.median(sums), 3),
         "frame_ms_median": round(frame_ms, 3),
         "frame_ms_min": round(min(frames), 3),
         "frame_ms_max": round(max(frames), 3),
         "fps": round(1000.0 / frame_ms, 2),
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
         "gl_version": renderer.ctx.info["GL_VERSION"],
-        "timing": "wall clock per pass closed by ctx.finish() (GL timer queries are unreliable "
-        "for draws on llvmpipe)",
+        "timing": "frame: wall clock of Renderer.render + one ctx.finish(); passes: wall clock "
+        "per pass closed by ctx.finish(), in frames of their own, alternated with the others "
+        "(GL timer queries are unreliable for draws on llvmpipe)",
         "settings": json.loads(settings.resolved(scene.diagonal).to_json()),
     }
     if args.json:
@@ -349,7 +360,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         passes = ", ".join(f"{k} {v:.1f}" for k, v in result["pass_ms_median"].items())
         print(
             f"{scene.name}: {scene.triangle_count:,} triangles, {args.size[0]}x{args.size[1]}, "
-            f"{args.frames} frames, median ms: {passes}; frame {frame_ms:.1f} ms = "
+            f"{args.frames} frames, median ms per pass (a finish after each): {passes} "
+            f"(sum {result['pass_sum_ms_median']:.1f}); frame {frame_ms:.1f} ms = "
             f"{result['fps']:.1f} fps on {result['gl_renderer']}"
         )
     return 0
