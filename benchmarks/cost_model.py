@@ -269,6 +269,54 @@ def run_bench(model: Path, frames: int) -> dict:
     return {"command": " ".join(cmd), "result": json.loads(p.stdout), "loadavg_end": loadavg()}
 
 
+FLOOR_CASE = "sponza@800x600"
+_FLOOR_VS = """#version 450 core
+uniform mat4 u_view;
+uniform mat4 u_projection;
+in vec3 in_position;
+void main() { gl_Position = u_projection * (u_view * vec4(in_position, 1.0)); }
+"""
+_FLOOR_FS = "#version 450 core\nvoid main() {}\n"
+
+
+def depth_only_draw(renderer, camera, size):
+    """A callable timing one draw of the renderer's scene (as its G-buffer pass uploaded it)
+    into a depth buffer alone: no colour target, an empty fragment shader. The least any
+    rasterisation of this scene at this size costs on this GL, whatever is drawn into it."""
+    import moderngl
+    import numpy as np
+
+    ctx = renderer.ctx
+    program = ctx.program(vertex_shader=_FLOOR_VS, fragment_shader=_FLOOR_FS)
+    aspect = size[0] / size[1]
+    for name, m in (("u_view", camera.view()), ("u_projection", camera.projection(aspect))):
+        program[name].write(np.ascontiguousarray(np.asarray(m).T, np.float32).tobytes())
+    vaos = [
+        ctx.vertex_array(
+            program,
+            [(part.positions[0], "3f", "in_position")],
+            index_buffer=part.index,
+            index_element_size=4,
+        )
+        for part in renderer.gbuffer._parts
+    ]
+    fbo = ctx.framebuffer(depth_attachment=ctx.depth_renderbuffer(tuple(size)))
+
+    def draw() -> float:
+        ctx.finish()
+        t = time.perf_counter()
+        fbo.use()
+        fbo.clear(depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        for vao in vaos:
+            vao.render(moderngl.TRIANGLES)
+        ctx.finish()
+        return (time.perf_counter() - t) * 1e3
+
+    return draw
+
+
 def fit_line(xs, ys) -> tuple[float, float]:
     """Least-squares y = a + b x."""
     n = len(xs)
@@ -357,6 +405,12 @@ def run(args) -> dict:
     result["passes"] = passes
     for e in result["cases"].values():
         e["laps"] = {p: [] for p in passes}
+    floor_draw, floor_ms = None, []
+    if FLOOR_CASE in result["cases"]:
+        fc = next(c for c in all_cases if c["id"] == FLOOR_CASE)
+        frame(fc)  # the G-buffer pass has uploaded the scene
+        floor_draw = depth_only_draw(renderers[fc["scene"]], cams[FLOOR_CASE], fc["size"])
+        floor_draw()
     diag_ms = {s: [] for s in scenes}
     for r in range(args.rounds):
         for c in all_cases:
@@ -367,6 +421,8 @@ def run(args) -> dict:
                 for p in passes:
                     e["laps"][p].append(round(laps.get(p, 0.0), 3))
                 e["frame_ms"].append(round(sum(laps.values()), 3))
+            if floor_draw is not None and c["id"] == FLOOR_CASE:  # right after its case
+                floor_ms += [round(floor_draw(), 3) for _ in range(args.frames)]
         for s, sc in scenes.items():  # CPU work the renderer repeats every frame
             t = time.perf_counter()
             _ = sc.diagonal
@@ -382,6 +438,14 @@ def run(args) -> dict:
         e["frame_ms_min"] = round(min(e["frame_ms"]), 3)
         e["frame_ms_max"] = round(max(e["frame_ms"]), 3)
         e["fps"] = round(1000.0 / e["frame_ms_median"], 3)
+    if floor_ms:
+        result["floor"] = {
+            "case": FLOOR_CASE,
+            "what": "the case's scene and camera drawn into a depth buffer alone (no colour "
+            "target, an empty fragment shader), timed right after the case in every round",
+            "depth_only_ms": floor_ms,
+            "depth_only_ms_median": round(statistics.median(floor_ms), 3),
+        }
     for s, v in diag_ms.items():
         result["scenes"][s]["scene_diagonal_property_ms_median"] = round(statistics.median(v), 3)
     for rd in renderers.values():
@@ -774,25 +838,39 @@ def _analysis(cost: dict | None, peers: dict | None) -> list[str]:
         if d is not None and "downsample" in pm:
             L += [
                 f"- The `downsample` lap also holds CPU work done between the G-buffer and the "
-                f"downsample draws: `Renderer.render` evaluates `Scene.diagonal` (a bounding box "
-                f"over every vertex, not cached) every frame, {_f(d)} ms on Sponza measured "
+                f"downsample draws: `Renderer.render` evaluates `Scene.diagonal` (from the "
+                f"scene's bounding box, cached) every frame, {_f(d)} ms on Sponza measured "
                 "alone in the same run"
                 + "".join(
                     f", {_f(cost['scenes'][k]['scene_diagonal_property_ms_median'])} ms on {k}"
                     for k in cost["scenes"]
                     if k.startswith("city_")
                 )
-                + ". It grows with the vertex count, not with the image."
+                + "."
             ]
         if "sponza" in probes:
             v = probes["sponza"]["pass_ms_median"]["gbuffer"]
             L += [
                 f"- Of the G-buffer, {_f(v)} ms is vertex processing and set-up (the same draw "
                 f"into {cost['probe_size'][0]}x{cost['probe_size'][1]}) and about {_f(g - v)} ms "
-                "rasterisation, the fragment shader and the three MRT "
+                "rasterisation, the fragment shader and the two MRT "
                 "writes. The vertex part does not shrink with resolution: at any image size "
                 f"the frame cannot go above {_f(1000 / v, 1)} fps on this model, and with the "
                 f"G-buffer alone not above {_f(1000 / g, 1)} fps at this size."
+            ]
+        floor = cost.get("floor")
+        if floor and floor.get("case") in C:
+            fl = floor["depth_only_ms_median"]
+            budget = 1000 / cost["targets"]["fps"]
+            pm_sum = sum(v for k, v in pm.items() if k != "gbuffer")
+            L += [
+                f"- The floor: the same scene and camera drawn into a depth buffer alone (no "
+                f"colour target, an empty fragment shader, timed in the same rounds) took "
+                f"{_f(fl)} ms, so no pipeline that rasterises this model at this size runs "
+                f"above {_f(1000 / fl, 1)} fps here. Against the {_f(budget)} ms a frame has at "
+                f"{_f(cost['targets']['fps'], 0)} fps that leaves {_f(budget - fl)} ms for the "
+                f"G-buffer's attributes (now {_f(g - fl)} ms) and every image pass (now "
+                f"{_f(pm_sum)} ms)."
             ]
         if "sponza" in fits:
             f = fits["sponza"]
