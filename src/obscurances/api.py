@@ -90,7 +90,10 @@ def compute_obscurances(
         so visible points have z < 0.
     normal : (H, W, 3) float unit camera-space normals facing the camera. Flat (per-face)
         normals give the paper's result; smooth ones make curved surfaces occlude themselves.
-    albedo : (H, W, 3) float linear diffuse colour in [0, 1].
+    albedo : (H, W, 3) float linear diffuse colour in [0, 1] (clamped there). Like a drawn
+        G-buffer's, it is kept at 8 bits a channel (square-root encoded,
+        :func:`obscurances.reference.encode_albedo`) and the normal in two fp16 channels
+        (octahedral, :func:`obscurances.reference.encode_normal`).
     projection : (4, 4) OpenGL projection matrix of the camera; only its [1, 1] entry (the
         vertical focal scale) is used, to turn reaches into pixels.
     settings : reaches given as fractions (``dmax``) refer to ``diagonal``.
