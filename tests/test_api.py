@@ -53,6 +53,10 @@ def test_default_mask_and_diagonal(renderer):
         {"normal": np.zeros((4, 4, 3))},
         {"projection": np.eye(3)},
         {"mask": np.zeros((8, 8), bool)},
+        {"normal": np.zeros((8, 8, 3))},
+        {"normal": np.full((8, 8, 3), np.nan)},
+        {"albedo": np.full((8, 8, 3), np.inf)},
+        {"position": np.full((8, 8, 3), np.nan), "mask": np.ones((8, 8), bool)},
     ],
 )
 def test_bad_arrays_raise_settings_errors(renderer, bad):

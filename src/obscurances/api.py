@@ -130,6 +130,18 @@ def compute_obscurances(
         )
     if not mask.any():
         raise SettingsError("the G-buffer has no surface pixels", "check the mask and positions")
+    normal = np.asarray(normal, np.float32)
+    albedo = np.asarray(albedo, np.float32)
+    for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
+        if not np.isfinite(a[mask]).all():
+            raise SettingsError(
+                f"{name} has NaN or infinite values on surface pixels",
+                "pass finite values wherever the mask is True",
+            )
+    if not (np.abs(normal[mask]).sum(-1) > 0).all():
+        raise SettingsError(
+            "normal has zero vectors on surface pixels", "pass unit normals facing the camera"
+        )
     safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
     if diagonal is None:
         pts = safe[mask]
