@@ -679,6 +679,58 @@ def _peers_section(peers: dict) -> list[str]:
     return [*L, ""]
 
 
+def _case_table(cost: dict) -> list[str]:
+    """ms per pass, frame, fps and memory of every full-size case, as a Markdown table."""
+    L = [
+        "| case | triangles | "
+        + " | ".join(cost["passes"])
+        + " | frame ms [min–max] | fps | peak RSS MiB | GPU-side MiB |",
+        "|---|---|" + "---|" * len(cost["passes"]) + "---|---|---|---|",
+    ]
+    for cid, e in cost["cases"].items():
+        if e["sweep"] == "probe":
+            continue
+        mem = e.get("memory", {})
+        hwm = mem.get("memory", {}).get("after_render", {}).get("VmHWM_kib")
+        gpu = mem.get("gpu_bytes", {}).get("total")
+        L.append(
+            f"| {cid} | {e['triangles']:,} | "
+            + " | ".join(_f(e["pass_ms_median"][p]) for p in cost["passes"])
+            + f" | {_f(e['frame_ms_median'])} [{_f(e['frame_ms_min'])}–"
+            f"{_f(e['frame_ms_max'])}] | {_f(e['fps'], 2)} | "
+            + (f"{_f(hwm / 1024)}" if hwm else "–")
+            + " | "
+            + (f"{_mib(gpu)}" if gpu else "–")
+            + " |"
+        )
+    return L
+
+
+README = ROOT / "README.md"
+README_MARKERS = ("<!-- cost:start -->", "<!-- cost:end -->")
+
+
+def write_readme_block(cost: dict, readme: Path = README) -> None:
+    """The cost model in the README (issue 4, target 4): the plot and the per-case table,
+    between the cost markers."""
+    lines = [
+        "![ms per pass, stacked, against resolution and triangles](docs/img/perf_cost_model.png)",
+        "",
+        *_case_table(cost),
+        "",
+        f"Milliseconds per pass on {cost['gl_renderer']}, medians of {cost['rounds']} rounds x "
+        f"{cost['frames_per_round']} frames interleaved over the cases (a `ctx.finish()` after "
+        "each pass; the frame is their sum), default settings; peak RSS of a fresh process "
+        "per case. Produced by `python benchmarks/cost_model.py --write-doc`, which explains "
+        "them in [docs/performance.md](docs/performance.md).",
+    ]
+    text = readme.read_text()
+    start, end = README_MARKERS
+    i, j = text.index(start) + len(start), text.index(end)
+    readme.write_text(text[:i] + "\n" + "\n".join(lines) + "\n" + text[j:])
+    print(f"cost_model: updated {readme}", file=sys.stderr)
+
+
 def _cost_sections(cost: dict) -> list[str]:
     L = [
         "## Cost model (target 4)",
@@ -702,27 +754,8 @@ def _cost_sections(cost: dict) -> list[str]:
         "",
         "![ms per pass, stacked, against resolution and triangles](img/perf_cost_model.png)",
         "",
-        "| case | triangles | "
-        + " | ".join(cost["passes"])
-        + " | frame ms [min–max] | fps | peak RSS MiB | GPU-side MiB |",
-        "|---|---|" + "---|" * len(cost["passes"]) + "---|---|---|---|",
+        *_case_table(cost),
     ]
-    for cid, e in cost["cases"].items():
-        if e["sweep"] == "probe":
-            continue
-        mem = e.get("memory", {})
-        hwm = mem.get("memory", {}).get("after_render", {}).get("VmHWM_kib")
-        gpu = mem.get("gpu_bytes", {}).get("total")
-        L.append(
-            f"| {cid} | {e['triangles']:,} | "
-            + " | ".join(_f(e["pass_ms_median"][p]) for p in cost["passes"])
-            + f" | {_f(e['frame_ms_median'])} [{_f(e['frame_ms_min'])}–"
-            f"{_f(e['frame_ms_max'])}] | {_f(e['fps'], 2)} | "
-            + (f"{_f(hwm / 1024)}" if hwm else "–")
-            + " | "
-            + (f"{_mib(gpu)}" if gpu else "–")
-            + " |"
-        )
     owners: list[str] = []
     for e in cost["cases"].values():
         owners += [k for k in e.get("memory", {}).get("gpu_bytes", {}) if k not in owners]
@@ -1062,6 +1095,8 @@ def write_doc(peers_path: Path = PEERS_JSON, cost_path: Path = COST_JSON, out: P
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L).rstrip() + "\n")
     print(f"cost_model: wrote {out}", file=sys.stderr)
+    if cost and out == DOC and README_MARKERS[0] in README.read_text():
+        write_readme_block(cost)
 
 
 # ------------------------------------------------------------------------------------------------
