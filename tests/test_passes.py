@@ -146,7 +146,8 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
     agree = ref["mask"] == maps.mask
     assert agree.mean() > 0.99, f"coverage agrees on only {agree.mean():.2%} of pixels"
     both = ref["mask"] & maps.mask
-    # Positions are fp32 interpolations of the same plane; normals and albedo are stored fp16.
+    # Positions are fp32 interpolations of the same plane; both sides store normals octahedral
+    # in fp16 and albedo in 8 bits (a rounding boundary apart, one code step: the 1 % allowed).
     extent = np.abs(maps.position[both]).max()
     assert_images_close(
         f"gbuffer_position_{name}", maps.position, ref["position"], 2e-4 * extent, 0.01, both

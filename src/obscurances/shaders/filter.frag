@@ -2,7 +2,8 @@
 // resolution, between the band pass and the combination. One axis per draw (SSO_FILTER_AXIS):
 // FilterPass draws along x into an intermediate texture, then along y into its output.
 // Reads:  u_band (rgb = obscurance with bleeding, a = scalar; 1 = open) at the band's size;
-//         u_position, u_normal: the G-buffer level the band was computed on (w = coverage);
+//         u_position (w > 0 on surfaces), u_normal (octahedral): the G-buffer level the band
+//         was computed on;
 //         the FilterConstants block (obscurances.settings).
 // Writes: the filtered band, same layout; background texels keep their value.
 // Follows: cross (joint) bilateral filtering (Eisemann & Durand 2004; Petschnigg et al. 2004),
