@@ -18,10 +18,12 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
-from obscurances import Camera, SSOSettings, reference
+from obscurances import Camera, Renderer, SSOSettings, reference
 from obscurances.animation import Animation
 from obscurances.api import frame_camera
 from obscurances.errors import SettingsError
@@ -114,6 +116,42 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
 
 
 # ------------------------------------------------------------------------------ off is off
+def test_still_scene_takes_its_motion_from_the_camera(renderer, slide):
+    # The same still scene seen from a moving camera, twice: once as the same Scene object every
+    # frame (no motion target: the temporal pass makes the motion from the two cameras), once as
+    # a new Scene object of the same parts every frame (an animation that does not move: the
+    # G-buffer draws motion vectors). The accumulated bands agree.
+    still = slide.scene_at(0.0)
+    settings = SSOSettings(temporal=True, seed=4).validate()
+    renderer = Renderer(renderer.ctx)  # its own G-buffer: no scene uploaded before this one
+    cams = [_close(slide, dx) for dx in (0.0, 0.12, 0.25)]
+    out = {}
+    for label in ("camera", "target"):
+        renderer.reset_history()
+        for cam in cams:
+            scene = still if label == "camera" else copy.copy(still)
+            renderer.set_scene(scene)
+            renderer.render(cam, settings, SIZE)
+        assert renderer.frame == 2
+        assert renderer.gbuffer.with_motion == (label == "target")
+        out[label] = [read_texture(renderer.temporals[b].output) for b in BANDS]
+        if label == "camera":
+            tc = renderer.temporal_constants["high"]  # full size, with the cameras' matrices
+            assert tc.camera_motion
+        else:  # the twin of the camera path against the motion target
+            motion = read_texture(renderer.gbuffer.motion)
+            maps = renderer.read_maps(settings)
+            made = reference.camera_motion(maps.position, maps.mask, tc)
+            ref = reference.gbuffer(still, cams[-1], SIZE, previous=(still, cams[-2]))["motion"]
+            both = maps.mask & (ref[..., 3] > 0)
+            assert np.abs(motion[both, :2]).max() > 1.0  # the camera really moved
+            assert_images_close("camera_motion_vs_target", made, motion, 2e-3, 0.001, both)
+            assert_images_close("camera_motion_vs_reference", made, ref, 2e-3, 0.001, both)
+    renderer.release()
+    for b, cam_band, target_band in zip(BANDS, out["camera"], out["target"], strict=True):
+        assert_images_close(f"camera_motion_{b}", cam_band, target_band, 1e-3, 0.002)
+
+
 def test_off_is_the_still_image_and_changes_start_afresh(renderer):
     scene = load_scene("cornell")
     camera = frame_camera(scene, SIZE).with_clip_planes(scene.bounds)

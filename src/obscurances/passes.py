@@ -368,20 +368,28 @@ class GBufferPass:
         """Make ``scene`` the one drawn. The same Scene object again: nothing moved. A
         successor whose parts have only new position (or normal) arrays: those are written into
         the existing buffers, and with ``motion`` the previous positions stay bound as
-        ``in_prev_position``. Anything else (or a change of the normal mode or of ``motion``):
-        uploaded anew."""
+        ``in_prev_position`` (a successor asking for ``motion`` first keeps its buffers: the
+        parts only change program). Anything else (or a change of the normal mode or of
+        ``motion``): uploaded anew."""
+        if (
+            motion
+            and not self._with_motion
+            and smooth_normals == self._smooth
+            and self.is_successor(scene)
+        ):
+            self._with_motion = True  # an animation's second frame: nothing uploaded anew
+            for gpu in self._parts:
+                for vao in gpu.vaos.values():
+                    vao.release()
+                gpu.vaos.clear()
+                gpu.program = self._program(gpu.part, self._smooth)
         if smooth_normals == self._smooth and motion == self._with_motion:
             if scene is self._scene:
                 for gpu in self._parts:
                     gpu.moved = False
                 return
-            pairs = list(zip(self._parts, scene.parts, strict=False))
-            if (
-                self._scene is not None
-                and len(scene.parts) == len(self._parts)
-                and all(_same_mesh(gpu.part, part) for gpu, part in pairs)
-            ):
-                for gpu, part in pairs:
+            if self.is_successor(scene):
+                for gpu, part in zip(self._parts, scene.parts, strict=True):
                     self._update(gpu, part)
                 self._scene = scene
                 return
@@ -389,6 +397,29 @@ class GBufferPass:
         self._scene, self._smooth, self._with_motion = scene, smooth_normals, motion
         self._parts = [self._upload(part, smooth_normals) for part in scene.parts]
         self.generation += 1
+
+    @property
+    def scene(self) -> Scene | None:
+        """The scene last set."""
+        return self._scene
+
+    @property
+    def with_motion(self) -> bool:
+        """Whether the parts were uploaded for motion vectors (and the motion target drawn)."""
+        return self._with_motion
+
+    def is_successor(self, scene: Scene) -> bool:
+        """``scene`` is another Scene object whose parts differ from the uploaded ones only by
+        their position (and normal) arrays: the next frame of an animation."""
+        return (
+            self._scene is not None
+            and scene is not self._scene
+            and len(scene.parts) == len(self._parts)
+            and all(
+                _same_mesh(gpu.part, part)
+                for gpu, part in zip(self._parts, scene.parts, strict=True)
+            )
+        )
 
     def _update(self, gpu: _GpuPart, part: MeshPart) -> None:
         """Write the new arrays of ``part`` (a successor of ``gpu.part``) into its buffers."""
@@ -405,16 +436,19 @@ class GBufferPass:
             gpu.normals.write(np.ascontiguousarray(part.smooth_normals(), np.float32).tobytes())
         gpu.part = part
 
-    def _upload(self, part: MeshPart, smooth: bool) -> _GpuPart:
-        textured = part.texture is not None and part.uvs is not None
+    def _program(self, part: MeshPart, smooth: bool) -> moderngl.Program:
         defines = {
             "SSO_SMOOTH_NORMALS": int(smooth),
             "SSO_VERTEX_COLORS": int(part.colors is not None),
-            "SSO_TEXTURED": int(textured),
+            "SSO_TEXTURED": int(part.texture is not None and part.uvs is not None),
         }
         if self._with_motion:
             defines["SSO_MOTION"] = 1
-        program = self.programs.get("gbuffer.vert", "gbuffer.frag", defines)
+        return self.programs.get("gbuffer.vert", "gbuffer.frag", defines)
+
+    def _upload(self, part: MeshPart, smooth: bool) -> _GpuPart:
+        textured = part.texture is not None and part.uvs is not None
+        program = self._program(part, smooth)
         positions = [self.ctx.buffer(np.ascontiguousarray(part.positions, np.float32).tobytes())]
         normals = None
         if smooth:

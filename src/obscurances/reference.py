@@ -478,6 +478,25 @@ def downsample(
 # ----------------------------------------------------------------------------------------------
 # temporal.frag
 # ----------------------------------------------------------------------------------------------
+def camera_motion(position: np.ndarray, mask: np.ndarray, c: TemporalConstants) -> np.ndarray:
+    """(h, w, 4) motion of a still scene's G-buffer level, as ``temporal.frag`` makes it with
+    SSO_CAMERA_MOTION: for each covered texel's camera-space point p, with clip positions
+    c' = ``reproject`` p (previous frame) and c = ``project`` p (this one), xy = (c'.xy / c'.w −
+    c.xy / c.w) / ``ndc_scale`` (this level's texels), z = c'.w (the previous view depth),
+    w = 1 where c'.w > 0; 0 elsewhere. The same vector :func:`gbuffer` (``previous``) and
+    :func:`downsample` give a point that did not move."""
+    pts = np.asarray(position, F32)
+    homo = np.concatenate([pts, np.ones((*pts.shape[:-1], 1), F32)], -1)
+    prev = homo @ np.asarray(c.reproject, F32).T
+    now = homo @ np.asarray(c.project, F32).T
+    ahead = np.asarray(mask, bool) & (prev[..., 3] > 0)
+    wp = np.where(ahead, prev[..., 3], F32(1))
+    wn = np.where(ahead, now[..., 3], F32(1))
+    shift = (prev[..., :2] / wp[..., None] - now[..., :2] / wn[..., None]) / c.ndc_scale
+    m = np.concatenate([shift, prev[..., 3:], np.ones_like(wp)[..., None]], -1)
+    return np.where(ahead[..., None], m, F32(0)).astype(F32)
+
+
 def temporal(
     band: np.ndarray,
     position: np.ndarray,

@@ -212,10 +212,18 @@ class Renderer:
         clock = _PassClock(self.ctx, timing)
 
         # Phase 1: G-buffer (with motion vectors from the previous frame's camera and part
-        # positions when accumulating over time).
+        # positions when accumulating over time a scene whose parts move: an animation's next
+        # frame and those after it). A still scene's motion is the camera's alone, which the
+        # temporal pass makes from the two cameras' matrices: no motion target, and no second
+        # transform per vertex (Crytek Sponza 800x600, llvmpipe, bench --temporal: median frame
+        # 194 -> 173 ms; docs/algorithm.md, "A still scene needs no motion target").
         temporal = settings.temporal
-        self.gbuffer.resize(size)
-        self.gbuffer.set_scene(self.scene, settings.smooth_normals, motion=temporal)
+        gb = self.gbuffer
+        gb.resize(size)
+        moving = temporal and (
+            gb.is_successor(self.scene) or (self.scene is gb.scene and gb.with_motion)
+        )
+        gb.set_scene(self.scene, settings.smooth_normals, motion=moving)
         self.view = camera.view()
         self.projection = camera.projection(size[0] / size[1])
         diagonal, mean_albedo = self.scene.diagonal, self.scene.mean_albedo
@@ -237,7 +245,7 @@ class Renderer:
             mean_albedo,
             clock,
             keep_bands,
-            temporal=(previous[0], previous[1], restart) if temporal else None,
+            temporal=(previous[0], previous[1], restart, moving) if temporal else None,
         )
         self.timings_ms = clock.laps
         return self.combiner.final
@@ -303,12 +311,13 @@ class Renderer:
         mean_albedo: np.ndarray,
         clock: _PassClock,
         keep_bands: bool = True,
-        temporal: tuple[np.ndarray, np.ndarray, bool] | None = None,
+        temporal: tuple[np.ndarray, np.ndarray, bool, bool] | None = None,
     ) -> None:
         """Phases 1b to 4 on the G-buffer. ``temporal``: (previous view, previous projection,
-        restart) when accumulating over time, None for a frame of its own."""
+        restart, moving: the G-buffer has motion vectors) when accumulating over time, None for
+        a frame of its own."""
         size = self.gbuffer.size
-        motion = temporal is not None
+        motion = temporal is not None and temporal[3]
         # Phase 1b: the G-buffer at each smaller size an enabled band asks for.
         sources: dict[str, GBufferPass | DownsamplePass] = {}
         for b in BANDS:
@@ -346,14 +355,21 @@ class Renderer:
         # neighbourhood clamp needs, and the filter then fits its lines to the converged signal.
         self.temporal_constants = {}
         if temporal is not None:
-            previous_view, previous_projection, restart = temporal
+            previous_view, previous_projection, restart, moving = temporal
             # Current camera space to the previous one, for the history's normals.
             rotation = previous_view[:3, :3] @ self.view[:3, :3].T
+            # Still scene: current camera space to the previous clip space, for the motion.
+            camera = {}
+            if not moving:
+                back = previous_projection @ previous_view @ np.linalg.inv(self.view)
+                camera = {"reproject": back, "projection": self.projection}
         for b in BANDS:
             if temporal is not None and settings.band(b).enabled:
                 src = sources[b]
                 k = 1 if src is self.gbuffer else src.scale
-                tc = temporal_constants(settings, size, k, focal, previous_projection, rotation)
+                tc = temporal_constants(
+                    settings, size, k, focal, previous_projection, rotation, **camera
+                )
                 self.temporal_constants[b] = tc
                 outputs[b] = self.temporals[b].render(src, outputs[b], tc, restart)
                 clock.lap(f"{b}_temporal")

@@ -690,13 +690,18 @@ class TemporalConstants(UniformBlock):
     band texels: a history texel farther than that from its tangent plane is another surface.
     ``coverage``: the part of the 2 x 2 history footprint that must be P's surface for the
     history to keep its whole length (less: proportionally shorter).
-    ``frames`` (the history cap N), ``normal_squarings`` and ``clamp_radius`` are counts, hence
-    ``#define`` s (:func:`temporal_defines`).
+    ``reproject`` and ``project`` (4 x vec4, the matrices' rows) take a current camera-space
+    point to the previous frame's clip space and to this frame's: with ``camera_motion`` (a
+    still scene, no motion target) the pass makes P's motion from them.
+    ``frames`` (the history cap N), ``normal_squarings`` and ``clamp_radius`` are counts and
+    ``camera_motion`` a switch, hence ``#define`` s (:func:`temporal_defines`).
     """
 
     BLOCK: ClassVar[str] = "TemporalConstants"
     LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
         ("vec4[]", "rotation"),
+        ("vec4[]", "reproject"),
+        ("vec4[]", "project"),
         ("vec2", "ndc_scale"),
         ("vec2", "unproject"),
         ("float", "focal_px"),
@@ -704,6 +709,8 @@ class TemporalConstants(UniformBlock):
         ("float", "coverage"),
     )
     rotation: np.ndarray  # (3, 4) float32
+    reproject: np.ndarray  # (4, 4) float32
+    project: np.ndarray  # (4, 4) float32
     ndc_scale: np.ndarray  # (2,) float32
     unproject: np.ndarray  # (2,) float32
     focal_px: float
@@ -712,6 +719,7 @@ class TemporalConstants(UniformBlock):
     frames: int
     normal_squarings: int = 3
     clamp_radius: int = 1
+    camera_motion: bool = False
 
 
 @dataclass(frozen=True)
@@ -984,19 +992,27 @@ def temporal_constants(
     focal_px: float,
     previous_projection: np.ndarray,
     rotation: np.ndarray,
+    reproject: np.ndarray | None = None,
+    projection: np.ndarray | None = None,
 ) -> TemporalConstants:
     """Constants of one band's temporal accumulation at 1/``k`` of the image ``size`` (W, H).
 
     ``focal_px`` is the full-size one (the band's is focal_px / k); ``previous_projection`` the
     (4, 4) projection of the frame the history was made in; ``rotation`` the (3, 3) rotation
-    from the current camera space to the previous one.
+    from the current camera space to the previous one. With ``reproject`` (4, 4: the current
+    camera space to the previous clip space) and this frame's ``projection``, the pass takes
+    the motion from the camera alone (``camera_motion``: a still scene, no motion target).
     """
     w, h = size
     p = np.asarray(previous_projection, np.float64)
     rows = np.zeros((3, 4), np.float32)
     rows[:, :3] = np.asarray(rotation, np.float64)
+    camera = reproject is not None and projection is not None
     return TemporalConstants(
         rotation=rows,
+        reproject=np.asarray(reproject if camera else np.eye(4), np.float32),
+        project=np.asarray(projection if camera else np.eye(4), np.float32),
+        camera_motion=camera,
         ndc_scale=np.array([2.0 * k / w, 2.0 * k / h], np.float32),
         unproject=np.array([1.0 / p[0, 0], 1.0 / p[1, 1]], np.float32),
         focal_px=float(focal_px) / k,
@@ -1070,6 +1086,7 @@ def temporal_defines(c: TemporalConstants) -> dict[str, int]:
         "SSO_TEMPORAL_FRAMES": c.frames,
         "SSO_TEMPORAL_NORMAL_SQUARINGS": c.normal_squarings,
         "SSO_TEMPORAL_CLAMP_RADIUS": c.clamp_radius,
+        "SSO_CAMERA_MOTION": int(c.camera_motion),
     }
 
 

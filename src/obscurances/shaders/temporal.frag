@@ -4,7 +4,8 @@
 // Reads:  u_band (this frame's band: rgb = obscurance with bleeding, a = scalar; 1 = open);
 //         u_position, u_normal, u_motion: the G-buffer level the band was computed on
 //         (gbuffer.frag / downsample.frag: motion xy = the displacement, in this level's
-//         texels, of the point the texel holds; z = previous view depth, w = valid);
+//         texels, of the point the texel holds; z = previous view depth, w = valid; with
+//         SSO_CAMERA_MOTION, a still scene, no u_motion: the same from the camera's matrices);
 //         u_history (the accumulated band of the previous frame), u_history_position
 //         (xyz = previous camera-space position, w = history length n in frames, 0 = none),
 //         u_history_normal; the TemporalConstants block.
@@ -48,6 +49,9 @@
 #ifndef SSO_TEMPORAL_CLAMP_RADIUS
 #define SSO_TEMPORAL_CLAMP_RADIUS 2
 #endif
+#ifndef SSO_CAMERA_MOTION
+#define SSO_CAMERA_MOTION 0
+#endif
 
 #include "temporal_constants"
 #include "normal.glsl"
@@ -56,7 +60,9 @@
 layout(rgba32f) readonly uniform image2D u_band;
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
+#if !SSO_CAMERA_MOTION
 layout(rgba32f) readonly uniform image2D u_motion;
+#endif
 layout(rgba32f) readonly uniform image2D u_history;
 layout(rgba32f) readonly uniform image2D u_history_position;
 layout(rg16f) readonly uniform image2D u_history_normal;  // octahedral, like u_normal
@@ -98,7 +104,24 @@ void main() {
     // P in the previous frame: its texel coordinate c there, and its camera-space position.
     float length_history = 0.0;
     vec4 history = vec4(0.0);
+#if SSO_CAMERA_MOTION
+    // A still scene: P moved only by the camera's motion, so its motion vector is P projected by
+    // the previous camera less P projected by this one (in this level's texels, as the motion
+    // target and downsample.frag give it), with no motion target and no second transform per
+    // vertex in the G-buffer pass. The NumPy twin is obscurances.reference.camera_motion.
+    vec4 hp4 = vec4(p, 1.0);
+    vec4 c_prev = vec4(dot(reproject[0], hp4), dot(reproject[1], hp4), dot(reproject[2], hp4),
+                       dot(reproject[3], hp4));
+    vec4 c_now = vec4(dot(project[0], hp4), dot(project[1], hp4), dot(project[2], hp4),
+                      dot(project[3], hp4));
+    vec4 m = vec4(0.0);
+    if (c_prev.w > 0.0) {
+        vec2 shift = (c_prev.xy / c_prev.w - c_now.xy / c_now.w) / ndc_scale;
+        m = vec4(shift, c_prev.w, 1.0);
+    }
+#else
     vec4 m = imageLoad(u_motion, pixel);
+#endif
     if (m.w != 0.0) {
         vec2 c = vec2(pixel) + 0.5 + m.xy;
         float d = m.z;
