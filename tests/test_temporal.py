@@ -3,7 +3,9 @@
 * GPU against reference: the G-buffer's motion vectors (a moving box and a moving camera)
   against :func:`reference.gbuffer` with ``previous``; the downsampled ones against
   :func:`reference.downsample`; every band's temporal pass against :func:`reference.temporal`
-  on the inputs read back from the same frame (tolerance 1e-4; measured: 2e-7).
+  on the inputs read back from the same frame (tolerance 1e-4; measured: 2e-7). A still
+  scene's motion made from the cameras (no motion target) against the motion target and
+  :func:`reference.gbuffer`'s, and the bands accumulated either way.
 * Off is off: with ``temporal`` off nothing changes between frames, and the first frame of an
   accumulation is the still image, bit for bit; any setting change starts afresh.
 * Flicker: a still view over 30 frames at 96 x 72 (filters off): the mean absolute
