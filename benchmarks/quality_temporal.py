@@ -1048,8 +1048,10 @@ def _cost_part(result, recs, f, table) -> list[str]:
         "(`Renderer.render(timing=True)`: wall clock per pass closed by `ctx.finish()`). On "
         "llvmpipe single frames vary by half their median; differences under about 15 % are "
         "noise. *Filter passes*: the default frame's; *temporal passes* per band; *motion "
-        "extra*: what the temporal frame's G-buffer (motion target) and downsampling cost more "
-        "than the default frame's; patterns: the three band passes / the frame.",
+        "extra*: what the temporal frame's G-buffer and downsampling cost more than the default "
+        "frame's (a still view draws no motion target: its motion is the camera's, made in the "
+        "temporal pass; an animation's frames draw one); patterns: the three band passes / the "
+        "frame.",
         "",
         *table(
             [
