@@ -35,6 +35,7 @@ from obscurances import render_scene
 from obscurances.api import frame_camera
 from obscurances.camera import Camera
 from obscurances.cli import settings_from_args
+from obscurances.color import to_srgb8
 from obscurances.errors import ObscuranceError, SettingsError
 from obscurances.loaders import load_scene
 from obscurances.output import factor8, images
@@ -213,6 +214,31 @@ def test_headless_screenshot_matches_offscreen_render(display, tmp_path, rendere
     printed = camera_of(proc.stdout)
     np.testing.assert_allclose(printed["eye"], camera.eye, rtol=1e-5)
     np.testing.assert_allclose(printed["target"], camera.target, atol=1e-5)
+
+
+@pytest.mark.parametrize("mode", ["albedo", "normal"])
+def test_gbuffer_views_show_the_decoded_gbuffer(display, tmp_path, renderer, mode):
+    """--view albedo / normal decode the G-buffer's codes (albedo.glsl, normal.glsl) as the
+    maps do: sRGB-encoded albedo, 0.5 + n / 2, black background."""
+    view(
+        display,
+        tmp_path,
+        "cornell",
+        "--size",
+        SIZE,
+        "--frames",
+        "2",
+        "--hide-ui",
+        "--view",
+        mode,
+        "--screenshot",
+        "g.png",
+    )
+    scene = load_scene("cornell")
+    maps = offscreen(renderer, scene, frame_camera(scene, (W, H)))
+    rgb = to_srgb8(maps.albedo) if mode == "albedo" else factor8(0.5 + 0.5 * maps.normal)
+    expected = np.where(maps.mask[..., None], rgb, 0).astype(np.uint8)
+    assert_matches(f"viewer_{mode}", png(tmp_path / "g.png"), expected)
 
 
 def test_panel_is_drawn_over_the_image(display, tmp_path, renderer):
