@@ -70,3 +70,17 @@ def test_bad_arrays_raise_settings_errors(renderer, bad):
     mask = args.pop("mask", None)
     with pytest.raises(SettingsError):
         compute_obscurances(**args, mask=mask, renderer=renderer)
+
+
+def test_gpu_timer_times_the_same_passes(renderer):
+    scene = make("plane")
+    camera = Camera((0, 2, 3), (0, 0, 0))
+    renderer.set_scene(scene)
+    renderer.render(camera, SSOSettings(), (64, 48), timing=True)
+    wall = dict(renderer.timings_ms)
+    for _ in range(2):  # the query pool is reused from frame to frame
+        renderer.render(camera, SSOSettings(), (64, 48), timing=True, timer="gpu")
+        assert renderer.timings_ms.keys() == wall.keys()
+        assert all(v >= 0 for v in renderer.timings_ms.values())
+    with pytest.raises(SettingsError):
+        renderer.render(camera, SSOSettings(), (64, 48), timing=True, timer="cpu")

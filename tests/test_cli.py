@@ -198,6 +198,32 @@ def test_bench_json():
     assert isinstance(result["timing"], str) and result["timing"]
 
 
+def test_bench_timers():
+    # auto: wall clock on llvmpipe (its timer queries do not time the rasterisation); gpu: GL
+    # timer queries per pass and around each frame, the path a GPU is measured by.
+    for timer, expected in (("auto", "wall"), ("gpu", "gpu")):
+        proc = run_cli(
+            "bench",
+            "plane",
+            "--size",
+            "64x48",
+            "--frames",
+            "2",
+            "--warmup",
+            "0",
+            "--json",
+            "--timer",
+            timer,
+        )
+        assert proc.returncode == 0, proc.stderr
+        result = json.loads(proc.stdout)
+        assert result["timer"] == expected
+        assert set(result["pass_ms_median"]) == set(DEFAULT_PASSES)
+        assert all(v >= 0 for v in result["pass_ms_median"].values())
+        assert ("frame_gpu_ms_median" in result) == (expected == "gpu")
+    assert result["frame_gpu_ms_median"] > 0 and result["gpu_fps"] > 0
+
+
 def test_scenes_lists_the_builtin_scenes():
     proc = run_cli("scenes")
     assert proc.returncode == 0, proc.stderr

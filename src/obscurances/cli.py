@@ -247,6 +247,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="untimed rendering before timing, seconds; default 1",
     )
+    p.add_argument(
+        "--timer",
+        choices=("auto", "wall", "gpu"),
+        default="auto",
+        help="per-pass times: wall clock with a finish after each pass, or GL timer queries "
+        "(GPU time); auto: wall on a software rasteriser (llvmpipe, softpipe, SwiftShader), "
+        "gpu otherwise; default auto",
+    )
     p.add_argument("--json", action="store_true", help="print JSON only")
 
     sub.add_parser("scenes", help="list the built-in scenes")
@@ -315,26 +323,39 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.frames < 1:
         raise SettingsError(f"--frames {args.frames} must be at least 1", "give a positive count")
     scene, camera, settings, renderer = _prepare(args)
+    gl_renderer = renderer.ctx.info["GL_RENDERER"]
+    timer = args.timer
+    if timer == "auto":
+        software = any(n in gl_renderer.lower() for n in ("llvmpipe", "softpipe", "swiftshader"))
+        timer = "wall" if software else "gpu"
     start = time.perf_counter()
-    renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
+    renderer.render(camera, settings, args.size, timing=True, keep_bands=False, timer=timer)
     while time.perf_counter() - start < args.warmup:
-        renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
+        renderer.render(camera, settings, args.size, timing=True, keep_bands=False, timer=timer)
     # Two kinds of frame, alternated: one drawn as an application draws it (every pass
     # submitted, one ctx.finish() at the end, where a viewer swaps), which gives the frame time,
     # and one with a ctx.finish() after every pass, which gives each pass's share (the finishes
     # keep the driver from overlapping one pass with the next, so those laps sum to more).
+    # With the GPU timer the frame also gets one timer query around it: its GPU time.
     laps: dict[str, list[float]] = {}
-    sums, frames = [], []
+    sums, frames, gpu_frames = [], [], []
+    query = renderer.ctx.query(time=True) if timer == "gpu" else None
     for _ in range(args.frames):
-        renderer.render(camera, settings, args.size, timing=True, keep_bands=False)
+        renderer.render(camera, settings, args.size, timing=True, keep_bands=False, timer=timer)
         for k, v in renderer.timings_ms.items():
             laps.setdefault(k, []).append(v)
         sums.append(sum(renderer.timings_ms.values()))
         renderer.ctx.finish()
         start = time.perf_counter()
-        renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
+        if query is not None:
+            with query:
+                renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
+        else:
+            renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
         renderer.ctx.finish()
         frames.append((time.perf_counter() - start) * 1e3)
+        if query is not None:
+            gpu_frames.append(query.elapsed / 1e6)
     frame_ms = statistics.median(frames)
     result = {
         "scene": scene.name,
@@ -347,11 +368,25 @@ def cmd_bench(args: argparse.Namespace) -> int:
         "frame_ms_min": round(min(frames), 3),
         "frame_ms_max": round(max(frames), 3),
         "fps": round(1000.0 / frame_ms, 2),
-        "gl_renderer": renderer.ctx.info["GL_RENDERER"],
+        **(
+            {
+                "frame_gpu_ms_median": round(statistics.median(gpu_frames), 3),
+                "gpu_fps": round(1000.0 / max(statistics.median(gpu_frames), 1e-6), 2),
+            }
+            if gpu_frames
+            else {}
+        ),
+        "gl_renderer": gl_renderer,
         "gl_version": renderer.ctx.info["GL_VERSION"],
-        "timing": "frame: wall clock of Renderer.render + one ctx.finish(); passes: wall clock "
-        "per pass closed by ctx.finish(), in frames of their own, alternated with the others "
-        "(GL timer queries are unreliable for draws on llvmpipe)",
+        "timer": timer,
+        "timing": "frame: wall clock of Renderer.render + one ctx.finish(); passes: "
+        + (
+            "GL timer queries (GPU time) per pass"
+            if timer == "gpu"
+            else "wall clock per pass closed by ctx.finish() (GL timer queries are unreliable "
+            "for draws on llvmpipe)"
+        )
+        + ", in frames of their own, alternated with the others",
         "settings": json.loads(settings.resolved(scene.diagonal).to_json()),
     }
     if args.json:
@@ -360,9 +395,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
         passes = ", ".join(f"{k} {v:.1f}" for k, v in result["pass_ms_median"].items())
         print(
             f"{scene.name}: {scene.triangle_count:,} triangles, {args.size[0]}x{args.size[1]}, "
-            f"{args.frames} frames, median ms per pass (a finish after each): {passes} "
-            f"(sum {result['pass_sum_ms_median']:.1f}); frame {frame_ms:.1f} ms = "
-            f"{result['fps']:.1f} fps on {result['gl_renderer']}"
+            f"{args.frames} frames, median ms per pass ("
+            + ("GL timer queries" if timer == "gpu" else "a finish after each")
+            + f"): {passes} (sum {result['pass_sum_ms_median']:.1f}); frame {frame_ms:.1f} ms = "
+            f"{result['fps']:.1f} fps"
+            + (
+                f" (GPU time {result['frame_gpu_ms_median']:.2f} ms = {result['gpu_fps']:.0f} fps)"
+                if gpu_frames
+                else ""
+            )
+            + f" on {result['gl_renderer']}"
         )
     return 0
 

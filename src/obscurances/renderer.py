@@ -151,6 +151,7 @@ class Renderer:
         self.combiner = CombinePass(self.ctx, self.programs)
         self.scene: Scene | None = None
         self.timings_ms: dict[str, float] = {}
+        self._queries: list[moderngl.Query] = []  # GL timer queries, reused (timer "gpu")
         self.constants: dict[str, BandConstants] = {}
         self.filter_constants: dict[str, FilterConstants] = {}
         self.temporal_constants: dict[str, TemporalConstants] = {}
@@ -196,20 +197,21 @@ class Renderer:
         size: tuple[int, int],
         timing: bool = False,
         keep_bands: bool = True,
+        timer: str = "wall",
     ) -> moderngl.Texture:
         """Render one frame of the current scene; returns the composite texture.
 
         ``keep_bands`` writes the bands at full size too, as :meth:`read_maps` needs; a frame
-        that is only displayed or timed can skip that. With ``timing``, ``ctx.finish()`` closes
-        every pass and :attr:`timings_ms` holds
-        wall-clock milliseconds per pass (GL timer queries are unreliable for draws on
-        llvmpipe, which rasterises at the flush).
+        that is only displayed or timed can skip that. With ``timing``, :attr:`timings_ms`
+        holds milliseconds per pass: ``timer`` "wall", wall clock with ``ctx.finish()``
+        closing every pass (GL timer queries are unreliable for draws on llvmpipe, which
+        rasterises at the flush); "gpu", GL timer queries, for a GPU driver.
         """
         if self.scene is None:
             raise RuntimeError("Renderer.render needs a scene: call set_scene first")
         size = self.check_size(size)
         settings.validate()
-        clock = _PassClock(self.ctx, timing)
+        clock = _PassClock(self.ctx, timing, timer, self._queries)
 
         # Phase 1: G-buffer (with motion vectors from the previous frame's camera and part
         # positions when accumulating over time a scene whose parts move: an animation's next
@@ -247,7 +249,7 @@ class Renderer:
             keep_bands,
             temporal=(previous[0], previous[1], restart, moving) if temporal else None,
         )
-        self.timings_ms = clock.laps
+        self.timings_ms = clock.close()
         return self.combiner.final
 
     def reset_history(self) -> None:
@@ -300,7 +302,7 @@ class Renderer:
         # No motion vectors for a user's G-buffer: each call is a frame of its own.
         self.frame, self._history_key, self._previous = 0, None, None
         self._image_passes(settings, diagonal, focal_px(self.projection, h), mean_albedo, clock)
-        self.timings_ms = clock.laps
+        self.timings_ms = clock.close()
         return self.combiner.final
 
     def _image_passes(
@@ -458,19 +460,62 @@ class Renderer:
         self.programs.clear()
 
 
-class _PassClock:
-    """Wall-clock per pass, closed by ``ctx.finish()``; free when timing is off."""
+TIMERS = ("wall", "gpu")
 
-    def __init__(self, ctx: moderngl.Context, enabled: bool):
+
+class _PassClock:
+    """Milliseconds per pass; free when timing is off. ``timer`` "wall": wall clock, each pass
+    closed by ``ctx.finish()`` (llvmpipe rasterises at the flush, so its GL timer queries do not
+    measure the draws); "gpu": GL timer queries (``GL_TIME_ELAPSED``) around each pass, no
+    finish between them, the GPU's own time, what a GPU driver should be measured by."""
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        enabled: bool,
+        timer: str = "wall",
+        pool: list[moderngl.Query] | None = None,
+    ):
+        if timer not in TIMERS:
+            raise SettingsError(f"timer '{timer}' is not one of {', '.join(TIMERS)}", "use one")
         self.ctx, self.enabled, self.laps = ctx, enabled, {}
-        if enabled:
+        self.gpu = enabled and timer == "gpu"
+        # moderngl cannot delete a query object: the renderer keeps one pool and reuses it.
+        self._pool = pool if pool is not None else []
+        self._done: list[tuple[str, moderngl.Query]] = []
+        self._open: moderngl.Query | None = None
+        if self.gpu:
+            self._begin()
+        elif enabled:
             ctx.finish()
         self.t = time.perf_counter()
 
+    def _begin(self) -> None:
+        n = len(self._done)
+        if n == len(self._pool):
+            self._pool.append(self.ctx.query(time=True))
+        self._open = self._pool[n]
+        self._open.__enter__()  # glBeginQuery; ended by the next lap
+
     def lap(self, name: str) -> None:
         if not self.enabled:
+            return
+        if self.gpu:
+            self._open.__exit__(None, None, None)
+            self._done.append((name, self._open))
+            self._begin()
             return
         self.ctx.finish()
         now = time.perf_counter()
         self.laps[name] = (now - self.t) * 1e3
         self.t = now
+
+    def close(self) -> dict[str, float]:
+        """The laps (waiting for the GPU's query results)."""
+        if self.gpu and self._open is not None:
+            self._open.__exit__(None, None, None)  # the query begun after the last lap
+            self._open = None
+            for name, query in self._done:
+                self.laps[name] = query.elapsed / 1e6
+            self._done = []
+        return self.laps
