@@ -8,6 +8,7 @@ text cannot disagree with the code. A user's mistake prints one line on stderr a
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import re
@@ -347,10 +348,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         sums.append(sum(renderer.timings_ms.values()))
         renderer.ctx.finish()
         start = time.perf_counter()
-        if query is not None:
-            with query:
-                renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
-        else:
+        with query or contextlib.nullcontext():
             renderer.render(camera, settings, args.size, timing=False, keep_bands=False)
         renderer.ctx.finish()
         frames.append((time.perf_counter() - start) * 1e3)

@@ -51,6 +51,14 @@ def encode_albedo(albedo: np.ndarray) -> np.ndarray:
     return (c[..., 0] | (c[..., 1] << 8) | (c[..., 2] << 16)).astype(F32) + F32(1)
 
 
+def decode_albedo(code: np.ndarray) -> np.ndarray:
+    """(..., 3) float32 linear albedo of a covered texel's w (``sso_decode_albedo``): (c / 255)^2
+    per channel. Background (w = 0) decodes to garbage: mask it."""
+    u = np.maximum(np.asarray(code, F32), F32(1)).astype(np.uint32) - np.uint32(1)
+    c = np.stack([u & 255, (u >> 8) & 255, (u >> 16) & 255], -1).astype(F32) / F32(255)
+    return c * c
+
+
 def encode_normal(normal: np.ndarray) -> np.ndarray:
     """(..., 2) float32 octahedral code of unit vectors (..., 3), as ``normal.glsl``'s
     ``sso_encode_normal`` (Cigolle et al., JCGT 2014); the G-buffer stores it in fp16."""
@@ -69,14 +77,6 @@ def decode_normal(code: np.ndarray) -> np.ndarray:
     xy = np.where((z < 0)[..., None], (F32(1) - np.abs(e[..., ::-1])) * sign, e)
     v = np.concatenate([xy, z[..., None]], -1)
     return (v / np.linalg.norm(v, axis=-1, keepdims=True)).astype(F32)
-
-
-def decode_albedo(code: np.ndarray) -> np.ndarray:
-    """(..., 3) float32 linear albedo of a covered texel's w (``sso_decode_albedo``): (c / 255)^2
-    per channel. Background (w = 0) decodes to garbage: mask it."""
-    u = np.maximum(np.asarray(code, F32), F32(1)).astype(np.uint32) - np.uint32(1)
-    c = np.stack([u & 255, (u >> 8) & 255, (u >> 16) & 255], -1).astype(F32) / F32(255)
-    return c * c
 
 
 def gbuffer(

@@ -477,7 +477,10 @@ class _PassClock:
         pool: list[moderngl.Query] | None = None,
     ):
         if timer not in TIMERS:
-            raise SettingsError(f"timer '{timer}' is not one of {', '.join(TIMERS)}", "use one")
+            raise SettingsError(
+                f"timer '{timer}' is not one of {', '.join(TIMERS)}",
+                "use 'wall' on a software rasteriser, 'gpu' on a GPU",
+            )
         self.ctx, self.enabled, self.laps = ctx, enabled, {}
         self.gpu = enabled and timer == "gpu"
         # moderngl cannot delete a query object: the renderer keeps one pool and reuses it.
