@@ -589,6 +589,7 @@ def trace_reference(
     heightfield: bool = False,
     progress: bool = False,
     threads: int = 2,
+    scene_tracer: SceneTracer | None = None,
 ) -> Reference:
     """Ray-traced obscurances at the pixels of ``maps`` (an SSO frame of ``scene``).
 
@@ -602,6 +603,8 @@ def trace_reference(
     heightfield : trace against the G-buffer's own surfaces instead of the scene.
     progress : draw a progress bar on stderr when it is a terminal.
     threads : worker threads (the result does not depend on it).
+    scene_tracer : a :class:`SceneTracer` of ``scene`` built before, reused across views (its
+        BVH is built once); by default one is built here.
 
     Returns
     -------
@@ -626,7 +629,7 @@ def trace_reference(
             scene.mean_albedo,
         )
     else:
-        tracer = SceneTracer(scene)
+        tracer = scene_tracer if scene_tracer is not None else SceneTracer(scene)
     traced = trace_points(
         tracer,
         p_world,
