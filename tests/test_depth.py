@@ -85,23 +85,45 @@ def test_linear_view_depth_gives_the_same_positions(renderer):
     np.testing.assert_array_equal(mask2, maps.mask)
 
 
-def _step_scene():
-    """A tilted plane in front (left half) of a farther tilted plane (right half)."""
+def _two_planes(planes, convex=None):
+    """Camera-space positions and true normals of two planes seen by a 60x80 camera.
+
+    ``convex=None``: plane 0 on the left half, plane 1 on the right (a step: a silhouette);
+    True: the solid behind both (a ridge, the farther hit); False: in front of either (a valley).
+    """
     h, w = 60, 80
     proj = Camera((0, 0, 0), (0, 0, -1), fov=50.0, near=0.5, far=50.0).projection(w / h)
     y, x = np.mgrid[0:h, 0:w].astype(np.float64)
     xn, yn = (2 * x + 1) / w - 1, 1 - (2 * y + 1) / h
     rx, ry = xn / proj[0, 0], yn / proj[1, 1]  # the pixel ray (rx, ry, -1)
-    # planes n·p = c with normals tilted in x and y; the ray hits at t = c / n·r
-    planes = [(np.array([0.3, 0.2, 1.0]), -3.0), (np.array([-0.4, 0.1, 1.0]), -9.0)]
-    t = np.empty((h, w))
-    normals = np.empty((h, w, 3))
-    for k, (n, c) in enumerate(planes):
-        sel = (x < w // 2) if k == 0 else (x >= w // 2)
-        t[sel] = (c / (n[0] * rx + n[1] * ry - n[2]))[sel]
-        normals[sel] = n / np.linalg.norm(n)
+    # planes n·p = c; the ray hits at t = c / n·r
+    ts = [c / (n[0] * rx + n[1] * ry - n[2]) for n, c in planes]
+    if convex is None:
+        pick = (x >= w // 2).astype(int)
+    else:
+        pick = (ts[1] > ts[0]).astype(int) if convex else (ts[1] < ts[0]).astype(int)
+    t = np.where(pick == 1, ts[1], ts[0])
+    normals = np.array([n / np.linalg.norm(n) for n, _ in planes])[pick]
     pos = np.stack([rx * t, ry * t, -t], axis=-1)
     return pos, normals, proj
+
+
+def _step_scene():
+    """A tilted plane in front (left half) of a farther tilted plane (right half)."""
+    return _two_planes([(np.array([0.3, 0.2, 1.0]), -3.0), (np.array([-0.4, 0.1, 1.0]), -9.0)])
+
+
+@pytest.mark.parametrize("convex", [True, False])
+def test_crease_pixels_take_the_normal_of_their_own_face(convex):
+    """A box edge seen at a slant: one face nearly faces the camera, the other is grazing. The
+    smaller-depth-step rule alone mixes the faces along the edge; extrapolation does not."""
+    planes = [(np.array([1.0, 0.0, 0.35]), -1.2), (np.array([-0.25, 0.0, 1.0]), -4.0)]
+    pos, normals, _ = _two_planes(planes, convex=convex)
+    n = flat_normals(pos, np.ones(pos.shape[:2], bool))
+    angle = np.degrees(np.arccos(np.clip((n * normals).sum(-1), -1, 1)))
+    # float32 rounding of the grazing face: 0.011 degrees; the depth-step rule alone was off by
+    # 15-17 degrees on the 60 pixels along the edge
+    assert angle.max() < 0.05
 
 
 def test_silhouette_pixels_take_the_normal_of_their_own_surface():

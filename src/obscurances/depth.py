@@ -20,12 +20,13 @@ Conventions
 Positions: window depth is unprojected through P⁻¹ (NDC z = 2d − 1); linear depth is placed on
 the pixel's ray (through P⁻¹ at NDC z = −1 and 1) where z = −depth, which needs no near/far.
 
-Normals: flat, from screen-space differences of the positions. On each axis the neighbour whose
-depth differs less is taken (the forward or the backward difference), so a pixel at a
-silhouette uses the surface it lies on and never bridges the gap to what is behind; this is the
-"choose the closer neighbour" rule of depth-buffer normal reconstruction (J. Turánszki,
-*Improved normal reconstruction from depth*, Wicked Engine blog, 2019). A pixel with no covered
-neighbour on an axis faces the camera.
+Normals: flat, from screen-space differences of the positions. On each axis the forward or the
+backward difference is taken, from the side whose two neighbours extrapolate the pixel's inverse
+depth best (on a plane 1/z is affine in screen space), so a pixel at a silhouette or a crease
+uses the surface it lies on and never bridges the gap to what is behind. This refines the
+"choose the neighbour of the smaller depth difference" rule (J. Turánszki, *Improved normal
+reconstruction from depth*, Wicked Engine blog, 2019), which mixes two faces at convex edges
+seen at a slant. A pixel with no covered neighbour on an axis faces the camera.
 """
 
 from __future__ import annotations
@@ -120,21 +121,34 @@ def positions_from_depth(
 
 
 def _difference(p: np.ndarray, mask: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per pixel, the forward or backward difference of ``p`` along ``axis`` (image rows or
-    columns), whichever joins neighbours of the smaller depth difference; and where one exists."""
+    """Per pixel, the forward or the backward difference of ``p`` along ``axis`` (image rows or
+    columns), from the side that continues the pixel's own surface; and where one exists.
+
+    The side is the one whose two neighbours extrapolate the pixel's inverse depth 1/(−z) best:
+    on a plane 1/z is affine in screen space, so a side on the pixel's own plane predicts it
+    exactly, while a side across a silhouette or a crease does not. A side with one neighbour
+    only is judged by its first difference."""
     pad = [(0, 0)] * 3
-    pad[axis] = (1, 1)
+    pad[axis] = (2, 2)
     pp = np.pad(p, pad)
     mm = np.pad(mask, pad[:2])
+    q = np.where(mm, -1.0 / np.where(mm, pp[..., 2], -1.0), 0.0)
     n = p.shape[axis]
-    nxt = np.take(pp, range(2, n + 2), axis=axis)
-    prv = np.take(pp, range(0, n), axis=axis)
-    m_nxt = np.take(mm, range(2, n + 2), axis=axis) & mask
-    m_prv = np.take(mm, range(0, n), axis=axis) & mask
-    fwd, bwd = nxt - p, p - prv
-    use_fwd = m_nxt & (~m_prv | (np.abs(fwd[..., 2]) <= np.abs(bwd[..., 2])))
-    diff = np.where(use_fwd[..., None], fwd, bwd)
-    return diff, m_nxt | m_prv
+
+    def at(a: np.ndarray, k: int) -> np.ndarray:
+        return np.take(a, range(2 + k, n + 2 + k), axis=axis)
+
+    q0 = at(q, 0)
+    sides = []
+    for s in (1, -1):
+        m1, m2 = at(mm, s) & mask, at(mm, 2 * s) & at(mm, s) & mask
+        first = np.abs(at(q, s) - q0)
+        second = np.abs(2.0 * at(q, s) - at(q, 2 * s) - q0)
+        err = np.where(m2, second, np.where(m1, first, np.inf))
+        sides.append((s * (at(pp, s) - p), m1, err))
+    (fwd, m_fwd, e_fwd), (bwd, m_bwd, e_bwd) = sides
+    use_fwd = m_fwd & (e_fwd <= e_bwd)
+    return np.where(use_fwd[..., None], fwd, bwd), m_fwd | m_bwd
 
 
 def flat_normals(position: np.ndarray, mask: np.ndarray) -> np.ndarray:
