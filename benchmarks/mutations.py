@@ -1,0 +1,554 @@
+"""Mutation check: deliberate bugs, one at a time, each in a copy of HEAD; the suite catches each.
+
+    python benchmarks/mutations.py                      # every mutation; JSON to docs/bench/
+    python benchmarks/mutations.py --only exp-unnormalised --only low-png-from-mid
+    python benchmarks/mutations.py --list               # names and what each breaks
+
+For each mutation: ``git archive HEAD`` into a fresh temporary folder, the mutation's edits
+applied there (each an exact text that must occur once: a mutation whose text moved fails with
+"mutation no longer applies" instead of mutating nothing), then pytest in that folder with
+``PYTHONPATH`` at the copy's ``src`` (checked: the copy's ``obscurances`` is the one imported,
+by the suite's subprocesses too), ``-x -q -p no:cacheprovider``. A mutation is *caught* when a
+test fails (pytest's exit 1, or 2 for an error while collecting), *survived* when the suite
+passes. The tests that a mutation names run first, the rest of the suite only if they pass
+(the verdict is the suite's either way; it saves the two shared cores the whole suite for each).
+
+``tests/test_golden.py`` is left out unless ``--with-goldens``: the goldens run on llvmpipe
+alone (they skip on every other renderer), so a bug they alone catch goes unseen on a GPU.
+
+Writes a JSON report (``--json``, default ``docs/bench/mutations.json``) and exits 1 when any
+mutation survived or no longer applies (issue 14, item 12).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from _provenance import ROOT, git_state, machine
+
+Edit = tuple[str, str, str]  # file (repository path), exact old text (once), new text
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    why: str  # what the bug breaks, as a user would see it
+    edits: tuple[Edit, ...]
+    tests: tuple[str, ...] = ()  # test files expected to catch it (run first)
+
+
+S, R, OUT = (
+    "src/obscurances/settings.py",
+    "src/obscurances/reference.py",
+    "src/obscurances/output.py",
+)
+SH = "src/obscurances/shaders/"
+EFFECTS = "tests/test_effects.py"
+TRANSFER = "tests/test_transfer_quadrature.py"
+CONSTANTS = "tests/test_constants_independent.py"
+OUTPUTS = "tests/test_output_files.py"
+
+MUTATIONS: tuple[Mutation, ...] = (
+    # --- the composite's constants (settings.composite_constants): --direct, --ambient, ...
+    Mutation(
+        "composite-ignores-direct",
+        "--direct has no effect (the default intensity always)",
+        ((S, "np.array([settings.direct] * 3", "np.array([SSOSettings.direct] * 3"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "composite-ignores-ambient",
+        "--ambient has no effect",
+        ((S, "np.float32) * settings.ambient", "np.float32) * SSOSettings.ambient"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "composite-ignores-ambient-color",
+        "--ambient-color has no effect (white ambient light)",
+        ((S, "np.asarray(settings.ambient_color, np.float32)", "np.ones(3, np.float32)"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "composite-ignores-light-dir",
+        "--light-dir has no effect",
+        ((S, "np.asarray(settings.light_dir, np.float64)", "np.asarray(SSOSettings.light_dir)"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "light-dir-not-normalised",
+        "a --light-dir that is not unit scales the direct light by its length",
+        ((S, "d = d / np.linalg.norm(d)", "d = d / 1.0"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "composite-ignores-background",
+        "--background has no effect",
+        ((S, "[*settings.background, 1.0]", "[*SSOSettings.background, 1.0]"),),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "direct-light-two-sided",
+        "faces turned away from the light are lit (abs instead of max(n.l, 0), shader and twin)",
+        (
+            (
+                SH + "composite.glsl",
+                "max(dot(n, light_dir.xyz), 0.0)",
+                "abs(dot(n, light_dir.xyz))",
+            ),
+            (R, "ndl = np.maximum(", "ndl = np.abs("),
+            (R, ".sum(-1, keepdims=True), 0)", ".sum(-1, keepdims=True))"),
+        ),
+        (EFFECTS,),
+    ),
+    # --- the files written (output.images)
+    Mutation(
+        "low-png-from-mid",
+        "low.png shows the mid band",
+        ((OUT, '"low": factor8(maps.low)', '"low": factor8(maps.mid)'),),
+        (OUTPUTS,),
+    ),
+    Mutation(
+        "mid-png-from-low",
+        "mid.png shows the low band",
+        ((OUT, '"mid": factor8(maps.mid)', '"mid": factor8(maps.low)'),),
+        (OUTPUTS,),
+    ),
+    Mutation(
+        "high-png-from-mid",
+        "high.png shows the mid band",
+        ((OUT, '"high": factor8(maps.high)', '"high": factor8(maps.mid)'),),
+        (OUTPUTS,),
+    ),
+    Mutation(
+        "final-png-not-srgb",
+        "final.png holds linear values (too dark on screen)",
+        ((OUT, '"final": to_srgb8(maps.final)', '"final": factor8(maps.final)'),),
+        (OUTPUTS,),
+    ),
+    Mutation(
+        "bleeding-png-grey",
+        "bleeding.png shows the scalar map, without colour",
+        (
+            (
+                OUT,
+                '"bleeding": factor8(maps.obscurance_rgb)',
+                '"bleeding": factor8(maps.obscurance[..., None].repeat(3, axis=2))',
+            ),
+        ),
+        (OUTPUTS,),
+    ),
+    # --- transfer functions, in the shader and its NumPy twin alike
+    Mutation(
+        "exp-unnormalised",
+        "the exp transfer's normalisation dropped (shader and twin): rho(d_max) = 0.63, not 1",
+        (
+            (
+                SH + "transfer.glsl",
+                "return (1.0 - exp(-x)) / (1.0 - exp(-1.0));",
+                "return 1.0 - exp(-x);",
+            ),
+            (
+                R,
+                "return ((1.0 - np.exp(-x)) / (1.0 - np.exp(F32(-1.0)))).astype(F32)",
+                "return (1.0 - np.exp(-x)).astype(F32)",
+            ),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "sqrt-as-linear",
+        "the paper's sqrt transfer computes the linear one (shader and twin)",
+        (
+            (SH + "transfer.glsl", "return sqrt(x);", "return x;"),
+            (
+                R,
+                "if kind == Transfer.SQRT:\n        return np.sqrt(x)",
+                "if kind == Transfer.SQRT:\n        return x",
+            ),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "linear-as-sqrt",
+        "the linear transfer computes sqrt (shader and twin)",
+        (
+            (
+                SH + "transfer.glsl",
+                "SSO_TRANSFER_LINEAR\n    return x;",
+                "SSO_TRANSFER_LINEAR\n    return sqrt(x);",
+            ),
+            (
+                R,
+                "if kind == Transfer.LINEAR:\n        return x",
+                "if kind == Transfer.LINEAR:\n        return np.sqrt(x)",
+            ),
+        ),
+        (TRANSFER,),
+    ),
+    # --- the paper's estimator
+    Mutation(
+        "limit-angle-ignored",
+        "--BAND-angle has no effect: every sample above the tangent plane counts (settings)",
+        ((S, "cos_limit=math.cos(math.radians(b.angle)),", "cos_limit=0.0,"),),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "limit-angle-dropped",
+        "the limit-angle test dropped from the acceptance (shader and twin)",
+        (
+            (SH + "obscurance.frag", "h > d * cos_limit && h > bias", "h > bias"),
+            (R, "(hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))", "(hgt > F32(c.bias))"),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "paper-divides-by-all-samples",
+        "the paper's estimator divides by every sample, not the accepted ones (shader and twin)",
+        (
+            (SH + "obscurance.frag", "? sum / accepted :", "? sum / float(SSO_SAMPLES) :"),
+            (R, "total / np.maximum(accepted, 1)[:, None]", "total / F32(c.samples)"),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "hemisphere-open-dropped",
+        "the hemisphere estimator counts open samples as 0 (shader and twin)",
+        (
+            (
+                SH + "obscurance.frag",
+                "(sum + vec4(float(SSO_SAMPLES) - accepted)) / float(SSO_SAMPLES)",
+                "sum / float(SSO_SAMPLES)",
+            ),
+            (
+                R,
+                "(total + (c.samples - accepted)[:, None]) / F32(c.samples)",
+                "total / F32(c.samples)",
+            ),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "bleeding-inverted",
+        "--bleeding 1 gives grey and 0 the occluder's colour (shader and twin)",
+        (
+            (SH + "obscurance.frag", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
+            (
+                R,
+                "(F32(1.0 - bleeding) + col * F32(bleeding))",
+                "(F32(bleeding) + col * F32(1.0 - bleeding))",
+            ),
+        ),
+        (EFFECTS,),
+    ),
+    # --- the band constants (the twin reads the same objects: only an independent test sees)
+    Mutation(
+        "bias-not-scaled",
+        "--bias is used in world units instead of a fraction of d_max",
+        ((S, "bias=float(settings.bias) * d_max,", "bias=float(settings.bias),"),),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "normalize-bleeding-ignored",
+        "--normalize-bleeding has no effect (the occluder's raw colour always)",
+        ((S, "if settings.normalize_bleeding and mean_albedo is not None:", "if False:"),),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "dmax-abs-ignored",
+        "--BAND-dmax-abs has no effect",
+        (
+            (
+                S,
+                "float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax)",
+                "float(self.dmax)",
+            ),
+        ),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "focal-from-width",
+        "the pixels per world unit taken from the projection's x scale (wrong off aspect 1)",
+        (
+            (
+                "src/obscurances/camera.py",
+                "float(projection[1, 1]) * height",
+                "float(projection[0, 0]) * height",
+            ),
+        ),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "band-focal-not-scaled",
+        "a band below full size projects d_max with the full-size focal length",
+        (
+            (
+                "src/obscurances/renderer.py",
+                "settings, b, diagonal, focal / k,",
+                "settings, b, diagonal, focal,",
+            ),
+        ),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "max-radius-from-width",
+        "--BAND-max-radius taken as a fraction of the image width, not its height",
+        (
+            (
+                "src/obscurances/renderer.py",
+                "focal / k, src.size[1], mean_albedo",
+                "focal / k, src.size[0], mean_albedo",
+            ),
+        ),
+        (CONSTANTS,),
+    ),
+    # --- the combination
+    Mutation(
+        "min-combines-as-product",
+        "--combine min multiplies the bands (shader and twin)",
+        (
+            (SH + "combine.frag", "o = min(o, b[i]);", "o *= b[i];"),
+            (R, "out = np.minimum(out, b)", "out = out * b"),
+        ),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "mean-ignores-weights",
+        "--BAND-weight has no effect on --combine mean",
+        (
+            (
+                S,
+                "w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]",
+                "w = [1.0 if settings.band(b).enabled else 0.0 for b in BANDS]",
+            ),
+        ),
+        (EFFECTS,),
+    ),
+    Mutation(
+        "tile-ignores-seed",
+        "--seed has no effect on the tile pattern",
+        (
+            (
+                S,
+                "default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])",
+                "default_rng([0, BANDS.index(band), 2])",
+            ),
+        ),
+        (CONSTANTS,),
+    ),
+    Mutation(
+        "temporal-frames-ignored",
+        "--temporal-frames has no effect (a history of 16 frames always)",
+        ((S, "frames=int(settings.temporal_frames),", "frames=16,"),),
+        (CONSTANTS,),
+    ),
+)
+
+
+class MutationError(Exception):
+    pass
+
+
+def _copy_head(folder: Path) -> None:
+    archive = subprocess.run(["git", "archive", "HEAD"], cwd=ROOT, capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+
+
+def apply(mutation: Mutation, folder: Path) -> None:
+    """Apply every edit to the copy in ``folder``; raise MutationError where one does not fit."""
+    for path, old, new in mutation.edits:
+        file = folder / path
+        text = file.read_text(encoding="utf-8") if file.exists() else ""
+        count = text.count(old)
+        if count != 1:
+            where = "not found" if count == 0 else f"found {count} times"
+            raise MutationError(f"mutation no longer applies: {path}: {old!r} {where}")
+        file.write_text(text.replace(old, new), encoding="utf-8")
+
+
+def _env(folder: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "OBSCURANCES_SHADER_DIR"}
+    env["PYTHONPATH"] = str(folder / "src")
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+def _check_import(folder: Path, env: dict[str, str]) -> None:
+    """The copy's package is the one imported (the editable install points at the checkout)."""
+    code = "import obscurances; print(obscurances.__file__)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=folder, env=env, capture_output=True, text=True
+    )
+    first = out.stdout.splitlines()[0] if out.stdout else out.stderr.strip()[-300:]
+    if not Path(first).resolve().is_relative_to(folder.resolve()):
+        raise MutationError(f"the copy is not what is imported: obscurances from {first}")
+
+
+def _pytest(folder: Path, env: dict[str, str], args: list[str], timeout: float) -> tuple[int, str]:
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *args]
+    try:
+        run = subprocess.run(
+            cmd, cwd=folder, env=env, capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        return -1, f"timed out after {timeout:.0f} s"
+    return run.returncode, run.stdout + run.stderr
+
+
+def _first_failure(output: str) -> str:
+    m = re.search(r"^(?:FAILED|ERROR) (\S+)", output, re.M)
+    return m.group(1) if m else output.strip().splitlines()[-1][:200] if output.strip() else ""
+
+
+def run_baseline(chosen: list[Mutation], timeout: float) -> dict:
+    """HEAD unmutated must pass the tests the mutations name (else no verdict means anything)."""
+    t0 = time.monotonic()
+    folder = Path(tempfile.mkdtemp(prefix="mutation-baseline-"))
+    try:
+        _copy_head(folder)
+        env = _env(folder)
+        _check_import(folder, env)
+        named = sorted({t for m in chosen for t in m.tests if (folder / t).exists()})
+        code, output = _pytest(folder, env, named, timeout) if named else (0, "")
+        verdict = "passed" if code == 0 else "failed"
+        detail = "" if code == 0 else _first_failure(output)
+    except MutationError as exc:
+        verdict, detail, named = "failed", str(exc), []
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return {
+        "verdict": verdict,
+        "detail": detail,
+        "tests": named,
+        "seconds": round(time.monotonic() - t0, 1),
+    }
+
+
+def run_one(mutation: Mutation, goldens: bool, timeout: float) -> dict:
+    t0 = time.monotonic()
+    result = {
+        "name": mutation.name,
+        "why": mutation.why,
+        "files": sorted({e[0] for e in mutation.edits}),
+    }
+    folder = Path(tempfile.mkdtemp(prefix=f"mutation-{mutation.name}-"))
+    try:
+        _copy_head(folder)
+        apply(mutation, folder)
+        env = _env(folder)
+        _check_import(folder, env)
+        ignore = [] if goldens else ["--ignore=tests/test_golden.py"]
+        first = [t for t in mutation.tests if (folder / t).exists()]
+        rounds = [first] if first else []
+        rounds.append([*ignore, *(f"--ignore={t}" for t in first), "tests"])
+        verdict, caught_by = "survived", ""
+        for args in rounds:
+            code, output = _pytest(folder, env, args, timeout)
+            if code in (1, 2):
+                verdict, caught_by = "caught", _first_failure(output)
+                break
+            if code != 0:
+                verdict, caught_by = "error", f"pytest exit {code}: {_first_failure(output)}"
+                break
+        result.update(verdict=verdict, caught_by=caught_by)
+    except MutationError as exc:
+        result.update(verdict="no longer applies", caught_by=str(exc))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    result["seconds"] = round(time.monotonic() - t0, 1)
+    return result
+
+
+def _check_all(chosen: list[Mutation]) -> int:
+    """Apply each mutation to its own fresh copy of HEAD, run nothing."""
+    bad = 0
+    with tempfile.TemporaryDirectory(prefix="mutations-check-") as tmp:
+        pristine = Path(tmp) / "head"
+        pristine.mkdir()
+        _copy_head(pristine)
+        for m in chosen:
+            folder = Path(tmp) / m.name
+            shutil.copytree(pristine, folder)
+            try:
+                apply(m, folder)
+                print(f"applies            {m.name}")
+            except MutationError as exc:
+                bad += 1
+                print(f"no longer applies  {m.name}: {exc}")
+            shutil.rmtree(folder)
+    return 1 if bad else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--only", action="append", default=[], metavar="NAME", help="run this mutation (repeatable)"
+    )
+    p.add_argument("--list", action="store_true", help="list the mutations and exit")
+    p.add_argument(
+        "--check", action="store_true", help="only check that every mutation applies to HEAD"
+    )
+    p.add_argument("--with-goldens", action="store_true", help="let tests/test_golden.py catch too")
+    p.add_argument("--timeout", type=float, default=1200.0, help="seconds for one pytest run")
+    p.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "mutations.json")
+    args = p.parse_args(argv)
+    if args.list:
+        for m in MUTATIONS:
+            print(f"{m.name:32s} {m.why}")
+        return 0
+    names = {m.name for m in MUTATIONS}
+    unknown = sorted(set(args.only) - names)
+    if unknown:
+        print(
+            f"mutations: unknown mutation {', '.join(unknown)}: --list shows the names",
+            file=sys.stderr,
+        )
+        return 2
+    chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
+    if args.check:
+        return _check_all(chosen)
+    started = time.monotonic()
+    baseline = run_baseline(chosen, args.timeout)
+    print(f"baseline           {baseline['seconds']:7.1f} s  {baseline['verdict']}", flush=True)
+    if baseline["verdict"] != "passed":
+        print(f"mutations: HEAD fails its own tests: {baseline['detail']}", file=sys.stderr)
+        return 1
+    results = []
+    for m in chosen:
+        r = run_one(m, args.with_goldens, args.timeout)
+        results.append(r)
+        print(f"{r['verdict']:18s} {r['seconds']:7.1f} s  {m.name}  {r['caught_by']}", flush=True)
+    counts = {
+        v: sum(r["verdict"] == v for r in results)
+        for v in ("caught", "survived", "no longer applies", "error")
+    }
+    report = {
+        "what": "deliberate bugs, each in a copy of HEAD, the test suite run on each",
+        "goldens": args.with_goldens,
+        "baseline": baseline,
+        "counts": counts,
+        "wall_s": round(time.monotonic() - started, 1),
+        "git": git_state(),
+        "machine": machine(),
+        "mutations": results,
+    }
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    print(
+        f"mutations: {counts['caught']} caught, {len(results) - counts['caught']} not "
+        f"(survived, no longer applying or errors); wrote {args.json}"
+    )
+    return 0 if counts["caught"] == len(results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
