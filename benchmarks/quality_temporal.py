@@ -56,11 +56,12 @@ import quality as q
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
 from obscurances.cli import build_parser
+from obscurances.cli.animate import animation_from_args
 from obscurances.compare import compare_maps, to_json
 from obscurances.passes import read_texture
 from obscurances.settings import BANDS, Pattern
 from obscurances.trace import trace_reference
-from obscurances.video import DEFAULT_FPS, animation_from_args
+from obscurances.video import DEFAULT_FPS
 
 TEMPORAL_NS = (1, 4, 16)  # frames of accumulation measured, plus temporal_frames and twice it
 MULTIPLIERS = (1.0, 2.0, 3.0, 4.0, 6.0)  # every band's samples x m for the unfiltered frame

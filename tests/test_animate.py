@@ -37,9 +37,11 @@ from obscurances.animation import (
     own_motions,
 )
 from obscurances.camera import Camera
+from obscurances.cli import main as cli_main
 from obscurances.errors import EXIT_USER_ERROR, ObscuranceError
 from obscurances.loaders import load_scene
-from obscurances.video import Progress, main, parse_target, write_animation
+from obscurances.progress import progress_bar
+from obscurances.video import parse_target, write_animation
 
 SIZE = (64, 48)
 
@@ -50,7 +52,7 @@ def _part(scene, name):
 
 def run_animate(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "obscurances.video", *args],
+        [sys.executable, "-m", "obscurances", "animate", *args],
         cwd=cwd,
         capture_output=True,
         text=True,
@@ -245,9 +247,9 @@ def test_targets():
 
 def test_progress_only_on_a_terminal():
     quiet = io.StringIO()
-    bar = Progress(3, quiet)
-    for i in range(1, 4):
-        bar.update(i)
+    bar = progress_bar(3, "animate", "frame", stream=quiet)
+    for _ in range(3):
+        bar.update(1)
     bar.close()
     assert quiet.getvalue() == ""
 
@@ -256,10 +258,16 @@ def test_progress_only_on_a_terminal():
             return True
 
     tty = Terminal()
-    bar = Progress(3, tty)
+    bar = progress_bar(3, "animate", "frame", stream=tty)
     bar.update(3)
     bar.close()
-    assert "3/3 [" in tty.getvalue() and tty.getvalue().endswith("\n")
+    text = tty.getvalue()
+    assert "animate" in text and "3/3 [" in text and "frame/s" in text and text.endswith("\n")
+    off = Terminal()
+    bar = progress_bar(3, "animate", "frame", enabled=False, stream=off)
+    bar.update(3)
+    bar.close()
+    assert off.getvalue() == ""
 
 
 # ------------------------------------------------------------------------------ command line
@@ -268,8 +276,8 @@ def test_animate_command_writes_a_video(tmp_path, capsys):
     import imageio.v2 as imageio
 
     out = tmp_path / "clip.mp4"
-    rc = main(["cornell", "--size", "64x48", "--frames", "4", "--fps", "8", "--out", str(out),
-               "--no-mid", "--seed", "2"])  # fmt: skip
+    rc = cli_main(["animate", "cornell", "--size", "64x48", "--frames", "4", "--fps", "8",
+                   "--out", str(out), "--no-mid", "--seed", "2"])  # fmt: skip
     assert rc == 0
     line = capsys.readouterr().out.strip()
     assert line.startswith("cornell: 4 frames 64x48 at 8 fps") and line.endswith(str(out))

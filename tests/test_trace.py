@@ -16,6 +16,7 @@ import pytest
 from scipy import integrate
 
 from obscurances import builtin, reference, render_scene
+from obscurances.cli import reference as reference_command
 from obscurances.compare import compare_maps
 from obscurances.errors import ObscuranceError, SettingsError
 from obscurances.scene import MeshPart, Scene
@@ -23,10 +24,8 @@ from obscurances.settings import SSOSettings, Transfer, band_constants
 from obscurances.trace import (
     CHUNK_PIXELS,
     SceneTracer,
-    add_reference_parser,
     cosine_directions,
     heightfield_faces,
-    run_reference,
     sample_texture,
     trace_points,
     trace_reference,
@@ -398,16 +397,16 @@ def test_reference_files_round_trip_and_compare(crease_frames, tmp_path):
 
 def test_reference_command(tmp_path, _renderer, capsys):
     parser = argparse.ArgumentParser()
-    add_reference_parser(parser.add_subparsers(dest="command"))
+    reference_command.add_parser(parser.add_subparsers(dest="command"))
     out = tmp_path / "r"
     flags = ["crease", "--size", "24x18", "--spp", "4", "--out", str(out), "--seed", "3"]
     args = parser.parse_args(["reference", *flags])
-    assert run_reference(args) == 0
+    assert reference_command.run(args) == 0
     assert (out / "reference.npz").is_file() and (out / "panel.png").is_file()
     assert "rays/s" in capsys.readouterr().out
     bad = parser.parse_args(["reference", "crease", "--size", "24x18", "--spp", "0"])
     with pytest.raises(SettingsError, match="--spp"):
-        run_reference(bad)
+        reference_command.run(bad)
 
 
 def test_transfer_choices_all_trace():

@@ -32,26 +32,18 @@ import pytest
 from PIL import Image
 
 from obscurances import render_scene
+from obscurances.animation import Animation
 from obscurances.api import frame_camera
 from obscurances.camera import Camera
 from obscurances.cli import settings_from_args
+from obscurances.cli import view as view_command
 from obscurances.color import to_srgb8
 from obscurances.errors import ObscuranceError, SettingsError
 from obscurances.loaders import load_scene
 from obscurances.output import factor8, images
 from obscurances.settings import SSOSettings
 from obscurances.settings_io import load_settings, save_settings
-from obscurances.viewer import (
-    Animation,
-    ViewCamera,
-    Viewer,
-    _configure_parser,
-    _settings_from_args,
-    add_view_parser,
-    camera_from_matrices,
-    load_replay,
-    run_view,
-)
+from obscurances.viewer import ViewCamera, camera_from_matrices, load_replay
 
 from .conftest import write_diff
 
@@ -666,22 +658,25 @@ def test_replay_errors_during_the_run_name_the_event(display, tmp_path):
 def _parse(*argv: str) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command")
-    add_view_parser(sub)
+    view_command.add_parser(sub)
     return parser.parse_args(["view", *argv])
 
 
-def test_run_view_rejects_bad_arguments_before_opening_a_window(tmp_path):
+def test_run_view_rejects_bad_arguments_before_opening_a_window(tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)  # were a check skipped, the window would fail
     with pytest.raises(SettingsError, match="--frames 0 must be at least 1"):
-        run_view(_parse("default", "--frames", "0"))
+        view_command.run(_parse("default", "--frames", "0"))
     with pytest.raises(ObscuranceError, match=r"is not a \.png path"):
-        run_view(_parse("default", "--screenshot", str(tmp_path / "x.jpg")))
+        view_command.run(_parse("default", "--screenshot", str(tmp_path / "x.jpg")))
     with pytest.raises(SettingsError, match="view mode 'error' compares with a reference"):
-        Viewer(_parse("default", "--view", "error"))
+        view_command.run(_parse("default", "--view", "error"))
     with pytest.raises(ObscuranceError, match="not a built-in scene name"):
-        Viewer(_parse("no-such-scene"))
+        view_command.run(_parse("no-such-scene"))
+    with pytest.raises(SettingsError, match="--fov = 0 is outside"):
+        view_command.run(_parse("default", "--fov", "0"))
     with pytest.raises(ObscuranceError, match="has no 'obscurance'"):
         np.savez(tmp_path / "empty.npz", final=np.zeros((2, 2, 3)))
-        Viewer(_parse("default", "--reference", str(tmp_path / "empty.npz")))
+        view_command.run(_parse("default", "--reference", str(tmp_path / "empty.npz")))
 
 
 def test_settings_flags_apply_over_the_settings_file(tmp_path):
@@ -692,11 +687,11 @@ def test_settings_flags_apply_over_the_settings_file(tmp_path):
     expected = (
         load_settings(path).replace_band("low", samples=20).replace_band("high", enabled=False)
     )
-    assert _settings_from_args(args) == expected
+    assert view_command.view_settings(args) == expected
     plain = _parse("default", "--low-samples", "20")
-    assert _settings_from_args(plain) == settings_from_args(plain, sequence=True)
+    assert view_command.view_settings(plain) == settings_from_args(plain, sequence=True)
     parser = argparse.ArgumentParser()
-    _configure_parser(parser)
+    view_command.configure_parser(parser)
     assert parser.parse_args([]).scene == "default"
 
 
@@ -770,7 +765,7 @@ def test_animation_moves_only_the_sphere():
 def test_the_viewer_accumulates_by_default(tmp_path):
     """A live view is a sequence of frames: temporal accumulation is on unless --no-temporal or
     a settings file says otherwise (docs/quality.md, issue 6)."""
-    assert _settings_from_args(_parse("default")).temporal is True
-    assert _settings_from_args(_parse("default", "--no-temporal")).temporal is False
+    assert view_command.view_settings(_parse("default")).temporal is True
+    assert view_command.view_settings(_parse("default", "--no-temporal")).temporal is False
     path = save_settings(SSOSettings(), tmp_path / "s.toml")  # temporal = false in the file
-    assert _settings_from_args(_parse("default", "--settings", str(path))).temporal is False
+    assert view_command.view_settings(_parse("default", "--settings", str(path))).temporal is False

@@ -266,6 +266,24 @@ def own_camera_path(scene: Scene) -> CameraPath | None:
     return script.camera()
 
 
+CAMERA_PATHS = ("auto", "orbit", "still")
+
+
+def camera_path_for(scene: Scene, path: str = "auto") -> CameraPath:
+    """The camera path ``animate`` gives ``scene``: "still", "orbit" (one turn per loop of the
+    moving parts, so that a video loops; 8 s for a static scene) or "auto" (the scene's own
+    path; an orbit for a scene with nothing of its own, so every model file moves)."""
+    if path not in CAMERA_PATHS:
+        raise ValueError(f"camera path {path!r} is not one of {', '.join(CAMERA_PATHS)}")
+    motions = own_motions(scene)
+    own_path = own_camera_path(scene)
+    if path == "still":
+        return Still()
+    if path == "orbit" or (not motions and own_path is None):
+        return Orbit(max((m.period for m in motions), default=8.0))
+    return own_path or Still()
+
+
 def orbiting_sphere(scene: Scene, period: float = 6.0) -> Circle:
     """A grey sphere (radius 6 % of the diagonal) circling the scene's centre at 0.3 of its
     larger horizontal extent, for a scene with nothing of its own to move (the viewer's

@@ -15,6 +15,16 @@ import numpy as np
 from .errors import SettingsError
 
 
+def check_fov(fov: float) -> None:
+    """A vertical field of view in degrees must lie in (0, 180) (the projection divides by
+    tan(fov / 2), framing by sin(fov / 2)); NaN fails too."""
+    if not 0.0 < fov < 180.0:
+        raise SettingsError(
+            f"--fov = {fov:g} is outside (0, 180) degrees",
+            "give a vertical field of view such as 45",
+        )
+
+
 @dataclass(frozen=True)
 class Camera:
     """A perspective camera. ``fov`` is the vertical field of view in degrees, (0, 180)."""
@@ -32,11 +42,7 @@ class Camera:
             if v.shape != (3,) or not np.isfinite(v).all():
                 raise SettingsError(f"--{name} must be three finite numbers", "give it as X,Y,Z")
             object.__setattr__(self, name, tuple(float(x) for x in v))
-        if not 0.0 < self.fov < 180.0:  # also rejects NaN
-            raise SettingsError(
-                f"--fov = {self.fov:g} is outside (0, 180) degrees",
-                "give a vertical field of view such as 45",
-            )
+        check_fov(self.fov)
         if not 0.0 < self.near < self.far:
             raise SettingsError(
                 "the camera's near plane must be > 0 and below the far plane",
@@ -104,11 +110,7 @@ def auto_camera(
     The default direction is from the front (+z), a little right and above, the usual
     three-quarter view for +y-up models.
     """
-    if not 0.0 < fov < 180.0:  # also rejects NaN
-        raise SettingsError(
-            f"--fov = {fov:g} is outside (0, 180) degrees",
-            "give a vertical field of view such as 45",
-        )
+    check_fov(fov)
     bounds = np.asarray(bounds, np.float64)
     center = bounds.mean(axis=0)
     radius = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))

@@ -47,19 +47,27 @@ def create_context(window: bool = False) -> moderngl.Context:
             "install Mesa's EGL and DRI drivers (apt-get install libegl1 libgl1-mesa-dri) or a "
             "GPU driver with EGL",
         ) from None
-    if "llvmpipe" in ctx.info["GL_RENDERER"]:
+    if is_software(ctx):
         keep_freed_heap()
     return ctx
 
 
+#: GL_RENDERER words of the software rasterisers (Mesa's llvmpipe and softpipe, SwiftShader).
+SOFTWARE_RASTERISERS = ("llvmpipe", "softpipe", "swiftshader")
+
+
+def is_software(ctx: moderngl.Context) -> bool:
+    """Whether ``ctx`` rasterises on the CPU: its GL targets live in host memory, its frames
+    allocate on the CPU heap, and GL timer queries do not time its draws."""
+    name = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(word in name for word in SOFTWARE_RASTERISERS)
+
+
 # Software rasterisers allocate a frame's working memory on the CPU heap and free it when the
-# frame is drawn: Mesa llvmpipe's per-scene bins hold every triangle of every 64x64 tile, tens of
-# megabytes for a big model. glibc gives the top of its heap back to the kernel once more than
-# 128 KiB lies free there (M_TRIM_THRESHOLD), so every frame faulted those pages in again.
-# Measured on Crytek Sponza at 800x600 (llvmpipe, 2 cores, `obscurances bench`, two alternated
-# runs each): G-buffer 61.0 / 59.3 -> 49.1 / 48.7 ms, downsampling 5.2 / 5.0 -> 3.6 / 3.7 ms,
-# frame 134 / 131 -> 121 / 121 ms. The heap keeps its peak instead: after ten frames RSS 305 -> 334
-# MB, the peak (VmHWM) 350 -> 334 MB.
+# frame is drawn (llvmpipe's per-scene bins: tens of megabytes for a big model). glibc gives the
+# top of its heap back to the kernel once more than 128 KiB lies free there (M_TRIM_THRESHOLD), so
+# every frame faulted those pages in again; the measurement is in docs/performance.md ("Freed heap
+# kept mapped on llvmpipe").
 KEEP_FREED_HEAP_BYTES = 1 << 30
 M_TRIM_THRESHOLD = -1  # glibc's malloc.h
 KEEP_HEAP_ENV = "OBSCURANCES_KEEP_FREED_HEAP"  # "0": leave the process's allocator alone

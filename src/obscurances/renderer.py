@@ -402,6 +402,19 @@ class Renderer:
         clock.lap("combine")
 
     # ------------------------------------------------------------------------------------------
+    def texture(self, name: str) -> moderngl.Texture:
+        """The last frame's texture ``name`` as the viewer and ``animate`` show it: "final"
+        (linear RGB), "combined" (RGB bleeding, A obscurance), "position", "normal", or a band
+        name (that band's own, unfiltered map)."""
+        if name in BANDS:
+            return self.bands[name].output
+        return {
+            "final": self.combiner.final,
+            "combined": self.combiner.output,
+            "position": self.gbuffer.position,
+            "normal": self.gbuffer.normal,
+        }[name]
+
     @_current
     def read_maps(self, settings: SSOSettings) -> Maps:
         """Read the last frame back into :class:`Maps` (``settings`` as given to render)."""

@@ -46,7 +46,7 @@ the error falls as 1/√spp, which the tests check). The covered pixels are cut 
 :data:`CHUNK_PIXELS` pixels, in row-major order; chunk k draws its directions from
 ``np.random.default_rng([seed, 0x7ACE, k])``. The result depends on ``seed`` and ``spp`` only,
 not on the thread count. Chunks run on a thread pool: embreex releases the GIL while tracing
-(2 threads gave 1.2-1.5x over 1 on the project's 2-vCPU machine). Within a chunk, rays are
+(docs/performance.md). Within a chunk, rays are
 traced sorted by direction cell for cache coherence and their results put back in place.
 
 Height-field reference (``heightfield=True``): the same rays traced against the G-buffer itself,
@@ -66,15 +66,12 @@ Alpha: textures' alpha is ignored (every triangle is opaque), as in the G-buffer
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import os
 import shutil
-import sys
 import tempfile
 import time
-from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,6 +82,7 @@ import numpy as np
 from . import reference as ref
 from .color import srgb_to_linear
 from .errors import ObscuranceError, SettingsError
+from .progress import progress_bar
 from .scene import Scene
 from .settings import BANDS, SSOSettings, band_constants, combine_constants, composite_constants
 
@@ -345,6 +343,12 @@ def check_spp(spp: int) -> int:
     return int(spp)
 
 
+def check_threads(threads: int) -> int:
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise SettingsError(f"--threads {threads} must be at least 1", "give a thread count")
+    return int(threads)
+
+
 def default_offsets(points: np.ndarray, diagonal: float, scale: np.ndarray | None = None):
     """ε per point: OFFSET_DIAGONAL × diagonal + OFFSET_RELATIVE × max(‖P‖∞, scale)."""
     mag = np.abs(np.asarray(points, np.float64)).max(axis=1)
@@ -394,8 +398,7 @@ def trace_points(
     Chunk k of :data:`CHUNK_PIXELS` points draws from ``default_rng([seed, 0x7ACE, k])``.
     """
     spp = check_spp(spp)
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise SettingsError(f"--threads {threads} must be at least 1", "give a thread count")
+    check_threads(threads)
     if isinstance(tracer, Scene):
         tracer = SceneTracer(tracer)
     settings = settings.validate().resolved(tracer.diagonal)
@@ -434,8 +437,8 @@ def trace_points(
         rng = np.random.default_rng([seed_word, _STREAM, k])
         xi = rng.random((m, spp, 2), dtype=np.float32)
         dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
-        # Trace in order of direction cell (stable: pixel order within a cell). Coherent rays
-        # share BVH nodes in cache: 1.2-1.4x faster on Sponza. Results are put back in place.
+        # Trace in order of direction cell (stable: pixel order within a cell): coherent rays
+        # share BVH nodes in cache (docs/performance.md). Results are put back in place.
         cell = np.clip(((dirs + 1.0) * (0.5 * _SORT_BINS)).astype(np.int16), 0, _SORT_BINS - 1)
         key = (cell[:, 0] * _SORT_BINS + cell[:, 1]) * _SORT_BINS + cell[:, 2]
         order = np.argsort(key, kind="stable")
@@ -468,65 +471,29 @@ def trace_points(
         return m * spp
 
     start = time.perf_counter()
-    bar = _Progress(n * spp, enabled=progress)
-    if threads == 1 or len(chunks) == 1:
-        for c in chunks:
-            bar.advance(work(c))
-    else:
-        with ThreadPoolExecutor(max_workers=int(threads)) as pool:
-            futures = [pool.submit(work, c) for c in chunks]
-            try:
-                for fut in as_completed(futures):
-                    bar.advance(fut.result())
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
-    seconds = time.perf_counter() - start
-    bar.close()
+    bar = progress_bar(n * spp, "tracing", "ray", enabled=progress, unit_scale=True)
+    try:
+        if threads == 1 or len(chunks) == 1:
+            for c in chunks:
+                bar.update(work(c))
+        else:
+            with ThreadPoolExecutor(max_workers=int(threads)) as pool:
+                futures = [pool.submit(work, c) for c in chunks]
+                try:
+                    for fut in as_completed(futures):
+                        bar.update(fut.result())
+                except BaseException:
+                    for fut in futures:
+                        fut.cancel()
+                    raise
+        seconds = time.perf_counter() - start
+    finally:
+        bar.close()
     return PointObscurances(bands, bands_rgb, spp, n * spp, seconds, tracer.build_seconds)
 
 
 def _ceil(n: int) -> int:
     return (n + CHUNK_PIXELS - 1) // CHUNK_PIXELS
-
-
-class _Progress:
-    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
-
-    def __init__(self, total: int, enabled: bool, stream=None):
-        self.stream = stream or sys.stderr
-        self.total, self.done = max(int(total), 1), 0
-        self.enabled = bool(enabled) and _isatty(self.stream)
-        self.start = self.last = time.perf_counter()
-
-    def advance(self, count: int) -> None:
-        self.done += count
-        now = time.perf_counter()
-        if not self.enabled or (now - self.last < 0.2 and self.done < self.total):
-            return
-        self.last = now
-        frac = self.done / self.total
-        rate = self.done / max(now - self.start, 1e-9)
-        eta = (self.total - self.done) / max(rate, 1e-9)
-        bar = "#" * int(frac * 30)
-        self.stream.write(
-            f"\rtracing [{bar:<30}] {frac * 100:5.1f}% {rate / 1e6:5.2f} M rays/s, "
-            f"{eta:4.0f} s left"
-        )
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def _isatty(stream) -> bool:
-    try:
-        return bool(stream.isatty())
-    except (AttributeError, ValueError):
-        return False
 
 
 # ----------------------------------------------------------------------------------------------
@@ -692,7 +659,7 @@ def combine_bands(band4: dict[str, np.ndarray], settings: SSOSettings) -> np.nda
 
 
 # ----------------------------------------------------------------------------------------------
-# Files and command line
+# Files
 # ----------------------------------------------------------------------------------------------
 def write_reference(reference: Reference, out: str | os.PathLike) -> list[Path]:
     """Write the PNGs of :func:`obscurances.output.write_outputs` and ``reference.npz`` into
@@ -731,65 +698,3 @@ def write_reference(reference: Reference, out: str | os.PathLike) -> list[Path]:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return [out / n for n in written]
-
-
-def add_reference_parser(subparsers) -> argparse.ArgumentParser:
-    """The ``reference`` subcommand: the render flags plus --spp, --threads, --heightfield, --out.
-
-    ``--seed`` (a render flag) also seeds the ray directions; it does not change the traced maps'
-    meaning, only their noise.
-    """
-    from .cli import _add_scene_arguments
-
-    p = subparsers.add_parser(
-        "reference",
-        help="ray-trace reference obscurances at the pixels of the SSO G-buffer (embreex)",
-        description="Render the SSO G-buffer for the camera, trace SPP cosine-weighted rays per "
-        "pixel against the whole scene (or the depth buffer with --heightfield) and write "
-        "reference.npz (the maps.npz arrays plus spp) and the render PNGs.",
-    )
-    _add_scene_arguments(p)
-    p.add_argument("--spp", type=int, default=256, help="rays per pixel; default 256")
-    p.add_argument(
-        "--threads", type=int, default=2, help="tracing threads (same result for any); default 2"
-    )
-    p.add_argument(
-        "--heightfield",
-        action="store_true",
-        help="trace against the depth buffer as a height field instead of the scene",
-    )
-    p.add_argument(
-        "--out", default="reference", metavar="DIR", help="output folder; default ./reference"
-    )
-    return p
-
-
-def run_reference(args: argparse.Namespace, echo: Callable[[str], None] = print) -> int:
-    from .cli import _prepare
-
-    check_spp(args.spp)
-    if args.threads < 1:
-        raise SettingsError(f"--threads {args.threads} must be at least 1", "give a thread count")
-    scene, camera, settings, renderer = _prepare(args)
-    renderer.render(camera, settings, args.size)
-    maps = renderer.read_maps(settings)
-    seed = 0 if args.seed is None else int(args.seed)
-    result = trace_reference(
-        scene,
-        maps,
-        settings,
-        spp=args.spp,
-        seed=seed,
-        heightfield=args.heightfield,
-        progress=True,
-        threads=args.threads,
-    )
-    write_reference(result, args.out)
-    w, h = args.size
-    what = "height field" if args.heightfield else "scene"
-    echo(
-        f"{scene.name}: {result.triangles:,} triangles ({what}), {w}x{h}, {args.spp} spp, "
-        f"{result.rays:,} rays in {result.seconds:.1f} s = {result.rays_per_second / 1e6:.2f} M "
-        f"rays/s (BVH {result.build_seconds:.2f} s) -> {args.out}/"
-    )
-    return 0

@@ -22,29 +22,27 @@ A progress bar goes to stderr when it is a terminal.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import re
 import shutil
-import sys
 import tempfile
-import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 from PIL import Image
 
-from .animation import Animation, Orbit, Still, own_camera_path, own_motions
+from .animation import Animation
 from .color import to_srgb8
 from .errors import ObscuranceError, SettingsError
 from .output import _missing_dirs, _remove_dirs, factor8, figure3, images
+from .progress import progress_bar
 from .settings import SSOSettings
+from .timing import check_frames
 
-__all__ = ["MAPS", "Progress", "add_animate_parser", "main", "run_animate", "write_animation"]
+__all__ = ["MAPS", "parse_target", "write_animation"]
 
 #: What each frame shows (``--map``): the lit image, a map, or the Figure 3 panel of all six.
 MAPS = ("final", "obscurance", "bleeding", "low", "mid", "high", "panel")
@@ -179,7 +177,7 @@ class _FileWriter(_Writer):
 
 class _Mp4Writer(_FileWriter):
     def __init__(self, target: Target, fps: float):
-        self.imageio = _imageio_ffmpeg()
+        self.imageio = require_ffmpeg()
         super().__init__(target, fps)
         self.writer: Any = None
 
@@ -274,7 +272,7 @@ class _PngWriter(_Writer):
             raise
 
 
-def _imageio_ffmpeg():
+def require_ffmpeg():
     """imageio's v2 API with a working ffmpeg, or the error that says how to get one."""
     try:
         import imageio.v2 as imageio
@@ -294,50 +292,6 @@ def _writer(target: Target, fps: float) -> _Writer:
 
 
 # ----------------------------------------------------------------------------------------------
-# Progress
-# ----------------------------------------------------------------------------------------------
-class Progress:
-    """``animate  12/60 [#####.........]  3.1 fps, 15 s left`` on one line of ``stream``
-    (stderr), redrawn at most ten times a second; silent when the stream is not a terminal."""
-
-    WIDTH = 24
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "animate"):
-        self.total, self.label = total, label
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.start = time.perf_counter()
-        self._drawn = 0.0
-        self._shown = False
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if done < self.total and now - self._drawn < 0.1:
-            return
-        self._drawn = now
-        elapsed = now - self.start
-        rate = done / elapsed if elapsed > 0 else 0.0
-        left = (self.total - done) / rate if rate > 0 else float("nan")
-        filled = round(self.WIDTH * done / max(self.total, 1))
-        bar = "#" * filled + "." * (self.WIDTH - filled)
-        eta = f", {left:.0f} s left" if math.isfinite(left) and done < self.total else ""
-        self.stream.write(
-            f"\r{self.label} {done:>{len(str(self.total))}}/{self.total} [{bar}] "
-            f"{rate:.1f} fps{eta}\x1b[K"
-        )
-        self.stream.flush()
-        self._shown = True
-
-    def close(self) -> None:
-        if self._shown:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._shown = False
-
-
-# ----------------------------------------------------------------------------------------------
 # Frames
 # ----------------------------------------------------------------------------------------------
 def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray:
@@ -345,9 +299,9 @@ def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray
     from .passes import read_texture
 
     if which == "final":
-        return to_srgb8(read_texture(renderer.combiner.final, 3))
+        return to_srgb8(read_texture(renderer.texture("final"), 3))
     if which in ("obscurance", "bleeding"):
-        combined = read_texture(renderer.combiner.output)
+        combined = read_texture(renderer.texture("combined"))
         img = factor8(combined[..., 3] if which == "obscurance" else combined[..., :3])
     else:
         maps = renderer.read_maps(settings)
@@ -357,10 +311,7 @@ def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray
 
 def check_timing(frames: int | None, fps: float, start: float) -> None:
     """Raise :class:`SettingsError` for a frame count, rate or start time out of range."""
-    if frames is not None and not 1 <= frames <= MAX_FRAMES:
-        raise SettingsError(
-            f"--frames {frames} is outside 1..{MAX_FRAMES}", "give a positive frame count"
-        )
+    check_frames(frames, MAX_FRAMES)
     if not (math.isfinite(fps) and 0.0 < fps <= MAX_FPS):
         raise SettingsError(f"--fps {fps:g} is outside (0, {MAX_FPS:g}]", "give e.g. --fps 30")
     if not math.isfinite(start):
@@ -378,15 +329,15 @@ def write_animation(
     settings: SSOSettings | None = None,
     image: str = "final",
     renderer: Any = None,
-    progress: Progress | bool = False,
+    progress: bool = False,
 ) -> Path:
     """Render ``frames`` frames of ``animation`` at t = start + i / fps and write them to
     ``out`` (an .mp4, a .gif, a folder or a .png pattern; see the module docstring).
 
     ``frames`` defaults to one loop (``animation.period`` × fps). ``image`` is one of
-    :data:`MAPS`. ``progress``: True draws a :class:`Progress` bar on stderr (when it is a
-    terminal), or pass your own. Returns the written path (the folder for PNGs). Raises
-    :class:`ObscuranceError` for bad input; nothing is left at ``out`` on any error.
+    :data:`MAPS`. ``progress``: draw a progress bar on stderr (when it is a terminal). Returns
+    the written path (the folder for PNGs). Raises :class:`ObscuranceError` for bad input;
+    nothing is left at ``out`` on any error.
     """
     from .renderer import Renderer
 
@@ -398,7 +349,7 @@ def write_animation(
     target = parse_target(out)
     renderer = renderer or Renderer()
     size = renderer.check_size(size)
-    bar = progress if isinstance(progress, Progress) else Progress(count) if progress else None
+    bar = progress_bar(count, "animate", "frame", enabled=progress)
     writer = _writer(target, fps)
     try:
         for i in range(count):
@@ -408,8 +359,7 @@ def write_animation(
                 animation.camera_at(t, size), settings, size, keep_bands=image in _NEEDS_BANDS
             )
             writer.append(_frame_image(renderer, settings, image))
-            if bar is not None:
-                bar.update(i + 1)
+            bar.update(1)
     except OSError as exc:
         writer.abort()
         raise _os_error(exc, target.path) from None
@@ -417,158 +367,5 @@ def write_animation(
         writer.abort()
         raise
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     return writer.commit()
-
-
-# ----------------------------------------------------------------------------------------------
-# Command line
-# ----------------------------------------------------------------------------------------------
-def _configure_parser(p: argparse.ArgumentParser) -> None:
-    from .cli import _add_scene_arguments
-
-    _add_scene_arguments(p)  # SCENE_OR_MODEL, --size, camera, --settings and every setting
-    a = p.add_argument_group("animation")
-    a.add_argument(
-        "--out",
-        default="animation.mp4",
-        metavar="PATH",
-        help="FILE.mp4 (H.264; needs the 'video' extra), FILE.gif, a folder DIR/ for PNGs "
-        f"{SEQUENCE_PATTERN.replace('%', '%%')}, or a pattern such as frames/f_%%04d.png; "
-        "written whole or not at all; default animation.mp4",
-    )
-    a.add_argument(
-        "--frames",
-        type=int,
-        default=None,
-        metavar="N",
-        help="number of frames; default one loop of the animation at --fps",
-    )
-    a.add_argument(
-        "--fps",
-        type=float,
-        default=DEFAULT_FPS,
-        metavar="F",
-        help=f"frames per second of animation time and of the video, range (0, {MAX_FPS:g}]; "
-        f"default {DEFAULT_FPS:g}",
-    )
-    a.add_argument(
-        "--start",
-        type=float,
-        default=0.0,
-        metavar="SECONDS",
-        help="animation time of the first frame; default 0",
-    )
-    a.add_argument(
-        "--map",
-        choices=MAPS,
-        default="final",
-        help="what each frame shows: the lit image, a map (as the PNGs of 'render') or the "
-        "Figure 3 panel; default final",
-    )
-    path = a.add_mutually_exclusive_group()
-    path.add_argument(
-        "--orbit",
-        action="store_true",
-        help="orbit the camera once round the target per loop (the default for scenes "
-        "without an animation of their own: every model file)",
-    )
-    path.add_argument(
-        "--still",
-        action="store_true",
-        help="keep the camera still, even where the scene has a camera path of its own",
-    )
-
-
-def add_animate_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``animate`` command to the CLI's subparsers; dispatch it with
-    :func:`run_animate`."""
-    p = subparsers.add_parser(
-        "animate",
-        help="render an animated scene (moving objects, a camera path) into an MP4, a GIF or "
-        "PNG frames",
-        description="Render frames of an animated scene at t = start + i / fps into a video, "
-        "a GIF or PNG frames. Built-in animated scenes move parts (default: the sphere rolls "
-        "along the red wall; slide: a box slides off its wall) or the camera (city: a dolly); "
-        "any other scene or model is orbited. Every render flag applies.",
-    )
-    _configure_parser(p)
-    return p
-
-
-def animation_from_args(args: argparse.Namespace) -> Animation:
-    """The :class:`Animation` that ``animate``'s scene and camera flags ask for."""
-    from .api import frame_camera
-    from .camera import Camera
-    from .loaders import load_scene
-
-    if not 0.0 < args.fov < 180.0:  # before frame_camera, which divides by sin(fov / 2); NaN too
-        raise SettingsError(
-            f"--fov = {args.fov:g} is outside (0, 180) degrees",
-            "give a vertical field of view such as 45",
-        )
-    scene = load_scene(args.scene)
-    motions = own_motions(scene)
-    own_path = own_camera_path(scene)
-    if args.still:
-        path = Still()
-    elif args.orbit or (not motions and own_path is None):
-        # One turn per loop of the moving parts, so that the video loops; 8 s for a static one.
-        path = Orbit(max((m.period for m in motions), default=8.0))
-    else:
-        path = own_path or Still()
-    camera = None
-    if args.eye or args.target or args.up:
-        framed = frame_camera(scene, args.size, args.fov)
-        camera = Camera(
-            args.eye or framed.eye, args.target or framed.target, args.up or framed.up, args.fov
-        )
-    return Animation(scene, motions, path, camera=camera, fov=args.fov)
-
-
-def run_animate(args: argparse.Namespace) -> int:
-    """Run ``obscurances animate``; raises :class:`ObscuranceError` for any user error."""
-    from .cli import settings_from_args
-    from .renderer import Renderer
-
-    check_timing(args.frames, args.fps, args.start)
-    target = parse_target(args.out)  # before the slow part: a bad --out fails at once
-    if target.kind == "mp4":
-        _imageio_ffmpeg()
-    settings = settings_from_args(args, sequence=True)  # accumulates unless --no-temporal
-    animation = animation_from_args(args)
-    renderer = Renderer()
-    renderer.check_size(args.size)
-    started = time.perf_counter()
-    count = args.frames if args.frames is not None else max(1, round(animation.period * args.fps))
-    path = write_animation(
-        animation,
-        args.out,
-        size=args.size,
-        frames=count,
-        fps=args.fps,
-        start=args.start,
-        settings=settings,
-        image=args.map,
-        renderer=renderer,
-        progress=True,
-    )
-    per_frame = (time.perf_counter() - started) / count * 1e3
-    w, h = args.size
-    print(
-        f"{animation.name}: {count} frames {w}x{h} at {args.fps:g} fps ({count / args.fps:.2f} s "
-        f"from t = {args.start:g} s), {per_frame:.0f} ms per frame -> {path}"
-    )
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m obscurances.video [SCENE] [options]``: ``obscurances animate``."""
-    from .cli import main as cli_main
-
-    return cli_main(["animate", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,121 @@
+"""``obscurances animate``: an animated scene into an MP4, a GIF or PNG frames
+(:func:`obscurances.video.write_animation`)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from ..animation import Animation, camera_path_for, own_motions
+from ..video import DEFAULT_FPS, MAPS, MAX_FPS, SEQUENCE_PATTERN
+from .args import add_scene_arguments, camera_from_flags, load_scene_for, settings_from_args
+
+
+def _add_animation_arguments(p: argparse.ArgumentParser) -> None:
+    a = p.add_argument_group("animation")
+    a.add_argument(
+        "--out",
+        default="animation.mp4",
+        metavar="PATH",
+        help="FILE.mp4 (H.264; needs the 'video' extra), FILE.gif, a folder DIR/ for PNGs "
+        f"{SEQUENCE_PATTERN.replace('%', '%%')}, or a pattern such as frames/f_%%04d.png; "
+        "written whole or not at all; default animation.mp4",
+    )
+    a.add_argument(
+        "--frames",
+        type=int,
+        default=None,
+        metavar="N",
+        help="number of frames; default one loop of the animation at --fps",
+    )
+    a.add_argument(
+        "--fps",
+        type=float,
+        default=DEFAULT_FPS,
+        metavar="F",
+        help=f"frames per second of animation time and of the video, range (0, {MAX_FPS:g}]; "
+        f"default {DEFAULT_FPS:g}",
+    )
+    a.add_argument(
+        "--start",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="animation time of the first frame; default 0",
+    )
+    a.add_argument(
+        "--map",
+        choices=MAPS,
+        default="final",
+        help="what each frame shows: the lit image, a map (as the PNGs of 'render') or the "
+        "Figure 3 panel; default final",
+    )
+    path = a.add_mutually_exclusive_group()
+    path.add_argument(
+        "--orbit",
+        action="store_true",
+        help="orbit the camera once round the target per loop (the default for scenes "
+        "without an animation of their own: every model file)",
+    )
+    path.add_argument(
+        "--still",
+        action="store_true",
+        help="keep the camera still, even where the scene has a camera path of its own",
+    )
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "animate",
+        help="render an animated scene (moving objects, a camera path) into an MP4, a GIF or "
+        "PNG frames",
+        description="Render frames of an animated scene at t = start + i / fps into a video, "
+        "a GIF or PNG frames. Built-in animated scenes move parts (default: the sphere rolls "
+        "along the red wall; slide: a box slides off its wall) or the camera (city: a dolly); "
+        "any other scene or model is orbited. Every render flag applies.",
+    )
+    add_scene_arguments(p)
+    _add_animation_arguments(p)
+
+
+def animation_from_args(args: argparse.Namespace) -> Animation:
+    """The :class:`Animation` that ``animate``'s scene and camera flags ask for."""
+    scene = load_scene_for(args)
+    path = camera_path_for(scene, "still" if args.still else "orbit" if args.orbit else "auto")
+    camera = camera_from_flags(args, scene)
+    return Animation(scene, own_motions(scene), path, camera=camera, fov=args.fov)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..renderer import Renderer
+    from ..video import check_timing, parse_target, require_ffmpeg, write_animation
+
+    check_timing(args.frames, args.fps, args.start)
+    target = parse_target(args.out)  # before the slow part: a bad --out fails at once
+    if target.kind == "mp4":
+        require_ffmpeg()
+    settings = settings_from_args(args, sequence=True)  # accumulates unless --no-temporal
+    animation = animation_from_args(args)
+    renderer = Renderer()
+    renderer.check_size(args.size)
+    started = time.perf_counter()
+    count = args.frames if args.frames is not None else max(1, round(animation.period * args.fps))
+    path = write_animation(
+        animation,
+        args.out,
+        size=args.size,
+        frames=count,
+        fps=args.fps,
+        start=args.start,
+        settings=settings,
+        image=args.map,
+        renderer=renderer,
+        progress=True,
+    )
+    per_frame = (time.perf_counter() - started) / count * 1e3
+    w, h = args.size
+    print(
+        f"{animation.name}: {count} frames {w}x{h} at {args.fps:g} fps ({count / args.fps:.2f} s "
+        f"from t = {args.start:g} s), {per_frame:.0f} ms per frame -> {path}"
+    )
+    return 0

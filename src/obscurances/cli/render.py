@@ -1,0 +1,55 @@
+"""``obscurances render``: a scene's maps, images and panel into a folder."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..timing import check_frames
+from .args import add_scene_arguments, scene_and_camera, settings_from_args
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("render", help="render a scene's maps, images and panel into a folder")
+    add_scene_arguments(p)
+    p.add_argument("--out", default="out", metavar="DIR", help="output folder; default ./out")
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=1,
+        metavar="N",
+        help="render the view N times in a row; from 2 on the frames accumulate (temporal "
+        "accumulation, unless --no-temporal; the maps are the last, accumulated frame's); "
+        "default 1",
+    )
+
+
+def prepared_renderer(args: argparse.Namespace, scene):
+    """A :class:`~obscurances.renderer.Renderer` holding ``scene``, ``--size`` checked."""
+    from ..renderer import Renderer
+
+    renderer = Renderer()
+    renderer.check_size(args.size)
+    renderer.set_scene(scene)
+    return renderer
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..output import write_outputs
+
+    check_frames(args.frames)
+    settings = settings_from_args(args, sequence=args.frames > 1)
+    scene, camera = scene_and_camera(args)
+    renderer = prepared_renderer(args, scene)
+    renderer.render(camera, settings, args.size)  # compiles the programs: not timed
+    renderer.reset_history()
+    renderer.accumulate(camera, settings, args.size, args.frames, timing=True)
+    maps = renderer.read_maps(settings)
+    write_outputs(maps, args.out)
+    passes = ", ".join(f"{k} {v:.1f}" for k, v in maps.timings_ms.items())
+    total = sum(maps.timings_ms.values())
+    w, h = args.size
+    print(
+        f"{scene.name}: {scene.triangle_count:,} triangles, {w}x{h}, ms per pass: {passes} "
+        f"(frame {total:.1f} ms) -> {args.out}/"
+    )
+    return 0

@@ -1,0 +1,130 @@
+"""The one timing core: how ``obscurances bench`` and the benchmark scripts time frames.
+
+Standard library only at import (the peer benchmark's workers load this file by path in a
+virtual environment without the package's dependencies). A frame is timed on the wall clock as
+an application draws it: the GPU is idle before it starts (``finish`` before) and the time runs
+until the frame is done (``finish`` inside the drawn callable, or after it).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+TIMERS = ("auto", "wall", "gpu")
+
+
+def check_frames(frames: int | None, most: int | None = None, flag: str = "--frames") -> None:
+    """A frame count a user gave: at least 1 (and at most ``most``); ``None`` means the command's
+    own default. Raises :class:`~obscurances.errors.SettingsError` naming ``flag``."""
+    if frames is None or (frames >= 1 and (most is None or frames <= most)):
+        return
+    from .errors import SettingsError
+
+    if most is None:
+        raise SettingsError(f"{flag} {frames} must be at least 1", "give a positive count")
+    raise SettingsError(f"{flag} {frames} is outside 1..{most}", "give a positive frame count")
+
+
+def warm_up(draw: Callable[[], Any], seconds: float) -> int:
+    """Call ``draw`` at least once and until ``seconds`` have passed; returns the calls made."""
+    start, n = time.perf_counter(), 0
+    while n == 0 or time.perf_counter() - start < seconds:
+        draw()
+        n += 1
+    return n
+
+
+def wall_ms(draw: Callable[[], Any]) -> float:
+    """Milliseconds of wall clock that one call of ``draw`` takes."""
+    start = time.perf_counter()
+    draw()
+    return (time.perf_counter() - start) * 1e3
+
+
+def frame_times(draw: Callable[[], Any], frames: int) -> list[float]:
+    """:func:`wall_ms` of ``frames`` calls of ``draw``, in order."""
+    return [wall_ms(draw) for _ in range(frames)]
+
+
+def summary(ms: Sequence[float]) -> dict[str, float]:
+    """Median, minimum and maximum of frame times (ms), rounded to the microsecond."""
+    return {
+        "median": round(statistics.median(ms), 3),
+        "min": round(min(ms), 3),
+        "max": round(max(ms), 3),
+    }
+
+
+def medians(laps: dict[str, Sequence[float]]) -> dict[str, float]:
+    """Per pass, the median of its laps (ms), rounded to the microsecond."""
+    return {k: round(statistics.median(v), 3) for k, v in laps.items()}
+
+
+def resolve_timer(ctx: Any, timer: str) -> str:
+    """``timer`` with "auto" made concrete: "wall" on a software rasteriser (GL timer queries do
+    not time llvmpipe's draws, which rasterise at the flush), "gpu" elsewhere."""
+    if timer != "auto":
+        return timer
+    from .gl import is_software
+
+    return "wall" if is_software(ctx) else "gpu"
+
+
+@dataclass
+class FrameTimes:
+    """What :func:`bench_frames` measured: per-pass laps, their sums, and whole frames (wall
+    clock, and GPU time when the timer is "gpu"), all in ms."""
+
+    timer: str
+    laps: dict[str, list[float]] = field(default_factory=dict)
+    sums: list[float] = field(default_factory=list)
+    frames: list[float] = field(default_factory=list)
+    gpu_frames: list[float] = field(default_factory=list)
+
+
+def bench_frames(
+    renderer: Any,
+    camera: Any,
+    settings: Any,
+    size: tuple[int, int],
+    frames: int,
+    warmup_s: float = 1.0,
+    timer: str = "auto",
+) -> FrameTimes:
+    """Time ``frames`` frames of ``renderer``'s scene after ``warmup_s`` seconds of untimed ones.
+
+    Two kinds of frame, alternated: one drawn as an application draws it (every pass submitted,
+    one ``ctx.finish()`` at the end, where a viewer swaps), which gives the frame time, and one
+    with a finish after every pass (``Renderer.render(timing=True)``), which gives each pass's
+    share (the finishes keep the driver from overlapping one pass with the next, so those laps
+    sum to more). With the GPU timer the frame also gets one timer query around it.
+    """
+    ctx = renderer.ctx
+    out = FrameTimes(resolve_timer(ctx, timer))
+
+    def passes() -> None:
+        renderer.render(camera, settings, size, timing=True, keep_bands=False, timer=out.timer)
+
+    warm_up(passes, warmup_s)
+    query = ctx.query(time=True) if out.timer == "gpu" else None
+
+    def frame() -> None:
+        with query or contextlib.nullcontext():
+            renderer.render(camera, settings, size, timing=False, keep_bands=False)
+        ctx.finish()
+
+    for _ in range(frames):
+        passes()
+        for k, v in renderer.timings_ms.items():
+            out.laps.setdefault(k, []).append(v)
+        out.sums.append(sum(renderer.timings_ms.values()))
+        ctx.finish()
+        out.frames.append(wall_ms(frame))
+        if query is not None:
+            out.gpu_frames.append(query.elapsed / 1e6)
+    return out
