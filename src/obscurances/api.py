@@ -5,11 +5,22 @@
 * :func:`frame_camera` — the auto-framed camera that both use by default.
 
 Arrays are top row first. Camera space follows OpenGL: x right, y up, the camera looks down −z.
+
+Every argument is checked first: a wrong one raises :class:`~obscurances.errors.SettingsError`
+(a :class:`~obscurances.errors.ObscuranceError`) naming the argument and the fix, never a raw
+``TypeError`` from deep inside. Without ``renderer=`` each call makes a headless GL context and
+releases it before returning, so a loop of calls holds its memory flat
+(``benchmarks/api_memory.py`` measures it).
 """
 
 from __future__ import annotations
 
+import contextlib
+import math
+import numbers
 import os
+import resource
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
@@ -19,20 +30,146 @@ from .renderer import Maps, Renderer
 from .scene import Scene
 from .settings import SSOSettings
 
-__all__ = ["compute_obscurances", "frame_camera", "render_scene"]
+__all__ = ["check_memory", "compute_obscurances", "frame_camera", "render_scene"]
+
+# Memory a frame of W x H pixels needs, bytes per pixel. HOST: the read-back Maps (113 B of
+# float32 arrays and the mask) and the temporaries of writing its PNGs and maps.npz. SOFTWARE:
+# on a software rasteriser (llvmpipe) the GL targets live in the same memory; the peak resident
+# and virtual growth measured from 512x512 to 2048x2048 is about 317 B/px
+# (``benchmarks/api_memory.py`` prints the measured figure next to this constant).
+HOST_BYTES_PER_PIXEL = 180
+SOFTWARE_BYTES_PER_PIXEL = 340
 
 
 def frame_camera(scene: Scene, size: tuple[int, int] = (800, 600), fov: float = 45.0) -> Camera:
     """A camera looking at the scene's bounding-box centre from the front, fitting it in view."""
-    return auto_camera(scene.bounds, fov=fov, aspect=size[0] / size[1])
+    size = _check_size(size)
+    if not isinstance(scene, Scene):
+        raise SettingsError(
+            f"scene must be a Scene, not {type(scene).__name__}", "load it with load_scene first"
+        )
+    return auto_camera(scene.bounds, fov=_real(fov, "fov"), aspect=size[0] / size[1])
 
 
 def _as_scene(scene: Scene | str | os.PathLike) -> Scene:
     if isinstance(scene, Scene):
-        return scene.validate()
+        from .loaders import check_geometry
+
+        return check_geometry(scene.validate())
+    if not isinstance(scene, (str, os.PathLike)):
+        raise SettingsError(
+            f"scene must be a Scene, a model file path or a built-in scene name, not "
+            f"{type(scene).__name__}",
+            "pass e.g. 'default' or 'model.glb'",
+        )
     from .loaders import load_scene
 
     return load_scene(os.fspath(scene))
+
+
+# ---------------------------------------------------------------------------------- checks
+def _real(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SettingsError(f"{name} = {value!r:.60} is not a number", f"pass {name} as a float")
+    return float(value)
+
+
+def _check_size(size: object) -> tuple[int, int]:
+    """(width, height) as two whole numbers >= 1 (NumPy integers too), else a SettingsError."""
+    try:
+        w, h = size  # type: ignore[misc]
+    except (TypeError, ValueError):
+        w = h = None
+    ok = all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in (w, h))
+    if not ok or w < 1 or h < 1:  # type: ignore[operator]
+        raise SettingsError(
+            f"size = {size!r:.60} is not (width, height) in whole pixels >= 1",
+            "pass two integers, e.g. size=(800, 600)",
+        )
+    return int(w), int(h)  # type: ignore[arg-type]
+
+
+def _check_settings(settings: object) -> SSOSettings:
+    """None (the defaults), an SSOSettings, or a dict as :meth:`SSOSettings.to_dict` writes it."""
+    if settings is None:
+        return SSOSettings().validate()
+    if isinstance(settings, Mapping):
+        return SSOSettings.from_dict(dict(settings)).validate()
+    if not isinstance(settings, SSOSettings):
+        raise SettingsError(
+            f"settings must be an SSOSettings or a dict, not {type(settings).__name__}",
+            "pass SSOSettings(...) or a dict like SSOSettings.to_dict() gives",
+        )
+    return settings.validate()
+
+
+def _check_type(value: object, name: str, kind: type, fix: str) -> None:
+    if value is not None and not isinstance(value, kind):
+        raise SettingsError(
+            f"{name} must be a {kind.__name__} or None, not {type(value).__name__}", fix
+        )
+
+
+def _available_bytes() -> tuple[int, str]:
+    """The least of: free memory (MemAvailable), the cgroup's limit less its use, and the
+    address-space limit (ulimit -v) less this process's size. ``(bytes, which)``."""
+    found: list[tuple[int, str]] = []
+    with contextlib.suppress(OSError, ValueError):
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                found.append((int(line.split()[1]) * 1024, "free memory"))
+    with contextlib.suppress(OSError, ValueError):
+        limit = open("/sys/fs/cgroup/memory.max").read().strip()
+        if limit != "max":
+            used = int(open("/sys/fs/cgroup/memory.current").read())
+            found.append((int(limit) - used, "the memory limit of this container"))
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        with contextlib.suppress(OSError, ValueError):
+            for line in open("/proc/self/status"):
+                if line.startswith("VmSize:"):
+                    found.append((soft - int(line.split()[1]) * 1024, "the address-space limit"))
+    return min(found, default=(1 << 62, "memory"))
+
+
+def check_memory(size: tuple[int, int], software: bool = True) -> int:
+    """Refuse, before any work, a frame size whose memory need exceeds what is available.
+
+    ``software``: the GL targets live in host memory too (llvmpipe). Returns the estimate in
+    bytes; raises :class:`SettingsError` naming the size, the need and what is available.
+    """
+    w, h = _check_size(size)
+    need = w * h * (SOFTWARE_BYTES_PER_PIXEL if software else HOST_BYTES_PER_PIXEL)
+    available, which = _available_bytes()
+    if need > available:
+        side = math.isqrt(max(available, 0) * w * h // max(need, 1))
+        raise SettingsError(
+            f"size {w}x{h} needs about {need / 2**30:.1f} GiB of memory but "
+            f"{max(available, 0) / 2**30:.1f} GiB is left under {which}",
+            f"give a smaller size (about {side}x{side} fits) or free some memory",
+        )
+    return need
+
+
+def _is_software(renderer: Renderer) -> bool:
+    name = str(renderer.ctx.info.get("GL_RENDERER", "")).lower()
+    return any(n in name for n in ("llvmpipe", "softpipe", "swiftshader"))
+
+
+@contextlib.contextmanager
+def _renderer(renderer: Renderer | None) -> Iterator[Renderer]:
+    """The caller's renderer, or a fresh one whose GL objects and context are released on
+    leaving (a leaked context keeps its targets: about 79 MB a call at 800x600 on llvmpipe)."""
+    _check_type(renderer, "renderer", Renderer, "pass a Renderer() or leave renderer out")
+    if renderer is not None:
+        yield renderer
+        return
+    own = Renderer()
+    try:
+        yield own
+    finally:
+        own.release()
+        own.ctx.release()
 
 
 def render_scene(
@@ -53,22 +190,30 @@ def render_scene(
     size : (width, height) in pixels.
     camera : the view; by default :func:`frame_camera`. Its near/far planes are refitted to the
         scene so that depth precision follows the model's scale.
-    settings : :class:`~obscurances.settings.SSOSettings`; relative reaches refer to this
-        scene's bounding-box diagonal.
-    renderer : reuse GL state across calls (a headless EGL one is made otherwise).
+    settings : :class:`~obscurances.settings.SSOSettings`, or a dict in the form of
+        :meth:`SSOSettings.to_dict` (missing keys keep their defaults); relative reaches refer to
+        this scene's bounding-box diagonal.
+    renderer : reuse GL state across calls (otherwise a headless EGL one is made for this call
+        and released before it returns).
     timing : fill ``Maps.timings_ms`` with wall-clock milliseconds per pass.
 
     Returns
     -------
     :class:`~obscurances.renderer.Maps` (shapes, dtypes and units in its docstring).
     """
-    settings = (settings or SSOSettings()).validate()
+    size = _check_size(size)
+    settings = _check_settings(settings)
+    _check_type(camera, "camera", Camera, "pass a Camera(eye, target) or leave camera out")
+    if not isinstance(timing, bool):
+        raise SettingsError(f"timing must be True or False, not {timing!r:.40}", "pass a bool")
     scene = _as_scene(scene)
     camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
-    renderer = renderer or Renderer()
-    renderer.set_scene(scene)
-    renderer.render(camera, settings, size, timing=timing)
-    return renderer.read_maps(settings)
+    with _renderer(renderer) as r:
+        r.check_size(size)
+        check_memory(size, _is_software(r))
+        r.set_scene(scene)
+        r.render(camera, settings, size, timing=timing)
+        return r.read_maps(settings)
 
 
 def compute_obscurances(
@@ -96,42 +241,42 @@ def compute_obscurances(
         (octahedral, :func:`obscurances.reference.encode_normal`).
     projection : (4, 4) OpenGL projection matrix of the camera; only its [1, 1] entry (the
         vertical focal scale) is used, to turn reaches into pixels.
-    settings : reaches given as fractions (``dmax``) refer to ``diagonal``.
+    settings : an SSOSettings or a dict (as for :func:`render_scene`); reaches given as
+        fractions (``dmax``) refer to ``diagonal``.
     mask : (H, W) bool, True where a surface is; default: finite positions with z < 0.
     diagonal : scene scale for relative reaches, world units; default: the diagonal of the
         visible points' bounding box.
-    renderer : reuse GL state across calls.
+    renderer : reuse GL state across calls (otherwise one is made and released per call).
 
     Returns
     -------
     :class:`~obscurances.renderer.Maps`; its ``view`` is the identity.
     """
-    settings = (settings or SSOSettings()).validate()
-    position = np.asarray(position, np.float32)
+    settings = _check_settings(settings)
+    position = _array(position, "position", 3)
     h, w = position.shape[:2]
-    for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
-        if np.shape(a) != (h, w, 3):
+    normal, albedo = _array(normal, "normal", 3), _array(albedo, "albedo", 3)
+    for name, a in (("normal", normal), ("albedo", albedo)):
+        if a.shape != (h, w, 3):
             raise SettingsError(
-                f"{name} has shape {np.shape(a)}, expected ({h}, {w}, 3)",
+                f"{name} has shape {a.shape}, expected ({h}, {w}, 3) like position",
                 "pass (H, W, 3) arrays of one size",
             )
-    projection = np.asarray(projection, np.float64)
-    if projection.shape != (4, 4) or not projection[1, 1] > 0:
+    projection = _array(projection, "projection", None, np.float64)
+    if projection.shape != (4, 4) or not projection[1, 1] > 0 or not np.isfinite(projection).all():
         raise SettingsError(
-            "projection must be a (4, 4) OpenGL perspective matrix",
+            "projection must be a finite (4, 4) OpenGL perspective matrix",
             "pass Camera.projection(aspect) or your renderer's matrix",
         )
     if mask is None:
         mask = np.isfinite(position).all(-1) & (position[:, :, 2] < 0)
-    mask = np.asarray(mask, bool)
+    mask = _array(mask, "mask", None, bool)
     if mask.shape != (h, w):
         raise SettingsError(
             f"mask has shape {mask.shape}, expected ({h}, {w})", "pass an (H, W) mask"
         )
     if not mask.any():
         raise SettingsError("the G-buffer has no surface pixels", "check the mask and positions")
-    normal = np.asarray(normal, np.float32)
-    albedo = np.asarray(albedo, np.float32)
     for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
         if not np.isfinite(a[mask]).all():
             raise SettingsError(
@@ -146,16 +291,33 @@ def compute_obscurances(
     if diagonal is None:
         pts = safe[mask]
         diagonal = float(np.linalg.norm(pts.max(0) - pts.min(0))) or 1.0
-    renderer = renderer or Renderer()
-    renderer.scene = None
-    renderer.render_gbuffer_arrays(
-        safe,
-        np.asarray(normal, np.float32),
-        np.asarray(albedo, np.float32),
-        mask,
-        projection,
-        settings,
-        diagonal,
-    )
-    maps = renderer.read_maps(settings.resolved(diagonal))
-    return maps
+    diagonal = _real(diagonal, "diagonal")
+    if not (math.isfinite(diagonal) and diagonal > 0):
+        raise SettingsError(
+            f"diagonal = {diagonal!r} must be a finite length > 0 (the scene's scale)",
+            "pass the scene's bounding-box diagonal in world units, or leave it out",
+        )
+    with _renderer(renderer) as r:
+        check_memory((w, h), _is_software(r))
+        r.scene = None
+        r.render_gbuffer_arrays(safe, normal, albedo, mask, projection, settings, diagonal)
+        return r.read_maps(settings.resolved(diagonal))
+
+
+def _array(value: object, name: str, channels: int | None, dtype=np.float32) -> np.ndarray:
+    """``value`` as an array of ``dtype``; with ``channels``, shaped (H, W, channels)."""
+    if value is None:
+        raise SettingsError(f"{name} is None", f"pass {name} as a NumPy array")
+    try:
+        a = np.asarray(value, dtype)
+    except (TypeError, ValueError) as exc:
+        raise SettingsError(
+            f"{name} is not a numeric array ({' '.join(str(exc).split())[:80]})",
+            f"pass {name} as a NumPy array of numbers",
+        ) from None
+    if channels is not None and (a.ndim != 3 or a.shape[2] != channels or 0 in a.shape):
+        raise SettingsError(
+            f"{name} has shape {a.shape}, expected (H, W, {channels})",
+            f"pass {name} as an (H, W, {channels}) array",
+        )
+    return a

@@ -22,9 +22,11 @@ pixels outside the mask are drawn in a pale blue-grey (:data:`BACKGROUND`).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
+import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -49,11 +51,15 @@ def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
                 "give the path of a maps.npz or reference.npz",
             )
         try:
-            with np.load(path, allow_pickle=False) as npz:
+            loaded = np.load(path, allow_pickle=False)
+            if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy array
+                raise ValueError("a single .npy array")
+            with loaded as npz:
                 return {k: npz[k] for k in npz.files}
-        except (OSError, ValueError, EOFError) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            reason = str(exc) if isinstance(exc, ValueError) else type(exc).__name__
             raise ObscuranceError(
-                f"{label} file '{path}' is not a readable .npz ({type(exc).__name__})",
+                f"{label} file '{path}' is not a readable .npz ({reason})",
                 "give a maps.npz or reference.npz written by obscurances",
             ) from None
     if hasattr(source, "arrays") and callable(source.arrays):
@@ -94,6 +100,13 @@ def _pair(a: Any, b: Any, names: Sequence[str]) -> tuple[dict, dict, np.ndarray]
     mask = ma & mb
     if not mask.any():
         raise SettingsError("A and B have no covered pixel in common", "compare the same view")
+    for label, m in (("A", a), ("B", b)):
+        for name in names:
+            if not np.isfinite(np.asarray(m[name], np.float64)[mask]).all():
+                raise SettingsError(  # NaN would compare as a perfect match (psnr "inf")
+                    f"map '{name}' of {label} has NaN or infinite values on covered pixels",
+                    "compare maps of a finished render (a NaN map is a broken one)",
+                )
     return a, b, mask
 
 
@@ -171,17 +184,12 @@ def write_figures(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .output import write_files
+
     a, b, mask = _pair(a, b, names)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ObscuranceError(
-            f"cannot create '{out}' ({exc.strerror})", "choose a writable --out folder"
-        ) from None
     h, w = mask.shape
-    paths = []
-    for name in names:
+
+    def figure(name: str, path: Path) -> None:
         ia = _on_background(np.clip(np.asarray(a[name], np.float64), 0, 1), mask)
         ib = _on_background(np.clip(np.asarray(b[name], np.float64), 0, 1), mask)
         diff = np.asarray(a[name], np.float64) - np.asarray(b[name], np.float64)
@@ -204,15 +212,11 @@ def write_figures(
         for ax in axes:
             ax.set_xticks([])
             ax.set_yticks([])
-        path = out / f"{name}_compare.png"
-        try:
-            fig.savefig(path)
-        except OSError as exc:
-            raise ObscuranceError(
-                f"cannot write '{path}' ({exc.strerror})", "choose a writable --out folder"
-            ) from None
-        paths.append(path)
-    return paths
+        fig.savefig(path, format="png")
+
+    # All or nothing, through the package's one writer: a full disk leaves no truncated PNG.
+    writers = {f"{name}_compare.png": functools.partial(figure, name) for name in names}
+    return write_files(out_dir, writers)
 
 
 BACKGROUND = (0.80, 0.85, 0.93)  # figure colour of pixels outside the mask (an open map is white)

@@ -19,16 +19,31 @@ Colour conversions (MeshPart colours are linear):
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
+import signal
+import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import builtin
 from .color import srgb_to_linear
-from .errors import ModelError
+from .errors import ModelError, display
 from .scene import MeshPart, Scene
+
+# Coordinates beyond this are refused: the shaders square distances in 32-bit floats, which
+# overflow above 3.4e38, i.e. for distances above 1.8e19; 1e15 leaves room for sums of squares
+# and for the projection's products.
+MAX_COORDINATE = 1e15
+# Textures are read at most this many pixels a side (64 MiB as RGBA; GL 4.5 guarantees 16384),
+# and a texture whose full decode would take more than TEXTURE_DECODE_BYTES is refused before it
+# is decoded (PNG cannot be decoded at a lower resolution; JPEG is, through Pillow's draft mode).
+TEXTURE_MAX_SIDE = 4096
+TEXTURE_DECODE_BYTES = 256 << 20
 
 SUPPORTED_EXTENSIONS = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
 
@@ -51,44 +66,161 @@ def load_model(path: str | os.PathLike) -> Scene:
     trimesh cannot parse, a file without triangles, or non-finite vertices.
     """
     p = Path(path)
-    label = p.name or str(p)
+    label = display(p.name or str(p))
     ext = p.suffix.lower()
+    _check_reachable(p)
     if not p.exists():
         raise ModelError(
-            f"model file '{p}' does not exist",
+            f"model file '{display(p)}' does not exist",
             "check the path, or run 'obscurances scenes' for the built-in scenes",
         )
     if p.is_dir():
         raise ModelError(
-            f"model path '{p}' is a directory, not a file",
+            f"model path '{display(p)}' is a directory, not a file",
             f"pass the model file inside it ({_extension_list()})",
         )
     if ext not in SUPPORTED_EXTENSIONS:
         raise ModelError(
-            f"model file '{p}' has an unsupported format '{ext or '(no extension)'}'",
+            f"model file '{display(p)}' has an unsupported format '{display(ext) or '(none)'}'",
             f"convert it to one of {_extension_list()}",
         )
     fmt = _FORMAT_NAMES[ext]
-    import trimesh  # here, not at the top: built-in scenes do not pay for importing it
-
     try:
-        # process=False: no vertex merging or reordering, so colours, uvs and normals stay aligned.
-        tm_scene = trimesh.load_scene(str(p), file_type=ext[1:], process=False)
-        parts = _scene_parts(tm_scene, linear_vertex_colors=ext in (".glb", ".gltf"))
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ModelError(
+            f"cannot read model file '{display(p)}' ({exc.strerror or exc})",
+            "check that the file and its folders are readable by you",
+        ) from None
+    if ext == ".obj":
+        _check_obj_indices(data, p)
+    try:
+        with interrupts_kept():
+            import trimesh  # here, not at the top: built-in scenes do not pay for importing it
+            from PIL import Image
+            from trimesh.resolvers import FilePathResolver
+
+            # From the bytes, with a resolver for the files beside it (MTL, textures, glTF
+            # buffers) named by the printable name: trimesh hashes the name as UTF-8 and fails
+            # on file names that are not. process=False: no vertex merging or reordering, so
+            # colours, uvs and normals stay aligned.
+            with warnings.catch_warnings():  # textures' sizes are checked in _read_texture
+                warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+                tm_scene = trimesh.load_scene(
+                    io.BytesIO(data),
+                    file_type=ext[1:],
+                    process=False,
+                    resolver=FilePathResolver(os.path.join(p.parent, label)),
+                )
+            parts = _scene_parts(tm_scene, ext in (".glb", ".gltf"), p)
     except ModelError:
         raise
     except Exception as exc:  # trimesh raises anything from ValueError to KeyError/struct.error
-        raise ModelError(
-            f"model file '{p}' could not be read as {fmt} ({_short(exc)})",
-            f"check that it is a valid {fmt} file, or re-export it",
-        ) from exc
+        raise _read_error(exc, p, fmt) from None
     if not parts:
         raise ModelError(
-            f"model file '{p}' contains no triangles",
+            f"model file '{display(p)}' contains no triangles",
             f"pass a {fmt} file with a triangle mesh (empty or points/lines-only files, and files "
             "that are not really this format, read as no triangles)",
         )
-    return Scene(parts, name=label).validate()
+    return check_geometry(Scene(parts, name=label).validate())
+
+
+def _read_error(exc: Exception, p: Path, fmt: str) -> ModelError:
+    if "allow_anywhere" in str(exc):  # trimesh's resolver refusing a path outside the folder
+        return ModelError(
+            f"model file '{display(p)}' refers to a file outside its folder "
+            f"({_short(str(exc).split(' escapes')[0])})",
+            "move the files it uses into the model's folder (or below it)",
+        )
+    return ModelError(
+        f"model file '{display(p)}' could not be read as {fmt} ({_short(exc)})",
+        f"check that it is a valid {fmt} file, or re-export it",
+    )
+
+
+@contextlib.contextmanager
+def interrupts_kept():
+    """Run a block in which a Ctrl-C cannot be lost: trimesh catches ``BaseException`` around
+    its optional imports and inside its parsers (MTL, textures), which swallows a
+    KeyboardInterrupt raised there. The interrupt is recorded and raised again afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        pending.append(signum)
+        if previous is not signal.SIG_IGN:
+            raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    except BaseException:
+        if pending:
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        raise KeyboardInterrupt
+
+
+def _check_reachable(p: Path) -> None:
+    """A path that cannot be looked at (a folder on the way without search permission) is an
+    error of its own, not 'does not exist' or a traceback from ``exists()``."""
+    try:
+        os.stat(p)
+    except FileNotFoundError:
+        return
+    except PermissionError:
+        raise ModelError(
+            f"model file '{display(p)}' cannot be reached (permission denied)",
+            "check the permissions of the file and of the folders above it",
+        ) from None
+    except OSError:
+        return  # reported by the checks that follow
+
+
+_OBJ_ZERO_INDEX = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t/])[+]?0+(?=[/ \t\r\n]|$)")
+
+
+def _check_obj_indices(data: bytes, p: Path) -> None:
+    """OBJ counts vertices from 1; trimesh reads an index 0 as the last vertex, silently."""
+    m = _OBJ_ZERO_INDEX.search(data)
+    if m:
+        line = data.count(b"\n", 0, m.start()) + 1
+        raise ModelError(
+            f"model file '{display(p)}' line {line}: a face refers to vertex 0",
+            "OBJ counts vertices from 1 (or from -1 backwards); fix the exporter or the file",
+        )
+
+
+def check_geometry(scene: Scene) -> Scene:
+    """Refuse geometry that would render blank without a word: coordinates too large for the
+    GPU's 32-bit floats, or no triangle with an area."""
+    total = 0.0
+    for part in scene.parts:
+        pos = part.positions.astype(np.float64)
+        tri = pos[part.faces]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        total += float(np.linalg.norm(cross, axis=1).sum())
+    lo, hi = scene.bounds
+    if max(np.abs(lo).max(), np.abs(hi).max()) > MAX_COORDINATE:
+        raise ModelError(
+            f"model '{scene.name}' has vertex coordinates up to "
+            f"{max(np.abs(lo).max(), np.abs(hi).max()):.3g}, beyond {MAX_COORDINATE:g}",
+            "scale the model down (32-bit floats on the GPU square distances and overflow)",
+        )
+    if not total > 0.0:
+        raise ModelError(
+            f"every triangle of model '{scene.name}' has zero area (collinear or repeated "
+            "vertices)",
+            "check the face indices (OBJ counts from 1) or re-export the model",
+        )
+    return scene
 
 
 def load_scene(spec: str) -> Scene:
@@ -98,6 +230,7 @@ def load_scene(spec: str) -> Scene:
     if name in builtin.SCENES:
         return builtin.make(name, _parse_triangles(target, spec) if sep else None)
     p = Path(spec)
+    _check_reachable(p)
     if not p.exists() and p.suffix.lower() not in SUPPORTED_EXTENSIONS:
         raise ModelError(
             f"'{spec}' is not a built-in scene name and not an existing model file",
@@ -130,7 +263,7 @@ def _parse_triangles(text: str, spec: str) -> int:
     return round(float(m.group(1)) * scale)
 
 
-def _scene_parts(tm_scene, linear_vertex_colors: bool) -> list[MeshPart]:
+def _scene_parts(tm_scene, linear_vertex_colors: bool, path: Path) -> list[MeshPart]:
     """MeshParts of every triangle geometry instance in a trimesh Scene, in world space."""
     import trimesh
 
@@ -141,11 +274,13 @@ def _scene_parts(tm_scene, linear_vertex_colors: bool) -> list[MeshPart]:
         if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
             continue  # points, lines and empty meshes are not drawn
         transform = np.asarray(transform, np.float64)
-        parts.append(_mesh_part(mesh, transform, geom_name, linear_vertex_colors))
+        parts.append(_mesh_part(mesh, transform, geom_name, linear_vertex_colors, path))
     return parts
 
 
-def _mesh_part(mesh, transform: np.ndarray, name: str, linear_vertex_colors: bool) -> MeshPart:
+def _mesh_part(
+    mesh, transform: np.ndarray, name: str, linear_vertex_colors: bool, path: Path
+) -> MeshPart:
     """One trimesh geometry instance placed by ``transform`` (4, 4); named after its material."""
     positions = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces, np.int64)
@@ -162,13 +297,23 @@ def _mesh_part(mesh, transform: np.ndarray, name: str, linear_vertex_colors: boo
             normals = np.where(length > 0, normals / np.maximum(length, 1e-30), normals)
         if np.linalg.det(m3) < 0:  # a mirroring transform turns the winding inside out
             faces = faces[:, ::-1]
+    used = positions[np.unique(faces)] if faces.size else positions[:0]
+    with np.errstate(all="ignore"):  # checked in float64, before float32 would overflow
+        big = float(np.abs(used).max(initial=0.0)) if np.isfinite(used).all() else np.inf
+    if not big <= MAX_COORDINATE:
+        raise ModelError(
+            f"model file '{display(path)}' has vertex coordinates "
+            + ("that are NaN or infinite" if big == np.inf else f"up to {big:.3g}")
+            + f" (beyond {MAX_COORDINATE:g})",
+            "scale or repair the model (the GPU's 32-bit floats square distances and overflow)",
+        )
 
     base_color = np.full(3, 0.8)
     colors = uvs = texture = None
     visual = mesh.visual
     kind = getattr(visual, "kind", None)
     if kind == "texture" and getattr(visual, "material", None) is not None:
-        base_color, texture = _material(visual.material)
+        base_color, texture = _material(visual.material, path)
         attributes = getattr(visual, "vertex_attributes", None) or {}
         raw = attributes["color"] if "color" in attributes else None
         if raw is not None and len(raw) == len(positions):  # glTF COLOR_0 next to a material
@@ -207,7 +352,7 @@ def _mesh_part(mesh, transform: np.ndarray, name: str, linear_vertex_colors: boo
     )
 
 
-def _material(material) -> tuple[np.ndarray, np.ndarray | None]:
+def _material(material, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """(linear base colour (3,), sRGB RGBA uint8 texture or None) of a trimesh material."""
     from trimesh.visual.material import PBRMaterial
 
@@ -228,8 +373,33 @@ def _material(material) -> tuple[np.ndarray, np.ndarray | None]:
             color = np.ones(3)  # map_Kd without Kd: show the texture as it is
         else:
             color = np.full(3, 0.8)  # no Kd: MeshPart's default, not trimesh's 0.4 grey
-    texture = None if image is None else np.asarray(image.convert("RGBA"))
+    texture = None if image is None else _read_texture(image, path)
     return np.clip(color, 0.0, 1.0), texture
+
+
+def _read_texture(image, path: Path) -> np.ndarray:
+    """A PIL image (not decoded yet: trimesh opens them lazily) as RGBA uint8, at most
+    :data:`TEXTURE_MAX_SIDE` a side; refused before decoding when that alone would take more
+    than :data:`TEXTURE_DECODE_BYTES`."""
+    from PIL import Image
+
+    w, h = image.size
+    if max(w, h) > TEXTURE_MAX_SIDE:
+        if image.format == "JPEG":  # decoded at 1/2, 1/4 or 1/8 scale straight away
+            image.draft("RGB", (TEXTURE_MAX_SIDE, TEXTURE_MAX_SIDE))
+        decoded = image.size[0] * image.size[1] * max(len(image.getbands()), 1)
+        if decoded > TEXTURE_DECODE_BYTES:
+            name = image.info.get("file_path") or getattr(image, "filename", "") or "a texture"
+            raise ModelError(
+                f"model file '{display(path)}': texture '{display(str(name))}' is {w}x{h} "
+                f"pixels ({decoded / 2**20:,.0f} MiB decoded, over the "
+                f"{TEXTURE_DECODE_BYTES / 2**20:,.0f} MiB budget for one texture)",
+                f"downscale it to at most {TEXTURE_MAX_SIDE} pixels a side",
+            )
+        with warnings.catch_warnings():  # the size is checked above: not a decompression bomb
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            image.thumbnail((TEXTURE_MAX_SIDE, TEXTURE_MAX_SIDE), Image.Resampling.BOX)
+    return np.asarray(image.convert("RGBA"))
 
 
 def _unit_colors(raw: np.ndarray) -> np.ndarray:

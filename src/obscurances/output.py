@@ -1,7 +1,9 @@
 """Writing a frame's files: PNGs, the Figure 3 panel and ``maps.npz``, all or nothing.
 
-Files are first written into a temporary folder beside ``out`` and moved in only when every one
-of them was written, so an error never leaves half an output behind.
+:func:`write_files` is the package's one writer of output folders (renders, references,
+comparison figures): every file is written and flushed in a staging folder, then moved in, so
+an error, a full disk, Ctrl-C or SIGTERM never leaves half an output behind, and two writers on
+one folder take turns. :func:`check_out` refuses a bad ``--out`` before any work.
 
 PNG encodings: ``final.png`` is the lit image sRGB-encoded for display; the obscurance maps
 (``low``, ``mid``, ``high``, ``obscurance``, ``bleeding``) are multiplicative factors in [0, 1]
@@ -11,17 +13,29 @@ ambient light.
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import functools
 import os
 import shutil
+import signal
+import stat
 import tempfile
+import threading
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from .color import to_srgb8
-from .errors import ObscuranceError
+from .errors import ObscuranceError, display
 from .renderer import Maps
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: writers on one folder do not take turns
+    fcntl = None  # type: ignore[assignment]
 
 PNG_NAMES = ("final", "obscurance", "low", "mid", "high", "bleeding", "panel")
 
@@ -95,64 +109,6 @@ def _missing_dirs(path: Path) -> list[Path]:
     return missing
 
 
-def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
-    """Write ``final.png`` … ``panel.png`` and ``maps.npz`` into ``out``; returns their paths.
-
-    All or nothing: on any failure the folders this call created are removed again and files of
-    an earlier run in ``out`` are put back, so ``out`` is left as it was found.
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ObscuranceError(f"--out '{out}' exists and is not a folder", "give a folder path")
-    created = _missing_dirs(out.absolute())
-    parent = out.parent if out.parent != Path("") else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=parent))
-    except OSError as exc:
-        _remove_dirs(created)
-        raise ObscuranceError(
-            f"cannot write to '{parent}' ({exc.strerror or exc})", "choose a writable --out folder"
-        ) from None
-    written: list[str] = []
-    moved: list[str] = []
-    backups: dict[str, Path] = {}
-    try:
-        pngs = {**images(maps), "panel": figure3(maps)}
-        for stem, img in pngs.items():
-            Image.fromarray(img).save(tmp / f"{stem}.png")
-            written.append(f"{stem}.png")
-        np.savez_compressed(tmp / "maps.npz", **maps.arrays())
-        written.append("maps.npz")
-        out.mkdir(parents=True, exist_ok=True)
-        (tmp / "previous").mkdir()
-        for name in written:
-            if (out / name).exists():  # an earlier run's file: kept until every new one is in
-                os.replace(out / name, tmp / "previous" / name)
-                backups[name] = tmp / "previous" / name
-            os.replace(tmp / name, out / name)
-            moved.append(name)
-    except BaseException as exc:
-        for name in moved:
-            (out / name).unlink(missing_ok=True)
-        for name, backup in backups.items():
-            try:
-                os.replace(backup, out / name)
-            except OSError:
-                pass
-        shutil.rmtree(tmp, ignore_errors=True)  # before the folders that hold it
-        _remove_dirs(created)
-        if isinstance(exc, OSError):
-            raise ObscuranceError(
-                f"cannot write the outputs into '{out}' ({exc.strerror or exc})",
-                "choose a writable --out folder with free space",
-            ) from None
-        raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return [out / n for n in written]
-
-
 def _remove_dirs(dirs: list[Path]) -> None:
     """Remove the (empty) folders this call created, deepest first."""
     for d in dirs:
@@ -160,3 +116,210 @@ def _remove_dirs(dirs: list[Path]) -> None:
             d.rmdir()
         except OSError:
             break
+
+
+def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
+    """Write ``final.png`` … ``panel.png`` and ``maps.npz`` into ``out``; returns their paths.
+
+    All or nothing, through :func:`write_files`.
+    """
+    pngs = {**images(maps), "panel": figure3(maps)}
+    writers: dict[str, Callable[[Path], None]] = {
+        f"{stem}.png": functools.partial(_save_png, img) for stem, img in pngs.items()
+    }
+    writers["maps.npz"] = lambda path: np.savez_compressed(path, **maps.arrays())
+    return write_files(out, writers)
+
+
+def _save_png(img: np.ndarray, path: Path) -> None:
+    Image.fromarray(img).save(path, format="PNG")
+
+
+def check_out(out: str | os.PathLike, names: Iterable[str] = ()) -> Path:
+    """Refuse, before any work, an ``--out`` that could not take the files ``names``: a path that
+    is a file, cannot be reached or written, or holds a folder named like one of the outputs
+    (which would have been replaced, and with it the user's files)."""
+    out = Path(out)
+    try:
+        st = os.stat(out)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise _cannot(out, exc) from None
+    if st is not None and not stat.S_ISDIR(st.st_mode):
+        raise ObscuranceError(
+            f"--out '{display(out)}' exists and is not a folder", "give a folder path"
+        )
+    home = out if st is not None else _nearest_existing(out.absolute())
+    if not os.path.isdir(home):
+        raise ObscuranceError(
+            f"--out '{display(out)}' lies under '{display(home)}', which is not a folder",
+            "give a folder path",
+        )
+    if not os.access(home, os.W_OK | os.X_OK):
+        raise ObscuranceError(
+            f"cannot write into '{display(home)}' (permission denied or read-only)",
+            "choose a writable --out folder",
+        )
+    for name in names:
+        if os.path.isdir(out / name):
+            raise ObscuranceError(
+                f"'{display(out / name)}' is a folder, where an output file goes",
+                "move that folder away or choose another --out",
+            )
+    return out
+
+
+def _nearest_existing(path: Path) -> Path:
+    try:
+        while not path.exists() and path != path.parent:
+            path = path.parent
+    except OSError as exc:
+        raise _cannot(path, exc) from None
+    return path
+
+
+def _cannot(path: Path, exc: OSError) -> ObscuranceError:
+    return ObscuranceError(
+        f"cannot reach '{display(path)}' ({exc.strerror or exc})",
+        "check the permissions of that folder and of those above it, or choose another --out",
+    )
+
+
+def write_files(
+    out: str | os.PathLike, writers: Mapping[str, Callable[[Path], None]]
+) -> list[Path]:
+    """The package's one output writer: ``writers[name](path)`` writes the file ``name``; every
+    file lands in the folder ``out`` or none does. Returns the paths written.
+
+    * Each file is written into a staging folder inside ``out`` (the same file system), flushed
+      to disk (fsync), then moved in with ``os.replace``; an earlier run's file is kept aside
+      until every new one is in, and put back on any failure, so ``out`` is left as it was.
+    * Writers on one ``out`` take turns (an exclusive ``flock`` on the folder): one writer's
+      rollback never touches another's files.
+    * SIGTERM in here is handled like Ctrl-C (rolled back, then KeyboardInterrupt), and
+      neither interrupts the rollback itself; a folder named like an output is refused
+      (:func:`check_out`), never replaced.
+    """
+    out = check_out(out, writers)
+    created = _missing_dirs(out.absolute())
+    with _terminate_as_interrupt():
+        try:
+            lock = _lock(out)
+        except OSError as exc:
+            _remove_dirs(created)
+            raise _write_error(out, exc) from None
+        try:
+            check_out(out, writers)  # again under the lock: another writer may have changed it
+            return _write_locked(out, writers, created)
+        finally:
+            os.close(lock)
+
+
+def _lock(out: Path) -> int:
+    """Create ``out`` and hold an exclusive flock on it (retried if it was removed meanwhile)."""
+    while True:
+        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(out, os.O_RDONLY)
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        try:
+            same = os.path.samestat(os.fstat(fd), os.stat(out))
+        except FileNotFoundError:
+            same = False
+        if same:
+            return fd
+        os.close(fd)  # another writer removed the folder it had created: make it again
+
+
+def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], created) -> list:
+    moved: list[str] = []
+    backups: dict[str, Path] = {}
+    tmp = None
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=out))
+        for name, write in writers.items():
+            write(tmp / name)
+            _fsync(tmp / name)
+        (tmp / "previous").mkdir()
+        for name in writers:
+            if os.path.lexists(out / name):  # an earlier run's file: kept until all are in
+                os.replace(out / name, tmp / "previous" / name)
+                backups[name] = tmp / "previous" / name
+            os.replace(tmp / name, out / name)
+            moved.append(name)
+        _fsync(out)
+    except BaseException as exc:
+        with _signals_deferred():
+            for name in moved:
+                with contextlib.suppress(OSError):
+                    (out / name).unlink()
+            for name, backup in backups.items():
+                with contextlib.suppress(OSError):
+                    os.replace(backup, out / name)
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)  # before the folders that hold it
+            _remove_dirs(created)
+        if isinstance(exc, OSError):
+            raise _write_error(out, exc) from None
+        raise
+    shutil.rmtree(tmp, ignore_errors=True)
+    return [out / n for n in writers]
+
+
+def _write_error(out: Path, exc: OSError) -> ObscuranceError:
+    return ObscuranceError(
+        f"cannot write the outputs into '{display(out)}' ({exc.strerror or exc})",
+        "choose a writable --out folder with free space",
+    )
+
+
+def _fsync(path: Path) -> None:
+    """Flush a file (or a folder's entries) to disk, so a crash cannot leave it half there."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    except OSError as exc:
+        if exc.errno not in (errno.EINVAL, errno.ENOTSUP):  # file systems without fsync
+            raise
+    finally:
+        os.close(fd)
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt in here, so a write is rolled back, not cut short."""
+    if not _main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block (a rollback) is done, then raise."""
+    if not _main_thread():
+        yield
+        return
+    pending: list[int] = []
+    kinds = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in kinds}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    if pending:
+        raise KeyboardInterrupt

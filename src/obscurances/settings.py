@@ -422,6 +422,11 @@ class SSOSettings:
         n = self.temporal_frames
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
             raise SettingsError("--temporal-frames must be an integer", "give a whole number")
+        s = self.seed  # the patterns use 32 bits of it: a larger seed would wrap silently
+        if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or not 0 <= s < 2**32:
+            raise SettingsError(
+                f"--seed {s!r:.40} is not a whole number in [0, 2^32)", "give e.g. --seed 7"
+            )
         _check_ranges(self, "")
         for name in ("ambient_color", "background"):
             c = np.asarray(getattr(self, name))

@@ -225,6 +225,11 @@ def load_settings(path: str | os.PathLike) -> SSOSettings:
         ) from None
     except UnicodeDecodeError:
         raise SettingsError(f"settings file '{p}' is not UTF-8 text", "save it as UTF-8") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise SettingsError(
+            f"settings file '{p}' nests arrays or tables too deeply to read",
+            "a settings file holds flat tables of numbers and strings; fix or delete it",
+        ) from None
 
     try:
         data = _coerce(SSOSettings, data, "", p)

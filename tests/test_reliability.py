@@ -1,0 +1,379 @@
+"""Nothing lost, nothing leaked, no traceback (issue 14): every bad input of :data:`CASES` is one
+:class:`~obscurances.errors.ObscuranceError` line naming the problem and the fix.
+
+:data:`CASES` is the table of docs/reliability.md: ``benchmarks/reliability_doc.py`` runs each
+case and writes the message it really gives, so the document cannot drift from the code. The
+cases run in-process (their messages are what the CLI prints after ``obscurances: error:``);
+interrupts, concurrent writers and memory limits run as real subprocesses further down.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+import subprocess
+import sys
+import textwrap
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from obscurances import Camera, SSOSettings, compute_obscurances, render_scene
+from obscurances.api import check_memory
+from obscurances.errors import ObscuranceError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: ``run(tmp)`` must raise an ObscuranceError whose text holds ``expect``."""
+
+    id: str
+    item: int  # the item of issue 14 it belongs to
+    given: str  # what the user gave, as the doc shows it
+    run: Callable[[Path], object]
+    expect: str
+
+
+# ---------------------------------------------------------------------------------- inputs
+def _gbuffer(**changes) -> dict:
+    args = {
+        "position": np.full((8, 8, 3), [0.0, 0.0, -1.0]),
+        "normal": np.tile([0, 0, 1.0], (8, 8, 1)),
+        "albedo": np.full((8, 8, 3), 0.5),
+        "projection": Camera((0, 0, 1), (0, 0, 0)).projection(1),
+    }
+    args.update(changes)
+    return args
+
+
+def _own(**changes) -> Callable[[Path], object]:
+    return lambda tmp: compute_obscurances(**_gbuffer(**changes))
+
+
+def _render(**kwargs) -> Callable[[Path], object]:
+    return lambda tmp: render_scene(kwargs.pop("scene", "plane"), **kwargs)
+
+
+def _file(name: str | bytes, content: bytes | str) -> Callable[[Path], Path]:
+    def make(tmp: Path) -> Path:
+        path = os.path.join(os.fsencode(tmp), name if isinstance(name, bytes) else name.encode())
+        data = content.encode() if isinstance(content, str) else content
+        with open(path, "wb") as f:
+            f.write(data)
+        return Path(os.fsdecode(path))
+
+    return make
+
+
+def _model(name: str | bytes, content: bytes | str) -> Callable[[Path], object]:
+    from obscurances.loaders import load_scene
+
+    return lambda tmp: load_scene(str(_file(name, content)(tmp)))
+
+
+def _settings_file(text: str) -> Callable[[Path], object]:
+    from obscurances.settings_io import load_settings
+
+    return lambda tmp: load_settings(_file("s.toml", text)(tmp))
+
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG that claims ``width`` x ``height`` RGB pixels in a few dozen bytes (its one row of
+    data is all a decoder would find): what a decompression-bomb-sized texture costs to read is
+    decided before decoding."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        crc = zlib.crc32(kind + data) & 0xFFFFFFFF
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    idat = zlib.compress(b"\0" * (1 + 3 * width))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+
+
+def _textured(image_name: str, image: bytes) -> Callable[[Path], object]:
+    obj = "mtllib m.mtl\nusemtl t\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+
+    def run(tmp: Path):
+        _file(image_name, image)(tmp)
+        _file("m.mtl", f"newmtl t\nmap_Kd {image_name}\n")(tmp)
+        return _model("t.obj", obj)(tmp)
+
+    return run
+
+
+def _compare(a: Callable[[Path], Path], b: Callable[[Path], Path] | None = None):
+    from obscurances.compare import compare_maps
+
+    return lambda tmp: compare_maps(a(tmp), (b or a)(tmp))
+
+
+def _npz(name: str, **arrays) -> Callable[[Path], Path]:
+    def make(tmp: Path) -> Path:
+        np.savez(tmp / name, **arrays)
+        return tmp / name
+
+    return make
+
+
+def _maps(value: float) -> dict:
+    mask = np.ones((8, 8), bool)
+    one = np.full((8, 8), value, np.float32)
+    rgb = np.full((8, 8, 3), value, np.float32)
+    return {"mask": mask, "low": one, "mid": one, "high": one, "obscurance": one,
+            "obscurance_rgb": rgb}  # fmt: skip
+
+
+def _truncated_npz(tmp: Path) -> Path:
+    full = _npz("full.npz", **_maps(0.5))(tmp)
+    data = full.read_bytes()
+    (tmp / "cut.npz").write_bytes(data[: len(data) // 2])
+    return tmp / "cut.npz"
+
+
+def _npy(tmp: Path) -> Path:
+    np.save(tmp / "maps.npy", np.zeros((8, 8)))
+    return tmp / "maps.npy"
+
+
+TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+CASES: list[Case] = [
+    # item 6: tracebacks for a user's mistake
+    Case("toml-deep", 6, "settings file with an array nested 5000 deep",
+         _settings_file("x = " + "[" * 5000 + "]" * 5000 + "\n"), "nests arrays or tables"),
+    Case("size-memory", 6, "a size whose memory need exceeds what is free",
+         lambda tmp: check_memory((200_000, 200_000)), "give a smaller size"),
+    Case("compare-truncated", 6, "compare on a truncated .npz",
+         _compare(_truncated_npz), "is not a readable .npz"),
+    Case("compare-npy", 6, "compare on a .npy file", _compare(_npy), "is not a readable .npz"),
+    # item 7: texture memory
+    Case("texture-bomb", 7, "a 13000x13000 PNG texture in a few hundred bytes",
+         _textured("big.png", png_header(13000, 13000)), "downscale it"),
+    # item 8: silently wrong results
+    Case("obj-index-0", 8, "OBJ face 'f 0 1 2'", _model("zero.obj", TRI + "f 0 1 2\n"),
+         "refers to vertex 0"),
+    Case("degenerate", 8, "a mesh whose every triangle has zero area",
+         _model("line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"), "zero area"),
+    Case("coord-1e38", 8, "vertices at 1e38", _model("big.obj", TRI + "v 1e38 0 0\nf 1 2 4\n"),
+         "up to 1e+38"),
+    Case("coord-1e300", 8, "vertices at 1e300",
+         _model("huge.obj", TRI + "v 1e300 0 0\nf 1 2 4\n"), "up to 1e+300"),
+    Case("seed-2^32", 8, "seed 4294967303 (2^32 + 7)", _render(settings=SSOSettings(seed=2**32 + 7)),
+         "[0, 2^32)"),
+    Case("compare-nan", 8, "compare of maps full of NaN",
+         _compare(_npz("nan.npz", **_maps(np.nan))), "NaN"),
+    # item 9: the Python API's arguments
+    Case("api-position-none", 9, "compute_obscurances(position=None)", _own(position=None),
+         "position is None"),
+    Case("api-position-scalar", 9, "compute_obscurances(position=1.0)", _own(position=1.0),
+         "expected (H, W, 3)"),
+    Case("api-position-1d", 9, "compute_obscurances(position=np.zeros(3))",
+         _own(position=np.zeros(3)), "expected (H, W, 3)"),
+    Case("api-position-text", 9, "compute_obscurances(position='x')", _own(position="x"),
+         "not a numeric array"),
+    Case("api-settings-type", 9, "render_scene(settings='fast')", _render(settings="fast"),
+         "settings must be an SSOSettings or a dict"),
+    Case("api-settings-dict", 9, "render_scene(settings={'bogus': 1})",
+         _render(settings={"bogus": 1}), "unknown setting 'bogus'"),
+    Case("api-renderer", 9, "render_scene(renderer='x')", _render(renderer="x"),
+         "renderer must be a Renderer"),
+    Case("api-camera", 9, "render_scene(camera='front')", _render(camera="front"),
+         "camera must be a Camera"),
+    Case("api-scene", 9, "render_scene(42)", _render(scene=42), "scene must be a Scene"),
+    Case("api-diagonal-text", 9, "compute_obscurances(diagonal='x')", _own(diagonal="x"),
+         "diagonal = 'x' is not a number"),
+    Case("api-diagonal-0", 9, "compute_obscurances(diagonal=0)", _own(diagonal=0),
+         "must be a finite length > 0"),
+    Case("api-diagonal-neg", 9, "compute_obscurances(diagonal=-1)", _own(diagonal=-1),
+         "must be a finite length > 0"),
+    Case("api-diagonal-nan", 9, "compute_obscurances(diagonal=nan)", _own(diagonal=math.nan),
+         "must be a finite length > 0"),
+    Case("api-diagonal-inf", 9, "compute_obscurances(diagonal=inf)", _own(diagonal=math.inf),
+         "must be a finite length > 0"),
+    Case("api-seed-text", 9, "SSOSettings(seed='x')", _own(settings=SSOSettings(seed="x")),
+         "--seed 'x' is not a whole number"),
+    Case("api-seed-float", 9, "SSOSettings(seed=1.5)", _own(settings=SSOSettings(seed=1.5)),
+         "--seed 1.5 is not a whole number"),
+    Case("api-size-0", 9, "render_scene(size=(0, 0))", _render(size=(0, 0)),
+         "whole pixels >= 1"),
+    Case("api-size-float", 9, "render_scene(size=(10.5, 5))", _render(size=(10.5, 5)),
+         "whole pixels >= 1"),
+    Case("api-size-text", 9, "render_scene(size='800x600')", _render(size="800x600"),
+         "whole pixels >= 1"),
+    # item 10: one line, and the right one
+    Case("toml-key-newline", 10, 'settings file with the key "a\\nb\\nc" = 1',
+         _settings_file('"a\\nb\\nc" = 1\n'), "unknown setting"),
+    Case("toml-huge-string", 10, "settings file with a 10 MB string value",
+         _settings_file('transfer = "' + "x" * 10_000_000 + '"\n'), "..."),
+    Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
+         lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
+]  # fmt: skip
+
+
+def _gltf_outside(tmp: Path):
+    from obscurances.loaders import load_scene
+
+    (tmp / "data.bin").write_bytes(bytes(36))
+    (tmp / "sub").mkdir()
+    gltf = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": "../data.bin", "byteLength": 36}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "max": [1, 1, 0], "min": [0, 0, 0]}],  # fmt: skip
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    }
+    import json
+
+    (tmp / "sub" / "m.gltf").write_text(json.dumps(gltf))
+    return load_scene(str(tmp / "sub" / "m.gltf"))
+
+
+def run_case(case: Case, tmp: Path) -> str:
+    """The one line a case gives (what the CLI prints after 'obscurances: error: ')."""
+    try:
+        case.run(tmp)
+    except ObscuranceError as exc:
+        return str(exc)
+    raise AssertionError(f"case {case.id} raised nothing")
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input_is_one_clear_line(case, tmp_path):
+    message = run_case(case, tmp_path)
+    assert case.expect in message
+    assert "\n" not in message and "\r" not in message
+    assert len(message) <= 480, len(message)
+    assert "FilePathResolver" not in message and "Traceback" not in message
+
+
+# ---------------------------------------------------------------------------------- item 1
+LEAK = """
+import sys
+from obscurances import render_scene, compute_obscurances
+
+def rss_mb():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+
+for i in range(25):
+    m = render_scene("plane", size=(64, 48))
+    compute_obscurances(m.position, m.normal, m.albedo, m.projection, mask=m.mask)
+    if i == 4:
+        start = rss_mb()
+print(rss_mb() - start)
+"""
+
+
+def test_api_calls_without_renderer_release_their_context():
+    """Leaked, each call kept its context: 12.6 MB a call at 64x48, ~250 MB over these 20."""
+    out = subprocess.run(
+        [sys.executable, "-c", LEAK], capture_output=True, text=True, timeout=120, check=True
+    )
+    growth = float(out.stdout.split()[-1])
+    assert growth < 40, f"RSS grew {growth:.0f} MB over 20 pairs of calls"
+
+
+def test_settings_may_be_a_dict(renderer):
+    maps = render_scene("plane", size=(16, 12), settings={"seed": 3}, renderer=renderer)
+    assert maps.obscurance.shape == (12, 16)
+
+
+# ---------------------------------------------------------------------------------- item 6, 7
+def test_memory_check_runs_before_the_render_under_a_limit():
+    """``ulimit -v`` of 3 GiB: 8192x8192 is refused at once, not a MemoryError a minute on."""
+    code = textwrap.dedent("""
+        import resource
+        from obscurances import render_scene
+        from obscurances.errors import SettingsError
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, resource.RLIM_INFINITY))
+        try:
+            render_scene("plane", size=(8192, 8192))
+        except SettingsError as exc:
+            print("refused:", exc)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "refused: size 8192x8192 needs about" in out.stdout
+    assert "address-space limit" in out.stdout
+
+
+def test_large_textures_are_read_downscaled(tmp_path):
+    from PIL import Image
+
+    from obscurances.loaders import TEXTURE_MAX_SIDE
+
+    for name in ("wide.png", "wide.jpg"):
+        Image.new("RGB", (TEXTURE_MAX_SIDE * 2 + 10, 64), (200, 100, 50)).save(tmp_path / name)
+        with open(tmp_path / name, "rb") as f:
+            scene = _textured(name, f.read())(tmp_path)
+        (part,) = scene.parts
+        assert max(part.texture.shape[:2]) <= TEXTURE_MAX_SIDE
+        assert abs(int(part.texture[..., 0].mean()) - 200) <= 2
+
+
+def test_non_utf8_model_name_loads(tmp_path):
+    if sys.platform == "darwin":
+        pytest.skip("macOS file systems refuse names that are not UTF-8")
+    scene = _model(b"caf\xe9.obj", TRI + "f 1 2 3\n")(tmp_path)
+    assert scene.name == "caf\\xe9.obj" and scene.triangle_count == 1
+
+
+def _unprivileged(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` (after ``import obscurances``) without the right to enter 0700 folders of
+    others: as root, the child drops to the user 'nobody' once Python has started."""
+    drop = "import os; os.setgid(65534); os.setuid(65534)\n" if os.geteuid() == 0 else ""
+    full = "import obscurances.loaders, obscurances.output\n" + drop + textwrap.dedent(code)
+    return subprocess.run([sys.executable, "-c", full], capture_output=True, text=True, timeout=60)
+
+
+def _locked_folder(tmp: Path) -> Path:
+    locked = tmp / "locked"
+    locked.mkdir()
+    (locked / "m.obj").write_text(TRI + "f 1 2 3\n")
+    locked.chmod(0o700 if os.geteuid() == 0 else 0o000)
+    return locked
+
+
+def test_unreachable_model_is_one_line(tmp_path):
+    locked = _locked_folder(tmp_path)
+    try:
+        out = _unprivileged(f"""
+            from obscurances.loaders import load_scene
+            from obscurances.errors import ModelError
+            try:
+                load_scene({str(locked / "m.obj")!r})
+            except ModelError as exc:
+                print("refused:", exc)
+        """)
+    finally:
+        locked.chmod(0o755)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "cannot be reached (permission denied)" in out.stdout
+
+
+def test_unreachable_out_is_refused_before_any_work(tmp_path):
+    locked = _locked_folder(tmp_path)
+    try:
+        out = _unprivileged(f"""
+            from obscurances.output import check_out
+            from obscurances.errors import ObscuranceError
+            try:
+                check_out({str(locked / "out")!r}, ["final.png"])
+            except ObscuranceError as exc:
+                print("refused:", exc)
+        """)
+    finally:
+        locked.chmod(0o755)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "refused: cannot reach" in out.stdout and "Permission denied" in out.stdout
