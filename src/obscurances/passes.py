@@ -6,6 +6,7 @@ class                    fragment shader      reference function
 :class:`GBufferPass`     ``gbuffer.frag``     :func:`reference.gbuffer`
 :class:`DownsamplePass`  ``downsample.frag``  :func:`reference.downsample`
 :class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
+:class:`HorizonPass`     ``horizon.frag``     :func:`reference.horizon`
 :class:`TemporalPass`    ``temporal.frag``    :func:`reference.temporal`
 :class:`FilterPass`      ``filter.frag``      :func:`reference.filter`
 :class:`CombinePass`     ``combine.frag``     :func:`reference.combine`, then
@@ -55,6 +56,7 @@ from .settings import (
     band_defines,
     combine_defines,
     filter_defines,
+    horizon_defines,
     temporal_defines,
 )
 
@@ -619,6 +621,22 @@ class ObscurancePass(_FullscreenPass):
                 "u_position": gbuffer.position,
                 "u_normal": gbuffer.normal,
             },
+        )
+
+
+class HorizonPass(_FullscreenPass):
+    """Phase 2, estimator ``horizon``: one band by slices of the depth buffer with sector
+    bitmasks (``horizon.frag``, ``reference.horizon``). Output as :class:`ObscurancePass`."""
+
+    FRAGMENT = "horizon.frag"
+
+    def render(
+        self, gbuffer: GBufferPass | DownsamplePass, constants: BandConstants
+    ) -> moderngl.Texture:
+        self.resize(gbuffer.size)
+        program = self._program(constants, horizon_defines(constants))
+        return self._draw(
+            program, constants, {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
         )
 
 

@@ -34,6 +34,7 @@ from .passes import (
     DownsamplePass,
     FilterPass,
     GBufferPass,
+    HorizonPass,
     ObscurancePass,
     TemporalPass,
     read_gbuffer,
@@ -43,6 +44,7 @@ from .scene import Scene
 from .settings import (
     BANDS,
     BandConstants,
+    Estimator,
     FilterConstants,
     SSOSettings,
     TemporalConstants,
@@ -143,7 +145,12 @@ class Renderer:
         self.ctx = ctx or create_context()
         self.programs = ProgramCache(self.ctx)
         self.gbuffer = GBufferPass(self.ctx, self.programs)
-        self.bands = {b: ObscurancePass(self.ctx, self.programs) for b in BANDS}
+        # Per estimator family, one pass per band; ``bands`` holds the ones the last frame used.
+        self._band_passes = {
+            "sampled": {b: ObscurancePass(self.ctx, self.programs) for b in BANDS},
+            "horizon": {b: HorizonPass(self.ctx, self.programs) for b in BANDS},
+        }
+        self.bands = dict(self._band_passes["sampled"])
         self.temporals = {b: TemporalPass(self.ctx, self.programs) for b in BANDS}
         self.filters = {b: FilterPass(self.ctx, self.programs) for b in BANDS}
         self.levels: dict[int, DownsamplePass] = {}
@@ -338,6 +345,8 @@ class Renderer:
         # full-size texture of ones, so that the combination reads three inputs regardless.
         outputs = {}
         self.constants = {}
+        family = "horizon" if settings.estimator == Estimator.HORIZON else "sampled"
+        self.bands = dict(self._band_passes[family])
         for b in BANDS:
             src = sources[b]
             k = 1 if src is self.gbuffer else src.scale
@@ -445,7 +454,7 @@ class Renderer:
     @_current
     def _image_pass_objects(self) -> list:
         return [
-            *self.bands.values(),
+            *(p for family in self._band_passes.values() for p in family.values()),
             *self.temporals.values(),
             *self.filters.values(),
             *self.levels.values(),

@@ -52,6 +52,9 @@ class Estimator(enum.IntEnum):
 
     PAPER = 0  #: Σρ / accepted count: the paper's "sum / count"; 1 when nothing is accepted.
     HEMISPHERE = 1  #: (Σρ + open) / all samples: every sample counts, open ones as ρ = 1.
+    #: Slices of the height field with sector bitmasks (``horizon.frag``): converges to W(P) over
+    #: the depth buffer as slices and steps grow.
+    HORIZON = 2
 
 
 class Combine(enum.IntEnum):
@@ -189,7 +192,17 @@ class BandSettings:
         4.0,
         lo_open=True,
     )
-    samples: int = _knob(12, "samples per pixel", "samples", 1, 256)
+    samples: int = _knob(
+        12, "samples per pixel (estimators paper and hemisphere)", "samples", 1, 256
+    )
+    slices: int = _knob(
+        2,
+        "screen-space slices per pixel, each a plane through the view vector (estimator horizon)",
+        "slices",
+        1,
+        16,
+    )
+    steps: int = _knob(4, "samples per side of each slice (estimator horizon)", "steps", 1, 64)
     resolution: int = _knob(
         1,
         "compute the band at 1/N of the image size in each direction, then upsample it "
@@ -299,9 +312,19 @@ class SSOSettings:
         default=Estimator.PAPER,
         metadata={
             "help": "paper: mean over accepted samples; hemisphere: every sample counts, "
-            "open ones as 1",
+            "open ones as 1; horizon: slices of the depth buffer with sector bitmasks, "
+            "consistent with the height-field reference",
             "choices": Estimator,
         },
+    )
+    thickness: float = _knob(
+        1.0,
+        "assumed thickness of what the depth buffer shows, behind each visible point "
+        "(estimator horizon; 0: thin shells, as the height-field reference assumes; large: "
+        "solid, as horizon-based AO assumes)",
+        "x d_max",
+        0.0,
+        1000.0,
     )
     combine: Combine = field(
         default=Combine.PRODUCT,
@@ -593,6 +616,8 @@ class BandConstants(UniformBlock):
         ("float", "bias"),
         ("float", "bleeding"),
         ("uvec2", "pattern_key"),
+        ("float", "inv_thickness"),
+        ("float", "log_depth_ratio"),
         ("vec4", "albedo_scale"),
         ("vec4[]", "kernel"),
         ("vec4[]", "rotation"),
@@ -612,6 +637,13 @@ class BandConstants(UniformBlock):
     estimator: Estimator = Estimator.PAPER
     pattern: Pattern = Pattern.TILE
     pattern_key: np.ndarray = field(default_factory=lambda: np.zeros(2, np.uint32))
+    # The horizon estimator's (horizon.frag): 1 / (thickness in world units), 0 for solid
+    # occluders; ln of the largest depth ratio of one surface per band pixel; the loop counts.
+    inv_thickness: float = 0.0
+    log_depth_ratio: float = 0.0
+    thick: bool = True
+    slices: int = 2
+    steps: int = 4
 
     @property
     def samples(self) -> int:
@@ -750,6 +782,11 @@ ROTATION_TILE = 4
 
 # Lowest mean albedo that colour-bleeding normalisation divides by (see band_constants).
 MIN_MEAN_ALBEDO = 0.02
+
+# Two neighbouring depth-buffer pixels are one surface when their depths differ by at most this
+# ratio: the height-field reference's silhouette rule (trace.py), which the horizon estimator
+# applies per pixel of the gap between its samples.
+SURFACE_DEPTH_RATIO = 1.05
 
 
 def sample_kernel(samples: int, seed: int, band: str) -> np.ndarray:
@@ -895,6 +932,12 @@ def band_constants(
         estimator=settings.estimator,
         pattern=settings.pattern,
         pattern_key=pattern_key(settings.seed, band, frame),
+        inv_thickness=1.0 / (settings.thickness * d_max) if settings.thickness > 0 else 0.0,
+        # Per band pixel, which spans `resolution` G-buffer pixels.
+        log_depth_ratio=math.log(SURFACE_DEPTH_RATIO) * int(b.resolution),
+        thick=settings.thickness > 0,
+        slices=int(b.slices),
+        steps=int(b.steps),
     )
 
 
@@ -1067,12 +1110,25 @@ def pattern_defines(c: BandConstants) -> dict[str, object]:
 
 
 def band_defines(c: BandConstants) -> dict[str, object]:
+    """Defines of ``obscurance.frag`` (estimators paper and hemisphere)."""
     return {
         **enum_defines(Transfer, Estimator),
         **pattern_defines(c),
         "SSO_SAMPLES": c.samples,
         "SSO_TRANSFER": int(c.transfer),
         "SSO_ESTIMATOR": int(c.estimator),
+    }
+
+
+def horizon_defines(c: BandConstants) -> dict[str, object]:
+    """Defines of ``horizon.frag``."""
+    return {
+        **enum_defines(Transfer),
+        **pattern_defines(c),
+        "SSO_SLICES": c.slices,
+        "SSO_STEPS": c.steps,
+        "SSO_THICK": int(c.thick),
+        "SSO_TRANSFER": int(c.transfer),
     }
 
 

@@ -33,19 +33,13 @@
 #include "pattern.glsl"
 #include "albedo.glsl"
 #include "normal.glsl"
+#include "occluder.glsl"
 
 // Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 
 layout(location = 0) out vec4 out_obscurance;
-
-// The colour an accepted occluder passes on (twin: reference.occluder_colour).
-vec3 sso_occluder_colour(vec3 albedo) {
-    vec3 c = albedo * albedo_scale.rgb;
-    c /= max(1.0, max(c.r, max(c.g, c.b)));
-    return mix(vec3(1.0), c, bleeding);
-}
 
 void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
