@@ -1,0 +1,187 @@
+"""A one-bounce reference for colour bleeding: what the bleeding of obscurances stands for.
+
+Colour bleeding models one bounce of diffuse light (Méndez, Sbert and Catà 2003, *Real-time
+obscurances with color bleeding*; the survey of Méndez-Feliu and Sbert 2009, *From obscurances to
+ambient occlusion*: the occluder's reflectivity where the obscurance integral has the open
+sky). Its reference here, at every covered pixel P of an SSO G-buffer with the G-buffer's flat
+normal n (world space, as :mod:`obscurances.trace`):
+
+    B(P) = (1/π) ∫ L(P, ω) cos θ dω / L_a,     L(P, ω) = R(Q) L_a   if the nearest hit Q of the
+                                                                     ray is nearer than d_max,
+                                                        = L_a        otherwise (a miss),
+
+estimated with ``spp`` cosine-weighted rays: B = mean over rays of [d < d_max ? R(Q) : 1], an
+(H, W, 3) factor of the ambient light L_a. R(Q) is the hit's linear diffuse colour, the rule of
+:class:`obscurances.trace.SceneTracer` (material × vertex colour × texture). The hit surface is
+taken as lit by the open ambient light (one bounce: its own occlusion is not followed), there is
+no distance falloff (no ρ) and no normalisation by the scene's mean albedo. ``d_max`` is one
+reach, by default the largest of the enabled bands' (the low band's, 0.25 of the diagonal).
+
+The final image is :func:`obscurances.reference.composite` with B in place of
+``obscurance_rgb``: albedo(P) × (ambient × B + direct × max(n·l, 0)), the same lighting as the
+SSO frame's, so :func:`final_error` compares like with like.
+
+Sampling as the tracer's: chunks of :data:`obscurances.trace.CHUNK_PIXELS` points, chunk k
+draws from ``np.random.default_rng([seed, 0xB0CE, k])`` (a stream of its own), the result
+depends on seed and spp only, not on the thread count; origins offset along n by
+:func:`obscurances.trace.default_offsets`.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import reference as ref
+from .errors import SettingsError
+from .scene import Scene
+from .settings import BANDS, SSOSettings, composite_constants
+from .trace import (
+    CHUNK_PIXELS,
+    SceneTracer,
+    check_spp,
+    check_threads,
+    cosine_directions,
+    default_offsets,
+    gbuffer_points,
+)
+
+if TYPE_CHECKING:
+    from .renderer import Maps
+
+_STREAM = 0xB0CE  # the bounce rays' random stream, apart from the obscurance tracer's 0x7ACE
+
+
+@dataclass(eq=False)
+class Bounce:
+    """A one-bounce reference at the pixels of an SSO frame (top row first).
+
+    irradiance : (H, W, 3) float32 B, the ambient light's factor with one bounce (1 on
+        background). final : (H, W, 3) float32 linear lit image. mask : (H, W) bool.
+    dmax : the reach used, world units. spp, seed, rays : how it was sampled.
+    """
+
+    irradiance: np.ndarray
+    final: np.ndarray
+    mask: np.ndarray
+    dmax: float
+    spp: int
+    seed: int
+    rays: int
+
+
+def bounce_points(
+    tracer: SceneTracer,
+    points: np.ndarray,
+    normals: np.ndarray,
+    dmax: float,
+    spp: int = 256,
+    seed: int = 0,
+    threads: int = 2,
+    offsets: np.ndarray | None = None,
+) -> np.ndarray:
+    """(N, 3) float32 one-bounce factor B at world ``points`` (N, 3), unit ``normals`` (N, 3)."""
+    spp, threads = check_spp(spp), check_threads(threads)
+    if not dmax > 0:
+        raise SettingsError(f"d_max {dmax} must be positive", "give a reach in world units")
+    points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
+    normals = np.asarray(normals, np.float64).reshape(-1, 3)
+    normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
+    normals = normals.astype(np.float32)
+    if offsets is None:
+        offsets = default_offsets(points, tracer.diagonal)
+    offsets = np.broadcast_to(np.asarray(offsets, np.float32), (points.shape[0],))
+    origins = (points + offsets[:, None] * normals).astype(np.float32)
+    n = points.shape[0]
+    out = np.ones((n, 3), np.float32)
+    seed_word = int(seed) & 0xFFFFFFFF
+
+    def work(k: int) -> None:
+        lo, hi = k * CHUNK_PIXELS, min(n, (k + 1) * CHUNK_PIXELS)
+        rng = np.random.default_rng([seed_word, _STREAM, k])
+        xi = rng.random((hi - lo, spp, 2), dtype=np.float32)
+        dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
+        orig = np.repeat(origins[lo:hi], spp, axis=0)
+        dist, prim, u, v = tracer.hits(orig, dirs, float(dmax))
+        hit = (prim >= 0) & (dist < dmax)
+        col = tracer.colors(np.where(hit, prim, 0), u, v)
+        val = np.where(hit[:, None], col, np.float32(1.0)).reshape(hi - lo, spp, 3)
+        out[lo:hi] = val.mean(axis=1, dtype=np.float64)
+
+    chunks = range((n + CHUNK_PIXELS - 1) // CHUNK_PIXELS)
+    if threads == 1:
+        for k in chunks:
+            work(k)
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            list(pool.map(work, chunks))
+    return out
+
+
+def default_dmax(settings: SSOSettings, diagonal: float) -> float:
+    """The largest reach among the enabled bands, world units."""
+    s = settings.validate().resolved(diagonal)
+    reaches = [s.band(b).dmax_abs for b in BANDS if s.band(b).enabled]
+    if not reaches:
+        raise SettingsError("every band is disabled", "enable a band or give dmax")
+    return float(max(reaches))
+
+
+def trace_bounce(
+    scene: Scene,
+    maps: Maps,
+    settings: SSOSettings,
+    spp: int = 256,
+    seed: int = 0,
+    dmax: float | None = None,
+    threads: int = 2,
+    scene_tracer: SceneTracer | None = None,
+) -> Bounce:
+    """The one-bounce reference at the pixels of ``maps`` (an SSO frame of ``scene``); lighting
+    from ``settings``, ``dmax`` in world units (default :func:`default_dmax`)."""
+    settings = settings.validate().resolved(scene.diagonal)
+    dmax = default_dmax(settings, scene.diagonal) if dmax is None else float(dmax)
+    tracer = scene_tracer if scene_tracer is not None else SceneTracer(scene)
+    mask = np.asarray(maps.mask, bool)
+    h, w = mask.shape
+    p_world, n_world, cam_dist, flat = gbuffer_points(maps)
+    b = bounce_points(
+        tracer,
+        p_world,
+        n_world,
+        dmax,
+        spp=spp,
+        seed=seed,
+        threads=threads,
+        offsets=default_offsets(p_world, scene.diagonal, cam_dist),
+    )
+    irr = np.ones((h * w, 3), np.float32)
+    irr[flat] = b
+    irr = irr.reshape(h, w, 3)
+    final = ref.composite(maps.normal, maps.albedo, mask, irr, composite_constants(settings))
+    return Bounce(irr, final, mask, dmax, check_spp(spp), int(seed), int(p_world.shape[0] * spp))
+
+
+def final_error(final: np.ndarray, bounce: Bounce) -> dict[str, float]:
+    """Errors of a lit image against the one-bounce reference's, over covered pixels.
+
+    rmse : root mean square of the linear RGB difference. bias : mean of (image − reference),
+    so negative is darker than the reference. hue_rmse : root mean square difference of the
+    chromaticities rgb / (r + g + b) (brightness left out: the hues a method invents), over
+    pixels whose reference is not black.
+    """
+    m = bounce.mask
+    a = np.asarray(final, np.float64)[m]
+    r = np.asarray(bounce.final, np.float64)[m]
+    d = a - r
+    sa, sr = a.sum(axis=1, keepdims=True), r.sum(axis=1, keepdims=True)
+    ok = (sr[:, 0] > 1e-4) & (sa[:, 0] > 1e-4)
+    hue = a[ok] / sa[ok] - r[ok] / sr[ok]
+    return {
+        "rmse": float(np.sqrt(np.mean(d**2))),
+        "bias": float(np.mean(d)),
+        "hue_rmse": float(np.sqrt(np.mean(hue**2))) if ok.any() else 0.0,
+    }
