@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import importlib.util
 import json
 import math
 import os
@@ -55,6 +56,21 @@ TARGET_RATIO = 10.0  # issue 4, target 3: >= 10x faster per frame than PyVista's
 WORKER_TIMEOUT_S = 900.0
 
 
+def _load_timing():
+    """obscurances.timing (the one timing core), loaded from its file: the peers' workers run in
+    a virtual environment without the package's dependencies, and it needs none at import."""
+    spec = importlib.util.spec_from_file_location(
+        "obscurances_timing", ROOT / "src" / "obscurances" / "timing.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+timing = _load_timing()
+
+
 def _size(text: str) -> tuple[int, int]:
     w, h = (int(p) for p in text.lower().split("x"))
     return w, h
@@ -66,12 +82,12 @@ def _vec3(text: str) -> tuple[float, float, float]:
 
 
 def _stats(ms: list[float]) -> dict:
-    med = statistics.median(ms)
+    summary = timing.summary(ms)
     return {
-        "median_ms": round(med, 3),
-        "min_ms": round(min(ms), 3),
-        "max_ms": round(max(ms), 3),
-        "fps": round(1000.0 / med, 3),
+        "median_ms": summary["median"],
+        "min_ms": summary["min"],
+        "max_ms": summary["max"],
+        "fps": round(1000.0 / statistics.median(ms), 3),
         "frames": len(ms),
     }
 
@@ -272,18 +288,9 @@ def _serve(tool_cls) -> None:
             elif cmd == "camera":
                 reply = tool.camera(msg["camera"])
             elif cmd == "warmup":
-                start, n = time.perf_counter(), 0
-                while n == 0 or time.perf_counter() - start < msg["seconds"]:
-                    tool.frame()
-                    n += 1
-                reply = {"frames": n}
+                reply = {"frames": timing.warm_up(tool.frame, msg["seconds"])}
             elif cmd == "frames":
-                ms = []
-                for _ in range(msg["k"]):
-                    t = time.perf_counter()
-                    tool.frame()
-                    ms.append((time.perf_counter() - t) * 1e3)
-                reply = {"ms": ms}
+                reply = {"ms": timing.frame_times(tool.frame, msg["k"])}
             elif cmd == "shot":
                 tool.shot(msg["path"])
                 reply = {}
@@ -400,18 +407,9 @@ class ObscurancesTool:
             self.cam = Camera(c["eye"], c["target"], c["up"], c["fov"], c["near"], c["far"])
             return {}
         if cmd == "warmup":
-            start, n = time.perf_counter(), 0
-            while n == 0 or time.perf_counter() - start < msg["seconds"]:
-                self.frame()
-                n += 1
-            return {"frames": n}
+            return {"frames": timing.warm_up(self.frame, msg["seconds"])}
         if cmd == "frames":
-            ms = []
-            for _ in range(msg["k"]):
-                t = time.perf_counter()
-                self.frame()
-                ms.append((time.perf_counter() - t) * 1e3)
-            return {"ms": ms}
+            return {"ms": timing.frame_times(self.frame, msg["k"])}
         if cmd == "shot":
             self.shot(msg["path"])
             return {}

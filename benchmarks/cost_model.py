@@ -38,7 +38,6 @@ import datetime
 import json
 import os
 import resource
-import statistics
 import subprocess
 import sys
 import time
@@ -46,6 +45,8 @@ from pathlib import Path
 
 from _provenance import git_state, loadavg, machine
 from gpu_targets import TARGET_FPS as GPU_TARGET_FPS
+
+from obscurances.timing import medians, summary, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
@@ -304,9 +305,7 @@ def depth_only_draw(renderer, camera, size):
     ]
     fbo = ctx.framebuffer(depth_attachment=ctx.depth_renderbuffer(tuple(size)))
 
-    def draw() -> float:
-        ctx.finish()
-        t = time.perf_counter()
+    def draw() -> None:
         fbo.use()
         fbo.clear(depth=1.0)
         ctx.enable(moderngl.DEPTH_TEST)
@@ -314,9 +313,12 @@ def depth_only_draw(renderer, camera, size):
         for vao in vaos:
             vao.render(moderngl.TRIANGLES)
         ctx.finish()
-        return (time.perf_counter() - t) * 1e3
 
-    return draw
+    def timed() -> float:
+        ctx.finish()
+        return wall_ms(draw)
+
+    return timed
 
 
 def fit_line(xs, ys) -> tuple[float, float]:
@@ -383,10 +385,8 @@ def run(args) -> dict:
 
     passes: list[str] = []
     for c in all_cases:
-        start, n = time.perf_counter(), 0
-        while n == 0 or time.perf_counter() - start < args.warmup:
-            laps = frame(c)
-            n += 1
+        n = warm_up(lambda c=c: frame(c), args.warmup)
+        laps = dict(renderers[c["scene"]].timings_ms)
         passes += [p for p in laps if p not in passes]
         cam = cams[c["id"]]
         result["cases"][c["id"]] = {
@@ -426,19 +426,18 @@ def run(args) -> dict:
             if floor_draw is not None and c["id"] == FLOOR_CASE:  # right after its case
                 floor_ms += [round(floor_draw(), 3) for _ in range(args.frames)]
         for s, sc in scenes.items():  # CPU work the renderer repeats every frame
-            t = time.perf_counter()
-            _ = sc.diagonal
-            diag_ms[s].append((time.perf_counter() - t) * 1e3)
+            diag_ms[s].append(wall_ms(lambda sc=sc: sc.diagonal))
         print(
             f"cost_model: round {r + 1}/{args.rounds} done "
             f"({time.perf_counter() - t0:.0f} s, load {loadavg()})",
             file=sys.stderr,
         )
     for e in result["cases"].values():
-        e["pass_ms_median"] = {p: round(statistics.median(v), 3) for p, v in e["laps"].items()}
-        e["frame_ms_median"] = round(statistics.median(e["frame_ms"]), 3)
-        e["frame_ms_min"] = round(min(e["frame_ms"]), 3)
-        e["frame_ms_max"] = round(max(e["frame_ms"]), 3)
+        e["pass_ms_median"] = medians(e["laps"])
+        frames = summary(e["frame_ms"])
+        e["frame_ms_median"] = frames["median"]
+        e["frame_ms_min"] = frames["min"]
+        e["frame_ms_max"] = frames["max"]
         e["fps"] = round(1000.0 / e["frame_ms_median"], 3)
     if floor_ms:
         result["floor"] = {
@@ -446,10 +445,10 @@ def run(args) -> dict:
             "what": "the case's scene and camera drawn into a depth buffer alone (no colour "
             "target, an empty fragment shader), timed right after the case in every round",
             "depth_only_ms": floor_ms,
-            "depth_only_ms_median": round(statistics.median(floor_ms), 3),
+            "depth_only_ms_median": summary(floor_ms)["median"],
         }
     for s, v in diag_ms.items():
-        result["scenes"][s]["scene_diagonal_property_ms_median"] = round(statistics.median(v), 3)
+        result["scenes"][s]["scene_diagonal_property_ms_median"] = summary(v)["median"]
     for rd in renderers.values():
         rd.release()
     result["machine"]["loadavg_after_timing"] = loadavg()
@@ -1118,11 +1117,43 @@ def write_doc(peers_path: Path = PEERS_JSON, cost_path: Path = COST_JSON, out: P
     if cost:
         L += _cost_sections(cost)
     L += _analysis(cost, peers)
+    L += _code_choices()
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L).rstrip() + "\n")
     print(f"cost_model: wrote {out}", file=sys.stderr)
     if cost and out == DOC and README_MARKERS[0] in README.read_text():
         write_readme_block(cost)
+
+
+# Measurements that a choice in the code rests on, moved here from the code's comments (issue 13),
+# as their commits recorded them; the code names this section.
+CODE_CHOICES = (
+    (
+        "Freed heap kept mapped on llvmpipe",
+        "`gl.keep_freed_heap` (c4c9c9f, 2026-12-14): Crytek Sponza at 800x600 on llvmpipe, 2 "
+        "cores, `obscurances bench`, two alternated runs each: G-buffer 61.0 / 59.3 -> 49.1 / "
+        "48.7 ms, downsampling 5.2 / 5.0 -> 3.6 / 3.7 ms, frame 134 / 131 -> 121 / 121 ms; after "
+        "ten frames RSS 305 -> 334 MB, the peak (VmHWM) 350 -> 334 MB.",
+    ),
+    (
+        "Reference rays sorted by direction",
+        "`trace.trace_points` (670ac46, 2026-12-14): tracing the rays of a chunk in order of "
+        "direction cell was 1.2-1.4x faster on Sponza; 2 threads gave 1.2-1.5x over 1 on the "
+        "project's 2-vCPU machine (embreex releases the GIL while tracing).",
+    ),
+    (
+        "Scene bounds and mean albedo cached",
+        "`Scene._cached` (bb41d90, 2026-12-14): a scan of Sponza's vertices for the bounds and "
+        "mean albedo, which the renderer asks for every frame, cost 16 ms.",
+    ),
+)
+
+
+def _code_choices() -> list[str]:
+    L = ["## Measurements behind choices in the code", ""]
+    for title, text in CODE_CHOICES:
+        L += [f"- **{title}.** {text}"]
+    return [*L, ""]
 
 
 # ------------------------------------------------------------------------------------------------

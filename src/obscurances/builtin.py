@@ -83,9 +83,6 @@ def _grid(origin, u, v, nu: int = 1, nv: int = 1) -> _Mesh:
     return _Mesh(pos, faces, np.broadcast_to(n, pos.shape))
 
 
-_BOX_SIDES = ("+x", "-x", "+y", "-y", "+z", "-z")
-
-
 def _box_sides(lo, hi) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """(origin, u, v) of each box side with ``u × v`` pointing out of the box."""
     (x0, y0, z0), (x1, y1, z1) = lo, hi

@@ -66,8 +66,8 @@ def is_software(ctx: moderngl.Context) -> bool:
 # Software rasterisers allocate a frame's working memory on the CPU heap and free it when the
 # frame is drawn (llvmpipe's per-scene bins: tens of megabytes for a big model). glibc gives the
 # top of its heap back to the kernel once more than 128 KiB lies free there (M_TRIM_THRESHOLD), so
-# every frame faulted those pages in again; the measurement is in docs/performance.md ("Freed heap
-# kept mapped on llvmpipe").
+# every frame faulted those pages in again; the measurement is in docs/performance.md ("Measurements
+# behind choices in the code").
 KEEP_FREED_HEAP_BYTES = 1 << 30
 M_TRIM_THRESHOLD = -1  # glibc's malloc.h
 KEEP_HEAP_ENV = "OBSCURANCES_KEEP_FREED_HEAP"  # "0": leave the process's allocator alone

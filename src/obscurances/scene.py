@@ -98,7 +98,8 @@ class Scene:
 
     def _cached(self, name: str, compute):
         """``compute()`` once per set of part arrays: the renderer asks for the bounds and the
-        mean albedo every frame, and a scan of Sponza's vertices costs 16 ms. Arrays are taken as
+        mean albedo every frame, and a scan of a big model's vertices costs milliseconds
+        (docs/performance.md, "Measurements behind choices in the code"). Arrays are taken as
         immutable: assign new ones (the viewer's animation does) rather than writing into them."""
         key = tuple((id(p.positions), id(p.faces), id(p.colors), id(p.texture)) for p in self.parts)
         cache = self.__dict__.setdefault("_cache", {})

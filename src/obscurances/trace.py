@@ -46,7 +46,7 @@ the error falls as 1/√spp, which the tests check). The covered pixels are cut 
 :data:`CHUNK_PIXELS` pixels, in row-major order; chunk k draws its directions from
 ``np.random.default_rng([seed, 0x7ACE, k])``. The result depends on ``seed`` and ``spp`` only,
 not on the thread count. Chunks run on a thread pool: embreex releases the GIL while tracing
-(docs/performance.md). Within a chunk, rays are
+(docs/performance.md, "Measurements behind choices in the code"). Within a chunk, rays are
 traced sorted by direction cell for cache coherence and their results put back in place.
 
 Height-field reference (``heightfield=True``): the same rays traced against the G-buffer itself,
@@ -69,8 +69,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import shutil
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -663,38 +661,10 @@ def combine_bands(band4: dict[str, np.ndarray], settings: SSOSettings) -> np.nda
 # ----------------------------------------------------------------------------------------------
 def write_reference(reference: Reference, out: str | os.PathLike) -> list[Path]:
     """Write the PNGs of :func:`obscurances.output.write_outputs` and ``reference.npz`` into
-    ``out``, all or nothing (a temporary folder beside it, then ``os.replace``)."""
-    from PIL import Image
+    ``out``, all or nothing, through the package's one writer
+    (:func:`obscurances.output.write_files`)."""
+    from .output import png_writers, write_files
 
-    from .output import figure3, images
-
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ObscuranceError(f"--out '{out}' exists and is not a folder", "give a folder path")
-    parent = out.parent if out.parent != Path("") else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=parent))
-    except OSError as exc:
-        raise ObscuranceError(
-            f"cannot write to '{parent}' ({exc.strerror})", "choose a writable --out folder"
-        ) from None
-    try:
-        written = []
-        pngs = {**images(reference.maps), "panel": figure3(reference.maps)}
-        for stem, img in pngs.items():
-            Image.fromarray(img).save(tmp / f"{stem}.png")
-            written.append(f"{stem}.png")
-        np.savez_compressed(tmp / "reference.npz", **reference.arrays())
-        written.append("reference.npz")
-        out.mkdir(parents=True, exist_ok=True)
-        for name in written:
-            os.replace(tmp / name, out / name)
-    except OSError as exc:
-        raise ObscuranceError(
-            f"cannot write the outputs into '{out}' ({exc.strerror})",
-            "choose a writable --out folder with free space",
-        ) from None
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return [out / n for n in written]
+    writers = png_writers(reference.maps)
+    writers["reference.npz"] = lambda path: np.savez_compressed(path, **reference.arrays())
+    return write_files(out, writers)

@@ -6,7 +6,7 @@
 // Writes: display RGB into the default framebuffer. Linear colours (final, albedo) are
 //         sRGB-encoded exactly like obscurances.color.linear_to_srgb, and factor maps
 //         (obscurances, bleeding) are written as they are, like the PNGs of 'render'.
-// Modes are the VIEW_* defines that obscurances.viewer injects.
+// Modes are the VIEW_* defines that obscurances.viewer.modes injects.
 
 uniform int u_mode;
 uniform sampler2D u_source;
