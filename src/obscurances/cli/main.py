@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import EXIT_USER_ERROR, ObscuranceError
-from . import animate, bench, compare, reference, render, scenes, view
+from . import animate, bench, compare, dataset, reference, render, scenes, view
 from .args import Parser
 
 # In the order of `obscurances --help`. The commands import their heavy dependencies (Embree,
@@ -21,6 +21,7 @@ COMMANDS = {
     "compare": compare,
     "view": view,
     "animate": animate,
+    "dataset": dataset,
 }
 
 

@@ -1,0 +1,329 @@
+"""Running a manifest: the samples not yet written, on Ray or in this process.
+
+On Ray (``engine="ray"``, or ``"auto"`` when Ray is importable) there is one actor per worker,
+each a :class:`~obscurances.dataset.worker.SampleWorker` with one CPU; a driver thread per actor
+takes chunks (one model and frame, up to ``chunk`` views) from a shared queue, so a worker reads
+a model, keeps its GL context and builds the Embree BVH once per chunk. ``ray.init`` is local
+(``num_cpus=workers``) unless ``address`` names a cluster; a Ray session already started in this
+process is used as it is. Without Ray the same chunks run one after another in this process.
+
+Either way the driver alone writes files: a worker returns a sample's bytes and the driver
+writes them atomically and appends the index row, so a cluster needs no shared folder.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ObscuranceError
+from ..progress import progress_bar
+from .keys import code_version
+from .manifest import Manifest, load_manifest
+from .plan import Planned, chunks, plan_samples
+from .store import (
+    IndexAppender,
+    prepare_folder,
+    read_index,
+    rewrite_index,
+    sample_path,
+    write_atomic,
+)
+from .worker import SampleWorker
+
+ENGINES = ("auto", "ray", "process")
+
+
+@dataclass
+class Summary:
+    """What a run did. ``rays_per_second`` is per worker (its rays over its tracing time)."""
+
+    out: Path
+    engine: str
+    workers: int
+    total: int
+    written: int = 0
+    failed: int = 0
+    skipped: int = 0
+    seconds: float = 0.0
+    rays_per_second: dict[str, float] = field(default_factory=dict)
+    failures: dict[str, str] = field(default_factory=dict)  # model -> first reason
+
+    @property
+    def samples_per_minute(self) -> float:
+        return 60.0 * self.written / self.seconds if self.seconds > 0 else 0.0
+
+    def line(self) -> str:
+        rates = ", ".join(f"{r / 1e6:.2f}" for r in self.rays_per_second.values()) or "-"
+        return (
+            f"{self.written} written, {self.failed} failed, {self.skipped} skipped of "
+            f"{self.total} samples in {self.seconds:.1f} s ({self.samples_per_minute:.1f} per "
+            f"minute, {self.engine}, {self.workers} worker{'s' * (self.workers != 1)}; M rays/s "
+            f"per worker: {rates}) -> {self.out}/"
+        )
+
+
+def run_dataset(
+    manifest: str | os.PathLike | Manifest,
+    out: str | os.PathLike,
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    engine: str = "auto",
+    threads: int | None = None,
+    echo: Callable[[str], None] | None = None,
+) -> Summary:
+    """Make every sample of ``manifest`` not yet in ``out``; see docs/dataset.md.
+
+    workers : Ray actors (default: this machine's CPUs, or the cluster's with ``address``); in
+        one process, the tracing threads. threads : tracing threads per Ray worker (default 1).
+    engine : "auto" (Ray when importable), "ray" or "process". echo : one-line notices
+        (default: stderr).
+    """
+    echo = echo or (lambda text: print(text, file=sys.stderr))
+    if engine not in ENGINES:
+        raise ObscuranceError(f"engine '{engine}' is not one of {', '.join(ENGINES)}", None)
+    for name, value in (("workers", workers), ("threads", threads)):
+        bad = isinstance(value, bool) or not isinstance(value, int) or value < 1
+        if value is not None and bad:
+            raise ObscuranceError(f"--{name} {value} must be at least 1", "give a positive count")
+    m = manifest if isinstance(manifest, Manifest) else load_manifest(manifest)
+    folder = prepare_folder(out)
+    plan = plan_samples(m)
+    todo, rows = _resume(plan, folder)
+    ray = _import_ray(engine, address)
+    if ray is None and engine == "auto":
+        echo(
+            "obscurances dataset: Ray is not installed (pip install 'obscurances[dataset]'); "
+            f"running the {len(todo)} samples in this process"
+        )
+    kind = "ray" if ray is not None else "process"
+    n = workers or (None if ray is not None else os.cpu_count() or 1)
+    summary = Summary(folder, kind, n or 0, len(plan), skipped=len(plan) - len(todo))
+    bar = progress_bar(len(todo), "samples", "sample", enabled=progress)
+    sink = _Sink(folder, rows, summary, bar)
+    start = time.perf_counter()
+    try:
+        groups = chunks(todo, m.chunk)
+        if ray is not None:
+            summary.workers = _run_ray(ray, groups, workers, address, threads or 1, sink)
+        else:
+            _drive(_LocalWorker(SampleWorker(threads=n)), groups, sink, threading.Event())
+    finally:
+        summary.seconds = time.perf_counter() - start
+        sink.close()
+        rewrite_index(folder, [rows[p.key] for p in plan if p.key in rows])
+    summary.rays_per_second = sink.rates()
+    return summary
+
+
+def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str, dict]]:
+    """Samples whose file is missing, and the rows of those already written (status skipped,
+    keeping what the earlier run recorded of them)."""
+    previous = {r["key"]: r for r in read_index(folder)}
+    todo, rows = [], {}
+    for p in plan:
+        if sample_path(folder, p.key).exists():
+            prev = previous.get(p.key)
+            row = dict(prev) if prev and prev.get("status") in ("ok", "skipped") else dict(p.row)
+            row.update(status="skipped", reason="already written")
+            rows[p.key] = row
+        else:
+            todo.append(p)
+    return todo, rows
+
+
+def _import_ray(engine: str, address: str | None):
+    if engine == "process":
+        if address:
+            raise ObscuranceError("--address needs Ray, not the one-process engine", None)
+        return None
+    try:
+        import ray
+    except ImportError:
+        if engine == "ray" or address:
+            raise ObscuranceError(
+                "Ray is not installed", "pip install 'obscurances[dataset]', or drop --address"
+            ) from None
+        return None
+    return ray
+
+
+class _Sink:
+    """Where results go: the sample file, the index row, the bar and the counts (thread-safe)."""
+
+    def __init__(self, folder: Path, rows: dict, summary: Summary, bar):
+        self.folder, self.rows, self.summary, self.bar = folder, rows, summary, bar
+        self.index = IndexAppender(folder)
+        self.lock = threading.Lock()
+        self.traced: dict[str, list[float]] = {}  # worker -> [rays, seconds]
+
+    def deliver(self, planned: Planned, fields: dict, data: bytes | None) -> None:
+        with self.lock:
+            if data is not None:
+                write_atomic(sample_path(self.folder, planned.key), data)
+                self.summary.written += 1
+                t = self.traced.setdefault(fields["worker"], [0.0, 0.0])
+                t[0] += fields.get("rays", 0)
+                t[1] += fields.get("trace_seconds", 0.0)
+            else:
+                self.summary.failed += 1
+                self.summary.failures.setdefault(planned.row["model"], fields["reason"])
+            row = {**planned.row, **fields}
+            self.rows[planned.key] = row
+            self.index.append(row)
+            self.bar.update(1)
+
+    def rates(self) -> dict[str, float]:
+        return {w: r / s for w, (r, s) in self.traced.items() if s > 0}
+
+    def close(self) -> None:
+        self.bar.close()
+        self.index.close()
+
+
+# ----------------------------------------------------------------------------------------------
+class _WorkerDied(Exception):
+    pass
+
+
+class _LocalWorker:
+    def __init__(self, worker: SampleWorker):
+        self.worker = worker
+
+    def call(self, method: str, *args):
+        return getattr(self.worker, method)(*args)
+
+    def restart(self) -> None:  # pragma: no cover - a local worker dies with the driver
+        raise AssertionError
+
+    def close(self) -> None:
+        self.worker.close()
+
+
+class _RayWorker:
+    def __init__(self, ray, actor_class, threads: int):
+        self.ray, self.actor_class, self.threads = ray, actor_class, threads
+        self.actor = self._start()
+
+    def _start(self):
+        actor = self.actor_class.remote(self.threads)
+        theirs, ours = self.ray.get(actor.code_version.remote()), code_version()
+        if theirs != ours:
+            raise ObscuranceError(
+                f"a Ray worker runs obscurances {theirs}, this driver {ours}",
+                "install the same version on every node",
+            )
+        return actor
+
+    def call(self, method: str, *args):
+        try:
+            return self.ray.get(getattr(self.actor, method).remote(*args))
+        except self.ray.exceptions.RayActorError as exc:
+            raise _WorkerDied(" ".join(str(exc).split())[:160]) from None
+
+    def restart(self) -> None:
+        self.ray.kill(self.actor)
+        self.actor = self._start()
+
+    def close(self) -> None:
+        try:
+            self.call("close")
+        except _WorkerDied:
+            pass
+        self.ray.kill(self.actor)
+
+
+def _drive(worker, groups, sink: _Sink, stop: threading.Event, failed_models=None) -> None:
+    """Run chunks from ``groups`` (a list or a queue.Queue) on ``worker`` until none is left."""
+    failed_models = {} if failed_models is None else failed_models
+    source = groups if isinstance(groups, queue.Queue) else _as_queue(groups)
+    try:
+        while not stop.is_set():
+            try:
+                chunk = source.get_nowait()
+            except queue.Empty:
+                return
+            model = chunk[0].model
+            reason = failed_models.get(model["id"])
+            if reason is None:
+                try:
+                    reason = worker.call("load", model)
+                except _WorkerDied as exc:
+                    reason = f"the worker died loading it ({exc})"
+                    worker.restart()
+                if reason:
+                    failed_models[model["id"]] = reason
+            for p in chunk:
+                if stop.is_set():
+                    return
+                if reason:
+                    sink.deliver(p, {"status": "failed", "reason": reason}, None)
+                    continue
+                try:
+                    fields, data = worker.call("sample", p.job)
+                except _WorkerDied as exc:
+                    fields, data = {"status": "failed", "reason": f"the worker died ({exc})"}, None
+                    worker.restart()
+                    worker.call("load", model)
+                sink.deliver(p, fields, data)
+    finally:
+        worker.close()
+
+
+def _as_queue(items) -> queue.Queue:
+    q: queue.Queue = queue.Queue()
+    for item in items:
+        q.put(item)
+    return q
+
+
+def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int, sink) -> int:
+    """Run ``groups`` on Ray actors; returns the number of workers."""
+    own = not ray.is_initialized()
+    if own:
+        ray.init(
+            address=address,
+            num_cpus=None if address else (workers or os.cpu_count() or 1),
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.WARNING,
+        )
+    try:
+        n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)) // threads)
+        # llvmpipe rasterises on as many threads as it is told: one worker, its CPUs.
+        actor_class = ray.remote(SampleWorker).options(
+            num_cpus=threads, runtime_env={"env_vars": {"LP_NUM_THREADS": str(threads)}}
+        )
+        source, stop, failed_models, errors = _as_queue(groups), threading.Event(), {}, []
+
+        def drive() -> None:
+            try:
+                _drive(_RayWorker(ray, actor_class, threads), source, sink, stop, failed_models)
+            except BaseException as exc:  # shown to the main thread, which raises it
+                errors.append(exc)
+                stop.set()
+
+        pool = [threading.Thread(target=drive, daemon=True) for _ in range(n)]
+        for t in pool:
+            t.start()
+        try:
+            for t in pool:
+                while t.is_alive():
+                    t.join(timeout=0.2)  # short waits: Ctrl-C reaches the main thread
+        except BaseException:
+            stop.set()
+            raise
+        if errors:
+            raise errors[0]
+        return n
+    finally:
+        if own:
+            ray.shutdown()

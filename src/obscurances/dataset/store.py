@@ -1,0 +1,98 @@
+"""The dataset folder: sample files written atomically and the index in JSON lines.
+
+* A sample is written to a temporary file in the same folder (``.<key>.npz.<random>.tmp``),
+  flushed and fsynced, then renamed over ``<key>.npz`` (``os.replace``, atomic on POSIX and
+  Windows): a reader, or a rerun after a kill, sees the whole file or none. A kill can leave a
+  temporary file; the next run removes those (only names of that pattern).
+* ``index.jsonl`` holds one JSON object a line. During a run every finished sample appends its
+  row (flushed), so a killed run keeps the rows of its finished samples; at the end the index is
+  rewritten atomically with one row per sample of the manifest, in manifest order.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from ..errors import ObscuranceError
+
+INDEX = "index.jsonl"
+_TEMP = re.compile(r"^\.[0-9a-f]{32}\.npz\..*\.tmp$|^\.index\.jsonl\..*\.tmp$")
+
+
+def prepare_folder(out: str | os.PathLike) -> Path:
+    """Create ``out`` if needed and remove temporary files a killed run left there."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ObscuranceError(f"--out '{out}' exists and is not a folder", "give a folder path")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ObscuranceError(
+            f"cannot create '{out}' ({exc.strerror})", "choose a writable --out folder"
+        ) from None
+    for p in out.iterdir():
+        if _TEMP.match(p.name):
+            p.unlink(missing_ok=True)
+    return out
+
+
+def sample_path(out: Path, key: str) -> Path:
+    return out / f"{key}.npz"
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """``data`` into ``path``: temp file in the same folder, fsync, ``os.replace``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_index(out: Path) -> list[dict]:
+    """The rows of ``out/index.jsonl``; a line a kill cut short is left out."""
+    path = Path(out) / INDEX
+    if not path.exists():
+        return []
+    rows = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(row, dict) and "key" in row:
+            rows.append(row)
+    return rows
+
+
+class IndexAppender:
+    """Appends rows to the index as samples finish (one line each, flushed)."""
+
+    def __init__(self, out: Path):
+        path = out / INDEX
+        # A kill may have cut the last line short: start the next row on a line of its own.
+        cut = path.exists() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+        self._file = open(path, "a", encoding="utf-8")  # closed in close()
+        if cut:
+            self._file.write("\n")
+
+    def append(self, row: dict) -> None:
+        self._file.write(json.dumps(row, sort_keys=True) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def rewrite_index(out: Path, rows: list[dict]) -> None:
+    text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
+    write_atomic(out / INDEX, text.encode("utf-8"))
