@@ -242,51 +242,57 @@ _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.ty
 
 # Default bands. The paper gives no numbers; the reaches follow its description of what each band
 # is for (section 1): high = relief and corners (short reach), mid = the larger parts of an
-# object, low = objects on each other (long reach, a narrow cone that keeps only what lies above).
-# Estimator, combination, pattern, limit angles and sample counts are the ones docs/quality.md
-# ("Choosing the defaults") measured against the ray-traced reference on nine scenes. The limit
-# angles are judged on the combined map, the frame a user sees: a joint grid over the three bands'
-# angles put low 40, mid 70, high 65 degrees lowest (combined MAE about 12 % below the 50/45/45
-# that each band alone matched best). A narrow low cone keeps only what lies above P; wider mid and
-# high cones let the nearer bands find the occluders the low band misses (screen space cannot
-# see off-screen or hidden ones). Mid at 8 samples: 12 bought nothing there.
-# Resolutions: each band at the resolution its frequency needs (XeGTAO, Filament and HBAO run
-# AO at half resolution; MSSAO computes coarse scales on coarse buffers), upsampled depth- and
-# normal-aware in the combination pass.
-# Filter radii (band pixels; docs/algorithm.md, "Per-band filter"): from radius 2 on, the filter
-# cancels the 4x4 rotation tile exactly on a plane (settings.filter_plateau). Low 3 (7 taps per
-# axis, 28 full-size pixels) and mid 2 (5 taps, 10 pixels): wide where the band's signal is smooth,
-# narrow where it has more detail; at 640x480 they cut the noise of the hemisphere estimator
-# (RMSE against 256 samples) to 0.43 and 0.5 of the unfiltered, and wider radii gain nothing. High
-# 0: its relief is a few pixels wide, its 4-pixel tile grain is fine, and at full size the two
-# filter draws would cost about as much as the band itself.
+# object, low = objects on each other (long reach).
+# The defaults are the horizon estimator's, chosen by docs/quality.md ("Estimators against both
+# references"): no limit cone (90 degrees: the estimand is W(P) over the whole hemisphere), the
+# slices and steps that the report measured at the frame cost, each band at the resolution its
+# frequency needs (XeGTAO, Filament and HBAO run AO at half resolution; MSSAO computes coarse
+# scales on coarse buffers), upsampled depth- and normal-aware, and filtered where its noise
+# shows (the filter cancels a per-pixel pattern from radius 2 on, settings.filter_plateau).
 DEFAULT_LOW = BandSettings(
-    angle=40.0,
+    angle=90.0,
     dmax=0.25,
     radius=1.0,
     max_radius=0.4,
     samples=12,
+    slices=2,
+    steps=8,
     resolution=4,
     filter_radius=3,
 )
 DEFAULT_MID = BandSettings(
-    angle=70.0,
+    angle=90.0,
     dmax=0.08,
     radius=1.0,
     max_radius=0.2,
     samples=8,
+    slices=2,
+    steps=8,
     resolution=2,
     filter_radius=2,
 )
 DEFAULT_HIGH = BandSettings(
-    angle=65.0,
+    angle=90.0,
     dmax=0.02,
     radius=1.0,
     max_radius=0.1,
     samples=12,
+    slices=2,
+    steps=4,
     resolution=1,
-    filter_radius=0,
+    filter_radius=1,
 )
+
+# The paper's whole method (``SSOSettings.preset("paper")``, ``--preset paper``): its estimator,
+# every band at full size, no filter, random numbers from a texture (the 4x4 tile), no temporal
+# accumulation; limit angles, reaches and sample counts as docs/quality.md chose them for it
+# (a joint grid over the three bands' angles put low 40, mid 70, high 65 degrees lowest on the
+# combined map; mid at 8 samples: 12 bought nothing there).
+PAPER_BANDS = {
+    "low": BandSettings(angle=40.0, dmax=0.25, max_radius=0.4, samples=12),
+    "mid": BandSettings(angle=70.0, dmax=0.08, max_radius=0.2, samples=8),
+    "high": BandSettings(angle=65.0, dmax=0.02, max_radius=0.1, samples=12),
+}
 
 
 @dataclass(frozen=True)
@@ -309,7 +315,7 @@ class SSOSettings:
         },
     )
     estimator: Estimator = field(
-        default=Estimator.PAPER,
+        default=Estimator.HORIZON,
         metadata={
             "help": "paper: mean over accepted samples; hemisphere: every sample counts, "
             "open ones as 1; horizon: slices of the depth buffer with sector bitmasks, "
@@ -334,7 +340,7 @@ class SSOSettings:
         },
     )
     pattern: Pattern = field(
-        default=Pattern.TILE,
+        default=Pattern.IGN,
         metadata={
             "help": "per-pixel sample pattern: tile (a repeated 4x4 table of rotations, as the "
             "paper's random-number texture), hash (PCG2D hash of pixel, seed and band: rotation "
@@ -433,6 +439,18 @@ class SSOSettings:
     def band(self, name: str) -> BandSettings:
         return getattr(self, name)
 
+    @classmethod
+    def preset(cls, name: str) -> SSOSettings:
+        """A named set of settings (:data:`PRESETS`): ``"default"``, or ``"paper"``, the method
+        of Sunyer et al. 2010 as it stands (estimator, bands at full size, no filter, the 4x4
+        random-number tile, no temporal accumulation)."""
+        try:
+            return PRESETS[str(name).lower()]()
+        except KeyError:
+            raise SettingsError(
+                f"unknown preset '{name}'", f"use one of {', '.join(PRESETS)}"
+            ) from None
+
     def replace(self, **changes: Any) -> SSOSettings:
         return dataclasses.replace(self, **changes)
 
@@ -494,15 +512,22 @@ class SSOSettings:
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> SSOSettings:
-        """Inverse of :meth:`to_dict`; unknown keys raise :class:`SettingsError`."""
+    def from_dict(cls, data: dict[str, Any], base: SSOSettings | None = None) -> SSOSettings:
+        """Inverse of :meth:`to_dict`, on top of ``base`` (default: the defaults); a key
+        ``preset`` starts from that preset instead (:meth:`preset`). Unknown keys raise
+        :class:`SettingsError`."""
+        data = dict(data)
+        if "preset" in data:
+            base = cls.preset(data.pop("preset"))
+        base = base or cls()
         known = {f.name for f in dataclasses.fields(cls)}
         band_known = {f.name for f in dataclasses.fields(BandSettings)}
         kwargs: dict[str, Any] = {}
         for key, value in data.items():
             if key not in known:
                 raise SettingsError(
-                    f"unknown setting '{key}'", f"use one of {', '.join(sorted(known))}"
+                    f"unknown setting '{key}'",
+                    f"use one of {', '.join(sorted(known | {'preset'}))}",
                 )
             if key in BANDS:
                 bad = set(value) - band_known
@@ -511,10 +536,20 @@ class SSOSettings:
                         f"unknown band setting '{key}.{sorted(bad)[0]}'",
                         f"use one of {', '.join(sorted(band_known))}",
                     )
-                kwargs[key] = dataclasses.replace(_default_band(key), **value)
+                kwargs[key] = dataclasses.replace(base.band(key), **value)
             else:
                 kwargs[key] = tuple(value) if isinstance(value, list) else value
-        return cls(**kwargs)
+        return dataclasses.replace(base, **kwargs)
+
+
+def _paper() -> SSOSettings:
+    return SSOSettings(
+        estimator=Estimator.PAPER, pattern=Pattern.TILE, temporal=False, **PAPER_BANDS
+    )
+
+
+#: Named settings: what ``--preset NAME`` starts from (flags and files change it from there).
+PRESETS: dict[str, Any] = {"default": SSOSettings, "paper": _paper}
 
 
 def _default_band(name: str) -> BandSettings:

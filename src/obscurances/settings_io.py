@@ -198,8 +198,10 @@ def _coerce(cls: type, data: dict[str, Any], prefix: str, path: Path) -> dict[st
     return out
 
 
-def load_settings(path: str | os.PathLike) -> SSOSettings:
+def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> SSOSettings:
     """Read a TOML settings file written by :func:`save_settings` (or by hand); validated.
+    Keys it leaves out keep their value in ``base`` (default: the defaults, or the file's own
+    ``preset = "paper"``).
 
     Raises :class:`SettingsError` naming the file for a missing or unreadable file, invalid TOML,
     an unknown key, a value of the wrong type or a value outside its documented range.
@@ -241,7 +243,7 @@ def load_settings(path: str | os.PathLike) -> SSOSettings:
                         f"write it as a [{band}] section",
                     )
                 data[band] = _coerce(BandSettings, data[band], f"{band}.", p)
-        return SSOSettings.from_dict(data).validate()
+        return SSOSettings.from_dict(data, base).validate()
     except SettingsError as exc:
         if str(p) in exc.problem:
             raise

@@ -15,7 +15,7 @@ import re
 from ..camera import Camera, check_fov
 from ..errors import EXIT_USER_ERROR
 from ..scene import Scene
-from ..settings import BANDS, BandSettings, SSOSettings, _range_text
+from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, _range_text
 
 DEFAULT_SCENE = "default"
 
@@ -150,10 +150,12 @@ def settings_from_args(
     nothing from it (its first frame is the still image) and would pay its passes.
     """
     from_file = base is None and getattr(args, "settings", None)
+    if base is None and getattr(args, "preset", None):
+        base = SSOSettings.preset(args.preset)
     if from_file:
         from ..settings_io import load_settings
 
-        base = load_settings(args.settings)
+        base = load_settings(args.settings, base)
     settings = base or SSOSettings()
     for band in BANDS:
         changes = {}
@@ -205,6 +207,13 @@ def add_scene_arguments(p: argparse.ArgumentParser) -> None:
         "--settings",
         metavar="FILE.toml",
         help="start from a settings file (as the viewer saves them); flags override it",
+    )
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="start from named settings: 'paper' is the paper's whole method (its estimator, "
+        "bands at full size, no filter, the 4x4 random-number tile, no temporal accumulation); "
+        "a settings file and flags change it from there",
     )
     cam.add_argument(
         "--fov",

@@ -1,0 +1,82 @@
+"""Named presets: ``paper`` restores the paper's whole method (issue 11: one flag away)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from obscurances.builtin import make
+from obscurances.errors import SettingsError
+from obscurances.settings import BANDS, SSOSettings
+
+from .test_passes import _render
+
+# The paper's settings as the package rendered them before the horizon estimator became the
+# default (commit f9b8da4's defaults), with every band at full size and unfiltered: what
+# ``--preset paper`` must reproduce bit for bit.
+PAPER_BEFORE = {
+    "estimator": "paper",
+    "pattern": "tile",
+    "temporal": False,
+    "transfer": "sqrt",
+    "combine": "product",
+    "bias": 0.002,
+    "low": {"angle": 40.0, "dmax": 0.25, "max_radius": 0.4, "samples": 12},
+    "mid": {"angle": 70.0, "dmax": 0.08, "max_radius": 0.2, "samples": 8},
+    "high": {"angle": 65.0, "dmax": 0.02, "max_radius": 0.1, "samples": 12},
+}
+
+
+def _paper_before() -> SSOSettings:
+    data = {k: v for k, v in PAPER_BEFORE.items() if k not in BANDS}
+    s = SSOSettings(**data)
+    for b in BANDS:
+        s = s.replace_band(
+            b, radius=1.0, min_radius_px=2.0, resolution=1, filter_radius=0, **PAPER_BEFORE[b]
+        )
+    return s.validate()
+
+
+def test_paper_preset_is_the_papers_method():
+    p = SSOSettings.preset("paper")
+    assert p.estimator.name == "PAPER" and p.pattern.name == "TILE" and not p.temporal
+    for b in BANDS:
+        assert p.band(b).resolution == 1 and p.band(b).filter_radius == 0
+    assert SSOSettings.preset("default") == SSOSettings()
+    assert SSOSettings.preset("default").estimator.name == "HORIZON"
+
+
+@pytest.mark.parametrize("scene", ["default", "cornell"])
+def test_paper_preset_reproduces_the_paper_maps(renderer, scene):
+    scene = make(scene)
+    got, _ = _render(renderer, scene, SSOSettings.preset("paper").validate())
+    want, _ = _render(renderer, scene, _paper_before())
+    for name in ("low", "mid", "high", "obscurance", "obscurance_rgb", "final"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    # and it is not what the default draws
+    default, _ = _render(renderer, scene, SSOSettings().validate())
+    assert not np.array_equal(default.obscurance, got.obscurance)
+
+
+def test_unknown_preset_names_the_choices():
+    with pytest.raises(SettingsError, match="unknown preset 'gtao'") as e:
+        SSOSettings.preset("gtao")
+    assert "default, paper" in e.value.fix
+
+
+def test_preset_flag_and_settings_key(tmp_path):
+    from obscurances.cli import main
+    from obscurances.settings_io import load_settings
+
+    out = tmp_path / "out"
+    assert (
+        main(["render", "cornell", "--size", "48x36", "--preset", "paper", "--out", str(out)]) == 0
+    )
+    with np.load(out / "maps.npz") as z:
+        written = SSOSettings.from_dict(__import__("json").loads(str(z["settings"])))
+    assert written.estimator.name == "PAPER" and written.band("low").resolution == 1
+    # a file's own key, with its other keys on top of the preset
+    f = tmp_path / "s.toml"
+    f.write_text('preset = "paper"\n[mid]\nangle = 50.0\n')
+    s = load_settings(f)
+    assert s.band("mid").angle == 50.0 and s.band("low") == SSOSettings.preset("paper").low
