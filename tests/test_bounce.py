@@ -92,10 +92,12 @@ def test_trace_bounce_on_a_frame(_renderer, ctx):
         composite_constants(settings.resolved(scene.diagonal)),
     )  # fmt: skip
     np.testing.assert_array_equal(b.final, expected)
-    assert final_error(b.final, b) == {"rmse": 0.0, "bias": 0.0, "hue_rmse": 0.0}
+    assert final_error(b.final, b) == {"rmse": 0.0, "bias": 0.0, "gain_rmse": 0.0, "hue_rmse": 0.0}
     darker = final_error(b.final * 0.5, b)
     assert darker["bias"] < 0 and darker["rmse"] > 0
-    assert darker["hue_rmse"] == pytest.approx(0.0, abs=1e-9)  # brightness alone: no hue error
+    # brightness alone: no hue error, and the gain takes it out
+    assert darker["hue_rmse"] == pytest.approx(0.0, abs=1e-9)
+    assert darker["gain_rmse"] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_mistakes_are_named():

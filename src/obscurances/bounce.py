@@ -171,7 +171,8 @@ def final_error(final: np.ndarray, bounce: Bounce) -> dict[str, float]:
     rmse : root mean square of the linear RGB difference. bias : mean of (image − reference),
     so negative is darker than the reference. hue_rmse : root mean square difference of the
     chromaticities rgb / (r + g + b) (brightness left out: the hues a method invents), over
-    pixels whose reference is not black.
+    pixels whose reference is not black. gain_rmse : the rmse after one least-squares gain on
+    the image (a global darkening left out, the pattern and the hues kept).
     """
     m = bounce.mask
     a = np.asarray(final, np.float64)[m]
@@ -180,8 +181,10 @@ def final_error(final: np.ndarray, bounce: Bounce) -> dict[str, float]:
     sa, sr = a.sum(axis=1, keepdims=True), r.sum(axis=1, keepdims=True)
     ok = (sr[:, 0] > 1e-4) & (sa[:, 0] > 1e-4)
     hue = a[ok] / sa[ok] - r[ok] / sr[ok]
+    gain = float((a * r).sum() / max((a * a).sum(), 1e-30))
     return {
         "rmse": float(np.sqrt(np.mean(d**2))),
         "bias": float(np.mean(d)),
+        "gain_rmse": float(np.sqrt(np.mean((gain * a - r) ** 2))),
         "hue_rmse": float(np.sqrt(np.mean(hue**2))) if ok.any() else 0.0,
     }
