@@ -78,11 +78,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import reference as ref
-from .color import srgb_to_linear
-from .errors import ObscuranceError, SettingsError
+from .errors import SettingsError
 from .progress import progress_bar
 from .scene import Scene
 from .settings import BANDS, SSOSettings, band_constants, combine_constants, composite_constants
+from .tracers import (  # noqa: F401  (HEIGHTFIELD_DEPTH_RATIO, sample_texture: re-exported)
+    HEIGHTFIELD_DEPTH_RATIO,
+    HeightfieldTracer,
+    SceneTracer,
+    heightfield_faces,
+    sample_texture,
+)
 
 if TYPE_CHECKING:  # the renderer (moderngl) is imported only when a reference is made
     from .renderer import Maps
@@ -93,225 +99,9 @@ CHUNK_PIXELS = 256
 OFFSET_DIAGONAL = 1e-4
 #: ... plus this fraction of the point's largest coordinate magnitude.
 OFFSET_RELATIVE = 1e-5
-#: Height field: a G-buffer triangle whose corners' depths differ by more than this ratio is a
-#: silhouette and is not built.
-HEIGHTFIELD_DEPTH_RATIO = 1.05
 
 _SORT_BINS = 6  # direction cells per axis for ray ordering within a chunk
 _STREAM = 0x7ACE  # separates the tracer's random streams from the SSO kernels' (settings.py)
-_SRGB_LUT = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
-
-
-def _embree():
-    try:
-        from embreex import mesh_construction, rtcore_scene
-    except ImportError as exc:
-        raise ObscuranceError(
-            f"the ray-traced reference needs embreex, which is not importable ({exc})",
-            "install it with 'pip install embreex'",
-        ) from None
-    return rtcore_scene, mesh_construction
-
-
-# ----------------------------------------------------------------------------------------------
-# Intersectors
-# ----------------------------------------------------------------------------------------------
-class _EmbreeMesh:
-    """One Embree scene over a single triangle mesh; ``intersect`` is safe from several threads."""
-
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
-        rtcore_scene, mesh_construction = _embree()
-        self.vertices = np.ascontiguousarray(vertices, np.float32)
-        self.faces = np.ascontiguousarray(faces, np.int32)
-        start = time.perf_counter()
-        self._scene = rtcore_scene.EmbreeScene()
-        self._mesh = mesh_construction.TriangleMesh(self._scene, self.vertices, self.faces)
-        # The first query commits (builds the BVH): do it here, single-threaded.
-        self._scene.run(np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32), output=1)
-        self.build_seconds = time.perf_counter() - start
-
-    def hits(self, origins: np.ndarray, directions: np.ndarray, tfar: float):
-        """Nearest hits: (distance, inf where none), primitive id, barycentrics u, v."""
-        n = origins.shape[0]
-        out = self._scene.run(
-            np.ascontiguousarray(origins, np.float32),
-            np.ascontiguousarray(directions, np.float32),
-            dists=np.full(n, tfar, np.float32),
-            output=1,
-        )
-        prim = out["primID"]
-        dist = np.where(prim >= 0, out["tfar"], np.float32(np.inf))
-        return dist, prim, out["u"], out["v"]
-
-
-class _Tracer:
-    """What the estimator asks of a tracer: nearest ``hits`` and their ``colors``; ``mesh`` is
-    the one Embree mesh it traces against."""
-
-    mesh: _EmbreeMesh
-    triangle_count: int
-
-    @property
-    def build_seconds(self) -> float:
-        return self.mesh.build_seconds
-
-    def hits(self, origins: np.ndarray, directions: np.ndarray, tfar: float):
-        return self.mesh.hits(origins, directions, tfar)
-
-    def colors(self, prim: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-
-class SceneTracer(_Tracer):
-    """The whole scene as one Embree mesh, with a per-triangle part index for hit colours.
-
-    ``colors(prim, u, v)`` is the linear diffuse colour R(Q) at Embree barycentrics
-    (Q = (1 − u − v)·p0 + u·p1 + v·p2).
-    """
-
-    def __init__(self, scene: Scene):
-        parts = [p for p in scene.parts if p.triangle_count > 0]
-        self.parts = parts
-        self.diagonal = scene.diagonal
-        self.mean_albedo = np.asarray(scene.mean_albedo, np.float64)
-        v_off = np.cumsum([0] + [p.positions.shape[0] for p in parts])
-        self.face_offset = np.cumsum([0] + [p.triangle_count for p in parts])
-        vertices = np.concatenate([p.positions for p in parts])
-        faces = np.concatenate(
-            [p.faces.astype(np.int64) + o for p, o in zip(parts, v_off[:-1], strict=True)]
-        )
-        self.tri_part = np.repeat(
-            np.arange(len(parts), dtype=np.int32), [p.triangle_count for p in parts]
-        )
-        self.base = np.array([p.base_color for p in parts], np.float32)
-        self.tri_base = np.take(self.base, self.tri_part, axis=0)  # (F, 3)
-        # Parts whose colour varies over the surface need barycentrics; the rest are a lookup.
-        self.varying = [
-            k
-            for k, p in enumerate(parts)
-            if p.colors is not None or (p.texture is not None and p.uvs is not None)
-        ]
-        self.mesh = _EmbreeMesh(vertices, faces)
-        self.triangle_count = int(faces.shape[0])
-
-    def colors(self, prim: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        out = np.take(self.tri_base, prim, axis=0)
-        if not self.varying:
-            return out
-        part = np.take(self.tri_part, prim)
-        for k in self.varying:
-            sel = np.nonzero(part == k)[0]
-            if sel.size == 0:
-                continue
-            p = self.parts[k]
-            f = p.faces[prim[sel] - self.face_offset[k]].astype(np.int64)
-            w = _weights(u[sel], v[sel])
-            col = out[sel]
-            if p.colors is not None:
-                col = col * _interp(p.colors, f, w)
-            if p.texture is not None and p.uvs is not None:
-                col = col * sample_texture(p.texture, _interp(p.uvs, f, w))
-            out[sel] = col
-        return out
-
-
-class HeightfieldTracer(_Tracer):
-    """The G-buffer's visible surfaces as a triangle mesh (see the module docstring)."""
-
-    def __init__(
-        self,
-        world_position: np.ndarray,
-        depth: np.ndarray,
-        albedo: np.ndarray,
-        mask: np.ndarray,
-        diagonal: float,
-        mean_albedo: np.ndarray | None = None,
-        max_depth_ratio: float = HEIGHTFIELD_DEPTH_RATIO,
-    ):
-        faces = heightfield_faces(world_position, depth, mask, max_depth_ratio)
-        if faces.shape[0] == 0:  # nothing to hit: a degenerate triangle far away keeps Embree happy
-            faces = np.zeros((1, 3), np.int64)
-        self.vertex_albedo = np.asarray(albedo, np.float32).reshape(-1, 3)
-        self.faces = faces
-        self.diagonal = float(diagonal)
-        if mean_albedo is None:
-            mean_albedo = np.asarray(albedo, np.float64)[np.asarray(mask, bool)].mean(axis=0)
-        self.mean_albedo = np.asarray(mean_albedo, np.float64)
-        self.mesh = _EmbreeMesh(np.asarray(world_position, np.float32).reshape(-1, 3), faces)
-        self.triangle_count = int(faces.shape[0])
-
-    def colors(self, prim, u, v):
-        return _interp(self.vertex_albedo, self.faces[prim], _weights(u, v))
-
-
-def heightfield_faces(
-    world_position: np.ndarray,
-    depth: np.ndarray,
-    mask: np.ndarray,
-    max_depth_ratio: float = HEIGHTFIELD_DEPTH_RATIO,
-) -> np.ndarray:
-    """(T, 3) int64 triangles over pixel indices (row-major) of a depth buffer.
-
-    Each 2×2 block of pixels gives two triangles, split along the block's shorter 3-D diagonal;
-    a triangle is kept when its three pixels are covered and max depth / min depth ≤
-    ``max_depth_ratio``.
-    """
-    h, w = mask.shape
-    if h < 2 or w < 2:
-        return np.zeros((0, 3), np.int64)
-    idx = np.arange(h * w).reshape(h, w)
-    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()  # top-left, top-right
-    c, d = idx[1:, :-1].ravel(), idx[1:, 1:].ravel()  # bottom-left, bottom-right
-    pos = np.asarray(world_position, np.float64).reshape(-1, 3)
-    z = np.asarray(depth, np.float64).ravel()
-    cover = np.asarray(mask, bool).ravel()
-    diag_ad = np.linalg.norm(pos[a] - pos[d], axis=1)
-    diag_bc = np.linalg.norm(pos[b] - pos[c], axis=1)
-    split_ad = diag_ad <= diag_bc
-    t1 = np.where(split_ad[:, None], np.c_[a, c, d], np.c_[a, c, b])
-    t2 = np.where(split_ad[:, None], np.c_[a, d, b], np.c_[b, c, d])
-    tris = np.concatenate([t1, t2])
-    ok = cover[tris].all(axis=1)
-    zt = np.where(ok[:, None], z[tris], 1.0)
-    ok &= zt.min(axis=1) > 0
-    ok &= zt.max(axis=1) <= max_depth_ratio * np.maximum(zt.min(axis=1), 1e-30)
-    return tris[ok].astype(np.int64)
-
-
-def _weights(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    u = u.astype(np.float32)
-    v = v.astype(np.float32)
-    return np.stack([1.0 - u - v, u, v], axis=-1)
-
-
-def _interp(values: np.ndarray, faces: np.ndarray, w: np.ndarray) -> np.ndarray:
-    return np.einsum("nk,nkc->nc", w, np.take(values, faces, axis=0)).astype(np.float32)
-
-
-def sample_texture(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Linear RGB of an sRGB (H, W, 4) uint8 texture at GL uvs, as ``reference._sample_bilinear``.
-
-    Same conventions (row 0 at the top is v = 1, repeat wrap, texel centres at +0.5, decode before
-    filtering), but it decodes only the four taps through a lookup table instead of the whole
-    image, so it costs nothing per call for large textures.
-    """
-    th, tw = texture.shape[:2]
-    uv = np.nan_to_num(np.asarray(uv, np.float64), nan=0.0, posinf=0.0, neginf=0.0)
-    x = uv[:, 0] * tw - 0.5
-    y = uv[:, 1] * th - 0.5
-    x0 = np.floor(x)
-    y0 = np.floor(y)
-    fx = (x - x0).astype(np.float32)[:, None]
-    fy = (y - y0).astype(np.float32)[:, None]
-    x0 = x0.astype(np.int64)
-    y0 = y0.astype(np.int64)
-
-    def at(yy: np.ndarray, xx: np.ndarray) -> np.ndarray:
-        return _SRGB_LUT[texture[th - 1 - yy % th, xx % tw, :3]]  # flip: v = 0 is the last row
-
-    return (at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy) + (
-        at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx
-    ) * fy
 
 
 # ----------------------------------------------------------------------------------------------
@@ -435,35 +225,14 @@ def trace_points(
         rng = np.random.default_rng([seed_word, _STREAM, k])
         xi = rng.random((m, spp, 2), dtype=np.float32)
         dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
-        # Trace in order of direction cell (stable: pixel order within a cell): coherent rays
-        # share BVH nodes in cache (docs/performance.md). Results are put back in place.
-        cell = np.clip(((dirs + 1.0) * (0.5 * _SORT_BINS)).astype(np.int16), 0, _SORT_BINS - 1)
-        key = (cell[:, 0] * _SORT_BINS + cell[:, 1]) * _SORT_BINS + cell[:, 2]
-        order = np.argsort(key, kind="stable")
-        # (np.take: several times faster than fancy indexing for row gathers)
-        orig = np.take(origins[lo:hi], order // spp, axis=0)
-        hits = tracer.hits(orig, np.take(dirs, order, axis=0), tfar)
-        dist, prim, u, v = (np.empty_like(a) for a in hits)
-        for dst, src in zip((dist, prim, u, v), hits, strict=True):
-            dst[order] = src
+        dist, prim, u, v = _trace_sorted(tracer, origins[lo:hi], dirs, spp, tfar)
         hit = prim >= 0
         # Colours of every ray (misses read triangle 0 and are masked out: cheaper than gathers).
         r = tracer.colors(np.where(hit, prim, 0), u, v)
         mixcol = np.where(hit[:, None], ref.occluder_colour(r, albedo_scale, bleed), 1.0)
-        mixcol = mixcol.astype(np.float32, copy=False)
-        dist = dist.reshape(m, spp)
-        mixcol = mixcol.reshape(m, spp, 3)
-        # Per band: ρ of the rays that hit within its reach, 0 elsewhere (those count as open).
-        rho = np.zeros((m, len(enabled), spp), np.float32)
-        open_count = np.empty((m, len(enabled)), np.float32)
-        for j, b in enumerate(enabled):
-            inside = dist < dmax[b]
-            x = np.where(inside, dist / np.float32(dmax[b]), 0.0)
-            rho[:, j] = np.where(inside, ref.transfer(x, transfer), 0.0)
-            open_count[:, j] = spp - inside.sum(axis=1)
-        scalar = (rho.sum(axis=2, dtype=np.float64) + open_count) / spp
-        rgb = (np.matmul(rho, mixcol) + open_count[:, :, None]) / spp  # (m, bands, 3)
-        for j, b in enumerate(enabled):
+        mixcol = mixcol.astype(np.float32, copy=False).reshape(m, spp, 3)
+        scalar, rgb = _band_means(dist.reshape(m, spp), mixcol, dmax, transfer, spp)
+        for j, b in enumerate(dmax):
             bands[b][lo:hi] = scalar[:, j]
             bands_rgb[b][lo:hi] = rgb[:, j]
         return m * spp
@@ -471,19 +240,7 @@ def trace_points(
     start = time.perf_counter()
     bar = progress_bar(n * spp, "tracing", "ray", enabled=progress, unit_scale=True)
     try:
-        if threads == 1 or len(chunks) == 1:
-            for c in chunks:
-                bar.update(work(c))
-        else:
-            with ThreadPoolExecutor(max_workers=int(threads)) as pool:
-                futures = [pool.submit(work, c) for c in chunks]
-                try:
-                    for fut in as_completed(futures):
-                        bar.update(fut.result())
-                except BaseException:
-                    for fut in futures:
-                        fut.cancel()
-                    raise
+        _run_chunks(work, chunks, threads, bar)
         seconds = time.perf_counter() - start
     finally:
         bar.close()
@@ -492,6 +249,58 @@ def trace_points(
 
 def _ceil(n: int) -> int:
     return (n + CHUNK_PIXELS - 1) // CHUNK_PIXELS
+
+
+def _trace_sorted(tracer, origins: np.ndarray, dirs: np.ndarray, spp: int, tfar: float):
+    """(dist, prim, u, v) of rays ``dirs`` (spp per origin), traced in order of direction cell
+    (stable: pixel order within a cell): coherent rays share BVH nodes in cache
+    (docs/performance.md). Results are put back in the rays' order."""
+    cell = np.clip(((dirs + 1.0) * (0.5 * _SORT_BINS)).astype(np.int16), 0, _SORT_BINS - 1)
+    key = (cell[:, 0] * _SORT_BINS + cell[:, 1]) * _SORT_BINS + cell[:, 2]
+    order = np.argsort(key, kind="stable")
+    # (np.take: several times faster than fancy indexing for row gathers)
+    orig = np.take(origins, order // spp, axis=0)
+    hits = tracer.hits(orig, np.take(dirs, order, axis=0), tfar)
+    dist, prim, u, v = (np.empty_like(a) for a in hits)
+    for dst, src in zip((dist, prim, u, v), hits, strict=True):
+        dst[order] = src
+    return dist, prim, u, v
+
+
+def _band_means(
+    dist: np.ndarray, mixcol: np.ndarray, dmax: dict[str, float], transfer, spp: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per pixel and enabled band (in ``dmax``'s order): the mean of ρ over the rays that hit
+    within its reach and 1 for the others (open), scalar (m, bands) and colour (m, bands, 3)."""
+    m = dist.shape[0]
+    rho = np.zeros((m, len(dmax), spp), np.float32)
+    open_count = np.empty((m, len(dmax)), np.float32)
+    for j, reach in enumerate(dmax.values()):
+        inside = dist < reach
+        x = np.where(inside, dist / np.float32(reach), 0.0)
+        rho[:, j] = np.where(inside, ref.transfer(x, transfer), 0.0)
+        open_count[:, j] = spp - inside.sum(axis=1)
+    scalar = (rho.sum(axis=2, dtype=np.float64) + open_count) / spp
+    rgb = (np.matmul(rho, mixcol) + open_count[:, :, None]) / spp
+    return scalar, rgb
+
+
+def _run_chunks(work, chunks: list, threads: int, bar) -> None:
+    """``work(chunk)`` for every chunk, on a pool of ``threads`` when there are several; the
+    bar advances by the rays each returns."""
+    if threads == 1 or len(chunks) == 1:
+        for c in chunks:
+            bar.update(work(c))
+        return
+    with ThreadPoolExecutor(max_workers=int(threads)) as pool:
+        futures = [pool.submit(work, c) for c in chunks]
+        try:
+            for fut in as_completed(futures):
+                bar.update(fut.result())
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
 
 
 # ----------------------------------------------------------------------------------------------
@@ -545,6 +354,57 @@ def gbuffer_points(maps: Maps) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return p_world, n_world, np.linalg.norm(p_cam, axis=1), flat
 
 
+def _heightfield_tracer(scene: Scene, maps: Maps) -> HeightfieldTracer:
+    """The depth buffer of ``maps`` as a mesh in world space (``heightfield=True``)."""
+    mask = np.asarray(maps.mask, bool)
+    h, w = mask.shape
+    inv = np.linalg.inv(np.asarray(maps.view, np.float64))
+    all_cam = np.asarray(maps.position, np.float64).reshape(-1, 3)
+    return HeightfieldTracer(
+        (all_cam @ inv[:3, :3].T + inv[:3, 3]).reshape(h, w, 3),
+        -np.asarray(maps.position, np.float64)[:, :, 2],
+        maps.albedo,
+        mask,
+        scene.diagonal,
+        scene.mean_albedo,
+    )
+
+
+def _traced_maps(maps: Maps, traced: PointObscurances, flat: np.ndarray, settings) -> Maps:
+    """:class:`Maps` in the SSO layout: the G-buffer of ``maps`` and the traced bands at its
+    covered pixels ``flat``, combined and composited as the SSO frame is."""
+    from .renderer import Maps
+
+    mask = np.asarray(maps.mask, bool)
+    h, w = mask.shape
+    band4 = {}
+    for b in BANDS:
+        img = np.ones((h * w, 4), np.float32)
+        img[flat, :3] = traced.bands_rgb[b]
+        img[flat, 3] = traced.bands[b]
+        band4[b] = img.reshape(h, w, 4)
+    comb = combine_bands(band4, settings)
+    comb = np.where(mask[:, :, None], comb, np.float32(1.0)).astype(np.float32)
+    final = ref.composite(
+        maps.normal, maps.albedo, mask, comb[:, :, :3], composite_constants(settings)
+    )
+    return Maps(
+        position=np.asarray(maps.position, np.float32),
+        normal=np.asarray(maps.normal, np.float32),
+        albedo=np.asarray(maps.albedo, np.float32),
+        mask=mask,
+        **{b: band4[b][:, :, 3] for b in BANDS},
+        **{f"{b}_rgb": band4[b][:, :, :3] for b in BANDS},
+        obscurance=comb[:, :, 3],
+        obscurance_rgb=comb[:, :, :3],
+        final=final,
+        view=np.asarray(maps.view, np.float32),
+        projection=np.asarray(maps.projection, np.float32),
+        settings=settings.to_json(),
+        timings_ms={"trace": traced.seconds * 1e3, "build": traced.build_seconds * 1e3},
+    )
+
+
 def trace_reference(
     scene: Scene,
     maps: Maps,
@@ -575,24 +435,11 @@ def trace_reference(
     -------
     :class:`Reference` (see the module docstring for the definitions).
     """
-    from .renderer import Maps
-
     spp = check_spp(spp)
     settings = settings.validate().resolved(scene.diagonal)
-    mask = np.asarray(maps.mask, bool)
-    h, w = mask.shape
     p_world, n_world, cam_dist, flat = gbuffer_points(maps)
     if heightfield:
-        inv = np.linalg.inv(np.asarray(maps.view, np.float64))
-        all_cam = np.asarray(maps.position, np.float64).reshape(-1, 3)
-        tracer: SceneTracer | HeightfieldTracer = HeightfieldTracer(
-            (all_cam @ inv[:3, :3].T + inv[:3, 3]).reshape(h, w, 3),
-            -np.asarray(maps.position, np.float64)[:, :, 2],
-            maps.albedo,
-            mask,
-            scene.diagonal,
-            scene.mean_albedo,
-        )
+        tracer: SceneTracer | HeightfieldTracer = _heightfield_tracer(scene, maps)
     else:
         tracer = scene_tracer if scene_tracer is not None else SceneTracer(scene)
     traced = trace_points(
@@ -607,32 +454,7 @@ def trace_reference(
         offsets=default_offsets(p_world, scene.diagonal, cam_dist),
     )
 
-    band4 = {}
-    for b in BANDS:
-        img = np.ones((h * w, 4), np.float32)
-        img[flat, :3] = traced.bands_rgb[b]
-        img[flat, 3] = traced.bands[b]
-        band4[b] = img.reshape(h, w, 4)
-    comb = combine_bands(band4, settings)
-    comb = np.where(mask[:, :, None], comb, np.float32(1.0)).astype(np.float32)
-    final = ref.composite(
-        maps.normal, maps.albedo, mask, comb[:, :, :3], composite_constants(settings)
-    )
-    out = Maps(
-        position=np.asarray(maps.position, np.float32),
-        normal=np.asarray(maps.normal, np.float32),
-        albedo=np.asarray(maps.albedo, np.float32),
-        mask=mask,
-        **{b: band4[b][:, :, 3] for b in BANDS},
-        **{f"{b}_rgb": band4[b][:, :, :3] for b in BANDS},
-        obscurance=comb[:, :, 3],
-        obscurance_rgb=comb[:, :, :3],
-        final=final,
-        view=np.asarray(maps.view, np.float32),
-        projection=np.asarray(maps.projection, np.float32),
-        settings=settings.to_json(),
-        timings_ms={"trace": traced.seconds * 1e3, "build": traced.build_seconds * 1e3},
-    )
+    out = _traced_maps(maps, traced, flat, settings)
     return Reference(
         maps=out,
         spp=spp,
