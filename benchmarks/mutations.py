@@ -241,7 +241,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "bleeding-inverted",
         "--bleeding 1 gives grey and 0 the occluder's colour (shader and twin)",
         (
-            (SH + "obscurance.frag", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
+            (SH + "occluder.glsl", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
             (
                 R,
                 "(F32(1.0 - bleeding) + col * F32(bleeding))",
@@ -249,6 +249,29 @@ MUTATIONS: tuple[Mutation, ...] = (
             ),
         ),
         (EFFECTS,),
+    ),
+    # --- the horizon estimator (horizon.frag and reference.horizon)
+    Mutation(
+        "horizon-beyond-reach-closed",
+        "the horizon estimator closes the sectors of hits beyond d_max (shader and twin)",
+        (
+            (SH + "horizon.frag", "* vec4(c, 1.0) : vec4(1.0);", "* vec4(c, 1.0) : vec4(0.0);"),
+            (R, "np.c_[col, np.ones_like(rho)], 1", "np.c_[col, np.ones_like(rho)], 0"),
+        ),
+        (TRANSFER,),
+    ),
+    Mutation(
+        "horizon-ignores-hit-distance",
+        "the horizon estimator weighs every hit as touching P: rho(0) (shader and twin)",
+        (
+            (SH + "horizon.frag", "sso_transfer(dist / d_max)", "sso_transfer(0.0)"),
+            (
+                R,
+                "rho = transfer(np.where(dist < d_max, dist / d_max, 0), c.transfer)",
+                "rho = transfer(np.zeros_like(dist), c.transfer)",
+            ),
+        ),
+        (TRANSFER,),
     ),
     # --- the band constants (the twin reads the same objects: only an independent test sees)
     Mutation(

@@ -12,6 +12,8 @@ acceptance rule), on G-buffers built so that they are known in closed form:
   ``∫₀¹ ρ(alpha √u) du``, compared with ``scipy.integrate.quad`` of the definition.
 * a *shell* at x = 0.5 whose directions make a fixed angle with n: just inside the limit angle
   every sample is accepted (the paper gives ρ(0.5) exactly), just outside none is (1, open).
+  For the horizon estimator every hit on it lies at x = 0.5, so each transfer's map is
+  ``1 - S (1 - ρ(0.5))`` with one closed share S, measured by ``ao``; beyond d_max it is 1.
 """
 
 from __future__ import annotations
@@ -146,3 +148,25 @@ def test_hemisphere_counts_open_samples_as_one(renderer):
     assert _at_p(renderer, _shell(70.0), settings) == pytest.approx(1.0, abs=1e-6)
     # Every sample accepted at x = 0.5 (none lands on P itself at this radius and count).
     assert _at_p(renderer, _shell(55.0), settings) == pytest.approx(math.sqrt(0.5), abs=1e-3)
+
+
+def _horizon(transfer: str) -> SSOSettings:
+    return _settings(transfer, "horizon", angle=90.0)
+
+
+def test_horizon_counts_hits_beyond_the_reach_as_open(renderer):
+    # Every surface the slices meet lies 1.5 d_max from P: each sector it closes is open.
+    assert _at_p(renderer, _shell(30.0, x=1.5), _horizon("sqrt")) == pytest.approx(1.0, abs=1e-6)
+    # The same shell within reach closes sectors: the test can fail.
+    assert _at_p(renderer, _shell(30.0, x=0.5), _horizon("sqrt")) < 0.95
+
+
+def test_horizon_weighs_each_closed_sector_by_the_transfer(renderer):
+    # Every hit is 0.5 d_max from P, so one closed share S (the geometry's) gives
+    # 1 - S (1 - rho(0.5)) for every transfer; ao (rho = 0) measures S itself.
+    shell = _shell(30.0, x=0.5)
+    share = 1.0 - _at_p(renderer, shell, _horizon("ao"))
+    assert share > 0.05
+    for name in ("sqrt", "linear", "exp"):
+        expected = 1.0 - share * (1.0 - DEFINITIONS[name](0.5))
+        assert _at_p(renderer, shell, _horizon(name)) == pytest.approx(expected, abs=1e-4), name
