@@ -208,6 +208,34 @@ def test_headless_screenshot_matches_offscreen_render(display, tmp_path, rendere
     np.testing.assert_allclose(printed["target"], camera.target, atol=1e-5)
 
 
+def test_viewer_from_python_with_plain_arguments(display, tmp_path, renderer):
+    """``Viewer(scene, camera, settings, ...)`` needs no command line: a script opens it with a
+    camera and settings of its own, and the window shows what render_scene draws with them."""
+    camera = Camera((2.5, 2.0, 6.0), (0.0, 0.8, 0.0), fov=50.0)
+    settings = SSOSettings(bleeding=0.3).replace_band("high", enabled=False)
+    script = (
+        "from obscurances.camera import Camera\n"
+        "from obscurances.loaders import load_scene\n"
+        "from obscurances.settings import SSOSettings\n"
+        "from obscurances.viewer import Viewer\n"
+        f"v = Viewer(load_scene('cornell'), Camera({camera.eye}, {camera.target}, fov=50.0),\n"
+        "           SSOSettings(bleeding=0.3).replace_band('high', enabled=False),\n"
+        f"           size=({W}, {H}), frames=2, screenshot='py.png', hide_ui=True)\n"
+        "try:\n    v.run()\nfinally:\n    v.close()\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=tmp_path,
+        env=_env(display),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert proc.returncode == 0, proc.stderr
+    expected = images(offscreen(renderer, load_scene("cornell"), camera, settings=settings))
+    assert_matches("viewer_python", png(tmp_path / "py.png"), expected["final"])
+
+
 @pytest.mark.parametrize("mode", ["albedo", "normal"])
 def test_gbuffer_views_show_the_decoded_gbuffer(display, tmp_path, renderer, mode):
     """--view albedo / normal decode the G-buffer's codes (albedo.glsl, normal.glsl) as the

@@ -2,8 +2,9 @@
 
 Rooms: :mod:`.app` (the window, the GL context and the frame loop: :class:`Viewer`),
 :mod:`.controls` (orbit, pan, zoom and fly), :mod:`.modes` (what the window shows and the display
-pass ``view.frag``), :mod:`.panel` (the ImGui panel and overlay), :mod:`.replay` (scripted runs)
-and :mod:`.reference` (a reference frame for the compare views). The command line's flags are
+pass ``view.frag``), :mod:`.panel` (the ImGui panel and overlay), :mod:`.replay` (scripted runs),
+:mod:`.capture` (screenshots and F12) and :mod:`.reference` (a reference frame for the compare
+views). The command line's flags are
 read in :mod:`obscurances.cli.view`; :class:`Viewer` takes plain arguments.
 
 Controls: left drag orbits, middle or shift + left drag pans, the wheel zooms, the right button

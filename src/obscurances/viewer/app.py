@@ -23,6 +23,7 @@ from ..camera import Camera
 from ..errors import GLUnavailableError, ObscuranceError, SettingsError
 from ..scene import Scene
 from ..settings import SSOSettings
+from .capture import save_png, write_f12
 from .controls import Controls, ViewCamera
 from .modes import ViewPass, check_mode, view_mode
 from .panel import Panel
@@ -437,43 +438,13 @@ class Viewer:
         return np.flipud(np.frombuffer(data, np.uint8).reshape(h, w, 3)).copy()
 
     def _save_png(self, image: np.ndarray | None, path: Path) -> None:
-        from PIL import Image
-
-        if image is None:
-            raise ObscuranceError(
-                f"nothing to write to '{path}': the window has no pixels", "give the window a size"
-            )
-        try:
-            if path.parent != Path(""):
-                path.parent.mkdir(parents=True, exist_ok=True)
-            Image.fromarray(image).save(path)
-        except OSError as exc:
-            raise ObscuranceError(
-                f"cannot write screenshot '{path}' ({exc.strerror or exc})",
-                "choose a writable path",
-            ) from None
+        save_png(image, path)
 
     def _write_f12(self, image: np.ndarray) -> None:
-        from PIL import Image
-
-        from ..output import write_outputs
-
-        base = self.screenshot.parent if self.screenshot else Path.cwd()
-        stem = self.screenshot.stem if self.screenshot else "view"
-        folder = base / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
-        n = 2
-        while folder.exists():
-            folder = base / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{n}"
-            n += 1
         try:
-            maps = self.renderer.read_maps(self.settings)
-            write_outputs(maps, folder)
-            Image.fromarray(image).save(folder / "window.png")
+            folder = write_f12(self.renderer.read_maps(self.settings), image, self.screenshot)
         except ObscuranceError as exc:
             self.fail(str(exc))
-            return
-        except OSError as exc:
-            self.fail(f"cannot write '{folder}/window.png' ({exc.strerror or exc})")
             return
         self.note(f"wrote {folder}/ (window.png, final.png ... maps.npz)")
 

@@ -115,7 +115,7 @@ class Replay:
                     return True, shots
                 if action == "screenshot":
                     shots.append(str(value))
-                else:
+                else:  # one method per action of REPLAY_ACTIONS: _drag, _mouse, _key ...
                     getattr(self, f"_{action}")(app, value)
             except ObscuranceError as exc:
                 raise ObscuranceError(f"{where} ({action}): {exc.problem}", exc.fix) from None
