@@ -28,6 +28,7 @@ from obscurances.dataset.keys import code_version
 from obscurances.dataset.manifest import load_manifest, parse_manifest
 from obscurances.dataset.plan import plan_samples
 from obscurances.dataset.views import camera_for
+from obscurances.errors import ObscuranceError
 from obscurances.trace import trace_reference
 
 BUNNY = Path(__file__).resolve().parents[1] / ".." / "shared" / "models" / "stanford-bunny"
@@ -342,6 +343,17 @@ def test_an_animation_gives_a_sample_per_frame(tmp_path):
     np.testing.assert_array_equal(a["view"], b["view"])  # the camera did not
 
 
+def test_without_ray_the_samples_run_in_this_process_and_it_says_so(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    manifest = write_manifest(tmp_path, "spp = 4\nsizes = ['64x48']\n[[models]]\nbuiltin = 'plane'")
+    said: list[str] = []
+    summary = run_dataset(manifest, tmp_path / "out", echo=said.append)
+    assert (summary.engine, summary.written) == ("process", 1)
+    assert len(said) == 1 and "Ray is not installed" in said[0] and "in this process" in said[0]
+    with pytest.raises(ObscuranceError, match="Ray is not installed"):
+        run_dataset(manifest, tmp_path / "out", address="auto", echo=said.append)
+
+
 # ----------------------------------------------------------------------------------------------
 # Killed mid-run: a real subprocess, SIGKILL
 # ----------------------------------------------------------------------------------------------
@@ -435,6 +447,31 @@ def test_one_or_two_ray_workers_give_the_bytes_of_one_process(small_run, ray_ses
         assert (summary.engine, summary.workers, summary.written) == ("ray", workers, 12)
         assert len(summary.rays_per_second) == workers
         assert digests(tmp_path / f"ray{workers}") == digests(out)
+
+
+def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path):
+    """SIGKILL to the worker's process: the run goes on with a new worker, the sample it was
+    making is failed, and the rerun makes that one only."""
+    import threading
+
+    manifest = write_manifest(tmp_path, RESUME.replace("count = 12", "count = 6"))
+    out = tmp_path / "out"
+    result: dict = {}
+    thread = threading.Thread(
+        target=lambda: result.update(s=run_dataset(manifest, out, workers=1, echo=quiet))
+    )
+    thread.start()
+    deadline = time.monotonic() + 120
+    while not (out / "index.jsonl").exists() or not (out / "index.jsonl").read_text():
+        assert time.monotonic() < deadline and thread.is_alive(), "no sample in 120 s"
+        time.sleep(0.02)
+    os.kill(int(rows_tolerant(out)[0]["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
+    thread.join(timeout=300)
+    summary = result["s"]
+    assert summary.failed >= 1 and summary.written + summary.failed == 12
+    assert "the worker died" in next(iter(summary.failures.values()))
+    rerun = run_dataset(manifest, out, workers=1, echo=quiet)
+    assert (rerun.written, rerun.skipped, rerun.failed) == (summary.failed, summary.written, 0)
 
 
 @pytest.mark.skipif(not BUNNY.is_dir(), reason="../shared/models/stanford-bunny is not here")

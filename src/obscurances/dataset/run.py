@@ -164,9 +164,12 @@ class _Sink:
         self.index = IndexAppender(folder)
         self.lock = threading.Lock()
         self.traced: dict[str, list[float]] = {}  # worker -> [rays, seconds]
+        self.closed = False
 
     def deliver(self, planned: Planned, fields: dict, data: bytes | None) -> None:
         with self.lock:
+            if self.closed:  # an interrupted run: a Ray thread finishing after the end
+                return
             if data is not None:
                 write_atomic(sample_path(self.folder, planned.key), data)
                 self.summary.written += 1
@@ -185,8 +188,10 @@ class _Sink:
         return {w: r / s for w, (r, s) in self.traced.items() if s > 0}
 
     def close(self) -> None:
-        self.bar.close()
-        self.index.close()
+        with self.lock:
+            self.closed = True
+            self.bar.close()
+            self.index.close()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -227,7 +232,7 @@ class _RayWorker:
         try:
             return self.ray.get(getattr(self.actor, method).remote(*args))
         except self.ray.exceptions.RayActorError as exc:
-            raise _WorkerDied(" ".join(str(exc).split())[:160]) from None
+            raise _WorkerDied(" ".join(str(exc).split()).split(".")[0]) from None
 
     def restart(self) -> None:
         self.ray.kill(self.actor)

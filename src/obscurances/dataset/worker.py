@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from ..errors import ObscuranceError
-from .keys import code_version
+from .keys import code_version, file_digest
 from .manifest import GROUPS
 from .views import camera_for, camera_record
 
@@ -53,6 +53,13 @@ class SampleWorker:
                 scene = load_scene(model["builtin"])
             else:
                 scene = load_model(model["path"])
+                # On a cluster the file is read on the worker's node: it must be the one whose
+                # content is in the sample keys.
+                if model["id"] != f"sha256:{file_digest(model['path'])}":
+                    return (
+                        f"model file '{model['path']}' on {socket.gethostname()} is not the "
+                        "driver's (its content differs); copy the same file to every node"
+                    )
             if model.get("animated"):
                 from ..animation import Animation
 
