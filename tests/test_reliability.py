@@ -99,7 +99,7 @@ def png_header(width: int, height: int) -> bytes:
 
 
 def _textured(image_name: str, image: bytes) -> Callable[[Path], object]:
-    obj = "mtllib m.mtl\nusemtl t\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+    obj = "mtllib m.mtl\nusemtl t\n" + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
 
     def run(tmp: Path):
         _file(image_name, image)(tmp)
@@ -165,8 +165,8 @@ CASES: list[Case] = [
          "up to 1e+38"),
     Case("coord-1e300", 8, "vertices at 1e300",
          _model("huge.obj", TRI + "v 1e300 0 0\nf 1 2 4\n"), "up to 1e+300"),
-    Case("seed-2^32", 8, "seed 4294967303 (2^32 + 7)", _render(settings=SSOSettings(seed=2**32 + 7)),
-         "[0, 2^32)"),
+    Case("seed-2^32", 8, "seed 4294967303 (2^32 + 7)",
+         _render(settings=SSOSettings(seed=2**32 + 7)), "[0, 2^32)"),
     Case("compare-nan", 8, "compare of maps full of NaN",
          _compare(_npz("nan.npz", **_maps(np.nan))), "NaN"),
     # item 9: the Python API's arguments
@@ -226,12 +226,12 @@ def _gltf_outside(tmp: Path):
         "asset": {"version": "2.0"},
         "buffers": [{"uri": "../data.bin", "byteLength": 36}],
         "bufferViews": [{"buffer": 0, "byteLength": 36}],
-        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
-                       "max": [1, 1, 0], "min": [0, 0, 0]}],  # fmt: skip
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
         "nodes": [{"mesh": 0}],
         "scenes": [{"nodes": [0]}],
     }
+    gltf["accessors"][0].update({"max": [1, 1, 0], "min": [0, 0, 0]})
     import json
 
     (tmp / "sub" / "m.gltf").write_text(json.dumps(gltf))

@@ -19,7 +19,7 @@ EXIT_INTERRUPTED = 130
 RUN_LIMIT = 120
 LINE_LIMIT = 480
 _CONTROL = {c: f"\\x{c:02x}" for c in range(32)} | {10: "\\n", 13: "\\r", 9: "\\t", 127: "\\x7f"}
-_LONG_RUN = re.compile(r"\S{%d,}" % (RUN_LIMIT + 1))
+_LONG_RUN = re.compile(rf"\S{{{RUN_LIMIT + 1},}}")
 
 
 def one_line(text: str) -> str:

@@ -123,12 +123,15 @@ def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
 
     All or nothing, through :func:`write_files`.
     """
-    pngs = {**images(maps), "panel": figure3(maps)}
-    writers: dict[str, Callable[[Path], None]] = {
-        f"{stem}.png": functools.partial(_save_png, img) for stem, img in pngs.items()
-    }
+    writers = png_writers(maps)
     writers["maps.npz"] = lambda path: np.savez_compressed(path, **maps.arrays())
     return write_files(out, writers)
+
+
+def png_writers(maps: Maps) -> dict[str, Callable[[Path], None]]:
+    """The PNGs of a frame as :func:`write_files` writers, keyed by file name."""
+    pngs = {**images(maps), "panel": figure3(maps)}
+    return {f"{stem}.png": functools.partial(_save_png, img) for stem, img in pngs.items()}
 
 
 def _save_png(img: np.ndarray, path: Path) -> None:
@@ -244,19 +247,19 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
         (tmp / "previous").mkdir()
         for name in writers:
             if os.path.lexists(out / name):  # an earlier run's file: kept until all are in
-                os.replace(out / name, tmp / "previous" / name)
+                _keep(out / name, tmp / "previous" / name)
                 backups[name] = tmp / "previous" / name
-            os.replace(tmp / name, out / name)
+            os.replace(tmp / name, out / name)  # atomic: the name is never missing
             moved.append(name)
         _fsync(out)
     except BaseException as exc:
         with _signals_deferred():
             for name in moved:
                 with contextlib.suppress(OSError):
-                    (out / name).unlink()
-            for name, backup in backups.items():
-                with contextlib.suppress(OSError):
-                    os.replace(backup, out / name)
+                    if name in backups:
+                        os.replace(backups[name], out / name)
+                    else:
+                        (out / name).unlink()
             if tmp is not None:
                 shutil.rmtree(tmp, ignore_errors=True)  # before the folders that hold it
             _remove_dirs(created)
@@ -265,6 +268,15 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
         raise
     shutil.rmtree(tmp, ignore_errors=True)
     return [out / n for n in writers]
+
+
+def _keep(path: Path, backup: Path) -> None:
+    """A second name for an earlier run's file (a hard link; a copy where links are refused),
+    so it can be put back while ``path`` itself is replaced atomically."""
+    try:
+        os.link(path, backup, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(path, backup, follow_symlinks=False)
 
 
 def _write_error(out: Path, exc: OSError) -> ObscuranceError:

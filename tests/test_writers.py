@@ -1,0 +1,202 @@
+"""The one output writer (obscurances.output.write_files) under hostile conditions (issue 14,
+items 2 to 5): concurrent writers, SIGTERM while writing, a full disk, folders named like an
+output. Processes are real (subprocesses), disks are real (a file-size limit stands in for a
+full one: the writes fail with EFBIG exactly where ENOSPC would).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from obscurances.errors import ObscuranceError
+from obscurances.output import write_outputs
+from obscurances.trace import Reference, write_reference
+
+# Builds synthetic Maps (no GL: the writer is what is tested) of one grey level per writer.
+MAPS = """
+import numpy as np
+from obscurances.renderer import Maps
+
+def maps(level, h=48, w=64):
+    one = np.full((h, w), level, np.float32)
+    rgb = np.full((h, w, 3), level, np.float32)
+    return Maps(position=rgb, normal=rgb, albedo=rgb, mask=np.ones((h, w), bool), low=one,
+                mid=one, high=one, low_rgb=rgb, mid_rgb=rgb, high_rgb=rgb, obscurance=one,
+                obscurance_rgb=rgb, final=rgb, view=np.eye(4), projection=np.eye(4),
+                settings="{}")
+"""
+_ns: dict = {}
+exec(MAPS, _ns)  # the same helper here and in the child processes
+maps = _ns["maps"]
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory) -> set[str]:
+    """The file names a frame's output has (the PNGs, maps.npz, ...), as the writer says."""
+    return {p.name for p in write_outputs(maps(0.5), tmp_path_factory.mktemp("names"))}
+
+
+def tree(root: Path) -> dict[str, bytes | None]:
+    """Every path under ``root`` with its bytes (None for folders)."""
+    return {
+        str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes())
+        for p in sorted(root.rglob("*"))
+    }
+
+
+def _child(code: str, *args: str, **kwargs) -> subprocess.Popen:
+    full = MAPS + textwrap.dedent(code)
+    return subprocess.Popen(
+        [sys.executable, "-c", full, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
+
+
+def test_folder_named_like_an_output_is_never_replaced(tmp_path):
+    out = tmp_path / "X"
+    (out / "final.png").mkdir(parents=True)
+    (out / "final.png" / "u").write_text("the user's")
+    before = tree(tmp_path)
+    with pytest.raises(ObscuranceError, match="is a folder, where an output file goes"):
+        write_outputs(maps(0.5), out)
+    assert tree(tmp_path) == before
+
+
+def test_reference_npz_folder_leaves_no_pngs(tmp_path):
+    out = tmp_path / "ref"
+    (out / "reference.npz").mkdir(parents=True)
+    before = tree(tmp_path)
+    ref = Reference(maps(0.5), 4, 0, False, 0, 1.0, 0.0, 1)
+    with pytest.raises(ObscuranceError, match=r"reference\.npz' is a folder"):
+        write_reference(ref, out)
+    assert tree(tmp_path) == before
+
+
+FULL_DISK = """
+import resource, sys
+from obscurances.errors import ObscuranceError
+what, out = sys.argv[1], sys.argv[2]
+m = maps(0.25, 240, 320)
+rng = np.random.default_rng(0)
+m.low[:], m.final[:] = rng.random(m.low.shape), rng.random(m.final.shape)  # noise: large files
+resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, resource.RLIM_INFINITY))
+try:
+    if what == "render":
+        from obscurances.output import write_outputs
+        write_outputs(m, out)
+    else:
+        from obscurances.compare import write_figures
+        a = m.arrays()
+        b = {k: np.asarray(v) * 0.5 if v.dtype.kind == "f" else v for k, v in a.items()}
+        write_figures(a, b, out)
+except ObscuranceError as exc:
+    print("refused:", exc)
+"""
+
+
+@pytest.mark.parametrize("what", ["render", "compare"])
+def test_full_disk_leaves_out_as_it_was(tmp_path, what):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    (out / "final.png").write_bytes(b"an earlier run's")
+    (out / "low_compare.png").write_bytes(b"an earlier comparison")
+    before = tree(tmp_path)
+    proc = _child(FULL_DISK, what, str(out))
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr[-2000:]
+    assert "refused: cannot write the outputs" in stdout and "File too large" in stdout
+    assert tree(tmp_path) == before
+
+
+WRITER = """
+import json, os, sys, time
+from obscurances.errors import ObscuranceError
+from obscurances.output import write_outputs
+level, out, rounds, start = float(sys.argv[1]), sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+names = set(sys.argv[5].split(","))
+m = maps(level, 12, 16)
+counts = {"ok": 0, "errors": 0, "missing": 0}
+while time.time() < start:  # both writers begin together
+    time.sleep(0.001)
+for _ in range(rounds):
+    try:
+        write_outputs(m, out)
+    except ObscuranceError:
+        counts["errors"] += 1
+        continue
+    counts["ok"] += 1
+    counts["missing"] += bool(names - set(os.listdir(out)))  # checked right after a success
+print(json.dumps(counts))
+"""
+
+
+def test_concurrent_writers_lose_no_file(tmp_path, outputs):
+    """Two processes write one --out 60 times each, in step. Every write succeeds and leaves
+    every file in place (before the lock, one writer's rollback deleted the other's files,
+    and files went missing between two os.replace calls)."""
+    out = tmp_path / "out"
+    start = str(time.time() + 1.5)
+    names = ",".join(sorted(outputs))
+    procs = [_child(WRITER, level, str(out), "60", start, names) for level in ("0.2", "0.8")]
+    results = [p.communicate(timeout=180) for p in procs]
+    for p, (stdout, stderr) in zip(procs, results, strict=True):
+        assert p.returncode == 0, stderr[-2000:]
+        assert json.loads(stdout) == {"ok": 60, "errors": 0, "missing": 0}
+    assert {p.name for p in out.iterdir()} == outputs  # nothing missing, no staging left
+    with np.load(out / "maps.npz") as z:
+        level = float(z["low"][0, 0])
+    low = np.asarray(Image.open(out / "low.png"))
+    assert low[0, 0] == round(level * 255)  # the PNGs and maps.npz come from the same writer
+
+
+TERMINATED = """
+import sys
+from obscurances.output import write_outputs
+m = maps(0.5, 512, 512)
+print("ready", flush=True)
+try:
+    while True:
+        write_outputs(m, sys.argv[1])
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(130)
+"""
+
+
+@pytest.mark.parametrize("delay", [0.2, 0.5, 0.9])
+def test_sigterm_while_writing_leaves_no_staging(tmp_path, delay, outputs):
+    out = tmp_path / "out"
+    proc = _child(TERMINATED, str(out))
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(delay)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    # Killed outside the writer (SIGTERM's default) or rolled back inside it: either way no
+    # staging folder, and --out holds a complete set (or nothing yet).
+    assert proc.returncode in (130, -signal.SIGTERM), stderr[-2000:]
+    leftovers = [p for p in tmp_path.rglob(".obscurances-*")]
+    assert leftovers == []
+    names = {p.name for p in out.iterdir()} if out.exists() else set()
+    assert names in (set(), outputs)
+
+
+def test_write_files_reports_its_paths(tmp_path, outputs):
+    paths = write_outputs(maps(0.5), tmp_path / "a" / "b")
+    assert {p.name for p in paths} == outputs and all(p.is_file() for p in paths)
+    assert json.loads(np.load(tmp_path / "a" / "b" / "maps.npz")["settings"].item()) == {}
+    assert os.listdir(tmp_path / "a" / "b") and not list(tmp_path.rglob(".obscurances-*"))
