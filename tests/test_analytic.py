@@ -19,7 +19,7 @@ def world(maps) -> np.ndarray:
     return maps.position.astype(np.float64) @ inv[:3, :3].T + inv[:3, 3]
 
 
-@pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
+@pytest.mark.parametrize("estimator", ["paper", "hemisphere", "horizon"])
 @pytest.mark.parametrize("eye", [(0, 0, 5), (1.5, 1.0, 4)])
 def test_flat_plane_is_unoccluded(renderer, estimator, eye):
     maps = render_scene(
@@ -47,7 +47,7 @@ def _floor_profile(maps, key: str, edges: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-@pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
+@pytest.mark.parametrize("estimator", ["paper", "hemisphere", "horizon"])
 def test_crease_darkens_toward_the_corner(renderer, estimator):
     settings = SSOSettings(estimator=estimator, seed=1)
     maps = render_scene(
@@ -63,7 +63,7 @@ def test_crease_darkens_toward_the_corner(renderer, estimator):
     # Monotonic on average: each bin at least as open as the one nearer the wall (noise 0.01).
     assert np.all(np.diff(profile) > -0.01), profile
     # The hemisphere estimator counts every sample that found nothing as open: fainter.
-    assert profile[-1] - profile[0] > (0.1 if estimator == "paper" else 0.05), profile
+    assert profile[-1] - profile[0] > (0.05 if estimator == "hemisphere" else 0.1), profile
 
 
 def test_red_wall_bleeds_onto_white_floor(renderer):
@@ -88,11 +88,14 @@ def test_red_wall_bleeds_onto_white_floor(renderer):
 
 
 def test_small_bump_shows_in_high_not_low(renderer):
+    # The paper's band design: the low band's narrow cone (40 degrees) keeps only what lies
+    # above P. (The horizon estimator has no cone by default: its low band is W(P) over its
+    # reach, where a near bump occludes too, as in the traced low band.)
     maps = render_scene(
         "bump",
         size=(200, 150),
         camera=Camera((0, 5, 7), (0, 0, 0)),
-        settings=SSOSettings(seed=2),
+        settings=SSOSettings.preset("paper").replace(seed=2),
         renderer=renderer,
     )
     w = world(maps)
@@ -139,7 +142,10 @@ def test_smooth_normals_make_curved_surfaces_occlude_themselves(renderer):
     ico = _icosphere((0.0, 0.0, 0.0), 1.0, 1)  # 80 triangles
     scene = Scene([MeshPart(ico.positions, ico.faces, normals=ico.normals)], "sphere").validate()
     camera = Camera((0, 0, 4), (0, 0, 0))
-    wide = SSOSettings()  # a wide cone, in which a tilted normal finds the neighbouring facets
+    # The paper's estimator in a wide cone, in which a tilted normal finds the neighbouring facets
+    # (the horizon estimator darkens the smooth sphere too, by 0.016 on average, and leaves the
+    # flat one exactly open).
+    wide = SSOSettings(estimator="paper")
     for b in ("low", "mid", "high"):
         wide = wide.replace_band(b, angle=85.0)
     flat = render_scene(scene, size=(96, 72), camera=camera, settings=wide, renderer=renderer)

@@ -371,6 +371,15 @@ def _normalize(v: np.ndarray) -> np.ndarray:
     return (v / np.sqrt(_dot(v, v))[:, None]).astype(F32)
 
 
+def _angle(v: np.ndarray, side_axis: np.ndarray, view: np.ndarray, side: int) -> np.ndarray:
+    """``sso_angle``: atan2 unwrapped to the side's half-turn."""
+    theta = _atan2(_dot(v, side_axis), _dot(v, view))
+    two_pi = F32(2.0) * F32(3.14159265)
+    if side > 0:
+        return np.where(theta < 0, theta + two_pi, theta).astype(F32)
+    return np.where(theta > 0, theta - two_pi, theta).astype(F32)
+
+
 def _share_below(theta, gamma, sin_gamma, g_lo, g_0, inv_whole, lo, hi):
     """``sso_share_below``: the cumulative cosine weight of the slice up to ``theta``."""
     t = np.clip(theta, lo, hi)
@@ -473,14 +482,14 @@ def horizon(
                 sp = pos[qy, qx]
                 v = sp - p
                 d = np.sqrt(_dot(v, v))
-                theta = _atan2(_dot(v, side_axis), _dot(v, view))
+                theta = _angle(v, side_axis, view, side)
                 share = np.where(_dot(v, n) > F32(c.bias), _share_below(theta, *sl), tangent)
                 share = share.astype(F32)
                 a, b = share, share
                 if c.thick:
                     safe = np.where(ok[:, None], sp, F32(-1.0))  # off-surface: any direction
                     back = v * F32(c.inv_thickness) + _normalize(safe)
-                    bs = _share_below(_atan2(_dot(back, side_axis), _dot(back, view)), *sl)
+                    bs = _share_below(_angle(back, side_axis, view, side), *sl)
                     a, b = np.minimum(a, bs), np.maximum(b, bs)
                 depth = -sp[:, 2]
                 ratio = np.exp(F32(c.log_depth_ratio) * (t - prev_t)).astype(F32)

@@ -324,7 +324,7 @@ class SSOSettings:
         },
     )
     thickness: float = _knob(
-        1.0,
+        0.0,
         "assumed thickness of what the depth buffer shows, behind each visible point "
         "(estimator horizon; 0: thin shells, as the height-field reference assumes; large: "
         "solid, as horizon-based AO assumes)",

@@ -65,6 +65,14 @@ float sso_g(Slice s, float t) {
     return 0.25 * (2.0 * t * s.sin_gamma - cos(2.0 * t - s.gamma));
 }
 
+// theta of a direction on one side of the slice: atan's (-pi, pi] unwrapped to that side's
+// half-turn, so a direction beyond the back of the hemisphere clamps to its own side's end.
+float sso_angle(vec3 v, vec3 side_axis, vec3 view, int side) {
+    float theta = atan(dot(v, side_axis), dot(v, view));
+    return side > 0 ? (theta < 0.0 ? theta + 2.0 * SSO_PI : theta)
+                    : (theta > 0.0 ? theta - 2.0 * SSO_PI : theta);
+}
+
 float sso_share_below(Slice s, float theta) {
     float t = clamp(theta, s.lo, s.hi);
     float c = t <= 0.0 ? s.g_lo - sso_g(s, t) : s.g_lo - 2.0 * s.g_0 + sso_g(s, t);
@@ -140,12 +148,12 @@ void main() {
                 vec3 v = sp.xyz - p;
                 float d = length(v);
                 float share = dot(v, n) > bias
-                    ? sso_share_below(s, atan(dot(v, side_axis), dot(v, view)))
+                    ? sso_share_below(s, sso_angle(v, side_axis, view, side))
                     : tangent;
                 float a = share, b = share;
 #if SSO_THICK
                 vec3 back = v * inv_thickness + normalize(sp.xyz);  // toward the back face
-                float back_share = sso_share_below(s, atan(dot(back, side_axis), dot(back, view)));
+                float back_share = sso_share_below(s, sso_angle(back, side_axis, view, side));
                 a = min(a, back_share);
                 b = max(b, back_share);
 #endif

@@ -1,0 +1,321 @@
+"""Estimators against both references, per band and combined, at measured frame cost (issue 11).
+
+    python benchmarks/estimators.py [--size 400x300] [--spp 256] [--scenes default,sponza]
+                                    [--models ../shared/models] [--cache DIR] [--rounds 3]
+
+For each scene of the quality report (the built-in scenes and the models found under
+``--models``): the SSO G-buffer at ``--size``, traced once against the scene and once against the
+height field (``trace_reference(heightfield=True)``: what one layer of depth can know), each
+with ``--spp`` rays (cached in ``--cache``); every configuration below rendered on it; MAE, SSIM
+and bias of each band and of the combined map against both references; the frame time of each
+configuration, interleaved with the others round by round on the same machine; two pattern
+measures of the single frame (the spectral peak at the 4x4 tile's frequency, and the fraction of
+isolated outlier pixels). Writes docs/bench/estimators.json, the gallery images, and the section
+between the ``estimators`` markers of docs/quality.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from obscurances import Renderer, SSOSettings
+from obscurances.compare import map_metrics
+from obscurances.settings import BANDS
+from obscurances.trace import trace_reference
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from quality import BUILTIN, MODELS, load
+
+ROOT = Path(__file__).resolve().parents[1]
+MAPS = (*BANDS, "obscurance", "obscurance_rgb")
+BEGIN, END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
+# Issue 11's bars: the high and mid bands against the height field (MAE, SSIM).
+BARS = {"high": (0.04, 0.85), "mid": (0.06, 0.80)}
+TILE = 4  # the rotation tile of the paper's pattern (settings.ROTATION_TILE)
+
+
+def _bands(s: SSOSettings, **changes) -> SSOSettings:
+    for b in BANDS:
+        s = s.replace_band(b, **changes)
+    return s
+
+
+def configs() -> dict[str, SSOSettings]:
+    """The configurations compared. ``before`` is the default of f9b8da4 (the paper's estimator
+    with the bands at 1/4, 1/2, 1 size and filtered 3, 2, 0), which the new one must beat."""
+    paper = SSOSettings.preset("paper")
+    before = paper
+    for b, (k, r) in zip(BANDS, ((4, 3), (2, 2), (1, 0)), strict=True):
+        before = before.replace_band(b, resolution=k, filter_radius=r)
+    new = SSOSettings()
+    return {
+        "before (paper, f9b8da4 default)": before,
+        "hemisphere": before.replace(estimator="hemisphere"),
+        "preset paper": paper,
+        "horizon (default)": new,
+        "horizon thickness 1": new.replace(thickness=1.0),
+        "horizon thickness 1000": new.replace(thickness=1000.0),
+        "horizon 2x4 every band": _bands(new, slices=2, steps=4),
+        "horizon 4x8 every band": _bands(new, slices=4, steps=8),
+    }
+
+
+# ---------------------------------------------------------------------------------- references
+def references(name, scene, maps, spp: int, cache: Path) -> dict[str, dict[str, np.ndarray]]:
+    """The scene and height-field traces of ``maps``'s G-buffer, cached by their inputs."""
+    base = SSOSettings()  # reaches, transfer, bleeding: what the traces depend on
+    key = hashlib.sha256(
+        json.dumps([name, maps.position.shape, spp, base.to_dict()], sort_keys=True).encode()
+        + maps.position.tobytes()
+    ).hexdigest()[:16]
+    out = {}
+    for kind, hf in (("scene", False), ("heightfield", True)):
+        f = cache / f"{name}-{kind}-{spp}-{key}.npz"
+        if not f.exists():
+            t0 = time.perf_counter()
+            ref = trace_reference(scene, maps, base, spp=spp, heightfield=hf).maps
+            np.savez(f, **ref.arrays())
+            print(f"  {name}: {kind} traced, {spp} spp, {time.perf_counter() - t0:.0f} s")
+        with np.load(f) as z:
+            out[kind] = {k: z[k] for k in (*MAPS, "mask")}
+    return out
+
+
+# ---------------------------------------------------------------------------------- measures
+def tile_peak(o: np.ndarray, mask: np.ndarray) -> float:
+    """Power at the 4x4 tile's frequencies over the median power of the same radius band:
+    about 1 for noise without period, far above for a regular dot pattern."""
+    a = np.where(mask, o - o[mask].mean(), 0.0)
+    p = np.abs(np.fft.fft2(a)) ** 2
+    h, w = a.shape
+    fy, fx = np.meshgrid(np.fft.fftfreq(h), np.fft.fftfreq(w), indexing="ij")
+    r = np.hypot(fx, fy)
+    at = [(round(f1 * h) % h, round(f2 * w) % w) for f1, f2 in ((0, 0.25), (0.25, 0), (0.25, 0.25))]
+    peak = max(p[i, j] for i, j in at)
+    ring = (np.abs(r - 0.25) < 0.03) | (np.abs(r - 0.3536) < 0.03)
+    return float(peak / max(np.median(p[ring]), 1e-30))
+
+
+def outliers(o: np.ndarray, mask: np.ndarray, step: float = 0.1) -> float:
+    """Fraction of covered pixels (with their 3x3 neighbourhood covered) more than ``step``
+    from the median of their eight neighbours: isolated dots."""
+    h, w = o.shape
+    inner = mask[1:-1, 1:-1].copy()
+    nb = []
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dy or dx:
+                nb.append(o[1 + dy : h - 1 + dy, 1 + dx : w - 1 + dx])
+                inner &= mask[1 + dy : h - 1 + dy, 1 + dx : w - 1 + dx]
+    med = np.median(np.stack(nb), axis=0)
+    off = np.abs(o[1:-1, 1:-1] - med) > step
+    return float(off[inner].mean()) if inner.any() else 0.0
+
+
+def measure(maps: dict, refs: dict) -> dict:
+    mask = refs["scene"]["mask"].astype(bool)
+    out: dict = {}
+    for kind, ref in refs.items():
+        out[kind] = {}
+        for m in MAPS:
+            mm = map_metrics(maps[m], ref[m], mask)
+            out[kind][m] = {k: mm[k] for k in ("mae", "ssim", "bias")}
+    out["tile_peak"] = tile_peak(maps["obscurance"], mask)
+    out["outliers"] = outliers(maps["obscurance"], mask)
+    return out
+
+
+def frame_times(renderer, camera, size, settings: dict[str, SSOSettings], rounds: int) -> dict:
+    """Median frame milliseconds per configuration, interleaved: per round every configuration
+    draws one untimed frame, then two timed ones (render + finish, the application's frame)."""
+    times: dict[str, list[float]] = {k: [] for k in settings}
+    for _ in range(rounds):
+        for k, s in settings.items():
+            renderer.render(camera, s, size, keep_bands=False)
+            renderer.ctx.finish()
+            for _ in range(2):
+                t0 = time.perf_counter()
+                renderer.render(camera, s, size, keep_bands=False)
+                renderer.ctx.finish()
+                times[k].append((time.perf_counter() - t0) * 1e3)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def gallery(name: str, sso: dict, refs: dict, img_dir: Path) -> str:
+    """SSO default | height field | scene reference | signed error against the scene."""
+    mask = refs["scene"]["mask"].astype(bool)
+    grey = np.float32(0.35)  # background: a value no map has
+    cells = []
+    for a in (sso["obscurance"], refs["heightfield"]["obscurance"], refs["scene"]["obscurance"]):
+        cells.append(np.where(mask, a, grey))
+    err = sso["obscurance"] - refs["scene"]["obscurance"]
+    cells.append(np.where(mask, np.clip(0.5 + 2.5 * err, 0, 1), grey))
+    img = np.concatenate(cells, axis=1)
+    path = img_dir / f"estimators_{name}.png"
+    Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(path, optimize=True)
+    return path.relative_to(ROOT).as_posix()
+
+
+# ---------------------------------------------------------------------------------- report
+def _f(x, d=3):
+    return "–" if x is None else f"{x:.{d}f}"
+
+
+def _machine(m: dict) -> str:
+    return f"{m.get('cpus', '?')} CPUs, {m.get('platform', '?')}, Python {m.get('python', '?')}"
+
+
+def report(result: dict) -> list[str]:
+    names = list(result["configs"])
+    new, old = "horizon (default)", "before (paper, f9b8da4 default)"
+    lines = [
+        BEGIN,
+        "## Estimators against both references",
+        "",
+        f"Written by `python benchmarks/estimators.py` on {_machine(result['machine'])} "
+        f"({result['date']}): {result['size']} pixels, references of {result['spp']} rays per "
+        "pixel traced against the scene (the truth) and against the height field (what one "
+        "layer of depth can know). Frame times are medians of frames drawn interleaved with "
+        "every other configuration on the same machine; *cost* is the ratio to the f9b8da4 "
+        "default on the same scene. *tile peak*: power at the 4x4 tile's frequency over the "
+        "median power at that radius (about 1: no period); *dots*: fraction of covered pixels "
+        "more than 0.1 from the median of their 8 neighbours.",
+        "",
+        "### The bars of issue 11 on every scene (the default against the f9b8da4 default)",
+        "",
+        "| scene | high vs height field MAE / SSIM | mid vs height field MAE / SSIM "
+        "| combined vs scene MAE (before) | SSIM (before) | cost |",
+        "|---|---|---|---|---|---:|",
+    ]
+    for scene, rec in result["scenes"].items():
+        n, o = rec["configs"][new], rec["configs"][old]
+        cells = [scene]
+        for b in ("high", "mid"):
+            mae, ssim = n["heightfield"][b]["mae"], n["heightfield"][b]["ssim"]
+            ok = mae <= BARS[b][0] and (ssim or 0) >= BARS[b][1]
+            cells.append(f"{_f(mae)} / {_f(ssim, 2)} {'✓' if ok else '✗'}")
+        nm, om = n["scene"]["obscurance"]["mae"], o["scene"]["obscurance"]["mae"]
+        cells.append(f"{_f(nm)} ({_f(om)}) {'✓' if nm < om else '✗'}")
+        cells.append(
+            f"{_f(n['scene']['obscurance']['ssim'], 2)} ({_f(o['scene']['obscurance']['ssim'], 2)})"
+        )
+        cells.append(f"{rec['frame_ms'][new] / rec['frame_ms'][old]:.2f}x")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "### Every configuration, per scene", ""]
+    head = (
+        "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
+        "| combined scene (SSIM) | bias scene | tile peak | dots |"
+    )
+    for scene, rec in result["scenes"].items():
+        lines += [
+            f"**{scene}** (MAE; hf = against the height field)",
+            "",
+            head,
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for k in names:
+            c = rec["configs"][k]
+            hf, sc = c["heightfield"], c["scene"]
+            ms, cost = rec["frame_ms"][k], rec["frame_ms"][k] / rec["frame_ms"][old]
+            lines.append(
+                f"| {k} | {ms:.0f} | {cost:.2f}x"
+                f" | {_f(hf['low']['mae'])} | {_f(hf['mid']['mae'])} | {_f(hf['high']['mae'])}"
+                f" | {_f(hf['obscurance']['mae'])} ({_f(hf['obscurance']['ssim'], 2)})"
+                f" | {_f(sc['obscurance']['mae'])} ({_f(sc['obscurance']['ssim'], 2)})"
+                f" | {sc['obscurance']['bias']:+.3f} | {c['tile_peak']:.1f}"
+                f" | {100 * c['outliers']:.2f} % |"
+            )
+        hfo = rec["heightfield_vs_scene"]
+        lines += [
+            "",
+            f"Height field against the scene: combined MAE {_f(hfo['mae'])}, SSIM "
+            f"{_f(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
+            "",
+            f"![{scene}: SSO default | height field | scene reference | error]"
+            f"({Path(rec['gallery']).relative_to('docs').as_posix()})",
+            "",
+        ]
+    lines.append(END)
+    return lines
+
+
+def write_doc(result: dict, doc: Path) -> None:
+    text = doc.read_text() if doc.exists() else ""
+    block = "\n".join(report(result)) + "\n"
+    if BEGIN in text and END in text:
+        text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END) + 1 :]
+    else:
+        text = text.rstrip("\n") + "\n\n" + block
+    doc.write_text(text)
+
+
+# ---------------------------------------------------------------------------------- main
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="400x300")
+    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--scenes", default=",".join((*BUILTIN, *MODELS)))
+    ap.add_argument("--models", type=Path, default=ROOT.parent / "shared" / "models")
+    ap.add_argument("--cache", type=Path, default=Path("/tmp/obscurances-references"))
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "estimators.json")
+    ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "quality.md")
+    args = ap.parse_args(argv)
+    size = tuple(int(v) for v in args.size.split("x"))
+    args.cache.mkdir(parents=True, exist_ok=True)
+    img_dir = ROOT / "docs" / "img"
+    from _provenance import machine
+
+    renderer = Renderer()
+    cfg = {k: s.validate() for k, s in configs().items()}
+    result = {
+        "size": args.size,
+        "spp": args.spp,
+        "machine": machine(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "configs": {k: s.to_dict() for k, s in cfg.items()},
+        "scenes": {},
+    }
+    for name in args.scenes.split(","):
+        if name in MODELS and not (args.models / MODELS[name][0]).is_file():
+            print(f"  {name}: skipped, model not under {args.models}")
+            continue
+        scene, camera = load(name, args.models, size)
+        renderer.set_scene(scene)
+        renderer.render(camera, cfg["horizon (default)"], size)
+        refs = references(
+            name, scene, renderer.read_maps(cfg["horizon (default)"]), args.spp, args.cache
+        )
+        rec = {"configs": {}}
+        for k, s in cfg.items():
+            renderer.render(camera, s, size)
+            maps = renderer.read_maps(s).arrays()
+            rec["configs"][k] = measure(maps, refs)
+            if k == "horizon (default)":
+                rec["gallery"] = gallery(name, maps, refs, img_dir)
+        mask = refs["scene"]["mask"].astype(bool)
+        hv = map_metrics(refs["heightfield"]["obscurance"], refs["scene"]["obscurance"], mask)
+        rec["heightfield_vs_scene"] = {k: hv[k] for k in ("mae", "ssim", "bias")}
+        rec["frame_ms"] = frame_times(renderer, camera, size, cfg, args.rounds)
+        result["scenes"][name] = rec
+        n = rec["configs"]["horizon (default)"]["scene"]["obscurance"]["mae"]
+        o = rec["configs"]["before (paper, f9b8da4 default)"]["scene"]["obscurance"]["mae"]
+        print(f"{name}: combined MAE against the scene {o:.3f} -> {n:.3f}", flush=True)
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(result, indent=1, sort_keys=True))
+    write_doc(result, args.doc)
+    print(f"wrote {args.json} and {args.doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
