@@ -5,8 +5,13 @@ settings frozen in a file, and the SHA-256 of every array it writes.
     python benchmarks/bitident.py --check benchmarks/bitident/hashes.json    # after it
 
 The settings come from ``benchmarks/bitident/settings.toml`` (``SSOSettings()`` of the commit the
-baseline was recorded at, written by ``--freeze``), so a later change of the defaults does not
-count as a difference. Besides ``render`` of every scene: one ``render --frames 3`` (temporal
+baseline was recorded at, f9b8da4, written by ``--freeze``), so a later change of the defaults
+does not count as a difference; the ``settings`` array (their JSON) is compared on the frozen
+keys only, since settings added later appear in it with their defaults. To record against an
+older commit: ``git worktree add /tmp/base REV`` and run ``--record`` with
+``PYTHONPATH=/tmp/base/src`` (the renders run in subprocesses that inherit it).
+
+Besides ``render`` of every scene: one ``render --frames 3`` (temporal
 accumulation), one ``reference`` (16 rays per pixel) and one ``animate`` into PNG frames, whose
 pixels are hashed. A run is a few tens of seconds on llvmpipe.
 """
@@ -33,12 +38,25 @@ def _run(*args: str) -> None:
     subprocess.run([sys.executable, "-m", "obscurances", *args], check=True, capture_output=True)
 
 
+def _frozen_keys(data, frozen):
+    """``data`` with only the keys ``frozen`` has (recursively): settings added after the
+    baseline keep their defaults and do not count as a difference."""
+    if isinstance(data, dict) and isinstance(frozen, dict):
+        return {k: _frozen_keys(data[k], frozen[k]) for k in frozen if k in data}
+    return data
+
+
+def _hash(name: str, array: np.ndarray) -> str:
+    if name == "settings":  # the settings as JSON: compared on the frozen keys
+        frozen = json.loads((HERE / "settings.json").read_text())
+        text = json.dumps(_frozen_keys(json.loads(str(array)), frozen), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
+
+
 def _npz_hashes(path: Path) -> dict[str, str]:
     with np.load(path) as data:
-        return {
-            k: hashlib.sha256(np.ascontiguousarray(data[k]).tobytes()).hexdigest()
-            for k in sorted(data.files)
-        }
+        return {k: _hash(k, data[k]) for k in sorted(data.files)}
 
 
 def _scenes() -> list[str]:
@@ -87,7 +105,9 @@ def main(argv: list[str] | None = None) -> int:
     hashes = record()
     if args.record:
         Path(args.record).write_text(json.dumps(hashes, indent=1, sort_keys=True) + "\n")
-        print(f"{sum(len(v) for v in hashes.values())} arrays in {len(hashes)} runs -> {args.record}")
+        print(
+            f"{sum(len(v) for v in hashes.values())} arrays in {len(hashes)} runs -> {args.record}"
+        )
         return 0
     want = json.loads(Path(args.check).read_text())
     bad = [
