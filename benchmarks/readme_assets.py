@@ -19,6 +19,7 @@ from pathlib import Path
 from PIL import Image
 
 from obscurances import Camera, render_scene
+from obscurances.cli.args import vec3
 from obscurances.output import figure3
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,9 +28,9 @@ SPONZA_CAMERA = ["--eye", "1150,180,-60", "--target", "-800,420,60", "--fov", "6
 
 
 def _camera_from_flags(flags: list[str]) -> Camera:
-    vec = {flags[i]: flags[i + 1] for i in range(0, len(flags), 2)}
-    parse = lambda s: tuple(float(x) for x in s.split(","))  # noqa: E731
-    return Camera(parse(vec["--eye"]), parse(vec["--target"]), fov=float(vec["--fov"]))
+    """The camera that ``flags`` (``--eye``, ``--target``, ``--fov``) give the command line."""
+    vec = dict(zip(flags[::2], flags[1::2], strict=True))
+    return Camera(vec3(vec["--eye"]), vec3(vec["--target"]), fov=float(vec["--fov"]))
 
 
 def panel_image(scene: str, path: Path, camera: Camera | None = None, width: int = 1200) -> None:
