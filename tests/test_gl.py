@@ -1,4 +1,4 @@
-"""The context module's process-wide setting: freed heap kept mapped on llvmpipe."""
+"""The context module: the freed heap kept mapped on llvmpipe, the software-rasteriser test."""
 
 from __future__ import annotations
 
@@ -52,3 +52,23 @@ def test_keep_freed_heap_keeps_freed_memory_resident():
 def test_keep_freed_heap_can_be_turned_off(monkeypatch):
     monkeypatch.setenv(gl.KEEP_HEAP_ENV, "0")
     assert gl.keep_freed_heap() is False
+
+
+class _Info:
+    def __init__(self, renderer: str):
+        self.info = {"GL_RENDERER": renderer}
+
+
+def test_is_software_names_the_cpu_rasterisers():
+    for name in ("llvmpipe (LLVM 15.0.6, 256 bits)", "softpipe", "Google SwiftShader"):
+        assert gl.is_software(_Info(name)), name
+    for name in ("NVIDIA H100 80GB HBM3/PCIe/SSE2", "AMD Radeon RX 7900", ""):
+        assert not gl.is_software(_Info(name)), name
+
+
+def test_the_bench_timer_follows_the_rasteriser():
+    from obscurances.timing import resolve_timer
+
+    assert resolve_timer(_Info("llvmpipe"), "auto") == "wall"
+    assert resolve_timer(_Info("NVIDIA H100"), "auto") == "gpu"
+    assert resolve_timer(_Info("llvmpipe"), "gpu") == "gpu"
