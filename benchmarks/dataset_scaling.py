@@ -2,7 +2,8 @@
 
 One manifest: five built-in scenes and the Stanford bunny (../shared/models/stanford-bunny), 8
 views each (an orbit of 4 and 4 random views around the model), 320x240, the G-buffer, the SSO
-maps and the scene reference at 128 rays per pixel: 48 samples. It runs into a fresh folder with
+maps and the scene reference at 128 rays per pixel: 48 samples, in chunks of 2 (so that the two
+workers end within a sample or two of each other). It runs into a fresh folder with
 1 worker and then with 2, in one local Ray session of 2 CPUs started once (so ``ray.init`` is in
 neither time; each run's time includes starting its workers: processes, GL contexts, shader
 compilation), prints samples per minute for each and checks that the two folders hold the same
@@ -42,7 +43,7 @@ def manifest_text(size: str, spp: int) -> str:
     models = "".join(f'[[models]]\nbuiltin = "{b}"\n\n' for b in BUILTINS)
     models += f'[[models]]\npath = "{BUNNY.resolve().as_posix()}"\n\n'
     return (
-        f'spp = {spp}\nsizes = ["{size}"]\nchunk = 4\nholds = ["gbuffer", "sso", "reference"]\n\n'
+        f'spp = {spp}\nsizes = ["{size}"]\nchunk = 2\nholds = ["gbuffer", "sso", "reference"]\n\n'
         + models
         + '[[views]]\nkind = "orbit"\ncount = 4\nelevation = 25.0\n\n'
         + '[[views]]\nkind = "around"\ncount = 4\nseed = 16\n'
@@ -81,6 +82,9 @@ def measure(args: argparse.Namespace) -> dict:
         manifest = work / "manifest.toml"
         manifest.write_text(manifest_text(args.size, args.spp))
         info = {"machine": machine(), "git": git_state()}
+        load = info["machine"]["loadavg_start"]
+        if load and load[0] > 0.5:
+            print(f"warning: load average {load[0]:.2f} at the start: the machine is not idle")
         start = time.perf_counter()
         ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
         info["ray_init_seconds"] = round(time.perf_counter() - start, 2)

@@ -112,7 +112,9 @@ def run_dataset(
     start = time.perf_counter()
     try:
         groups = chunks(todo, m.chunk)
-        if ray is not None:
+        if not groups:  # every sample is written already: no workers to start
+            pass
+        elif ray is not None:
             summary.workers = _run_ray(ray, groups, workers, address, threads or 1, sink)
         else:
             _drive(_LocalWorker(SampleWorker(threads=n)), groups, sink, threading.Event())
@@ -219,7 +221,7 @@ class _RayWorker:
         self.actor = self._start()
 
     def _start(self):
-        actor = self.actor_class.remote(self.threads)
+        actor = self.actor_class.remote(self.threads, own_process=True)
         theirs, ours = self.ray.get(actor.code_version.remote()), code_version()
         if theirs != ours:
             raise ObscuranceError(
@@ -303,10 +305,8 @@ def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int
         )
     try:
         n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)) // threads)
-        # llvmpipe rasterises on as many threads as it is told: one worker, its CPUs.
-        actor_class = ray.remote(SampleWorker).options(
-            num_cpus=threads, runtime_env={"env_vars": {"LP_NUM_THREADS": str(threads)}}
-        )
+        n = min(n, len(groups))  # a worker without a chunk would only start and stop
+        actor_class = ray.remote(SampleWorker).options(num_cpus=threads)
         source, stop, failed_models, errors = _as_queue(groups), threading.Event(), {}, []
 
         def drive() -> None:

@@ -24,10 +24,15 @@ from .views import camera_for, camera_record
 
 
 class SampleWorker:
-    """Renders and traces samples; ``threads``: tracing threads (the bytes do not depend on it)."""
+    """Renders and traces samples; ``threads``: tracing threads (the bytes do not depend on
+    it). ``own_process``: the worker is a process of its own (a Ray actor), whose llvmpipe may
+    rasterise on ``threads`` threads only (Mesa reads LP_NUM_THREADS when the GL context is
+    made), as Ray gives each worker its CPUs."""
 
-    def __init__(self, threads: int = 1):
+    def __init__(self, threads: int = 1, own_process: bool = False):
         self.threads = int(threads)
+        if own_process:
+            os.environ["LP_NUM_THREADS"] = str(self.threads)
         self.label = f"{socket.gethostname()}:{os.getpid()}"
         self._renderer = None
         self._model_id: str | None = None
