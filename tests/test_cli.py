@@ -38,7 +38,7 @@ DEFAULT_PASSES = tuple(
 W, H = 96, 72
 SIZE = f"{W}x{H}"
 PNGS = ("final", "obscurance", "low", "mid", "high", "bleeding", "panel")
-OUTPUT_FILES = {f"{n}.png" for n in PNGS} | {"maps.npz"}
+OUTPUT_FILES = {f"{n}.png" for n in PNGS} | {"maps.npz", "maps.exr"}
 BANDS = ("low", "mid", "high")
 BENCH_KEYS = (
     "pass_ms_median",

@@ -171,3 +171,42 @@ def test_albedo_uint8_is_decoded_from_srgb():
 def test_mistakes_are_named(depth, proj, kind, match):
     with pytest.raises(SettingsError, match=match):
         gbuffer_from_depth(depth, proj, kind=kind)
+
+
+def test_compute_obscurances_takes_a_depth_buffer(renderer):
+    """The API hook: depth and projection alone give the frame's obscurance back."""
+    from obscurances import compute_obscurances
+
+    maps = render_scene("cornell", size=SIZE, renderer=renderer)
+    depth = _gl_depth(renderer, maps.mask.shape)
+    settings = maps.settings  # a frame's settings string is taken back as they were
+    own = compute_obscurances(
+        maps.position, maps.normal, maps.albedo, maps.projection, settings,
+        mask=maps.mask, renderer=renderer,
+    )  # fmt: skip
+    got = compute_obscurances(
+        projection=maps.projection, settings=settings, depth=depth, albedo=maps.albedo,
+        renderer=renderer,
+    )  # fmt: skip
+    np.testing.assert_array_equal(got.mask, maps.mask)
+    diff = np.abs(got.obscurance - own.obscurance)[maps.mask]
+    # the rebuilt flat normals differ from the drawn ones at creases only
+    assert diff.mean() < 5e-3 and np.percentile(diff, 95) < 0.02, (diff.mean(), diff.max())
+    grey = compute_obscurances(projection=maps.projection, depth=depth, renderer=renderer)
+    np.testing.assert_allclose(grey.albedo[maps.mask], 0.5, atol=0.01)
+    with pytest.raises(SettingsError, match="both position and depth"):
+        compute_obscurances(maps.position, projection=maps.projection, depth=depth)
+    with pytest.raises(SettingsError, match="projection"):
+        compute_obscurances(depth=depth)
+
+
+def test_maps_settings_string_renders_the_same_frame(renderer):
+    from obscurances import SSOSettings
+
+    settings = SSOSettings(bleeding=0.3, normalize_bleeding=False)
+    first = render_scene("wall", size=(64, 48), settings=settings, renderer=renderer)
+    again = render_scene("wall", size=(64, 48), settings=first.settings, renderer=renderer)
+    np.testing.assert_array_equal(again.final, first.final)
+    assert again.settings == first.settings
+    with pytest.raises(SettingsError, match="JSON"):
+        render_scene("wall", size=(64, 48), settings="bleeding=0.3", renderer=renderer)

@@ -93,3 +93,20 @@ def test_exrheader_lists_every_layer(maps, tmp_path, ctx):
         kind = "32-bit floating-point" if dtype == np.float32 else "16-bit floating-point"
         for c in names:
             assert f"{layer}.{c}, {kind}" in out.stdout
+
+
+def test_render_writes_maps_exr_beside_maps_npz(tmp_path):
+    """``obscurances render`` (the one output writer) puts maps.exr beside maps.npz."""
+    import sys
+
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "obscurances", "render", "wall", "--size", "64x48"]
+    subprocess.run([*cmd, "--out", str(out)], check=True, capture_output=True, timeout=300)
+    npz = np.load(out / "maps.npz")
+    back = read_exr(out / "maps.exr")
+    np.testing.assert_array_equal(back.position, npz["position"])
+    np.testing.assert_array_equal(back.mask, npz["mask"])
+    for name in ("obscurance", "obscurance_rgb", "final", "low", "mid", "high"):
+        np.testing.assert_array_equal(
+            getattr(back, name), npz[name].astype(np.float16).astype(np.float32), err_msg=name
+        )

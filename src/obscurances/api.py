@@ -16,6 +16,7 @@ releases it before returning, so a loop of calls holds its memory flat
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import numbers
 import os
@@ -26,6 +27,7 @@ import numpy as np
 
 from .camera import Camera, auto_camera
 from .errors import SettingsError
+from .gl import is_software
 from .renderer import Maps, Renderer
 from .scene import Scene
 from .settings import SSOSettings
@@ -90,9 +92,18 @@ def _check_size(size: object) -> tuple[int, int]:
 
 
 def _check_settings(settings: object) -> SSOSettings:
-    """None (the defaults), an SSOSettings, or a dict as :meth:`SSOSettings.to_dict` writes it."""
+    """None (the defaults), an SSOSettings, a dict as :meth:`SSOSettings.to_dict` writes it, or
+    its JSON (``Maps.settings``: a frame's settings, reaches in world units, used again)."""
     if settings is None:
         return SSOSettings().validate()
+    if isinstance(settings, str):  # Maps.settings, the JSON of the settings a frame used
+        try:
+            settings = json.loads(settings)
+        except ValueError:
+            raise SettingsError(
+                "settings is a string but not the JSON of settings (Maps.settings)",
+                "pass SSOSettings(...), a dict, or a Maps' settings string",
+            ) from None
     if isinstance(settings, Mapping):
         return SSOSettings.from_dict(dict(settings)).validate()
     if not isinstance(settings, SSOSettings):
@@ -151,11 +162,6 @@ def check_memory(size: tuple[int, int], software: bool = True) -> int:
     return need
 
 
-def _is_software(renderer: Renderer) -> bool:
-    name = str(renderer.ctx.info.get("GL_RENDERER", "")).lower()
-    return any(n in name for n in ("llvmpipe", "softpipe", "swiftshader"))
-
-
 @contextlib.contextmanager
 def _renderer(renderer: Renderer | None) -> Iterator[Renderer]:
     """The caller's renderer, or a fresh one whose GL objects and context are released on
@@ -191,8 +197,9 @@ def render_scene(
     camera : the view; by default :func:`frame_camera`. Its near/far planes are refitted to the
         scene so that depth precision follows the model's scale.
     settings : :class:`~obscurances.settings.SSOSettings`, or a dict in the form of
-        :meth:`SSOSettings.to_dict` (missing keys keep their defaults); relative reaches refer to
-        this scene's bounding-box diagonal.
+        :meth:`SSOSettings.to_dict` (missing keys keep their defaults), or a frame's
+        ``Maps.settings`` (their JSON); relative reaches refer to this scene's bounding-box
+        diagonal.
     renderer : reuse GL state across calls (otherwise a headless EGL one is made for this call
         and released before it returns).
     timing : fill ``Maps.timings_ms`` with wall-clock milliseconds per pass.
@@ -210,24 +217,26 @@ def render_scene(
     camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
     with _renderer(renderer) as r:
         r.check_size(size)
-        check_memory(size, _is_software(r))
+        check_memory(size, is_software(r.ctx))
         r.set_scene(scene)
         r.render(camera, settings, size, timing=timing)
         return r.read_maps(settings)
 
 
 def compute_obscurances(
-    position: np.ndarray,
-    normal: np.ndarray,
-    albedo: np.ndarray,
-    projection: np.ndarray,
+    position: np.ndarray | None = None,
+    normal: np.ndarray | None = None,
+    albedo: np.ndarray | None = None,
+    projection: np.ndarray | None = None,
     settings: SSOSettings | None = None,
     *,
     mask: np.ndarray | None = None,
     diagonal: float | None = None,
     renderer: Renderer | None = None,
+    depth: np.ndarray | None = None,
+    depth_kind: str = "window",
 ) -> Maps:
-    """Screen Space Obscurances of your own G-buffer.
+    """Screen Space Obscurances of your own G-buffer, or of a depth buffer and its projection.
 
     Parameters
     ----------
@@ -241,18 +250,35 @@ def compute_obscurances(
         (octahedral, :func:`obscurances.reference.encode_normal`).
     projection : (4, 4) OpenGL projection matrix of the camera; only its [1, 1] entry (the
         vertical focal scale) is used, to turn reaches into pixels.
-    settings : an SSOSettings or a dict (as for :func:`render_scene`); reaches given as
-        fractions (``dmax``) refer to ``diagonal``.
+    settings : an SSOSettings, a dict or a frame's ``Maps.settings`` (as for
+        :func:`render_scene`); reaches given as fractions (``dmax``) refer to ``diagonal``.
     mask : (H, W) bool, True where a surface is; default: finite positions with z < 0.
     diagonal : scene scale for relative reaches, world units; default: the diagonal of the
         visible points' bounding box.
     renderer : reuse GL state across calls (otherwise one is made and released per call).
+    depth : instead of ``position``, another renderer's (H, W) depth buffer, top row first:
+        positions are rebuilt through ``projection`` (all of it is used then), ``normal``
+        defaults to flat normals from their screen-space differences, ``albedo`` to mid grey,
+        ``mask`` to the covered pixels (:func:`obscurances.depth.gbuffer_from_depth`).
+    depth_kind : ``"window"`` (a GL depth buffer in [0, 1], background 1) or ``"linear"``
+        (view depth −z, background not finite or ≤ 0).
 
     Returns
     -------
     :class:`~obscurances.renderer.Maps`; its ``view`` is the identity.
     """
     settings = _check_settings(settings)
+    if depth is not None:
+        position, normal, albedo, mask = _depth_gbuffer(
+            depth, depth_kind, projection, position, normal, albedo, mask
+        )
+    for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
+        if a is None or projection is None:
+            missing = name if a is None else "projection"
+            raise SettingsError(
+                f"{missing} is missing",
+                "pass position, normal, albedo and projection, or depth= and projection",
+            )
     position = _array(position, "position", 3)
     h, w = position.shape[:2]
     normal, albedo = _array(normal, "normal", 3), _array(albedo, "albedo", 3)
@@ -298,10 +324,23 @@ def compute_obscurances(
             "pass the scene's bounding-box diagonal in world units, or leave it out",
         )
     with _renderer(renderer) as r:
-        check_memory((w, h), _is_software(r))
+        check_memory((w, h), is_software(r.ctx))
         r.scene = None
         r.render_gbuffer_arrays(safe, normal, albedo, mask, projection, settings, diagonal)
         return r.read_maps(settings.resolved(diagonal))
+
+
+def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
+    """compute_obscurances(depth=...): the G-buffer rebuilt by :mod:`obscurances.depth`."""
+    from .depth import gbuffer_from_depth
+
+    if position is not None:
+        raise SettingsError("both position and depth were given", "pass one of them")
+    if projection is None:
+        raise SettingsError("depth needs its projection", "pass projection= the (4, 4) matrix")
+    g = gbuffer_from_depth(depth, projection, kind=kind, albedo=albedo)
+    mask = g.mask if mask is None else np.asarray(mask, bool) & g.mask
+    return g.position, g.normal if normal is None else normal, g.albedo, mask
 
 
 def _array(value: object, name: str, channels: int | None, dtype=np.float32) -> np.ndarray:

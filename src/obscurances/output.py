@@ -30,6 +30,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from .color import to_srgb8
 from .errors import ObscuranceError, display
+from .exr import write_exr
 from .renderer import Maps
 
 try:
@@ -119,12 +120,14 @@ def _remove_dirs(dirs: list[Path]) -> None:
 
 
 def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
-    """Write ``final.png`` … ``panel.png`` and ``maps.npz`` into ``out``; returns their paths.
+    """Write ``final.png`` … ``panel.png``, ``maps.npz`` and ``maps.exr`` (every float map as
+    one multi-layer OpenEXR, :mod:`obscurances.exr`) into ``out``; returns their paths.
 
     All or nothing, through :func:`write_files`.
     """
     writers = png_writers(maps)
     writers["maps.npz"] = lambda path: np.savez_compressed(path, **maps.arrays())
+    writers["maps.exr"] = functools.partial(write_exr, maps)
     return write_files(out, writers)
 
 
