@@ -427,6 +427,12 @@ def _pytest(folder: Path, env: dict[str, str], args: list[str], timeout: float) 
     return run.returncode, run.stdout + run.stderr
 
 
+def _assertion(output: str) -> str:
+    """The first few ``E`` lines of pytest's report: what the catching test saw."""
+    lines = [x[1:].strip() for x in output.splitlines() if x.startswith("E ")]
+    return " | ".join(x for x in lines if x)[:400]
+
+
 def _first_failure(output: str) -> str:
     m = re.search(r"^(?:FAILED|ERROR) (\S+)", output, re.M)
     return m.group(1) if m else output.strip().splitlines()[-1][:200] if output.strip() else ""
@@ -478,6 +484,7 @@ def run_one(mutation: Mutation, goldens: bool, timeout: float) -> dict:
             code, output = _pytest(folder, env, args, timeout)
             if code in (1, 2):
                 verdict, caught_by = "caught", _first_failure(output)
+                result["saw"] = _assertion(output)
                 break
             if code != 0:
                 verdict, caught_by = "error", f"pytest exit {code}: {_first_failure(output)}"

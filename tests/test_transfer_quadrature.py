@@ -12,8 +12,9 @@ acceptance rule), on G-buffers built so that they are known in closed form:
   ``∫₀¹ ρ(alpha √u) du``, compared with ``scipy.integrate.quad`` of the definition.
 * a *shell* at x = 0.5 whose directions make a fixed angle with n: just inside the limit angle
   every sample is accepted (the paper gives ρ(0.5) exactly), just outside none is (1, open).
-  For the horizon estimator every hit on it lies at x = 0.5, so each transfer's map is
-  ``1 - S (1 - ρ(0.5))`` with one closed share S, measured by ``ao``; beyond d_max it is 1.
+* a *dome*, the near side of a sphere of radius x d_max around P as a camera sees it: every hit
+  of the horizon estimator lies at x, so each transfer's map is ``1 - S (1 - ρ(x))`` with one
+  closed share S (measured by ``ao``), and 1 where x is beyond the reach.
 """
 
 from __future__ import annotations
@@ -154,19 +155,40 @@ def _horizon(transfer: str) -> SSOSettings:
     return _settings(transfer, "horizon", angle=90.0)
 
 
+def _dome(x: float) -> dict:
+    """What a pinhole camera at the origin sees of a sphere of radius x d_max around P (its
+    near side: the hemisphere over P's tangent plane), background around it; P at the centre.
+    Every surface point but P lies exactly x d_max from P."""
+    f = _projection()[1, 1] * N / 2.0  # focal length in pixels, as the renderer takes it
+    rows, cols = np.mgrid[0:N, 0:N]
+    ray = np.stack([(cols + 0.5 - N / 2) / f, (N / 2 - rows - 0.5) / f, -np.ones((N, N))], -1)
+    ray /= np.linalg.norm(ray, axis=-1, keepdims=True)
+    centre = np.array([0.0, 0.0, -DEPTH])
+    b = ray @ centre
+    disc = b * b - (DEPTH * DEPTH - x * x)
+    mask = disc > 0
+    t = b - np.sqrt(np.maximum(disc, 0.0))
+    g = _gbuffer(np.where(mask[..., None], ray * t[..., None] - centre, 0.0))
+    mask[C, C] = True
+    return {**g, "mask": mask}
+
+
 def test_horizon_counts_hits_beyond_the_reach_as_open(renderer):
     # Every surface the slices meet lies 1.5 d_max from P: each sector it closes is open.
-    assert _at_p(renderer, _shell(30.0, x=1.5), _horizon("sqrt")) == pytest.approx(1.0, abs=1e-6)
-    # The same shell within reach closes sectors: the test can fail.
-    assert _at_p(renderer, _shell(30.0, x=0.5), _horizon("sqrt")) < 0.95
+    assert _at_p(renderer, _dome(1.5), _horizon("sqrt")) == pytest.approx(1.0, abs=1e-6)
+    # The same dome within reach closes sectors (ao: their share alone): the test can fail.
+    assert _at_p(renderer, _dome(0.5), _horizon("ao")) < 0.9
 
 
 def test_horizon_weighs_each_closed_sector_by_the_transfer(renderer):
     # Every hit is 0.5 d_max from P, so one closed share S (the geometry's) gives
     # 1 - S (1 - rho(0.5)) for every transfer; ao (rho = 0) measures S itself.
-    shell = _shell(30.0, x=0.5)
-    share = 1.0 - _at_p(renderer, shell, _horizon("ao"))
-    assert share > 0.05
+    dome = _dome(0.5)
+    # S is what the depth buffer shows of the dome: 0.375 with 2 slices x 4 steps, 0.75 with
+    # 16 x 64 (directions beyond 60 degrees from n meet the dome where the camera does not
+    # see it: cos² 60° = 1/4 of the cosine-weighted hemisphere stays open).
+    share = 1.0 - _at_p(renderer, dome, _horizon("ao"))
+    assert share > 0.1
     for name in ("sqrt", "linear", "exp"):
         expected = 1.0 - share * (1.0 - DEFINITIONS[name](0.5))
-        assert _at_p(renderer, shell, _horizon(name)) == pytest.approx(expected, abs=1e-4), name
+        assert _at_p(renderer, dome, _horizon(name)) == pytest.approx(expected, abs=1e-4), name
