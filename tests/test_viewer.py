@@ -261,6 +261,48 @@ def test_gbuffer_views_show_the_decoded_gbuffer(display, tmp_path, renderer, mod
     assert_matches(f"viewer_{mode}", png(tmp_path / "g.png"), expected)
 
 
+def _expected_view(mode: str, maps, camera: Camera, diagonal: float) -> np.ndarray:
+    """What --view MODE must show: the map ``render`` writes for it (its PNG's encoding)."""
+    im = images(maps)
+    cover = maps.mask[..., None]
+    if mode in im:  # final, obscurance, low, mid, high, bleeding
+        return im[mode] if im[mode].ndim == 3 else np.repeat(im[mode][..., None], 3, axis=2)
+    if mode == "position":
+        rgb = factor8(0.5 + maps.position / diagonal)
+    elif mode == "normal":
+        rgb = factor8(0.5 + 0.5 * maps.normal)
+    elif mode == "albedo":
+        rgb = to_srgb8(maps.albedo)
+    else:  # depth: near white, far black, between the camera's clip planes
+        t = np.clip((-maps.position[..., 2] - camera.near) / (camera.far - camera.near), 0, 1)
+        rgb = factor8(np.repeat((1 - t)[..., None], 3, axis=2))
+    return np.where(cover, rgb, 0).astype(np.uint8)
+
+
+VIEW_MODES = ("final", "obscurance", "bleeding", "low", "mid", "high", "position", "normal",
+              "albedo", "depth")  # fmt: skip
+
+
+def test_every_view_mode_shows_the_map_render_writes(display, tmp_path, renderer):
+    """One window, each view mode in turn: the low and mid bands fill the window at full size
+    (they showed their 1/4- and 1/2-size texture in a corner), like render's low.png, mid.png."""
+    events = []
+    for k, mode in enumerate(VIEW_MODES):
+        events += [{"frame": 2 + k, "view": mode}, {"frame": 2 + k, "screenshot": f"{mode}.png"}]
+    view(display, tmp_path, "cornell", "--size", SIZE, "--frames", str(2 + len(VIEW_MODES)),
+         "--hide-ui", "--replay", replay(tmp_path, events))  # fmt: skip
+    scene = load_scene("cornell")
+    camera = frame_camera(scene, (W, H)).with_clip_planes(scene.bounds)
+    maps = offscreen(renderer, scene, camera)
+    for mode in VIEW_MODES:
+        shot = png(tmp_path / f"{mode}.png")
+        assert_matches(
+            f"viewer_mode_{mode}", shot, _expected_view(mode, maps, camera, scene.diagonal)
+        )
+    low = png(tmp_path / "low.png")[:, :, 0]
+    assert (low[: H // 2, W // 2 :] < 250).mean() > 0.05  # the top-right quarter is drawn too
+
+
 def test_panel_is_drawn_over_the_image(display, tmp_path, renderer):
     """Without --hide-ui the panel (left) and the overlay (top right) cover part of the image."""
     w, h = 480, 360

@@ -12,6 +12,7 @@ import numpy as np
 from ..camera import Camera
 from ..errors import SettingsError
 from ..gl import ProgramCache
+from ..settings import BANDS as _BANDS
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,15 @@ def check_mode(mode: ViewMode, has_reference: bool) -> ViewMode:
     return mode
 
 
+def source_texture(renderer: Any, source: str) -> Any:
+    """The texture a mode shows. A band is the full-size one the combination writes (its filter
+    applied, upsampled as ``render``'s low.png ... high.png are), not the band's own map at 1/4
+    or 1/2 size (that one, drawn with texelFetch, filled a corner of the window)."""
+    if source in _BANDS:
+        return renderer.combiner.bands[_BANDS.index(source)]
+    return renderer.texture(source)
+
+
 class ViewPass:
     """``view.frag`` over the window: its program, the reference obscurance as a texture (a
     1x1 white one without a reference), and the draw of one mode."""
@@ -103,7 +113,7 @@ class ViewPass:
             self._program = program
         if mode.needs_reference and self.reference is None:
             mode = view_mode("obscurance")
-        renderer.texture(mode.source).use(0)
+        source_texture(renderer, mode.source).use(0)
         renderer.texture("position").use(1)
         (self.reference or self._dummy).use(2)
         for name, value in (
