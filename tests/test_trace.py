@@ -338,7 +338,7 @@ def test_spp_below_one_and_missing_embreex_are_user_errors(monkeypatch):
     with pytest.raises(SettingsError, match="--spp"):
         trace_points(plane, np.zeros((1, 3)), [[0, 0, 1.0]], _settings(), spp=0)
     monkeypatch.setitem(sys.modules, "embreex", None)
-    with pytest.raises(ObscuranceError, match="pip install embreex"):
+    with pytest.raises(ObscuranceError, match=r"pip install 'obscurances\[reference\]'"):
         SceneTracer(plane)
 
 

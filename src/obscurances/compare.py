@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ObscuranceError, SettingsError
+from .extras import require
 
 MAP_NAMES: tuple[str, ...] = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 SSIM_WINDOW = 7
@@ -112,7 +113,7 @@ def _pair(a: Any, b: Any, names: Sequence[str]) -> tuple[dict, dict, np.ndarray]
 
 def ssim_masked(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float | None:
     """SSIM of two [0, 1] maps averaged over ``mask`` (see the module docstring)."""
-    from skimage.metrics import structural_similarity
+    structural_similarity = require("skimage.metrics", "reference", "SSIM").structural_similarity
 
     h, w = mask.shape
     win = min(SSIM_WINDOW, h, w)
@@ -181,6 +182,7 @@ def write_figures(
     labels: tuple[str, str] = ("A", "B"),
 ) -> list[Path]:
     """One PNG per map, ``<out_dir>/<name>_compare.png``: A | B | signed error A − B."""
+    require("matplotlib", "reference", "the comparison figures")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

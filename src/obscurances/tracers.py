@@ -28,7 +28,7 @@ def _embree():
     except ImportError as exc:
         raise ObscuranceError(
             f"the ray-traced reference needs embreex, which is not importable ({exc})",
-            "install it with 'pip install embreex'",
+            "install the 'reference' extra: pip install 'obscurances[reference]'",
         ) from None
     return rtcore_scene, mesh_construction
 
