@@ -351,7 +351,21 @@ def test_without_ray_the_samples_run_in_this_process_and_it_says_so(tmp_path, mo
     assert (summary.engine, summary.written) == ("process", 1)
     assert len(said) == 1 and "Ray is not installed" in said[0] and "in this process" in said[0]
     with pytest.raises(ObscuranceError, match="Ray is not installed"):
-        run_dataset(manifest, tmp_path / "out", address="auto", echo=said.append)
+        run_dataset(manifest, tmp_path / "other", address="auto", echo=said.append)
+    assert not (tmp_path / "other").exists()
+
+
+def test_one_run_at_a_time_into_a_folder(tmp_path):
+    from obscurances.dataset.store import prepare_folder
+
+    manifest = write_manifest(tmp_path, "spp = 4\nsizes = ['64x48']\n[[models]]\nbuiltin = 'plane'")
+    folder, lock = prepare_folder(tmp_path / "out")  # as a run in progress holds it
+    try:
+        with pytest.raises(ObscuranceError, match="another 'obscurances dataset' run is writing"):
+            run_dataset(manifest, folder, engine="process", echo=quiet)
+    finally:
+        lock.close()
+    assert run_dataset(manifest, folder, engine="process", echo=quiet).written == 1
 
 
 # ----------------------------------------------------------------------------------------------

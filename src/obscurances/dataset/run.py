@@ -95,10 +95,17 @@ def run_dataset(
         if value is not None and bad:
             raise ObscuranceError(f"--{name} {value} must be at least 1", "give a positive count")
     m = manifest if isinstance(manifest, Manifest) else load_manifest(manifest)
-    folder = prepare_folder(out)
+    ray = _import_ray(engine, address)  # before --out is touched: a mistake leaves it as it was
+    folder, lock = prepare_folder(out)
+    try:
+        return _run(m, folder, ray, workers, address, progress, engine, threads, echo)
+    finally:
+        lock.close()
+
+
+def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> Summary:
     plan = plan_samples(m)
     todo, rows = _resume(plan, folder)
-    ray = _import_ray(engine, address)
     if ray is None and engine == "auto":
         echo(
             "obscurances dataset: Ray is not installed (pip install 'obscurances[dataset]'); "

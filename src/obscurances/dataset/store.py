@@ -16,28 +16,46 @@ import os
 import re
 import tempfile
 from pathlib import Path
+from typing import IO
 
 from ..errors import ObscuranceError
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no lock
+    fcntl = None  # type: ignore[assignment]
+
 INDEX = "index.jsonl"
+LOCK = ".lock"
 _TEMP = re.compile(r"^\.[0-9a-f]{32}\.npz\..*\.tmp$|^\.index\.jsonl\..*\.tmp$")
 
 
-def prepare_folder(out: str | os.PathLike) -> Path:
-    """Create ``out`` if needed and remove temporary files a killed run left there."""
+def prepare_folder(out: str | os.PathLike) -> tuple[Path, IO]:
+    """Create ``out`` if needed, lock it for this run and remove the temporary files a killed run
+    left there. Returns the folder and the lock (an open file: close it to release)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ObscuranceError(f"--out '{out}' exists and is not a folder", "give a folder path")
     try:
         out.mkdir(parents=True, exist_ok=True)
+        lock = open(out / LOCK, "a")  # held for the whole run, closed by it
     except OSError as exc:
         raise ObscuranceError(
-            f"cannot create '{out}' ({exc.strerror})", "choose a writable --out folder"
+            f"cannot write into '{out}' ({exc.strerror})", "choose a writable --out folder"
         ) from None
+    if fcntl is not None:  # POSIX: two runs into one folder would remove each other's temp files
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            raise ObscuranceError(
+                f"another 'obscurances dataset' run is writing into '{out}'",
+                "wait for it to end, or give another --out",
+            ) from None
     for p in out.iterdir():
         if _TEMP.match(p.name):
             p.unlink(missing_ok=True)
-    return out
+    return out, lock
 
 
 def sample_path(out: Path, key: str) -> Path:
