@@ -26,6 +26,7 @@ import functools
 import json
 import math
 import os
+import sys
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -248,13 +249,38 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "compare",
         help="error metrics (MAE, RMSE, PSNR, SSIM, bias) of two maps.npz / reference.npz",
-        description="Compare the maps of A against B over the pixels covered in both and print "
-        "JSON per map; with --out also write A | B | error figures.",
+        description="Compare the maps of A against B over the pixels covered in both: a table "
+        "per map on a terminal, JSON otherwise (or with --json); with --out also write A | B | "
+        "error figures. Every error is A - B: bias = mean(A - B) is positive where A is "
+        "brighter (more open, less occluded) than B.",
     )
     p.add_argument("a", metavar="A.npz", help="first frame, e.g. an SSO render's maps.npz")
     p.add_argument("b", metavar="B.npz", help="second frame, e.g. reference.npz")
     p.add_argument("--out", metavar="DIR", default=None, help="write <map>_compare.png here")
+    p.add_argument("--json", action="store_true", help="print JSON on a terminal too")
     return p
+
+
+def format_table(metrics: dict) -> str:
+    """The metrics as an aligned text table, one row per map (bias = mean(A - B))."""
+    cols = ("mae", "rmse", "psnr", "ssim", "bias")
+    lines = [f"{'map':16} {'MAE':>8} {'RMSE':>8} {'PSNR dB':>8} {'SSIM':>8} {'bias':>9}"]
+    for name, m in metrics.items():
+        cells = []
+        for c in cols:
+            v = m.get(c)
+            if v is None:
+                cells.append(f"{'-':>{9 if c == 'bias' else 8}}")
+            elif c == "bias":
+                cells.append(f"{v:+9.4f}")
+            elif c == "psnr":
+                cells.append(f"{v:8.2f}" if math.isfinite(v) else f"{'inf':>8}")
+            else:
+                cells.append(f"{v:8.4f}")
+        lines.append(f"{name:16} " + " ".join(cells))
+    pixels = next(iter(metrics.values()), {}).get("pixels")
+    lines.append(f"over {pixels:,} pixels covered in both; bias > 0: A brighter than B")
+    return "\n".join(lines)
 
 
 def run_compare(args: argparse.Namespace, echo: Callable[[str], None] = print) -> int:
@@ -268,5 +294,15 @@ def run_compare(args: argparse.Namespace, echo: Callable[[str], None] = print) -
     if args.out:
         paths = write_figures(a, b, args.out, labels=(Path(args.a).stem, Path(args.b).stem))
         extra["figures"] = [str(p) for p in paths]
-    echo(to_json(metrics, **extra))
+    if getattr(args, "json", False) or not _isatty(sys.stdout):
+        echo(to_json(metrics, **extra))
+    else:
+        echo(format_table(metrics) + "".join(f"\nfigure: {p}" for p in extra.get("figures", [])))
     return 0
+
+
+def _isatty(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False

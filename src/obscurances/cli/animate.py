@@ -55,7 +55,8 @@ def _add_animation_arguments(p: argparse.ArgumentParser) -> None:
         "--orbit",
         action="store_true",
         help="orbit the camera once round the target per loop (the default for scenes "
-        "without an animation of their own: every model file)",
+        "without an animation of their own: every model file, whose loop is 8 s, 240 frames "
+        "at 30 fps)",
     )
     path.add_argument(
         "--still",
@@ -114,8 +115,10 @@ def run(args: argparse.Namespace) -> int:
     )
     per_frame = (time.perf_counter() - started) / count * 1e3
     w, h = args.size
+    loop = animation.period
     print(
         f"{animation.name}: {count} frames {w}x{h} at {args.fps:g} fps ({count / args.fps:.2f} s "
-        f"from t = {args.start:g} s), {per_frame:.0f} ms per frame -> {path}"
+        f"from t = {args.start:g} s, {count / args.fps / loop:.2f} of its {loop:g} s loop = "
+        f"{round(loop * args.fps)} frames), {per_frame:.0f} ms per frame -> {path}"
     )
     return 0
