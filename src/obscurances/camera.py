@@ -54,6 +54,8 @@ class Camera:
                 "--eye and --target are the same point",
                 "put the camera somewhere other than what it looks at",
             )
+        if not np.linalg.norm(self.up) > 0:
+            raise SettingsError("--up is the zero vector", "give a direction, e.g. 0,1,0")
         if np.linalg.norm(np.cross(forward, self.up)) <= 1e-9 * np.linalg.norm(forward):
             raise SettingsError(
                 "--up is parallel to the viewing direction",

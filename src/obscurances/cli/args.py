@@ -59,7 +59,12 @@ def _describe(meta: dict, default: object) -> str:
     unit = f" [{meta['unit']}]" if meta.get("unit") else ""
     rng = _range_text(meta) if "lo" in meta else ""
     rng = f", range {rng}" if rng else ""
-    return f"{meta['help']}{unit}{rng}; default {default}".replace("%", "%%")
+    return f"{meta['help']}{unit}{rng}; {_default_text(default)}".replace("%", "%%")
+
+
+def _default_text(default: object) -> str:
+    """The default as help text: "unset by default" for None, not "default None"."""
+    return "unset by default" if default is None else f"default {default}"
 
 
 def _add_band_arguments(parser: argparse.ArgumentParser, defaults: SSOSettings) -> None:
@@ -110,7 +115,11 @@ def _setting_argument(group, f: dataclasses.Field, default: object) -> None:
             flag,
             action=argparse.BooleanOptionalAction,
             default=None,
-            help=f"{meta['help']}; default {'on' if default else 'off'}",
+            # a help that already says when it is on (--temporal: on for sequences, off for a
+            # single frame) gets no second, contradicting "default off"
+            help=meta["help"]
+            if "by default" in meta["help"]
+            else f"{meta['help']}; default {'on' if default else 'off'}",
         )
     elif isinstance(default, int):
         group.add_argument(
@@ -118,7 +127,9 @@ def _setting_argument(group, f: dataclasses.Field, default: object) -> None:
             type=int,
             default=None,
             metavar="N",
-            help=_describe(meta, default) if "lo" in meta else f"{meta['help']}; default {default}",
+            help=_describe(meta, default)
+            if "lo" in meta
+            else f"{meta['help']}; {_default_text(default)}",
         )
     else:
         group.add_argument(
@@ -190,7 +201,7 @@ def add_scene_arguments(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_SCENE,
         metavar="SCENE_OR_MODEL",
         help="a built-in scene name ('obscurances scenes' lists them) or a model file "
-        "(OBJ, PLY, glTF/GLB, STL, OFF); default %(default)s",
+        "(OBJ, PLY, glTF/GLB, STL, OFF); default: the built-in scene '%(default)s'",
     )
     p.add_argument(
         "--size",
