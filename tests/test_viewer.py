@@ -328,6 +328,25 @@ def test_panel_is_drawn_over_the_image(display, tmp_path, renderer):
     assert changed[h // 2 :, 400:430].mean() < 0.05, "the image itself changed"
 
 
+def test_panel_leaves_most_of_an_800x600_window_to_the_image(display, tmp_path, renderer):
+    """At 800x600 the panel took 380 px, nearly half the window; now 30 % of the width, and
+    its drop hint wraps inside it (panel.panel_width)."""
+    from obscurances.viewer.panel import panel_width
+
+    assert panel_width(800) == 250 and panel_width(1920) == 380 and panel_width(200) == 184
+    w, h = 800, 600
+    view(display, tmp_path, "default", "--size", f"{w}x{h}", "--frames", "2",
+         "--screenshot", "ui.png")  # fmt: skip
+    shot = png(tmp_path / "ui.png").astype(int)
+    scene = load_scene("default")
+    plain = images(offscreen(renderer, scene, frame_camera(scene, (w, h)), size=(w, h)))["final"]
+    changed = np.abs(shot - plain.astype(int)).max(axis=2) > 8
+    rows = slice(h // 3, h - 40)  # below the fps overlay, above the panel's last rows
+    covered = changed[rows].mean(axis=0) > 0.5
+    assert covered[20:250].mean() > 0.7, "no panel on the left"  # (it starts at x = 8)
+    assert not covered[280:].any(), f"the panel reaches x = {np.nonzero(covered)[0].max()}"
+
+
 def test_replay_orbit_f12_and_band_switches(display, tmp_path, renderer):
     """Scripted input: an orbit changes the image (and F12's maps hold that camera); turning
     the low band off can only open obscurance; the AO transfer can only close it; pan and

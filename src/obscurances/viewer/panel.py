@@ -20,6 +20,16 @@ from .modes import VIEW_MODES
 _LINEAR_KNOBS = {"angle", "bleeding", "bias"}
 
 
+#: Pixels kept right of each widget for its label ("min radius px", "filter radius").
+LABEL_WIDTH = 104
+
+
+def panel_width(window_width: int) -> int:
+    """The settings panel's first width: 30 % of the window between 250 and 380 pixels (at
+    800x600 it took 380, nearly half the window), never wider than the window."""
+    return int(min(max(250, round(0.3 * window_width)), 380, max(window_width - 16, 100)))
+
+
 def _fmt(v: Any) -> str:
     if isinstance(v, enum.Enum):
         return v.name.lower()
@@ -77,11 +87,12 @@ class Panel:
         w, h = self.app.glfw.get_window_size(self.app.window)
         imgui.set_next_window_pos((8, 8), imgui.Cond_.first_use_ever.value)
         imgui.set_next_window_size(
-            (min(380, max(w - 16, 100)), max(h - 16, 100)), imgui.Cond_.first_use_ever.value
+            (panel_width(w), max(h - 16, 100)), imgui.Cond_.first_use_ever.value
         )
         imgui.set_next_window_bg_alpha(0.88)
         expanded, _ = imgui.begin("SSO settings")
         if expanded:
+            imgui.push_item_width(-LABEL_WIDTH)  # widgets leave their labels room at any width
             self._view()
             self._camera()
             for band in BANDS:
@@ -90,6 +101,7 @@ class Panel:
             self._file()
             if self.app.reference is not None:
                 self._reference()
+            imgui.pop_item_width()
         imgui.end()
 
     def _view(self) -> None:
@@ -104,10 +116,12 @@ class Panel:
             "what the window shows (obscurances are shown as factors, "
             "final and albedo sRGB-encoded, like render's PNGs)"
         )
+        imgui.push_text_wrap_pos(0.0)  # wrap at the panel's edge, not cut off there
         imgui.text_disabled(
             f"{self.app.scene_name}: {self.app.triangles:,} triangles; "
             "drop a model file here to load it"
         )
+        imgui.pop_text_wrap_pos()
 
     def _camera(self) -> None:
         imgui = self.imgui
