@@ -429,6 +429,19 @@ def recombine(view: View, per_band: dict[str, dict]) -> dict:
     return {**{b: per_band[b][b] for b in BANDS}, "obscurance": np.where(mask, comb[:, :, 3], 1.0)}
 
 
+def hybrid_sets(args) -> list[tuple[str, str, str]]:
+    """(low, mid, high) sources recombined: the issue's probe (the scene's own low band), each
+    voxel grid's low band, and the middle grid with the widest guard band's or the nearest
+    second layer's mid band; the height field for the rest."""
+    hf = "heightfield"
+    out = [("scene", hf, hf), *((f"voxels {n}", hf, hf) for n in args.voxels)]
+    if args.voxels:
+        mid = f"voxels {args.voxels[len(args.voxels) // 2]}"
+        out += [(mid, f"guard {g:g}", hf) for g in args.guards[-1:]]
+        out += [(mid, f"layers {d:g}", hf) for d in args.separations[:1]]
+    return out
+
+
 def run_scene(name: str, args, renderer: Renderer) -> dict:
     t0 = time.perf_counter()
     view = View(name, *quality.load(name, args.models, args.size), renderer, args)
@@ -446,18 +459,12 @@ def run_scene(name: str, args, renderer: Renderer) -> dict:
             f"bias {m['bias']:+.4f}  {info['trace_s']:.1f} s",
             flush=True,
         )
-    ref, hf = traced["scene"], traced["heightfield"]
+    ref = traced["scene"]
     hybrids = []
-    for label in ["scene", *(f"voxels {n}" for n in args.voxels)]:
-        maps = recombine(view, {"low": traced[label], "mid": hf, "high": hf})
-        hybrids.append(
-            {
-                "low": label,
-                "mid": "heightfield",
-                "high": "heightfield",
-                "metrics": metrics(maps, ref, mask),
-            }
-        )
+    for low, mid, high in hybrid_sets(args):
+        maps = recombine(view, {"low": traced[low], "mid": traced[mid], "high": traced[high]})
+        m = metrics(maps, ref, mask)
+        hybrids.append({"low": low, "mid": mid, "high": high, "metrics": m})
     return {
         "scene": name,
         "triangles": view.scene.triangle_count,
@@ -497,61 +504,53 @@ def _bytes(n) -> str:
         n /= 1024
 
 
-def _closed(scene: dict, row: dict, band: str = "obscurance") -> float | None:
-    """The fraction of the height field's MAE that this source removes."""
-    hf = next(r for r in scene["sources"] if r["source"] == "heightfield")["metrics"][band]["mae"]
-    return None if hf <= 0 else (hf - row["metrics"][band]["mae"]) / hf
+def _row(scene: dict, label: str) -> dict:
+    return next(r for r in scene["sources"] if r["source"] == label)
 
 
-def _mean(values) -> float | None:
-    values = [v for v in values if v is not None]
-    return sum(values) / len(values) if values else None
+def _mae(scene: dict, label: str, band: str = "obscurance") -> float:
+    return _row(scene, label)["metrics"][band]["mae"]
+
+
+def _closed(scenes: list[dict], label: str, band: str = "obscurance") -> float | None:
+    """The share of the height field's MAE that a source removes, pooled over ``scenes``
+    (1 − Σ MAE / Σ MAE of the height field): scenes weigh by the error there is to remove."""
+    hf = sum(_mae(s, "heightfield", band) for s in scenes)
+    return None if hf <= 0 else 1.0 - sum(_mae(s, label, band) for s in scenes) / hf
+
+
+def _pct(x) -> str:
+    return "–" if x is None else f"{100 * x:.0f} %"
 
 
 def summary_lines(result: dict) -> list[str]:
     scenes = result["scenes"]
+    names = [s["scene"] for s in scenes]
     labels = [r["source"] for r in scenes[0]["sources"] if r["source"] != "scene"]
-    head = "| source | " + " | ".join(s["scene"] for s in scenes) + " | mean gap closed |"
-    lines = [
-        "### Combined MAE against the scene reference, per scene",
-        "",
-        head,
-        "|---" * (len(scenes) + 2) + "|",
-    ]
-    for label in labels:
-        rows = [next(r for r in s["sources"] if r["source"] == label) for s in scenes]
-        cells = [_f(r["metrics"]["obscurance"]["mae"]) for r in rows]
-        gap = _mean(_closed(s, r) for s, r in zip(scenes, rows, strict=True))
-        lines.append(f"| {label} | " + " | ".join(cells) + f" | {_f(100 * gap, 0)} % |")
+    lines = ["### Combined MAE / SSIM against the scene reference", ""]
     lines += [
-        "",
-        "### Share of the height field's MAE each source removes, mean over scenes",
-        "",
-        "| source | low | mid | high | combined | combined SSIM (mean) |",
-        "|---|---|---|---|---|---|",
+        "| source | " + " | ".join(names) + " | gap closed |",
+        "|---" * (len(names) + 2) + "|",
     ]
     for label in labels:
-        rows = [next(r for r in s["sources"] if r["source"] == label) for s in scenes]
         cells = [
-            _mean(_closed(s, r, b) for s, r in zip(scenes, rows, strict=True)) for b in METRICS
+            f"{_f(m['mae'])} / {_f(m['ssim'], 2)}"
+            for m in (_row(s, label)["metrics"]["obscurance"] for s in scenes)
         ]
-        ssim = _mean(r["metrics"]["obscurance"]["ssim"] for r in rows)
-        lines.append(
-            f"| {label} | " + " | ".join(f"{_f(100 * c, 0)} %" for c in cells) + f" | {_f(ssim)} |"
-        )
-    lines += [
-        "",
-        "### Hybrids: the low band from one source, mid and high from the height field",
-        "",
-        "Combined MAE / SSIM (no new rays: the traced bands recombined).",
-        "",
-        "| low band from | " + " | ".join(s["scene"] for s in scenes) + " |",
-        "|---" * (len(scenes) + 1) + "|",
-    ]
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {_pct(_closed(scenes, label))} |")
+    lines += ["", "### Share of the height field's MAE each source removes, per band", ""]
+    lines += ["Pooled over the scenes: 1 − Σ MAE / Σ MAE of the height field.", ""]
+    lines += ["| source | low | mid | high | combined |", "|---|---|---|---|---|"]
+    for label in labels:
+        cells = [_pct(_closed(scenes, label, b)) for b in METRICS]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "### Hybrids: bands from different sources, recombined (no new rays)", ""]
+    lines += ["Combined MAE / SSIM against the scene reference.", ""]
+    lines += ["| low | mid | high | " + " | ".join(names) + " |", "|---" * (len(names) + 3) + "|"]
     for k, h in enumerate(scenes[0]["hybrids"]):
         cells = [s["hybrids"][k]["metrics"]["obscurance"] for s in scenes]
         lines.append(
-            f"| {h['low']} | "
+            f"| {h['low']} | {h['mid']} | {h['high']} | "
             + " | ".join(f"{_f(c['mae'])} / {_f(c['ssim'], 2)}" for c in cells)
             + " |"
         )
@@ -564,32 +563,23 @@ def verdict_lines(result: dict) -> list[str]:
     out = []
     for group in ("guard", "layers", "voxels"):
         labels = [r["source"] for r in scenes[0]["sources"] if r["source"].startswith(group)]
-        gaps = {
-            lb: _mean(
-                _closed(s, next(r for r in s["sources"] if r["source"] == lb)) for s in scenes
-            )
-            for lb in labels
-        }
-        best = max(gaps, key=lambda lb: -math.inf if gaps[lb] is None else gaps[lb])
-        low = _mean(
-            _closed(s, next(r for r in s["sources"] if r["source"] == best), "low") for s in scenes
-        )
+        best = max(labels, key=lambda lb: _closed(scenes, lb) or -math.inf)
+        wins = sum(_mae(s, best) < _mae(s, "heightfield") for s in scenes)
         out.append(
-            f"- Best {group} source: **{best}**, removing {_f(100 * gaps[best], 0)} % of "
-            f"the height field's combined MAE on average ({_f(100 * low, 0)} % of its "
-            "low band's)."
+            f"- Best {group} source: **{best}**: it removes {_pct(_closed(scenes, best))} "
+            f"of the height field's combined MAE ({_pct(_closed(scenes, best, 'low'))} of "
+            f"the low band's, {_pct(_closed(scenes, best, 'mid'))} of the mid band's), "
+            f"lower than the height field on {wins} of {len(scenes)} scenes."
         )
-    probe = [s["hybrids"][0]["metrics"]["obscurance"]["mae"] for s in scenes]
-    hf = [
-        next(r for r in s["sources"] if r["source"] == "heightfield")["metrics"]["obscurance"][
-            "mae"
-        ]
-        for s in scenes
-    ]
-    out.append(
-        f"- The scene's own low band with the height field's mid and high bands: mean "
-        f"combined MAE {_f(_mean(probe))} against the height field's {_f(_mean(hf))}."
-    )
+    for k, h in enumerate(scenes[0]["hybrids"]):
+        mae = [s["hybrids"][k]["metrics"]["obscurance"]["mae"] for s in scenes]
+        hf = [_mae(s, "heightfield") for s in scenes]
+        better = sum(m < x for m, x in zip(mae, hf, strict=True))
+        out.append(
+            f"- Low band from {h['low']}, mid from {h['mid']}, high from {h['high']}: "
+            f"removes {_pct(1 - sum(mae) / sum(hf))} of the height field's combined MAE, "
+            f"better on {better} of {len(scenes)} scenes."
+        )
     return out
 
 
