@@ -171,7 +171,7 @@ CASES: list[Case] = [
          _compare(_npz("nan.npz", **_maps(np.nan))), "NaN"),
     # item 9: the Python API's arguments
     Case("api-position-none", 9, "compute_obscurances(position=None)", _own(position=None),
-         "position is None"),
+         "position is missing"),
     Case("api-position-scalar", 9, "compute_obscurances(position=1.0)", _own(position=1.0),
          "expected (H, W, 3)"),
     Case("api-position-1d", 9, "compute_obscurances(position=np.zeros(3))",
@@ -179,7 +179,7 @@ CASES: list[Case] = [
     Case("api-position-text", 9, "compute_obscurances(position='x')", _own(position="x"),
          "not a numeric array"),
     Case("api-settings-type", 9, "render_scene(settings='fast')", _render(settings="fast"),
-         "settings must be an SSOSettings or a dict"),
+         "settings is a string but not the JSON of settings"),
     Case("api-settings-dict", 9, "render_scene(settings={'bogus': 1})",
          _render(settings={"bogus": 1}), "unknown setting 'bogus'"),
     Case("api-renderer", 9, "render_scene(renderer='x')", _render(renderer="x"),
@@ -377,3 +377,30 @@ def test_unreachable_out_is_refused_before_any_work(tmp_path):
         locked.chmod(0o755)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "refused: cannot reach" in out.stdout and "Permission denied" in out.stdout
+
+
+# ---------------------------------------------------------------------------------- item 2
+def test_an_interrupt_swallowed_inside_trimesh_is_raised_again():
+    """trimesh wraps optional imports and parsers in ``except BaseException``; a real SIGINT
+    delivered inside such a block comes out of ``interrupts_kept`` as KeyboardInterrupt."""
+    import signal
+
+    from obscurances.loaders import interrupts_kept
+
+    with pytest.raises(KeyboardInterrupt), interrupts_kept():
+        try:  # what trimesh does around `import embree` and around an MTL's image
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # the handler runs between bytecodes
+                pass
+        except BaseException:
+            pass
+
+
+def test_cli_refuses_bad_flags_before_work(tmp_path):
+    """bench --warmup nan; animate --out a.gif where a.gif is a folder (it took PNG frames)."""
+    from obscurances.cli import main
+
+    (tmp_path / "a.gif").mkdir()
+    assert main(["bench", "plane", "--warmup", "nan", "--frames", "1", "--size", "8x8"]) == 2
+    assert main(["animate", "slide", "--out", str(tmp_path / "a.gif"), "--size", "8x8"]) == 2
+    assert list((tmp_path / "a.gif").iterdir()) == []

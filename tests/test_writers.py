@@ -200,3 +200,55 @@ def test_write_files_reports_its_paths(tmp_path, outputs):
     assert {p.name for p in paths} == outputs and all(p.is_file() for p in paths)
     assert json.loads(np.load(tmp_path / "a" / "b" / "maps.npz")["settings"].item()) == {}
     assert os.listdir(tmp_path / "a" / "b") and not list(tmp_path.rglob(".obscurances-*"))
+
+
+def _obj_grid(path: Path, n: int = 60) -> None:
+    """An OBJ height field of 2 n^2 triangles with a material (trimesh's MTL parser runs)."""
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    v = np.stack([i.ravel(), np.sin(i.ravel() * 0.3) * np.cos(j.ravel() * 0.2), j.ravel()], 1)
+    k = (i[:-1, :-1] * (n + 1) + j[:-1, :-1]).ravel() + 1
+    faces = np.concatenate(
+        [np.stack([k, k + 1, k + n + 2], 1), np.stack([k, k + n + 2, k + n + 1], 1)]
+    )
+    lines = ["mtllib m.mtl", "usemtl grey", *(f"v {a:g} {b:g} {c:g}" for a, b, c in v)]
+    lines += [f"f {a} {b} {c}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    (path.parent / "m.mtl").write_text("newmtl grey\nKd 0.7 0.7 0.7\n")
+
+
+def _wait_for_numpy(proc: subprocess.Popen) -> None:
+    """Until the child has NumPy mapped: it is then past the interpreter's own start-up (whose
+    interrupt Python reports itself) and inside obscurances' main."""
+    maps_file = Path(f"/proc/{proc.pid}/maps")
+    for _ in range(3000):
+        if proc.poll() is not None or "_multiarray_umath" in maps_file.read_text():
+            return
+        time.sleep(0.002)
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("delay", [0.0, 0.2, 0.5, 0.9, 1.4])
+def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, delay):
+    """A Ctrl-C while the package imports, while trimesh reads the model (its optional-import
+    wrappers and parsers catch BaseException), while rendering or while writing: exit 130,
+    one line, --out as it was. Before, trimesh swallowed it and the run overwrote --out, and
+    an interrupt during the imports printed a traceback."""
+    model = tmp_path / "grid.obj"
+    _obj_grid(model)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    before = tree(out)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "obscurances", "render", str(model), "--size", "320x240",
+         "--frames", "8", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    _wait_for_numpy(proc)
+    time.sleep(delay)
+    assert proc.poll() is None, "the run ended before the interrupt: make it longer"
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr[-2000:]
+    assert stderr.strip().splitlines() == ["obscurances: interrupted"]
+    assert tree(out) == before

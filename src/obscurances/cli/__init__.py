@@ -4,7 +4,44 @@
 package reads argparse's namespaces.
 """
 
-from .args import add_scene_arguments, scene_and_camera, settings_from_args
-from .main import build_parser, main
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 __all__ = ["add_scene_arguments", "build_parser", "main", "scene_and_camera", "settings_from_args"]
+
+if TYPE_CHECKING:
+    from .args import add_scene_arguments, scene_and_camera, settings_from_args
+    from .main import build_parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command (:func:`obscurances.cli.main.main`). The commands, NumPy and moderngl
+    are imported in here, after this handler is in place: a Ctrl-C at any moment, their
+    imports included, prints one line and returns 130, never a traceback (issue 14)."""
+    try:
+        from .main import main as run
+
+        globals()["main"] = _main  # importing the submodule .main rebinds the package's name
+        return run(argv)
+    except KeyboardInterrupt:
+        print("obscurances: interrupted", file=sys.stderr)
+        return 130
+
+
+_main = main
+
+
+def __getattr__(name: str):  # the shared flags and the parser, imported on first use
+    if name in ("add_scene_arguments", "scene_and_camera", "settings_from_args"):
+        from . import args
+
+        return getattr(args, name)
+    if name == "build_parser":
+        from .main import build_parser
+
+        globals()["main"] = _main
+        return build_parser
+    raise AttributeError(f"module 'obscurances.cli' has no attribute '{name}'")

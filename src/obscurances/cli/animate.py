@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from ..animation import Animation, camera_path_for, own_motions
+from ..errors import ObscuranceError, display
 from ..video import DEFAULT_FPS, MAPS, MAX_FPS, SEQUENCE_PATTERN
 from .args import add_scene_arguments, camera_from_flags, load_scene_for, settings_from_args
 
@@ -92,6 +94,12 @@ def run(args: argparse.Namespace) -> int:
     from ..video import check_timing, parse_target, require_ffmpeg, write_animation
 
     check_timing(args.frames, args.fps, args.start)
+    ext = os.path.splitext(os.fspath(args.out).rstrip("/" + os.sep))[1].lower()
+    if ext in (".mp4", ".gif") and os.path.isdir(args.out):  # not a frames folder by accident
+        raise ObscuranceError(
+            f"--out '{display(args.out)}' is a folder, not a {ext} file",
+            f"give another {ext} name, or move the folder away",
+        )
     target = parse_target(args.out)  # before the slow part: a bad --out fails at once
     if target.kind == "mp4":
         require_ffmpeg()

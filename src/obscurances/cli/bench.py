@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 
+from ..errors import SettingsError
 from ..timing import TIMERS, bench_frames, check_frames, medians, summary
 from .args import add_scene_arguments, scene_and_camera, settings_from_args
 from .render import prepared_renderer
@@ -65,6 +67,10 @@ def _line(result: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     check_frames(args.frames)
+    if not (math.isfinite(args.warmup) and args.warmup >= 0):  # NaN would end the warm-up at once
+        raise SettingsError(
+            f"--warmup {args.warmup:g} is not a number of seconds >= 0", "give e.g. --warmup 1"
+        )
     settings = settings_from_args(args)
     scene, camera = scene_and_camera(args)
     renderer = prepared_renderer(args, scene)

@@ -34,10 +34,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..output import check_out
     from ..trace import check_spp, check_threads, trace_reference, write_reference
 
     check_spp(args.spp)
     check_threads(args.threads)
+    check_out(args.out)  # an --out that cannot be written is refused before the trace
     settings = settings_from_args(args)
     scene, camera = scene_and_camera(args)
     renderer = prepared_renderer(args, scene)

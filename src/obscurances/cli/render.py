@@ -25,18 +25,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def prepared_renderer(args: argparse.Namespace, scene):
     """A :class:`~obscurances.renderer.Renderer` holding ``scene``, ``--size`` checked."""
+    from ..api import check_memory
+    from ..gl import is_software
     from ..renderer import Renderer
 
     renderer = Renderer()
     renderer.check_size(args.size)
+    check_memory(args.size, is_software(renderer.ctx))  # before the work, not a MemoryError
     renderer.set_scene(scene)
     return renderer
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..output import write_outputs
+    from ..output import check_out, write_outputs
 
     check_frames(args.frames)
+    check_out(args.out)  # an --out that cannot be written is refused before the render
     settings = settings_from_args(args, sequence=args.frames > 1)
     scene, camera = scene_and_camera(args)
     renderer = prepared_renderer(args, scene)
