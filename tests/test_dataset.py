@@ -236,10 +236,13 @@ def test_samples_hold_what_the_manifest_asks_as_float32(small_run):
             assert z["mask"].any() and set(np.unique(z["mask"])) <= {0.0, 1.0}
             for n in ("ref_obscurance", "hf_obscurance", "obscurance"):
                 assert 0.0 <= z[n].min() and z[n].max() <= 1.0
-            occluded += bool((z["ref_obscurance"][z["mask"] > 0] < 1).any())
+            front = row["view"]["kind"] == "orbit" and row["view"]["index"] == 0
+            if row["model"] == "cornell" and front:  # into the open box: the walls occlude
+                assert z["ref_obscurance"][z["mask"] > 0].mean() < 0.9
+                occluded += 1
             assert row["rays"] == 2 * 8 * int(np.count_nonzero(z["mask"]))  # scene + heights
         assert row["code_version"] == code_version() and row["spp"] == 8
-    assert occluded >= 8  # all but the Cornell box seen from behind (its closed outside)
+    assert occluded == 2  # both settings variants
 
 
 def test_a_sample_is_what_render_and_reference_give_for_its_camera(small_run, renderer):

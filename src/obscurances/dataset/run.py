@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import logging
 import os
-import queue
 import sys
 import threading
 import time
@@ -124,7 +123,9 @@ def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> S
         elif ray is not None:
             summary.workers = _run_ray(ray, groups, workers, address, threads or 1, sink)
         else:
-            _drive(_LocalWorker(SampleWorker(threads=n)), groups, sink, threading.Event())
+            _drive(
+                _LocalWorker(SampleWorker(threads=n)), _ChunkPool(groups), sink, threading.Event()
+            )
     finally:
         summary.seconds = time.perf_counter() - start
         sink.close()
@@ -209,8 +210,16 @@ class _WorkerDied(Exception):
 
 
 class _LocalWorker:
+    """A SampleWorker in this process: a submitted call runs when its result is asked for."""
+
     def __init__(self, worker: SampleWorker):
         self.worker = worker
+
+    def submit(self, method: str, *args):
+        return lambda: getattr(self.worker, method)(*args)
+
+    def result(self, handle):
+        return handle()
 
     def call(self, method: str, *args):
         return getattr(self.worker, method)(*args)
@@ -223,13 +232,21 @@ class _LocalWorker:
 
 
 class _RayWorker:
+    """A SampleWorker as a Ray actor; a dead actor is a :class:`_WorkerDied` for the call."""
+
     def __init__(self, ray, actor_class, threads: int):
         self.ray, self.actor_class, self.threads = ray, actor_class, threads
         self.actor = self._start()
 
     def _start(self):
         actor = self.actor_class.remote(self.threads, own_process=True)
-        theirs, ours = self.ray.get(actor.code_version.remote()), code_version()
+        try:
+            theirs, ours = self.ray.get(actor.code_version.remote()), code_version()
+        except self.ray.exceptions.RayError as exc:  # e.g. Ray's out-of-memory killer
+            raise ObscuranceError(
+                f"a Ray worker could not start ({_first_sentence(exc)})",
+                "see the Ray logs (/tmp/ray/session_latest/logs), or run with fewer --workers",
+            ) from None
         if theirs != ours:
             raise ObscuranceError(
                 f"a Ray worker runs obscurances {theirs}, this driver {ours}",
@@ -237,11 +254,17 @@ class _RayWorker:
             )
         return actor
 
-    def call(self, method: str, *args):
+    def submit(self, method: str, *args):
+        return getattr(self.actor, method).remote(*args)
+
+    def result(self, handle):
         try:
-            return self.ray.get(getattr(self.actor, method).remote(*args))
-        except self.ray.exceptions.RayActorError as exc:
-            raise _WorkerDied(" ".join(str(exc).split()).split(".")[0]) from None
+            return self.ray.get(handle)
+        except self.ray.exceptions.RayError as exc:  # the process died: killed, OOM, crashed
+            raise _WorkerDied(_first_sentence(exc)) from None
+
+    def call(self, method: str, *args):
+        return self.result(self.submit(method, *args))
 
     def restart(self) -> None:
         self.ray.kill(self.actor)
@@ -255,17 +278,48 @@ class _RayWorker:
         self.ray.kill(self.actor)
 
 
-def _drive(worker, groups, sink: _Sink, stop: threading.Event, failed_models=None) -> None:
-    """Run chunks from ``groups`` (a list or a queue.Queue) on ``worker`` until none is left."""
+def _first_sentence(exc: BaseException) -> str:
+    return " ".join(str(exc).split()).split(". ")[0].rstrip(".")
+
+
+class _ChunkPool:
+    """The chunks left, handed out so that a worker keeps to the model it has loaded: the next
+    chunk of its model, else the first model no worker has taken, else the model with the most
+    chunks left (so workers end together). Reading a model can cost more than a sample (a large
+    file through trimesh), and every worker that takes one of its chunks reads it."""
+
+    def __init__(self, groups: list[list[Planned]]):
+        self.left: dict[str, list[list[Planned]]] = {}
+        for chunk in groups:
+            self.left.setdefault(chunk[0].model["id"], []).append(chunk)
+        self.taken: set[str] = set()
+        self.lock = threading.Lock()
+
+    def take(self, current: str | None) -> list[Planned] | None:
+        with self.lock:
+            if not self.left.get(current):
+                fresh = [m for m, c in self.left.items() if c and m not in self.taken]
+                busy = sorted(
+                    (m for m, c in self.left.items() if c), key=lambda m: -len(self.left[m])
+                )
+                current = (fresh or busy or [None])[0]
+            if current is None:
+                return None
+            self.taken.add(current)
+            return self.left[current].pop(0)
+
+
+def _drive(worker, pool: _ChunkPool, sink: _Sink, stop: threading.Event, failed_models=None):
+    """Run chunks from ``pool`` on ``worker`` until none is left."""
     failed_models = {} if failed_models is None else failed_models
-    source = groups if isinstance(groups, queue.Queue) else _as_queue(groups)
+    current = None
     try:
         while not stop.is_set():
-            try:
-                chunk = source.get_nowait()
-            except queue.Empty:
+            chunk = pool.take(current)
+            if chunk is None:
                 return
             model = chunk[0].model
+            current = model["id"]
             reason = failed_models.get(model["id"])
             if reason is None:
                 try:
@@ -275,28 +329,35 @@ def _drive(worker, groups, sink: _Sink, stop: threading.Event, failed_models=Non
                     worker.restart()
                 if reason:
                     failed_models[model["id"]] = reason
-            for p in chunk:
-                if stop.is_set():
-                    return
-                if reason:
+            if reason:
+                for p in chunk:
                     sink.deliver(p, {"status": "failed", "reason": reason}, None)
-                    continue
-                try:
-                    fields, data = worker.call("sample", p.job)
-                except _WorkerDied as exc:
-                    fields, data = {"status": "failed", "reason": f"the worker died ({exc})"}, None
-                    worker.restart()
-                    worker.call("load", model)
-                sink.deliver(p, fields, data)
+            else:
+                _run_chunk(worker, model, chunk, sink, stop)
     finally:
         worker.close()
 
 
-def _as_queue(items) -> queue.Queue:
-    q: queue.Queue = queue.Queue()
-    for item in items:
-        q.put(item)
-    return q
+def _run_chunk(worker, model: dict, chunk: list[Planned], sink: _Sink, stop) -> None:
+    """The chunk's samples, all submitted at once so that a Ray worker never waits for the
+    driver between two; results are taken in order. A worker that dies fails the sample it was
+    making; a new one takes the rest."""
+    pending = list(chunk)
+    while pending and not stop.is_set():
+        handles = [(p, worker.submit("sample", p.job)) for p in pending]
+        pending = []
+        for i, (p, handle) in enumerate(handles):
+            if stop.is_set():
+                return
+            try:
+                fields, data = worker.result(handle)
+            except _WorkerDied as exc:
+                sink.deliver(p, {"status": "failed", "reason": f"the worker died ({exc})"}, None)
+                worker.restart()
+                worker.call("load", model)
+                pending = [q for q, _ in handles[i + 1 :]]
+                break
+            sink.deliver(p, fields, data)
 
 
 def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int, sink) -> int:
@@ -314,20 +375,20 @@ def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int
         n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)) // threads)
         n = min(n, len(groups))  # a worker without a chunk would only start and stop
         actor_class = ray.remote(SampleWorker).options(num_cpus=threads)
-        source, stop, failed_models, errors = _as_queue(groups), threading.Event(), {}, []
+        pool, stop, failed_models, errors = _ChunkPool(groups), threading.Event(), {}, []
 
         def drive() -> None:
             try:
-                _drive(_RayWorker(ray, actor_class, threads), source, sink, stop, failed_models)
+                _drive(_RayWorker(ray, actor_class, threads), pool, sink, stop, failed_models)
             except BaseException as exc:  # shown to the main thread, which raises it
                 errors.append(exc)
                 stop.set()
 
-        pool = [threading.Thread(target=drive, daemon=True) for _ in range(n)]
-        for t in pool:
+        drivers = [threading.Thread(target=drive, daemon=True) for _ in range(n)]
+        for t in drivers:
             t.start()
         try:
-            for t in pool:
+            for t in drivers:
                 while t.is_alive():
                     t.join(timeout=0.2)  # short waits: Ctrl-C reaches the main thread
         except BaseException:
