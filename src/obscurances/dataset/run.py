@@ -2,8 +2,9 @@
 
 On Ray (``engine="ray"``, or ``"auto"`` when Ray is importable) there is one actor per worker,
 each a :class:`~obscurances.dataset.worker.SampleWorker` with one CPU; a driver thread per actor
-takes chunks (one model and frame, up to ``chunk`` views) from a shared queue, so a worker reads
-a model, keeps its GL context and builds the Embree BVH once per chunk. ``ray.init`` is local
+takes chunks (one model and frame, up to ``chunk`` samples) from a shared pool, preferring the
+model its worker has loaded, so a worker keeps its GL context for the run and reads a model and
+builds its Embree BVH once, not once per view. ``ray.init`` is local
 (``num_cpus=workers``) unless ``address`` names a cluster; a Ray session already started in this
 process is used as it is. Without Ray the same chunks run one after another in this process.
 
