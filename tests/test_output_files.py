@@ -51,6 +51,10 @@ def _srgb8(x: np.ndarray) -> np.ndarray:
 def test_factor_png_shows_its_own_map(written, stem):
     maps, pngs = written
     expected = _factor8(maps[FACTOR_PNGS[stem]])
+    if expected.ndim == 2:
+        expected = np.repeat(expected[..., None], 3, axis=2)
+    # Pixels no surface covers: pale blue-grey, a value no map has (white is "fully open").
+    expected = np.where(maps["mask"][..., None], expected, [204, 217, 237])
     assert pngs[stem].shape == expected.shape
     # One step of 255 at most: float32 and float64 may round a value at .5 apart.
     assert np.abs(pngs[stem] - expected).max() <= 1, f"{stem}.png is not the {stem} map"

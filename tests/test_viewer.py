@@ -614,9 +614,7 @@ def test_reference_views_use_the_reference_camera(display, tmp_path, renderer):
         replay(tmp_path, events),
     )
     sso = png(tmp_path / "sso.png")
-    assert_matches(
-        "viewer_reference_sso", sso, np.repeat(factor8(maps.obscurance)[:, :, None], 3, 2)
-    )
+    assert_matches("viewer_reference_sso", sso, images(maps)["obscurance"])  # its background too
     ref = png(tmp_path / "ref.png")
     assert np.abs(ref[:, :, 0].astype(int) - factor8(arrays["obscurance"])).max() <= 1
     err = png(tmp_path / "err.png").astype(int)

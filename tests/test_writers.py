@@ -161,7 +161,7 @@ def test_concurrent_writers_lose_no_file(tmp_path, outputs):
     with np.load(out / "maps.npz") as z:
         level = float(z["low"][0, 0])
     low = np.asarray(Image.open(out / "low.png"))
-    assert low[0, 0] == round(level * 255)  # the PNGs and maps.npz come from the same writer
+    assert low[0, 0, 0] == round(level * 255)  # the PNGs and maps.npz come from the same writer
 
 
 TERMINATED = """

@@ -8,7 +8,8 @@ one folder take turns. :func:`check_out` refuses a bad ``--out`` before any work
 PNG encodings: ``final.png`` is the lit image sRGB-encoded for display; the obscurance maps
 (``low``, ``mid``, ``high``, ``obscurance``, ``bleeding``) are multiplicative factors in [0, 1]
 and are written as they are (value × 255), like every AO map, so 50 % grey means half the
-ambient light.
+ambient light. Their background (pixels no surface covers) is :data:`MAP_BACKGROUND8`, a pale
+blue-grey: not white, the value of "fully open", so open surfaces keep their outlines.
 """
 
 from __future__ import annotations
@@ -41,20 +42,35 @@ except ImportError:  # pragma: no cover - Windows: writers on one folder do not 
 PNG_NAMES = ("final", "obscurance", "low", "mid", "high", "bleeding", "panel")
 
 
+#: RGB of the background of the map PNGs and of the viewer's map modes: a colour that no grey
+#: map has (the bleeding map only by chance), the comparison figures' (compare.BACKGROUND).
+MAP_BACKGROUND8 = (204, 217, 237)
+
+
 def factor8(x: np.ndarray) -> np.ndarray:
     """A [0, 1] factor map to uint8 without gamma."""
     return np.round(np.clip(x, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def map8(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """A factor map (H, W) or (H, W, 3) to (H, W, 3) uint8, :data:`MAP_BACKGROUND8` outside
+    ``mask``."""
+    img = factor8(x)
+    if img.ndim == 2:
+        img = np.repeat(img[:, :, None], 3, axis=2)
+    bg = np.array(MAP_BACKGROUND8, np.uint8)
+    return np.where(np.asarray(mask, bool)[:, :, None], img, bg)
 
 
 def images(maps: Maps) -> dict[str, np.ndarray]:
     """The uint8 images of a frame, keyed by file stem (without the panel)."""
     return {
         "final": to_srgb8(maps.final),
-        "obscurance": factor8(maps.obscurance),
-        "low": factor8(maps.low),
-        "mid": factor8(maps.mid),
-        "high": factor8(maps.high),
-        "bleeding": factor8(maps.obscurance_rgb),
+        "obscurance": map8(maps.obscurance, maps.mask),
+        "low": map8(maps.low, maps.mask),
+        "mid": map8(maps.mid, maps.mask),
+        "high": map8(maps.high, maps.mask),
+        "bleeding": map8(maps.obscurance_rgb, maps.mask),
     }
 
 

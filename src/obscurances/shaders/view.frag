@@ -14,6 +14,7 @@ uniform sampler2D u_position;
 uniform sampler2D u_reference;
 uniform vec2 u_range;   // position: (scene diagonal, 0); depth: (near, far)
 uniform float u_gain;   // error view: error x gain saturates the colour
+uniform vec3 u_background;  // map modes' background: obscurances.output.MAP_BACKGROUND8 / 255
 
 layout(location = 0) out vec4 out_color;
 
@@ -39,10 +40,10 @@ void main() {
     vec3 rgb;
     if (u_mode == VIEW_LINEAR_RGB) {
         rgb = view_srgb_encode(s.rgb);
-    } else if (u_mode == VIEW_FACTOR_RGB) {
-        rgb = clamp(s.rgb, 0.0, 1.0);
+    } else if (u_mode == VIEW_FACTOR_RGB) {  // maps: a background no map has, as the PNGs'
+        rgb = covered ? clamp(s.rgb, 0.0, 1.0) : u_background;
     } else if (u_mode == VIEW_FACTOR_A) {
-        rgb = vec3(clamp(s.a, 0.0, 1.0));
+        rgb = covered ? vec3(clamp(s.a, 0.0, 1.0)) : u_background;
     } else if (u_mode == VIEW_POSITION) {
         rgb = covered ? clamp(0.5 + s.xyz / u_range.x, 0.0, 1.0) : vec3(0.0);
     } else if (u_mode == VIEW_NORMAL) {

@@ -12,6 +12,7 @@ import numpy as np
 from ..camera import Camera
 from ..errors import SettingsError
 from ..gl import ProgramCache
+from ..output import MAP_BACKGROUND8
 from ..settings import BANDS as _BANDS
 
 
@@ -122,6 +123,7 @@ class ViewPass:
             ("u_reference", 2),
             ("u_mode", VIEW_DEFINES[f"VIEW_{mode.kind}"]),
             ("u_gain", gain),
+            ("u_background", tuple(c / 255.0 for c in MAP_BACKGROUND8)),
         ):
             if name in program:
                 program[name].value = value
