@@ -335,13 +335,15 @@ def test_an_animation_gives_a_sample_per_frame(tmp_path):
         [[models]]
         animation = "slide"
         frames = [0.0, 1.0]
+        [[models]]
+        builtin = "slide"
         """,
     )
     summary = run_dataset(manifest, tmp_path / "out", engine="process", echo=quiet)
-    assert summary.written == 2
+    assert summary.written == 3
     index = rows(tmp_path / "out")
-    assert [r["t"] for r in index] == [0.0, 1.0]
-    a, b = (np.load(tmp_path / "out" / r["file"]) for r in index)
+    assert [r["t"] for r in index] == [0.0, 1.0, None]  # the still scene is not the animation
+    a, b = (np.load(tmp_path / "out" / r["file"]) for r in index[:2])
     assert not np.array_equal(a["position"], b["position"])  # the box moved
     np.testing.assert_array_equal(a["view"], b["view"])  # the camera did not
 

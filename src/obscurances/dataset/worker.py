@@ -2,8 +2,8 @@
 
 :class:`SampleWorker` is a plain class; the Ray driver makes one Ray actor of it per worker and
 the one-process fallback makes one in the driver's process. A worker is given a model
-(:meth:`load`), then that model's samples one by one (:meth:`sample`): the model is read, and its
-BVH built, once per animation frame for every view, size and settings variant of a chunk. A
+(:meth:`load`), then that model's samples one by one (:meth:`sample`): the model is read once and
+its BVH built once per animation frame, for every view, size and settings variant. A
 sample's bytes depend only on its job (the renderer starts every frame afresh: no temporal
 history crosses samples), so any worker gives the same file.
 """
@@ -35,7 +35,7 @@ class SampleWorker:
             os.environ["LP_NUM_THREADS"] = str(self.threads)
         self.label = f"{socket.gethostname()}:{os.getpid()}"
         self._renderer = None
-        self._model_id: str | None = None
+        self._model_id: tuple[str, bool] | None = None
         self._scene = None
         self._animation = None
         self._tracer_key: tuple | None = None
@@ -47,7 +47,8 @@ class SampleWorker:
     def load(self, model: dict) -> str | None:
         """Make ``model`` (a built-in name or a file, maybe animated) current; the reason on
         failure (one line), None on success. The same model again costs nothing."""
-        if model["id"] == self._model_id:
+        ident = (model["id"], bool(model.get("animated")))  # a file can be both, still and moving
+        if ident == self._model_id:
             return None
         self._model_id = self._scene = self._animation = self._tracer = None
         self._tracer_key = None
@@ -74,7 +75,7 @@ class SampleWorker:
             return str(exc)
         except Exception as exc:  # a model that breaks a library: its samples fail, not the run
             return f"{type(exc).__name__}: {exc}"
-        self._model_id = model["id"]
+        self._model_id = ident
         return None
 
     def sample(self, job: dict) -> tuple[dict, bytes | None]:
@@ -104,7 +105,7 @@ class SampleWorker:
         from ..renderer import Renderer
         from ..settings import SSOSettings
 
-        if job["model_id"] != self._model_id:
+        if self._model_id is None or job["model_id"] != self._model_id[0]:
             raise RuntimeError("the worker's model is not the job's (load it first)")
         timings: dict[str, float] = {}
         t = None
