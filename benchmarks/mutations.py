@@ -114,19 +114,19 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "low-png-from-mid",
         "low.png shows the mid band",
-        ((OUT, '"low": factor8(maps.low)', '"low": factor8(maps.mid)'),),
+        ((OUT, '"low": map8(maps.low,', '"low": map8(maps.mid,'),),
         (OUTPUTS,),
     ),
     Mutation(
         "mid-png-from-low",
         "mid.png shows the low band",
-        ((OUT, '"mid": factor8(maps.mid)', '"mid": factor8(maps.low)'),),
+        ((OUT, '"mid": map8(maps.mid,', '"mid": map8(maps.low,'),),
         (OUTPUTS,),
     ),
     Mutation(
         "high-png-from-mid",
         "high.png shows the mid band",
-        ((OUT, '"high": factor8(maps.high)', '"high": factor8(maps.mid)'),),
+        ((OUT, '"high": map8(maps.high,', '"high": map8(maps.mid,'),),
         (OUTPUTS,),
     ),
     Mutation(
@@ -141,8 +141,8 @@ MUTATIONS: tuple[Mutation, ...] = (
         (
             (
                 OUT,
-                '"bleeding": factor8(maps.obscurance_rgb)',
-                '"bleeding": factor8(maps.obscurance[..., None].repeat(3, axis=2))',
+                '"bleeding": map8(maps.obscurance_rgb,',
+                '"bleeding": map8(maps.obscurance,',
             ),
         ),
         (OUTPUTS,),
