@@ -14,6 +14,7 @@ import re
 
 from ..camera import Camera, check_fov
 from ..errors import EXIT_USER_ERROR
+from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..scene import Scene
 from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, _range_text
 
@@ -214,6 +215,22 @@ def add_scene_arguments(p: argparse.ArgumentParser) -> None:
     cam.add_argument("--eye", type=vec3, metavar="X,Y,Z", help="camera position, world units")
     cam.add_argument("--target", type=vec3, metavar="X,Y,Z", help="point looked at, world units")
     cam.add_argument("--up", type=vec3, metavar="X,Y,Z", help="up direction; default 0,1,0")
+    cam.add_argument(
+        "--up-axis",
+        choices=UP_AXES,
+        default="auto",
+        help="the model's up axis, turned to +Y before anything else: auto is what the format "
+        "declares (glTF: +Y; OBJ, PLY, STL and OFF declare none: +Y); z for Z-up models such as "
+        "Lucy; default auto",
+    )
+    cam.add_argument(
+        "--framing",
+        choices=("outside", "inside"),
+        default="outside",
+        help="the camera when --eye/--target are not given: outside (a three-quarter view of "
+        "the bounding box) or inside (for a closed interior such as Sponza or a room: near one "
+        "end of its longer side at a quarter of its height, looking along it); default outside",
+    )
     p.add_argument(
         "--settings",
         metavar="FILE.toml",
@@ -240,7 +257,16 @@ def load_scene_for(args: argparse.Namespace) -> Scene:
     from ..loaders import load_scene
 
     check_fov(args.fov)
-    return load_scene(args.scene)
+    return with_up_axis(load_scene(args.scene), getattr(args, "up_axis", "auto"))
+
+
+def default_camera(args: argparse.Namespace, scene: Scene) -> Camera:
+    """The camera of ``--framing`` (outside: :func:`obscurances.api.frame_camera`)."""
+    if getattr(args, "framing", "outside") == "inside":
+        return interior_camera(scene.bounds, args.fov)
+    from ..api import frame_camera
+
+    return frame_camera(scene, args.size, args.fov)
 
 
 def camera_from_flags(args: argparse.Namespace, scene: Scene) -> Camera | None:
@@ -248,9 +274,7 @@ def camera_from_flags(args: argparse.Namespace, scene: Scene) -> Camera | None:
     None when none of them is given."""
     if not (args.eye or args.target or args.up):
         return None
-    from ..api import frame_camera
-
-    framed = frame_camera(scene, args.size, args.fov)
+    framed = default_camera(args, scene)
     return Camera(
         args.eye or framed.eye, args.target or framed.target, args.up or framed.up, args.fov
     )
@@ -259,8 +283,6 @@ def camera_from_flags(args: argparse.Namespace, scene: Scene) -> Camera | None:
 def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     """The scene and the camera the flags ask for (framed from the bounds by default), with the
     clip planes fitted to the scene."""
-    from ..api import frame_camera
-
     scene = load_scene_for(args)
-    camera = camera_from_flags(args, scene) or frame_camera(scene, args.size, args.fov)
+    camera = camera_from_flags(args, scene) or default_camera(args, scene)
     return scene, camera.with_clip_planes(scene.bounds)

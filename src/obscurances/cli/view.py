@@ -7,7 +7,13 @@ from pathlib import Path
 
 from ..errors import ObscuranceError
 from ..timing import check_frames
-from .args import add_scene_arguments, camera_from_flags, load_scene_for, settings_from_args
+from .args import (
+    add_scene_arguments,
+    camera_from_flags,
+    default_camera,
+    load_scene_for,
+    settings_from_args,
+)
 
 
 def configure_parser(p: argparse.ArgumentParser) -> None:
@@ -75,7 +81,6 @@ def view_settings(args: argparse.Namespace):
 def viewer_from_args(args: argparse.Namespace):
     """The :class:`~obscurances.viewer.Viewer` the flags ask for; every user error is raised
     before a window opens."""
-    from ..api import frame_camera
     from ..viewer import ReferenceMaps, Viewer, load_replay
     from ..viewer.modes import check_mode, view_mode
 
@@ -94,7 +99,7 @@ def viewer_from_args(args: argparse.Namespace):
     camera = (
         camera_from_flags(args, scene)
         or (reference.camera(scene) if reference is not None else None)
-        or frame_camera(scene, args.size, args.fov)
+        or default_camera(args, scene)
     )
     return Viewer(
         scene,
