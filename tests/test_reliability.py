@@ -276,7 +276,8 @@ print(rss_mb() - start)
 
 
 def test_api_calls_without_renderer_release_their_context():
-    """Leaked, each call kept its context: 12.6 MB a call at 64x48, ~250 MB over these 20."""
+    """20 pairs of API calls in one process hold memory flat (when each call kept its
+    context, RSS grew by megabytes a call: benchmarks/api_memory.py's leak_baseline)."""
     out = subprocess.run(
         [sys.executable, "-c", LEAK], capture_output=True, text=True, timeout=120, check=True
     )
@@ -309,6 +310,7 @@ def test_memory_check_runs_before_the_render_under_a_limit():
 
 
 def test_large_textures_are_read_downscaled(tmp_path):
+    """PNG and JPEG textures wider than TEXTURE_MAX_SIDE are read at that size at most."""
     from PIL import Image
 
     from obscurances.loaders import TEXTURE_MAX_SIDE
@@ -323,6 +325,7 @@ def test_large_textures_are_read_downscaled(tmp_path):
 
 
 def test_non_utf8_model_name_loads(tmp_path):
+    """A valid OBJ named with bytes that are not UTF-8 loads (before: 'not a valid OBJ')."""
     if sys.platform == "darwin":
         pytest.skip("macOS file systems refuse names that are not UTF-8")
     scene = _model(b"caf\xe9.obj", TRI + "f 1 2 3\n")(tmp_path)
@@ -346,6 +349,7 @@ def _locked_folder(tmp: Path) -> Path:
 
 
 def test_unreachable_model_is_one_line(tmp_path):
+    """A model under a folder the user may not enter (EACCES): one line, not a traceback."""
     locked = _locked_folder(tmp_path)
     try:
         out = _unprivileged(f"""
@@ -363,6 +367,8 @@ def test_unreachable_model_is_one_line(tmp_path):
 
 
 def test_unreachable_out_is_refused_before_any_work(tmp_path):
+    """An --out under a folder the user may not enter: refused by check_out, which render and
+    reference call before their work (before, the error came after the whole render)."""
     locked = _locked_folder(tmp_path)
     try:
         out = _unprivileged(f"""
@@ -404,3 +410,12 @@ def test_cli_refuses_bad_flags_before_work(tmp_path):
     assert main(["bench", "plane", "--warmup", "nan", "--frames", "1", "--size", "8x8"]) == 2
     assert main(["animate", "slide", "--out", str(tmp_path / "a.gif"), "--size", "8x8"]) == 2
     assert list((tmp_path / "a.gif").iterdir()) == []
+
+
+def test_reliability_doc_lists_every_case():
+    """docs/reliability.md is written from CASES (benchmarks/reliability_doc.py): rerun it when
+    this fails."""
+    doc = (ROOT / "docs" / "reliability.md").read_text()
+    cells = {c.id: "| " + c.given.replace("|", "\\|").replace("`", "'") + " |" for c in CASES}
+    missing = [name for name, cell in cells.items() if cell not in doc]
+    assert not missing, f"rerun benchmarks/reliability_doc.py: {missing} are not in the doc"

@@ -67,6 +67,8 @@ def _child(code: str, *args: str, **kwargs) -> subprocess.Popen:
 
 
 def test_folder_named_like_an_output_is_never_replaced(tmp_path):
+    """--out X where X/final.png is a folder holding a user's file: refused with one line,
+    nothing changed (before, the folder and the user's file were deleted)."""
     out = tmp_path / "X"
     (out / "final.png").mkdir(parents=True)
     (out / "final.png" / "u").write_text("the user's")
@@ -77,6 +79,7 @@ def test_folder_named_like_an_output_is_never_replaced(tmp_path):
 
 
 def test_reference_npz_folder_leaves_no_pngs(tmp_path):
+    """reference whose reference.npz is a folder: refused, no PNGs left (before: seven)."""
     out = tmp_path / "ref"
     (out / "reference.npz").mkdir(parents=True)
     before = tree(tmp_path)
@@ -110,6 +113,8 @@ except ObscuranceError as exc:
 
 @pytest.mark.parametrize("what", ["render", "compare"])
 def test_full_disk_leaves_out_as_it_was(tmp_path, what):
+    """render and compare --out on a full disk (a child under RLIMIT_FSIZE): one line, and
+    --out byte for byte as it was (before, compare left a truncated PNG)."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
@@ -180,6 +185,8 @@ except KeyboardInterrupt:
 
 @pytest.mark.parametrize("delay", [0.2, 0.5, 0.9])
 def test_sigterm_while_writing_leaves_no_staging(tmp_path, delay, outputs):
+    """SIGTERM to a process in the middle of writing outputs: rolled back like Ctrl-C, no
+    .obscurances-* folder left (before, one stayed beside --out)."""
     out = tmp_path / "out"
     proc = _child(TERMINATED, str(out))
     assert proc.stdout.readline().strip() == "ready"

@@ -36,9 +36,9 @@ __all__ = ["check_memory", "compute_obscurances", "frame_camera", "render_scene"
 
 # Memory a frame of W x H pixels needs, bytes per pixel. HOST: the read-back Maps (113 B of
 # float32 arrays and the mask) and the temporaries of writing its PNGs and maps.npz. SOFTWARE:
-# on a software rasteriser (llvmpipe) the GL targets live in the same memory; the peak resident
-# and virtual growth measured from 512x512 to 2048x2048 is about 317 B/px
-# (``benchmarks/api_memory.py`` prints the measured figure next to this constant).
+# on a software rasteriser (llvmpipe) the GL targets live in the same memory. The software
+# figure is measured by benchmarks/api_memory.py (docs/bench/api_memory.json,
+# frame_bytes_per_pixel) and kept above it, so the check refuses only what could not fit.
 HOST_BYTES_PER_PIXEL = 180
 SOFTWARE_BYTES_PER_PIXEL = 340
 
@@ -165,7 +165,7 @@ def check_memory(size: tuple[int, int], software: bool = True) -> int:
 @contextlib.contextmanager
 def _renderer(renderer: Renderer | None) -> Iterator[Renderer]:
     """The caller's renderer, or a fresh one whose GL objects and context are released on
-    leaving (a leaked context keeps its targets: about 79 MB a call at 800x600 on llvmpipe)."""
+    leaving (a leaked context keeps its GL targets: benchmarks/api_memory.py's leak_baseline)."""
     _check_type(renderer, "renderer", Renderer, "pass a Renderer() or leave renderer out")
     if renderer is not None:
         yield renderer
