@@ -491,6 +491,17 @@ of Unreal's distance-field AO. Each is traced here exactly (Embree, the scene re
 so a row is what that information alone could reach, not what an estimator on it does."""
 
 
+CAVEATS = """\
+What the rows leave out. A voxel grid's rays start one cell diagonal above the surface (a
+point lies inside its own cell) and its cells are thicker than the surfaces, so it misses the
+nearest occluders and thickens the others: it is a low-band source, and its mid and high
+columns say how far from that it is. The voxelisation samples each triangle at half a cell's
+spacing, so a cell that a triangle only clips at a corner may stay empty. The guard band sees
+nothing behind the eye, however wide; the second layer is the exact nearest surface past the
+separation (a real deep G-buffer finds it by a second rasterisation with a depth test against
+the first)."""
+
+
 def _f(x, digits=3) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
@@ -639,6 +650,8 @@ def write_report(result: dict, path: Path) -> Path:
         "voxelisation and BVH build.",
         "",
         IDEAS,
+        "",
+        CAVEATS,
         "",
         "## Summary",
         "",
