@@ -12,6 +12,23 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The shared models: ``../shared/models`` beside the repository, or $OBSCURANCES_MODELS.
+MODELS = Path(os.environ.get("OBSCURANCES_MODELS") or ROOT.parent / "shared" / "models")
+
+
+def shown(path: str | os.PathLike) -> str:
+    """A path as a document writes it: relative to the repository (``../shared/models/...``),
+    so that no document holds the absolute paths of the machine it ran on; a built-in scene
+    name (no such file) as it is."""
+    p = Path(path)
+    if not p.exists():
+        return str(path)
+    return os.path.relpath(p.resolve(), ROOT)
+
+
+def shown_command(words) -> str:
+    """A command line with its existing paths :func:`shown`."""
+    return " ".join(shown(w) if os.sep in str(w) else str(w) for w in words)
 
 
 def loadavg() -> list[float] | None:

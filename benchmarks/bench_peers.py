@@ -17,7 +17,8 @@ Tools, all on the same mesh, camera and image size:
   ``win.getScreenshot()`` (the readback is what closes the frame).
 
 Each peer lives in a long-lived worker process (PyVista/VTK and Panda3D are installed in a
-scratch venv, ``--peer-python``; default ``/work/peervenv/bin/python`` when it exists) that this
+scratch venv, ``--peer-python``; default ``../peervenv/bin/python`` beside the repository, or
+$OBSCURANCES_PEER_PYTHON, when it exists) that this
 script drives over a pipe with one JSON line per command ("set the camera", "render k frames and
 report per-frame ms"), so that the tools alternate A B C A B C ... without process start-up in the
 timings. Every tool is warmed up for ``--warmup`` seconds on every camera first. Two cameras: the
@@ -46,11 +47,13 @@ import time
 import traceback
 from pathlib import Path
 
-from _provenance import git_state, loadavg, machine
+from _provenance import MODELS, git_state, loadavg, machine, shown
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
-DEFAULT_PEER_PYTHON = Path("/work/peervenv/bin/python")
+DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
+DEFAULT_PEER_PYTHON = Path(
+    os.environ.get("OBSCURANCES_PEER_PYTHON") or ROOT.parent / "peervenv" / "bin" / "python"
+)
 INTERIOR = {"eye": (1150.0, 180.0, -60.0), "target": (-800.0, 420.0, 60.0), "fov": 60.0}
 TARGET_RATIO = 10.0  # issue 4, target 3: >= 10x faster per frame than PyVista's enable_ssao()
 WORKER_TIMEOUT_S = 900.0
@@ -513,7 +516,7 @@ def run(args: argparse.Namespace) -> dict:
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
         "started": datetime.datetime.now().isoformat(timespec="seconds"),
         "machine": machine(),
-        "model": str(args.model),
+        "model": shown(args.model),
         "size": list(args.size),
         "rounds": args.rounds,
         "frames_per_round": args.frames,
@@ -680,7 +683,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         "--peer-python",
         type=Path,
         default=DEFAULT_PEER_PYTHON if DEFAULT_PEER_PYTHON.exists() else Path(sys.executable),
-        help="Python with pyvista, vtk and panda3d; default /work/peervenv/bin/python",
+        help="Python with pyvista, vtk and panda3d; default ../peervenv/bin/python",
     )
     p.add_argument("--no-panda", action="store_true", help="skip Panda3D")
     p.add_argument("--shots", type=Path, default=None, help="save one frame per tool and camera")

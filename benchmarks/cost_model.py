@@ -43,13 +43,13 @@ import sys
 import time
 from pathlib import Path
 
-from _provenance import git_state, loadavg, machine
+from _provenance import MODELS, git_state, loadavg, machine, shown, shown_command
 from gpu_targets import TARGET_FPS as GPU_TARGET_FPS
 
 from obscurances.timing import medians, summary, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
+DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
 INTERIOR = {"eye": [1150.0, 180.0, -60.0], "target": [-800.0, 420.0, 60.0], "fov": 60.0}
 SIZES = ((400, 300), (800, 600), (1280, 720), (1920, 1080))
 TRIANGLES = (100_000, 400_000, 1_600_000)
@@ -96,7 +96,7 @@ def _proc_status() -> dict[str, int]:
 def scene_specs(args) -> dict[str, dict]:
     specs = {"default": {"kind": "builtin", "name": "default", "triangles": None, "camera": None}}
     if args.model and Path(args.model).exists():
-        specs["sponza"] = {"kind": "model", "path": str(args.model), "camera": INTERIOR}
+        specs["sponza"] = {"kind": "model", "path": shown(args.model), "camera": INTERIOR}
     for n in args.triangles:
         specs[f"city_{n}"] = {"kind": "builtin", "name": "city", "triangles": n, "camera": None}
     return specs
@@ -107,7 +107,7 @@ def load(spec: dict):
     from obscurances.loaders import load_scene
 
     if spec["kind"] == "model":
-        return load_scene(spec["path"])
+        return load_scene(os.path.join(ROOT, spec["path"]))  # relative to the repository
     return builtin.make(spec["name"], triangles=spec["triangles"])
 
 
@@ -268,8 +268,8 @@ def run_bench(model: Path, frames: int) -> dict:
         timeout=1800,
     )
     if p.returncode != 0:
-        return {"command": " ".join(cmd), "error": p.stderr.strip()}
-    return {"command": " ".join(cmd), "result": json.loads(p.stdout), "loadavg_end": loadavg()}
+        return {"command": shown_command(cmd), "error": p.stderr.strip()}
+    return {"command": shown_command(cmd), "result": json.loads(p.stdout), "loadavg_end": loadavg()}
 
 
 FLOOR_CASE = "sponza@800x600"
@@ -982,7 +982,7 @@ def _analysis(cost: dict | None, peers: dict | None) -> list[str]:
         "",
         "What limits the frame rate: llvmpipe runs the vertex stage on one thread and "
         "rasterises and shades in tiles on the available threads (see "
-        "`/work/shared/docs/peer-measurements.md`, which found the vertex stage barely faster "
+        "`../shared/docs/peer-measurements.md`, which found the vertex stage barely faster "
         "with a second llvmpipe thread), so a frame is the G-buffer's fixed vertex cost plus a "
         "pixel cost that every image pass shares in proportion to the pixels it writes and the "
         "texels it fetches. The levers are therefore the triangle count (vertex probe), the "

@@ -24,10 +24,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _provenance import git_state, loadavg, machine
+from _provenance import MODELS, git_state, loadavg, machine, shown_command
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = Path("/work/shared/models/crytek-sponza/sponza.glb")
+DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
 INTERIOR = ("--eye", "1150,180,-60", "--target", "-800,420,60", "--fov", "60")
 SIZES = ("800x600", "1920x1080", "3840x2160")
 TARGET_FPS = 1000.0  # issue 4, target 5, at 800x600
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
             print(f"gpu_targets: {size}: {proc.stderr.strip()}", file=sys.stderr)
             return proc.returncode
         r = json.loads(proc.stdout)
-        r["command"] = " ".join(["obscurances", *cmd[3:]])
+        r["command"] = shown_command(["obscurances", *cmd[3:]])
         result["cases"].append(r)
         result["gl_renderer"] = r["gl_renderer"]
         print(

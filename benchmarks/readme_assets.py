@@ -16,6 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from _provenance import shown_command
 from PIL import Image
 
 from obscurances import Camera, render_scene
@@ -97,7 +98,7 @@ def bench(scene: str, extra: list[str], frames: int) -> dict:
     ]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     result = json.loads(out)
-    result["command"] = " ".join(cmd)
+    result["command"] = shown_command(cmd)
     return result
 
 

@@ -16,7 +16,7 @@ from obscurances.color import srgb_to_linear
 from obscurances.errors import ModelError
 from obscurances.loaders import SUPPORTED_EXTENSIONS, load_model, load_scene
 
-MODELS = Path("/work/shared/models")
+MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"  # ../shared/models
 
 # 2x2 texture, row 0 = top: top-left red, top-right green, bottom-left blue, bottom-right white.
 TEX = np.array(
