@@ -3,10 +3,12 @@
     python benchmarks/mutations.py                      # every mutation; JSON to docs/bench/
     python benchmarks/mutations.py --only exp-unnormalised --only low-png-from-mid
     python benchmarks/mutations.py --list               # names and what each breaks
+    python benchmarks/mutations.py --check              # does every mutation still apply?
 
-For each mutation: ``git archive HEAD`` into a fresh temporary folder, the mutation's edits
-applied there (each an exact text that must occur once: a mutation whose text moved fails with
-"mutation no longer applies" instead of mutating nothing), then pytest in that folder with
+For each mutation: ``git archive`` of the commit that was HEAD when the run began (others may
+commit meanwhile) into a fresh temporary folder, the mutation's edits applied there (each an
+exact text that must occur once: a mutation whose text moved fails with "mutation no longer
+applies" instead of mutating nothing), then pytest in that folder with
 ``PYTHONPATH`` at the copy's ``src`` (checked: the copy's ``obscurances`` is the one imported,
 by the suite's subprocesses too), ``-x -q -p no:cacheprovider``. A mutation is *caught* when a
 test fails (pytest's exit 1, or 2 for an error while collecting), *survived* when the suite
@@ -381,8 +383,14 @@ class MutationError(Exception):
     pass
 
 
-def _copy_head(folder: Path) -> None:
-    archive = subprocess.run(["git", "archive", "HEAD"], cwd=ROOT, capture_output=True, check=True)
+def head_commit() -> str:
+    """HEAD when the run starts: every copy is made from it, though others commit meanwhile."""
+    run = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    return run.stdout.strip()
+
+
+def _copy_head(folder: Path, commit: str) -> None:
+    archive = subprocess.run(["git", "archive", commit], cwd=ROOT, capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
 
 
@@ -438,12 +446,12 @@ def _first_failure(output: str) -> str:
     return m.group(1) if m else output.strip().splitlines()[-1][:200] if output.strip() else ""
 
 
-def run_baseline(chosen: list[Mutation], timeout: float) -> dict:
+def run_baseline(chosen: list[Mutation], commit: str, timeout: float) -> dict:
     """HEAD unmutated must pass the tests the mutations name (else no verdict means anything)."""
     t0 = time.monotonic()
     folder = Path(tempfile.mkdtemp(prefix="mutation-baseline-"))
     try:
-        _copy_head(folder)
+        _copy_head(folder, commit)
         env = _env(folder)
         _check_import(folder, env)
         named = sorted({t for m in chosen for t in m.tests if (folder / t).exists()})
@@ -462,7 +470,7 @@ def run_baseline(chosen: list[Mutation], timeout: float) -> dict:
     }
 
 
-def run_one(mutation: Mutation, goldens: bool, timeout: float) -> dict:
+def run_one(mutation: Mutation, commit: str, goldens: bool, timeout: float) -> dict:
     t0 = time.monotonic()
     result = {
         "name": mutation.name,
@@ -471,7 +479,7 @@ def run_one(mutation: Mutation, goldens: bool, timeout: float) -> dict:
     }
     folder = Path(tempfile.mkdtemp(prefix=f"mutation-{mutation.name}-"))
     try:
-        _copy_head(folder)
+        _copy_head(folder, commit)
         apply(mutation, folder)
         env = _env(folder)
         _check_import(folder, env)
@@ -498,13 +506,13 @@ def run_one(mutation: Mutation, goldens: bool, timeout: float) -> dict:
     return result
 
 
-def _check_all(chosen: list[Mutation]) -> int:
+def _check_all(chosen: list[Mutation], commit: str) -> int:
     """Apply each mutation to its own fresh copy of HEAD, run nothing."""
     bad = 0
     with tempfile.TemporaryDirectory(prefix="mutations-check-") as tmp:
         pristine = Path(tmp) / "head"
         pristine.mkdir()
-        _copy_head(pristine)
+        _copy_head(pristine, commit)
         for m in chosen:
             folder = Path(tmp) / m.name
             shutil.copytree(pristine, folder)
@@ -544,17 +552,18 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
+    commit = head_commit()
     if args.check:
-        return _check_all(chosen)
+        return _check_all(chosen, commit)
     started = time.monotonic()
-    baseline = run_baseline(chosen, args.timeout)
+    baseline = run_baseline(chosen, commit, args.timeout)
     print(f"baseline           {baseline['seconds']:7.1f} s  {baseline['verdict']}", flush=True)
     if baseline["verdict"] != "passed":
         print(f"mutations: HEAD fails its own tests: {baseline['detail']}", file=sys.stderr)
         return 1
     results = []
     for m in chosen:
-        r = run_one(m, args.with_goldens, args.timeout)
+        r = run_one(m, commit, args.with_goldens, args.timeout)
         results.append(r)
         print(f"{r['verdict']:18s} {r['seconds']:7.1f} s  {m.name}  {r['caught_by']}", flush=True)
     counts = {
@@ -563,6 +572,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     report = {
         "what": "deliberate bugs, each in a copy of HEAD, the test suite run on each",
+        "commit": commit,
         "goldens": args.with_goldens,
         "baseline": baseline,
         "counts": counts,
