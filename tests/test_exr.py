@@ -110,3 +110,23 @@ def test_render_writes_maps_exr_beside_maps_npz(tmp_path):
         np.testing.assert_array_equal(
             getattr(back, name), npz[name].astype(np.float16).astype(np.float32), err_msg=name
         )
+
+
+@pytest.mark.skipif(shutil.which("oiiotool") is None, reason="oiiotool (apt openimageio-tools)")
+def test_oiiotool_reads_the_obscurance_layer(maps, tmp_path, ctx):
+    """OpenImageIO reads the layer's pixels: its statistics are the map's."""
+    path = write_exr(maps, tmp_path / "maps.exr")
+    out = subprocess.run(
+        ["oiiotool", str(path), "--ch", "obscurance.Y", "--printstats"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    stats = dict(
+        line.strip().split(": ", 1)
+        for line in out.splitlines()
+        if "Stats " in line and ": " in line
+    )
+    half = maps.obscurance.astype(np.float16).astype(np.float64)
+    assert float(stats["Stats Min"].split()[0]) == pytest.approx(half.min(), abs=1e-6)
+    assert float(stats["Stats Avg"].split()[0]) == pytest.approx(half.mean(), abs=1e-5)

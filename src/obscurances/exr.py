@@ -26,6 +26,12 @@ Header attributes: ``worldToCamera`` and ``worldToNDC`` (the standard ones, Imat
 convention, so the transposes of the OpenGL matrices), ``obscurances:view`` and
 ``obscurances:projection`` (as in ``maps.npz``: OpenGL, column vectors) and
 ``obscurances:settings`` (the settings JSON). The mask is ``A > 0``.
+
+Checked outside Python: OpenEXR's own ``exrheader`` (3.1.5, Debian's ``openexr``) lists every
+channel with its type, and OpenImageIO's ``oiiotool`` (2.4.7, Debian's ``openimageio-tools``)
+reads the pixels: ``oiiotool maps.exr --ch obscurance.Y --printstats`` gives the minimum and
+mean of ``maps.npz``'s obscurance to half precision (tests/test_exr.py runs both where they are
+installed). Not checked here: Blender, Nuke, Natron.
 """
 
 from __future__ import annotations
