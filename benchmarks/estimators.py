@@ -66,6 +66,9 @@ def configs() -> dict[str, SSOSettings]:
         "horizon thickness 1000": new.replace(thickness=1000.0),
         "horizon 2x4 every band": _bands(new, slices=2, steps=4),
         "horizon 4x8 every band": _bands(new, slices=4, steps=8),
+        "horizon mid at full size": new.replace_band("mid", resolution=1),
+        "horizon mid 8x16": new.replace_band("mid", slices=8, steps=16),
+        "horizon high 2x4": new.replace_band("high", slices=2, steps=4),
     }
 
 
@@ -253,6 +256,9 @@ def write_doc(result: dict, doc: Path) -> None:
     block = "\n".join(report(result)) + "\n"
     if BEGIN in text and END in text:
         text = text[: text.index(BEGIN)] + block + text[text.index(END) + len(END) + 1 :]
+    elif "\n## " in text:  # first time: before the paper estimator's sections (quality.py)
+        i = text.index("\n## ") + 1
+        text = text[:i] + block + "\n" + text[i:]
     else:
         text = text.rstrip("\n") + "\n\n" + block
     doc.write_text(text)

@@ -15,7 +15,7 @@ and compared with :func:`obscurances.compare.compare_maps` (MAE, RMSE, PSNR, SSI
 
 * ``grid``: estimator x combination mode x samples per band (every band the same count), every
   other knob at its default;
-* one-factor-at-a-time sweeps around a *centre*, the current defaults with the estimator set to
+* one-factor-at-a-time sweeps around a *centre*, the paper centre with the estimator set to
   each of ``--sweep-estimators`` (by default both, so that the other estimator's defaults are
   measured too):
   - ``seed``: the centre with other seeds of the sample pattern (the spread of its error is the
@@ -266,6 +266,17 @@ class Config:
     timed: bool = True
 
 
+def paper_centre() -> SSOSettings:
+    """The paper estimator's centre of this report: the package's default until the horizon
+    estimator replaced it (commit f9b8da4): ``--preset paper`` with the bands at 1/4, 1/2 and 1
+    of the size and filtered at radii 3, 2 and 0. benchmarks/estimators.py sets the horizon
+    default against it."""
+    s = SSOSettings.preset("paper")
+    for b, (k, r) in zip(BANDS, ((4, 3), (2, 2), (1, 0)), strict=True):
+        s = s.replace_band(b, resolution=k, filter_radius=r)
+    return s
+
+
 def describe(s: SSOSettings) -> dict:
     """The knobs this report varies (and the reaches, as context), as plain JSON."""
     return {
@@ -510,7 +521,7 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
     t0 = time.perf_counter()
     scene, camera = load(name, args.models, size)
     renderer.set_scene(scene)
-    base = SSOSettings().validate()
+    base = paper_centre().validate()
     renderer.render(camera, base, size)
     gmaps = renderer.read_maps(base)
     coverage = float(gmaps.mask.mean())
@@ -676,7 +687,7 @@ def metric(run: dict | None, name: str = "mae", map_name: str = "obscurance") ->
 
 
 def defaults_run(rec: dict, result: dict) -> dict | None:
-    """The run of the current defaults (the centre whose estimator is the default's)."""
+    """The run of the paper centre (the centre whose estimator is the default's)."""
     return one(rec, "centre", center=result["meta"]["defaults"]["estimator"])
 
 
@@ -890,7 +901,10 @@ def _table(header: list[str], rows: list[list[str]], align: str | None = None) -
 
 def defaults_text(d: dict) -> list[str]:
     lines = [
-        f"`SSOSettings()` at run time: estimator `{d['estimator']}`, combination `{d['combine']}`, "
+        "The package's default is the horizon estimator, chosen in \"Estimators against both "
+        "references\" above; this report tunes the paper's estimator around its centre, the "
+        "f9b8da4 default (`--preset paper` with the bands at 1/4, 1/2, 1 and filtered 3, 2, 0): "
+        f"estimator `{d['estimator']}`, combination `{d['combine']}`, "
         f"pattern `{d['pattern']}`, seed {d['seed']}.",
         "",
     ]
@@ -914,7 +928,7 @@ def defaults_text(d: dict) -> list[str]:
 def summary_section(result: dict) -> list[str]:
     d = result["meta"]["defaults"]
     lines = [
-        "## The current defaults against the reference",
+        "## The paper centre against the reference",
         "",
         f"Combined maps (`obscurance`, and `obscurance_rgb` with colour bleeding) of the defaults "
         f"above. *Seed spread*: max − min MAE over the centre and seeds "
@@ -966,7 +980,7 @@ def summary_section(result: dict) -> list[str]:
 
 
 def alternatives_section(result: dict) -> list[str]:
-    """Each ``--alternative`` set against the current defaults, scene by scene."""
+    """Each ``--alternative`` set against the paper centre, scene by scene."""
     meta = result["meta"]
     est = meta["defaults"]["estimator"]
     lines = []
@@ -1074,7 +1088,7 @@ def issue4_section(result: dict) -> list[str]:
         lines += [
             "",
             f"Estimator `{est}`"
-            + (" (the current default)" if est == result["meta"]["defaults"]["estimator"] else "")
+            + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
             + f": the target holds on {sum(ok)} of {len(ok)} scenes.",
             "",
             *_table(
@@ -1165,7 +1179,7 @@ def issue6_section(result: dict) -> list[str]:
         lines += [
             "",
             f"Estimator `{est}`"
-            + (" (the current default)" if est == result["meta"]["defaults"]["estimator"] else "")
+            + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
             + f": the aim holds on {sum(ok)} of {len(ok)} scenes against the best unfiltered "
             f"frame within the time ({sum(ok_eq)} of {len(ok_eq)} against the equal-time one)."
             + (
@@ -1320,7 +1334,7 @@ def sweep_section(result: dict) -> list[str]:
     lines = [
         "## One factor at a time",
         "",
-        f"Around each centre (the current defaults with estimator "
+        f"Around each centre (the paper centre with estimator "
         f"{' / '.join(f'`{e}`' for e in meta['sweep_estimators'])}), on "
         f"{len(recs)} scenes ({', '.join(r['scene'] for r in recs)}). *Δ* is the change of the "
         "combined MAE against the centre; it counts as a win (or loss) on a scene only where it "
@@ -1450,7 +1464,7 @@ def scene_sections(result: dict) -> list[str]:
         if rec.get("plot"):
             lines += ["", f"![{rec['scene']} error]({rec['plot']})"]
         if rec.get("gallery"):
-            lines += ["", f"The current defaults against the reference ({meta['spp']} spp):", ""]
+            lines += ["", f"The paper centre against the reference ({meta['spp']} spp):", ""]
             lines += [f"![{rec['scene']} gallery]({p})" for p in rec["gallery"]]
     return lines
 
@@ -1469,6 +1483,18 @@ def temporal_section(result: dict) -> list[str]:
     if "temporal" not in result:
         return []
     return [*_temporal_module().section(result["temporal"]), ""]
+
+
+ESTIMATORS_BEGIN, ESTIMATORS_END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
+
+
+def _kept_block(path: Path) -> list[str]:
+    """The section benchmarks/estimators.py wrote into the report (kept across reruns)."""
+    text = path.read_text() if path.exists() else ""
+    if ESTIMATORS_BEGIN not in text or ESTIMATORS_END not in text:
+        return []
+    block = text[text.index(ESTIMATORS_BEGIN) : text.index(ESTIMATORS_END) + len(ESTIMATORS_END)]
+    return [*block.splitlines(), ""]
 
 
 def write_report(result: dict, out: Path) -> Path:
@@ -1509,7 +1535,8 @@ def write_report(result: dict, out: Path) -> Path:
         "single frames vary by half their median, so differences in *ms* under about 15 % are "
         "within their noise; the error metrics are deterministic (same numbers on every run).",
         "",
-        "## The current defaults",
+        *_kept_block(out / "quality.md"),
+        "## The paper centre",
         "",
         *defaults_text(meta["defaults"]),
         "",
@@ -1706,7 +1733,7 @@ def choice_section(result: dict) -> list[str]:
     lines = [
         "## Choosing the defaults",
         "",
-        "Each knob is judged against the current defaults on the scenes with the sweeps: the "
+        "Each knob is judged against the paper centre on the scenes with the sweeps: the "
         "estimator, pattern, limit angles (the three together) and sample counts on the "
         "combined map, what a frame shows; a band's filter on that band's own map, the one it "
         "smooths. An option replaces the current value when its MAE is lower on the geometric "
@@ -2233,9 +2260,9 @@ def choice_section(result: dict) -> list[str]:
         )
     )
     lines.append(
-        "These are the current defaults: no measured change beats them beyond the noise."
+        "These are the paper centre's settings: no measured change beats them beyond the noise."
         if same
-        else "Where this differs from the current defaults, the rows above say why."
+        else "Where this differs from the paper centre, the rows above say why."
     )
     lines += whole_set_lines(result)
     result["recommended"] = rec_settings
@@ -2298,7 +2325,7 @@ def main(argv=None) -> int:
             dict(zip(("label", "spec"), parse_alternative(t), strict=True))
             for t in args.alternative
         ],
-        "defaults": describe(SSOSettings()),
+        "defaults": describe(paper_centre()),
     }
     log(
         f"quality: scenes {', '.join(args.scenes)} (sweeps on {', '.join(args.sweep_scenes)}); "

@@ -224,7 +224,7 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
     size = o.size
     scene, camera = q.load(name, o.models, size)
     renderer.set_scene(scene)
-    base = SSOSettings().validate()
+    base = q.paper_centre().validate()
     cap = int(base.temporal_frames)
     renderer.render(camera, base, size)
     default_maps = renderer.read_maps(base)
@@ -402,7 +402,7 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
     argv = ["animate", scene_name, "--size", f"{w}x{h}", *(f"--{f}" for f in flags)]
     args = build_parser().parse_args(argv)
     anim = animation_from_args(args)
-    base = SSOSettings().validate()
+    base = q.paper_centre().validate()
     cap = int(base.temporal_frames)
     temporal = base.replace(temporal=True).validate()
     count = max(1, round(anim.period * o.fps))
@@ -556,8 +556,8 @@ def run(renderer: Renderer, args, log=print, references: dict | None = None) -> 
             "cost_scenes": list(o.cost_scenes),
             "quick": o.quick,
             "gl_renderer": renderer.ctx.info["GL_RENDERER"],
-            "defaults": q.describe(SSOSettings()),
-            "temporal_frames": int(SSOSettings().temporal_frames),
+            "defaults": q.describe(q.paper_centre()),
+            "temporal_frames": int(q.paper_centre().temporal_frames),
             "aim_gain": q.ISSUE6_MIN_GAIN,
             "aim_flicker": FLICKER_MIN_RATIO,
         },

@@ -86,11 +86,14 @@ def test_radius_zero_turns_a_band_filter_off(renderer):
     assert renderer.band_maps["high"] is renderer.bands["high"].output  # disabled: all ones
 
 
-def test_defaults_filter_low_wide_mid_narrow_high_not():
+def test_defaults_filter_low_wide_mid_narrow_high_least():
     radii = [SSOSettings().band(b).filter_radius for b in BANDS]
-    assert radii[0] > radii[1] > radii[2] == 0
-    # Both filtered bands cancel the 4 x 4 tile exactly (a radius of 2 or more, see below).
+    assert radii[0] > radii[1] > radii[2] >= 1
+    # The two coarse bands' radii would cancel the 4 x 4 tile exactly (2 or more, see below);
+    # the default pattern (IGN) has no tile, and the paper's preset no filter.
     assert min(radii[:2]) >= 2
+    assert SSOSettings().pattern.name == "IGN"
+    assert all(SSOSettings.preset("paper").band(b).filter_radius == 0 for b in BANDS)
 
 
 def _plane_gbuffer(h: int, w: int):

@@ -371,21 +371,36 @@ def _normalize(v: np.ndarray) -> np.ndarray:
     return (v / np.sqrt(_dot(v, v))[:, None]).astype(F32)
 
 
-def _angle(v: np.ndarray, side_axis: np.ndarray, view: np.ndarray, side: int) -> np.ndarray:
-    """``sso_angle``: atan2 unwrapped to the side's half-turn."""
-    theta = _atan2(_dot(v, side_axis), _dot(v, view))
-    two_pi = F32(2.0) * F32(3.14159265)
-    if side > 0:
-        return np.where(theta < 0, theta + two_pi, theta).astype(F32)
-    return np.where(theta > 0, theta - two_pi, theta).astype(F32)
+def _share_at(t, c, sn, gamma, sin_gamma, cos_gamma, g_lo, g_0, inv_whole, lo, hi):
+    """``sso_share_at``: the slice's cumulative cosine weight below angle t (cos t, sin t)."""
+    cos2 = (c * c - sn * sn) * cos_gamma + F32(2.0) * sn * c * sin_gamma
+    g = F32(0.25) * (F32(2.0) * t * sin_gamma - cos2)
+    below = np.where(t <= 0, g_lo - g, g_lo - F32(2.0) * g_0 + g)
+    return np.where(t <= lo, F32(0.0), np.where(t >= hi, F32(1.0), below * inv_whole)).astype(F32)
 
 
-def _share_below(theta, gamma, sin_gamma, g_lo, g_0, inv_whole, lo, hi):
-    """``sso_share_below``: the cumulative cosine weight of the slice up to ``theta``."""
-    t = np.clip(theta, lo, hi)
-    g = F32(0.25) * (F32(2.0) * t * sin_gamma - np.cos(F32(2.0) * t - gamma))
-    c = np.where(t <= 0, g_lo - g, g_lo - F32(2.0) * g_0 + g)
-    return (c * inv_whole).astype(F32)
+def _share_below(theta, *sl):
+    """``sso_share_below``."""
+    theta = np.asarray(theta, F32)
+    return _share_at(theta, np.cos(theta).astype(F32), np.sin(theta).astype(F32), *sl)
+
+
+def _acos(x: np.ndarray) -> np.ndarray:
+    """``sso_acos``: Abramowitz & Stegun 4.4.45."""
+    a = np.abs(x)
+    poly = F32(1.5707288) + a * (F32(-0.2121144) + a * (F32(0.0742610) - F32(0.0187293) * a))
+    r = (np.sqrt(F32(1.0) - a) * poly).astype(F32)
+    return np.where(x >= 0, r, F32(3.14159265) - r).astype(F32)
+
+
+def _share_of(v, side_axis, view, side: int, *sl):
+    """``sso_share_of``: the share below direction ``v`` on its side of the slice."""
+    x = _dot(v, view)
+    y = np.maximum(F32(side) * _dot(v, side_axis), F32(0.0))
+    inv = (F32(1.0) / np.sqrt(np.maximum(x * x + y * y, F32(1e-30)))).astype(F32)
+    c = (x * inv).astype(F32)
+    t = (F32(side) * _acos(c)).astype(F32)
+    return _share_at(t, c, (F32(side) * y * inv).astype(F32), *sl)
 
 
 def _sectors(a: np.ndarray, b: np.ndarray, zeta: np.ndarray) -> np.ndarray:
@@ -451,7 +466,7 @@ def horizon(
         g_0 = F32(-0.25) * cos_gamma
         whole = cos_gamma + gamma * sin_gamma
         inv_whole = (F32(1.0) / np.maximum(whole, F32(1e-6))).astype(F32)
-        sl = (gamma, sin_gamma, g_lo, g_0, inv_whole, lo, hi)
+        sl = (gamma, sin_gamma, cos_gamma, g_lo, g_0, inv_whole, lo, hi)
         alpha = np.arccos(np.clip(F32(c.cos_limit) / np.maximum(np_len, F32(1e-6)), -1, 1)).astype(
             F32
         )
@@ -482,14 +497,15 @@ def horizon(
                 sp = pos[qy, qx]
                 v = sp - p
                 d = np.sqrt(_dot(v, v))
-                theta = _angle(v, side_axis, view, side)
-                share = np.where(_dot(v, n) > F32(c.bias), _share_below(theta, *sl), tangent)
+                share = np.where(
+                    _dot(v, n) > F32(c.bias), _share_of(v, side_axis, view, side, *sl), tangent
+                )
                 share = share.astype(F32)
                 a, b = share, share
                 if c.thick:
                     safe = np.where(ok[:, None], sp, F32(-1.0))  # off-surface: any direction
                     back = v * F32(c.inv_thickness) + _normalize(safe)
-                    bs = _share_below(_angle(back, side_axis, view, side), *sl)
+                    bs = _share_of(back, side_axis, view, side, *sl)
                     a, b = np.minimum(a, bs), np.maximum(b, bs)
                 depth = -sp[:, 2]
                 ratio = np.exp(F32(c.log_depth_ratio) * (t - prev_t)).astype(F32)
@@ -500,8 +516,7 @@ def horizon(
                 )
                 a = np.where(linked, np.minimum(a, prev_share), a)
                 b = np.where(linked, np.maximum(b, prev_share), b)
-                seg = F32(0.0) if j == 0 else F32(0.5) * (d + prev_d)  # from P: touching
-                dist = np.where(linked, seg, d).astype(F32)
+                dist = np.where(linked, F32(0.5) * (d + prev_d), d).astype(F32)
                 mark = _sectors(np.maximum(a, open_lo), np.minimum(b, open_hi), zeta)
                 mark = np.where(ok, mark, np.uint64(0))
                 fresh = _bit_count(mark & ~occupied & np.uint64(0xFFFFFFFF))

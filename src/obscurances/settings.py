@@ -245,7 +245,9 @@ _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.ty
 # object, low = objects on each other (long reach).
 # The defaults are the horizon estimator's, chosen by docs/quality.md ("Estimators against both
 # references"): no limit cone (90 degrees: the estimand is W(P) over the whole hemisphere), the
-# slices and steps that the report measured at the frame cost, each band at the resolution its
+# slices and steps that the report measured within the frame cost (the f9b8da4 default's x 1.5:
+# the high band, at full size, takes one slice and its filter at radius 1; the low band, at 1/16
+# of the pixels, affords 8 steps a side), each band at the resolution its
 # frequency needs (XeGTAO, Filament and HBAO run AO at half resolution; MSSAO computes coarse
 # scales on coarse buffers), upsampled depth- and normal-aware, and filtered where its noise
 # shows (the filter cancels a per-pixel pattern from radius 2 on, settings.filter_plateau).
@@ -267,7 +269,7 @@ DEFAULT_MID = BandSettings(
     max_radius=0.2,
     samples=8,
     slices=2,
-    steps=8,
+    steps=4,
     resolution=2,
     filter_radius=2,
 )
@@ -277,7 +279,7 @@ DEFAULT_HIGH = BandSettings(
     radius=1.0,
     max_radius=0.1,
     samples=12,
-    slices=2,
+    slices=1,
     steps=4,
     resolution=1,
     filter_radius=1,

@@ -22,8 +22,7 @@
 //                behind it (thickness 0: thin shells, as the height-field reference assumes).
 //                Screen order is distance order along every direction (a ray projects to a
 //                monotone screen path), so the first closer of a sector is its nearest hit: it
-//                weighs 1 - rho(d / d_max) c, with d the segment's mean distance from P (0 for the
-//                segment that leaves P: its hits touch P); the
+//                weighs 1 - rho(d / d_max) c, with d the segment's mean distance from P; the
 //                rest of the slice is open (weighs 0). Hits beyond d_max close sectors as open.
 //   limit angle- directions farther than the limit angle from n count as open (90: none).
 // The NumPy twin is obscurances.reference.horizon; keep the two in step.
@@ -58,25 +57,39 @@ const float SSO_GOLDEN = 0.618034;  // fract(phi): decorrelates the slices' step
 // whole slice: the antiderivative of cos(t - gamma) |sin t| is G(t) = (2 t sin gamma -
 // cos(2 t - gamma)) / 4 for t >= 0 and -G(t) below.
 struct Slice {
-    float gamma, sin_gamma, g_lo, g_0, inv_whole, lo, hi;
+    float gamma, sin_gamma, cos_gamma, g_lo, g_0, inv_whole, lo, hi;
 };
 
-float sso_g(Slice s, float t) {
-    return 0.25 * (2.0 * t * s.sin_gamma - cos(2.0 * t - s.gamma));
-}
-
-// theta of a direction on one side of the slice: atan's (-pi, pi] unwrapped to that side's
-// half-turn, so a direction beyond the back of the hemisphere clamps to its own side's end.
-float sso_angle(vec3 v, vec3 side_axis, vec3 view, int side) {
-    float theta = atan(dot(v, side_axis), dot(v, view));
-    return side > 0 ? (theta < 0.0 ? theta + 2.0 * SSO_PI : theta)
-                    : (theta > 0.0 ? theta - 2.0 * SSO_PI : theta);
+// The share below the direction at angle t, given cos t and sin t (no trigonometry per step:
+// cos(2t - gamma) = (cos^2 t - sin^2 t) cos gamma + 2 sin t cos t sin gamma).
+float sso_share_at(Slice s, float t, float c, float sn) {
+    float g = 0.25 * (2.0 * t * s.sin_gamma -
+                      ((c * c - sn * sn) * s.cos_gamma + 2.0 * sn * c * s.sin_gamma));
+    float below = t <= 0.0 ? s.g_lo - g : s.g_lo - 2.0 * s.g_0 + g;
+    return t <= s.lo ? 0.0 : (t >= s.hi ? 1.0 : below * s.inv_whole);
 }
 
 float sso_share_below(Slice s, float theta) {
-    float t = clamp(theta, s.lo, s.hi);
-    float c = t <= 0.0 ? s.g_lo - sso_g(s, t) : s.g_lo - 2.0 * s.g_0 + sso_g(s, t);
-    return c * s.inv_whole;
+    return sso_share_at(s, theta, cos(theta), sin(theta));
+}
+
+// Arc cosine, Abramowitz & Stegun 4.4.45 (Hastings): |error| <= 7e-5 rad, far below a sector.
+float sso_acos(float x) {
+    float a = abs(x);
+    float r = sqrt(1.0 - a) * (1.5707288 + a * (-0.2121144 + a * (0.0742610 - 0.0187293 * a)));
+    return x >= 0.0 ? r : SSO_PI - r;
+}
+
+// The share below direction v on one side of the slice (side -1 or +1): its angle from V in the
+// slice plane, on that side's half-turn, so a direction past the back of the hemisphere clamps
+// to its own side's end.
+float sso_share_of(Slice s, vec3 v, vec3 side_axis, vec3 view, float side) {
+    float x = dot(v, view);
+    float y = max(side * dot(v, side_axis), 0.0);
+    float inv = inversesqrt(max(x * x + y * y, 1e-30));
+    float c = x * inv;
+    float t = side * sso_acos(c);
+    return sso_share_at(s, t, c, side * y * inv);
 }
 
 // Sectors whose centres (k + zeta) / SSO_SECTORS lie in [a, b], as bits.
@@ -117,10 +130,11 @@ void main() {
         Slice s;
         s.gamma = atan(dot(np, side_axis), dot(np, view));
         s.sin_gamma = sin(s.gamma);
-        float cos_gamma = cos(s.gamma);
+        s.cos_gamma = cos(s.gamma);
+        float cos_gamma = s.cos_gamma;
         s.lo = s.gamma - 0.5 * SSO_PI;
         s.hi = s.gamma + 0.5 * SSO_PI;
-        s.g_lo = sso_g(s, s.lo);
+        s.g_lo = 0.25 * (2.0 * s.lo * s.sin_gamma - cos(2.0 * s.lo - s.gamma));
         s.g_0 = -0.25 * cos_gamma;
         float whole = cos_gamma + s.gamma * s.sin_gamma;
         s.inv_whole = 1.0 / max(whole, 1e-6);
@@ -148,12 +162,12 @@ void main() {
                 vec3 v = sp.xyz - p;
                 float d = length(v);
                 float share = dot(v, n) > bias
-                    ? sso_share_below(s, sso_angle(v, side_axis, view, side))
+                    ? sso_share_of(s, v, side_axis, view, float(side))
                     : tangent;
                 float a = share, b = share;
 #if SSO_THICK
                 vec3 back = v * inv_thickness + normalize(sp.xyz);  // toward the back face
-                float back_share = sso_share_below(s, sso_angle(back, side_axis, view, side));
+                float back_share = sso_share_of(s, back, side_axis, view, float(side));
                 a = min(a, back_share);
                 b = max(b, back_share);
 #endif
@@ -163,9 +177,7 @@ void main() {
                         min(depth, prev_depth) * exp(log_depth_ratio * (t - prev_t));
                 a = linked ? min(a, prev_share) : a;
                 b = linked ? max(b, prev_share) : b;
-                // The first segment leaves P itself: its hits touch P (the height field's
-                // triangles at P rise from it), later ones lie between their two ends.
-                float dist = linked ? (j == 0 ? 0.0 : 0.5 * (d + prev_d)) : d;
+                float dist = linked ? 0.5 * (d + prev_d) : d;  // the segment's mean
                 uint mark = ok ? sso_sectors(max(a, open_lo), min(b, open_hi), zeta) : 0u;
                 float fresh = float(bitCount(mark & ~occupied));
                 occupied |= mark;
