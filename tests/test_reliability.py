@@ -26,6 +26,7 @@ import pytest
 from obscurances import Camera, SSOSettings, compute_obscurances, render_scene
 from obscurances.api import check_memory
 from obscurances.errors import ObscuranceError
+from obscurances.output import check_out
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -153,6 +154,17 @@ CASES: list[Case] = [
     Case("compare-truncated", 6, "compare on a truncated .npz",
          _compare(_truncated_npz), "is not a readable .npz"),
     Case("compare-npy", 6, "compare on a .npy file", _compare(_npy), "is not a readable .npz"),
+    Case("compare-folder", 6, "compare on a folder", _compare(lambda tmp: tmp), "is a folder"),
+    Case("compare-text-map", 6, "compare of a maps.npz whose map holds strings",
+         _compare(_npz("s.npz", **{**_maps(0.5), "low": np.full((8, 8), "a")})),
+         "is not an image of numbers"),
+    Case("compare-1d", 6, "compare of a maps.npz with 1-D arrays",
+         _compare(_npz("flat.npz", **{k: v.reshape(-1) for k, v in _maps(0.5).items()})),
+         "is not an image of numbers"),
+    Case("model-fifo", 6, "a model path that is a named pipe (FIFO)", lambda tmp: _fifo(tmp),
+         "is not a regular file"),
+    Case("out-too-long", 6, "--out with a 300-character name",
+         lambda tmp: check_out(tmp / ("x" * 300)), "File name too long"),
     # item 7: texture memory
     Case("texture-bomb", 7, "a 13000x13000 PNG texture in a few hundred bytes",
          _textured("big.png", png_header(13000, 13000)), "downscale it"),
@@ -215,6 +227,13 @@ CASES: list[Case] = [
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
 ]  # fmt: skip
+
+
+def _fifo(tmp: Path):
+    from obscurances.loaders import load_scene
+
+    os.mkfifo(tmp / "pipe.obj")
+    return load_scene(str(tmp / "pipe.obj"))
 
 
 def _gltf_outside(tmp: Path):

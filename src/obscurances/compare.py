@@ -48,9 +48,15 @@ def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         if not path.is_file():
+            what = (
+                "is a folder"
+                if path.is_dir()
+                else "is not a file"
+                if path.exists()
+                else ("does not exist")
+            )
             raise ObscuranceError(
-                f"{label} file '{path}' does not exist",
-                "give the path of a maps.npz or reference.npz",
+                f"{label} file '{path}' {what}", "give the path of a maps.npz or reference.npz"
             )
         try:
             loaded = np.load(path, allow_pickle=False)
@@ -85,6 +91,15 @@ def _pair(a: Any, b: Any, names: Sequence[str]) -> tuple[dict, dict, np.ndarray]
                 f"{label} has no '{missing[0]}' array",
                 "give maps.npz or reference.npz files written by obscurances",
             )
+    for label, m in (("A", a), ("B", b)):
+        for name in ("mask", *names):
+            arr = np.asarray(m[name])
+            if arr.dtype.kind not in "biuf" or arr.ndim not in (2, 3):
+                raise ObscuranceError(
+                    f"{label}'s '{name}' is not an image of numbers "
+                    f"(dtype {arr.dtype}, shape {arr.shape})",
+                    "give maps.npz or reference.npz files written by obscurances",
+                )
     ma, mb = np.asarray(a["mask"], bool), np.asarray(b["mask"], bool)
     if ma.shape != mb.shape:
         raise SettingsError(

@@ -79,6 +79,10 @@ def load_model(path: str | os.PathLike) -> Scene:
             f"model path '{display(p)}' is a directory, not a file",
             f"pass the model file inside it ({_extension_list()})",
         )
+    if not p.is_file():  # a FIFO or a device would block or never end
+        raise ModelError(
+            f"model path '{display(p)}' is not a regular file", "pass the model file itself"
+        )
     if ext not in SUPPORTED_EXTENSIONS:
         raise ModelError(
             f"model file '{display(p)}' has an unsupported format '{display(ext) or '(none)'}'",

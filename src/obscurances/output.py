@@ -204,7 +204,7 @@ def _nearest_existing(path: Path) -> Path:
 def _cannot(path: Path, exc: OSError) -> ObscuranceError:
     return ObscuranceError(
         f"cannot reach '{display(path)}' ({exc.strerror or exc})",
-        "check the permissions of that folder and of those above it, or choose another --out",
+        "check that path and the permissions of the folders on it, or choose another --out",
     )
 
 
