@@ -243,7 +243,7 @@ UNITS = _units(VARIANTS)
 # format-less image2D parameters; glslang requires the formats to match, and GLSL allows no
 # layout qualifier on a parameter, so the fix is in the shader (a macro, or one function per
 # image).
-KNOWN_REJECTIONS = {"combine.frag": "image formats must match"}
+KNOWN_REJECTIONS: dict[str, str] = {}
 
 
 def _check(unit: str, text: str) -> None:

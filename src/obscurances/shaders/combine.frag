@@ -44,27 +44,43 @@ layout(location = 3) out vec4 out_mid;
 layout(location = 4) out vec4 out_high;
 #endif
 
-vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k, ivec2 pixel,
-                  vec3 p, vec3 n) {
-    if (k == 1.0) return imageLoad(band, pixel);
+// Band b's texel and its G-buffer level's position texel. Images are opaque: GLSL 4.50 allows
+// no format qualifier on a function parameter, and imageLoad needs one (the Khronos compiler
+// rejects format-less image parameters), so each band is chosen by a constant index that the
+// compiler folds once sso_upsample is inlined.
+vec4 sso_band(int b, ivec2 q) {
+    return b == 0 ? imageLoad(u_low, q) : (b == 1 ? imageLoad(u_mid, q) : imageLoad(u_high, q));
+}
+
+vec4 sso_band_position(int b, ivec2 q) {
+    return b == 0 ? imageLoad(u_low_position, q)
+                  : (b == 1 ? imageLoad(u_mid_position, q) : imageLoad(u_high_position, q));
+}
+
+ivec2 sso_band_size(int b) {
+    return b == 0 ? imageSize(u_low) : (b == 1 ? imageSize(u_mid) : imageSize(u_high));
+}
+
+vec4 sso_upsample(int band, float k, ivec2 pixel, vec3 p, vec3 n) {
+    if (k == 1.0) return sso_band(band, pixel);
     vec2 t = (vec2(pixel) + 0.5) / k - 0.5;  // pixel centre in band texel coordinates
     ivec2 i0 = ivec2(floor(t));
     vec2 f = t - vec2(i0);
-    ivec2 last = imageSize(band) - 1;
+    ivec2 last = sso_band_size(band) - 1;
     float sigma = tau * k * (-p.z) / focal_px;  // world width of tau band texels at P's depth
     vec4 sum = vec4(0.0);
     float total = 0.0;
     for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 2; ++i) {
             ivec2 q = clamp(i0 + ivec2(i, j), ivec2(0), last);
-            vec4 bp = imageLoad(band_position, q);
+            vec4 bp = sso_band_position(band, q);
             float plane = abs(dot(bp.xyz - p, n)) / sigma;
             float bilinear = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
             // Tukey's biweight: exactly zero beyond sigma, so another surface never leaks in.
             float on_plane = max(1.0 - plane * plane, 0.0);
             // A select, not `continue`, for background texels (obscurance.frag says why).
             float w = bp.w != 0.0 ? bilinear * on_plane * on_plane : 0.0;
-            sum += w * imageLoad(band, q);
+            sum += w * sso_band(band, q);
             total += w;
         }
     }
@@ -78,11 +94,11 @@ vec4 sso_upsample(readonly image2D band, readonly image2D band_position, float k
     vec4 fallback = vec4(1.0);
     for (int s = 0; s < turns; ++s) {
         ivec2 q = clamp(i0 + ivec2(s % 4 - 1, s / 4 - 1), ivec2(0), last);
-        vec4 bp = imageLoad(band_position, q);
+        vec4 bp = sso_band_position(band, q);
         float plane = abs(dot(bp.xyz - p, n));
         if (bp.w != 0.0 && plane < nearest) {
             nearest = plane;
-            fallback = imageLoad(band, q);
+            fallback = sso_band(band, q);
         }
     }
     return total > 0.0 ? sum / total : fallback;
@@ -102,9 +118,9 @@ void main() {
     vec3 p = center.xyz;
     vec3 n = sso_decode_normal(imageLoad(u_normal, pixel).xy);
     vec4 b[3];
-    b[0] = sso_upsample(u_low, u_low_position, scales[0], pixel, p, n);
-    b[1] = sso_upsample(u_mid, u_mid_position, scales[1], pixel, p, n);
-    b[2] = sso_upsample(u_high, u_high_position, scales[2], pixel, p, n);
+    b[0] = sso_upsample(0, scales[0], pixel, p, n);
+    b[1] = sso_upsample(1, scales[1], pixel, p, n);
+    b[2] = sso_upsample(2, scales[2], pixel, p, n);
 #if SSO_COMBINE == SSO_COMBINE_PRODUCT
     vec4 o = vec4(1.0);
     for (int i = 0; i < 3; ++i) if (weights[i] > 0.0) o *= b[i];
