@@ -10,6 +10,7 @@ from obscurances.errors import SettingsError
 from obscurances.settings import BANDS, SSOSettings
 
 from .test_passes import _render
+from .test_viewer import display  # noqa: F401  (the viewer tests' Xvfb fixture)
 
 # The paper's settings as the package rendered them before the horizon estimator became the
 # default (commit f9b8da4's defaults), with every band at full size and unfiltered: what
@@ -80,3 +81,21 @@ def test_preset_flag_and_settings_key(tmp_path):
     f.write_text('preset = "paper"\n[mid]\nangle = 50.0\n')
     s = load_settings(f)
     assert s.band("mid").angle == 50.0 and s.band("low") == SSOSettings.preset("paper").low
+
+
+def test_viewer_shows_the_paper_preset(display, tmp_path, renderer):  # noqa: F811
+    """``view --preset paper``: the window draws what ``render --preset paper`` draws (a preset
+    is a settings base, so the view's sequence default, temporal accumulation, stays off)."""
+    from obscurances.api import frame_camera
+    from obscurances.loaders import load_scene
+    from obscurances.output import images
+
+    from . import test_viewer as tv
+
+    size = ["--size", tv.SIZE, "--frames", "3", "--hide-ui", "--screenshot", "shot.png"]
+    tv.view(display, tmp_path, "cornell", "--preset", "paper", *size)
+    scene = load_scene("cornell")
+    camera = frame_camera(scene, (tv.W, tv.H))
+    paper = SSOSettings.preset("paper")
+    expected = images(tv.offscreen(renderer, scene, camera, settings=paper))["final"]
+    tv.assert_matches("viewer_preset_paper", tv.png(tmp_path / "shot.png"), expected)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ObscuranceError
-from ..settings import BANDS, BandSettings, SSOSettings, _range_text, flag_name
+from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, _range_text, flag_name
 from ..settings_io import load_settings, save_settings
 from .controls import ViewCamera
 from .modes import VIEW_MODES
@@ -254,6 +254,14 @@ class Panel:
         if imgui.button("reset to defaults"):
             self.app.settings = SSOSettings()
             self.app.note("settings reset to defaults", 2.0)
+        for name in PRESETS:  # named settings, as --preset NAME
+            if name == "default":
+                continue
+            imgui.same_line()
+            if imgui.button(f"preset {name}"):
+                self.app.settings = SSOSettings.preset(name)
+                self.app.note(f"settings of preset '{name}' (--preset {name})", 2.0)
+            imgui.set_item_tooltip(f"flag: --preset {name}; TOML: preset = \"{name}\"")
 
     def _reference(self) -> None:
         imgui = self.imgui
