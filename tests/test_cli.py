@@ -112,9 +112,11 @@ def test_panel_is_larger_than_one_tile(rendered):
 def test_obscurance_png_is_the_map_times_255(rendered, npz):
     with Image.open(rendered[1] / "obscurance.png") as im:
         png = np.asarray(im)
-    assert png.shape == (H, W)
+    assert png.shape == (H, W, 3)
+    mask = npz["mask"]
     expected = np.round(np.clip(npz["obscurance"], 0, 1) * 255)
-    assert np.abs(png.astype(np.int32) - expected).max() <= 1
+    assert np.abs(png[mask].astype(np.int32) - expected[mask][:, None]).max() <= 1
+    assert (png[~mask] == (204, 217, 237)).all()  # the maps' background, no map value
 
 
 @pytest.mark.parametrize(
