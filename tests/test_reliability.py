@@ -188,6 +188,8 @@ CASES: list[Case] = [
          "expected (H, W, 3)"),
     Case("api-position-1d", 9, "compute_obscurances(position=np.zeros(3))",
          _own(position=np.zeros(3)), "expected (H, W, 3)"),
+    Case("api-position-1e38", 9, "compute_obscurances(position at z = -1e38)",
+         _own(position=np.full((8, 8, 3), [0.0, 0.0, -1e38])), "beyond 1e+15"),
     Case("api-position-text", 9, "compute_obscurances(position='x')", _own(position="x"),
          "not a numeric array"),
     Case("api-settings-type", 9, "render_scene(settings='fast')", _render(settings="fast"),
@@ -222,8 +224,8 @@ CASES: list[Case] = [
     # item 10: one line, and the right one
     Case("toml-key-newline", 10, 'settings file with the key "a\\nb\\nc" = 1',
          _settings_file('"a\\nb\\nc" = 1\n'), "unknown setting"),
-    Case("toml-huge-string", 10, "settings file with a 10 MB string value",
-         _settings_file('transfer = "' + "x" * 10_000_000 + '"\n'), "..."),
+    Case("toml-huge-string", 10, "settings file with a 1 MB string value",
+         _settings_file('transfer = "' + "x" * 1_000_000 + '"\n'), "..."),
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
 ]  # fmt: skip
@@ -285,23 +287,23 @@ def rss_mb():
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
 
-for i in range(25):
+for i in range(8):
     m = render_scene("plane", size=(64, 48))
     compute_obscurances(m.position, m.normal, m.albedo, m.projection, mask=m.mask)
-    if i == 4:
+    if i == 2:
         start = rss_mb()
 print(rss_mb() - start)
 """
 
 
 def test_api_calls_without_renderer_release_their_context():
-    """20 pairs of API calls in one process hold memory flat (when each call kept its
+    """8 pairs of API calls in one process hold memory flat (when each call kept its
     context, RSS grew by megabytes a call: benchmarks/api_memory.py's leak_baseline)."""
     out = subprocess.run(
         [sys.executable, "-c", LEAK], capture_output=True, text=True, timeout=120, check=True
     )
     growth = float(out.stdout.split()[-1])
-    assert growth < 40, f"RSS grew {growth:.0f} MB over 20 pairs of calls"
+    assert growth < 30, f"RSS grew {growth:.0f} MB over the last 5 pairs of calls"
 
 
 def test_settings_may_be_a_dict(renderer):

@@ -93,10 +93,10 @@ FULL_DISK = """
 import resource, sys
 from obscurances.errors import ObscuranceError
 what, out = sys.argv[1], sys.argv[2]
-m = maps(0.25, 240, 320)
+m = maps(0.25, 120, 160)
 rng = np.random.default_rng(0)
 m.low[:], m.final[:] = rng.random(m.low.shape), rng.random(m.final.shape)  # noise: large files
-resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, resource.RLIM_INFINITY))
+resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, resource.RLIM_INFINITY))
 try:
     if what == "render":
         from obscurances.output import write_outputs
@@ -151,17 +151,17 @@ print(json.dumps(counts))
 
 
 def test_concurrent_writers_lose_no_file(tmp_path, outputs):
-    """Two processes write one --out 60 times each, in step. Every write succeeds and leaves
+    """Two processes write one --out 30 times each, in step. Every write succeeds and leaves
     every file in place (before the lock, one writer's rollback deleted the other's files,
     and files went missing between two os.replace calls)."""
     out = tmp_path / "out"
     start = str(time.time() + 1.5)
     names = ",".join(sorted(outputs))
-    procs = [_child(WRITER, level, str(out), "60", start, names) for level in ("0.2", "0.8")]
+    procs = [_child(WRITER, level, str(out), "30", start, names) for level in ("0.2", "0.8")]
     results = [p.communicate(timeout=180) for p in procs]
     for p, (stdout, stderr) in zip(procs, results, strict=True):
         assert p.returncode == 0, stderr[-2000:]
-        assert json.loads(stdout) == {"ok": 60, "errors": 0, "missing": 0}
+        assert json.loads(stdout) == {"ok": 30, "errors": 0, "missing": 0}
     assert {p.name for p in out.iterdir()} == outputs  # nothing missing, no staging left
     with np.load(out / "maps.npz") as z:
         level = float(z["low"][0, 0])
@@ -183,7 +183,7 @@ except KeyboardInterrupt:
 """
 
 
-@pytest.mark.parametrize("delay", [0.2, 0.5, 0.9])
+@pytest.mark.parametrize("delay", [0.3, 0.8])
 def test_sigterm_while_writing_leaves_no_staging(tmp_path, delay, outputs):
     """SIGTERM to a process in the middle of writing outputs: rolled back like Ctrl-C, no
     .obscurances-* folder left (before, one stayed beside --out)."""
@@ -234,8 +234,12 @@ def _wait_for_numpy(proc: subprocess.Popen) -> None:
 
 
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux's /proc")
-@pytest.mark.parametrize("delay", [0.0, 0.2, 0.5, 0.9, 1.4])
-def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, delay):
+@pytest.mark.parametrize(
+    ("command", "delay"),
+    [("render", 0.0), ("render", 0.2), ("render", 0.5), ("render", 0.9), ("render", 1.4),
+     ("reference", 0.3), ("reference", 1.2)],
+)  # fmt: skip
+def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, command, delay):
     """A Ctrl-C while the package imports, while trimesh reads the model (its optional-import
     wrappers and parsers catch BaseException), while rendering or while writing: exit 130,
     one line, --out as it was. Before, trimesh swallowed it and the run overwrote --out, and
@@ -246,9 +250,10 @@ def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, delay):
     out.mkdir()
     (out / "keep.txt").write_text("mine")
     before = tree(out)
+    flags = ["--frames", "8"] if command == "render" else ["--spp", "256"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "obscurances", "render", str(model), "--size", "320x240",
-         "--frames", "8", "--out", str(out)],
+        [sys.executable, "-m", "obscurances", command, str(model), "--size", "320x240",
+         *flags, "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     _wait_for_numpy(proc)

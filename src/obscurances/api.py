@@ -309,6 +309,14 @@ def compute_obscurances(
                 f"{name} has NaN or infinite values on surface pixels",
                 "pass finite values wherever the mask is True",
             )
+    from .loaders import MAX_COORDINATE
+
+    if np.abs(position[mask]).max() > MAX_COORDINATE:  # float32 squares would overflow: blank
+        raise SettingsError(
+            f"position has values up to {np.abs(position[mask]).max():.3g}, beyond "
+            f"{MAX_COORDINATE:g}",
+            "scale the positions (and diagonal) down: the shaders square distances in float32",
+        )
     if not (np.abs(normal[mask]).sum(-1) > 0).all():
         raise SettingsError(
             "normal has zero vectors on surface pixels", "pass unit normals facing the camera"
