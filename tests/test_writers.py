@@ -264,3 +264,19 @@ def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, command, d
     assert proc.returncode == 130, stderr[-2000:]
     assert stderr.strip().splitlines() == ["obscurances: interrupted"]
     assert tree(out) == before
+
+
+@pytest.mark.skipif(sys.platform == "darwin", reason="macOS file systems refuse non-UTF-8 names")
+def test_out_named_with_bytes_that_are_not_utf8(tmp_path):
+    """render --out with a name that is not UTF-8: written, or refused in one line (an encoder
+    that cannot take the path) with --out as it was; never a traceback, and printable."""
+    out = os.path.join(os.fsencode(tmp_path), b"caf\xe9")
+    proc = subprocess.run(
+        [sys.executable, "-m", "obscurances", "render", "plane", "--size", "16x12", "--out", out],
+        capture_output=True,
+    )
+    lines = (proc.stdout + proc.stderr).decode("utf-8").strip().splitlines()
+    assert proc.returncode in (0, 2) and len(lines) == 1, lines
+    assert "caf\\xe9" in lines[0]
+    if proc.returncode == 2:
+        assert os.listdir(tmp_path) == []

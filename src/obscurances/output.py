@@ -261,7 +261,16 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
     try:
         tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=out))
         for name, write in writers.items():
-            write(tmp / name)
+            try:
+                write(tmp / name)
+            except (OSError, ObscuranceError):
+                raise
+            except Exception as exc:  # an encoder's own error (a path it cannot take, ...)
+                raise ObscuranceError(
+                    f"cannot write '{name}' into '{display(out)}' ({type(exc).__name__}: "
+                    f"{' '.join(str(exc).split())[:160]})",
+                    "choose another --out (a plain name of ASCII letters works everywhere)",
+                ) from None
             _fsync(tmp / name)
         (tmp / "previous").mkdir()
         for name in writers:

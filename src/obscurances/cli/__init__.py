@@ -6,6 +6,7 @@ package reads argparse's namespaces.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -21,6 +22,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one command (:func:`obscurances.cli.main.main`). The commands, NumPy and moderngl
     are imported in here, after this handler is in place: a Ctrl-C at any moment, their
     imports included, prints one line and returns 130, never a traceback (issue 14)."""
+    for stream in (sys.stdout, sys.stderr):  # a path that is not UTF-8 prints as \xNN escapes
+        with contextlib.suppress(AttributeError, ValueError):
+            stream.reconfigure(errors="backslashreplace")
     try:
         from .main import main as run
 
