@@ -355,7 +355,7 @@ def test_without_ray_the_samples_run_in_this_process_and_it_says_so(tmp_path, mo
     summary = run_dataset(manifest, tmp_path / "out", echo=said.append)
     assert (summary.engine, summary.written) == ("process", 1)
     assert len(said) == 1 and "Ray is not installed" in said[0] and "in this process" in said[0]
-    with pytest.raises(ObscuranceError, match="Ray is not installed"):
+    with pytest.raises(ObscuranceError, match=r"--address \(a Ray cluster\) needs ray, which is"):
         run_dataset(manifest, tmp_path / "other", address="auto", echo=said.append)
     assert not (tmp_path / "other").exists()
 

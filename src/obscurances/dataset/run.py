@@ -156,13 +156,13 @@ def _import_ray(engine: str, address: str | None):
         if address:
             raise ObscuranceError("--address needs Ray, not the one-process engine", None)
         return None
+    if engine == "ray" or address:
+        from ..extras import require
+
+        return require("ray", "dataset", "--address (a Ray cluster)" if address else "engine ray")
     try:
         import ray
     except ImportError:
-        if engine == "ray" or address:
-            raise ObscuranceError(
-                "Ray is not installed", "pip install 'obscurances[dataset]', or drop --address"
-            ) from None
         return None
     return ray
 
