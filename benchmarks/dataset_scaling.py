@@ -3,11 +3,12 @@
 One manifest: five built-in scenes and the Stanford bunny (../shared/models/stanford-bunny), 8
 views each (an orbit of 4 and 4 random views around the model), 320x240, the G-buffer, the SSO
 maps and the scene reference at 128 rays per pixel: 48 samples, in chunks of 2 (so that the two
-workers end within a sample or two of each other). It runs into a fresh folder with
-1 worker and then with 2, in one local Ray session of 2 CPUs started once (so ``ray.init`` is in
-neither time; each run's time includes starting its workers: processes, GL contexts, shader
-compilation), prints samples per minute for each and checks that the two folders hold the same
-bytes. ``--rounds N`` repeats the pair (1, 2, 1, 2, ...) and reports the median per count.
+workers end within a sample or two of each other). It runs into a fresh folder with 1 worker and
+then with 2, in one local Ray session of 2 CPUs started once (so ``ray.init`` is in neither time;
+each run's time includes starting its workers: processes, GL contexts, shader compilation; a
+small untimed run warms the caches first), prints samples per minute for each and checks that
+the two folders hold the same bytes. ``--rounds N`` repeats the pair (1, 2, 1, 2, ...) and
+reports the median per count.
 
     python benchmarks/dataset_scaling.py            # about 3-4 minutes on an idle 2-core machine
 
@@ -88,6 +89,11 @@ def measure(args: argparse.Namespace) -> dict:
         start = time.perf_counter()
         ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
         info["ray_init_seconds"] = round(time.perf_counter() - start, 2)
+        # Untimed: a small run first, so that neither timed run pays alone for what the first
+        # one would (Mesa's on-disk shader cache, the model file and bytecode in the page cache).
+        warm = work / "warm.toml"
+        warm.write_text(manifest_text("64x48", 4).replace("count = 4", "count = 1"))
+        one_run(warm, work / "out-warm", 2)
         runs, first = [], None
         for r in range(args.rounds):
             for workers in (1, 2):
@@ -161,9 +167,16 @@ def doc_section(r: dict) -> str:
     lines += [
         "",
         f"2 workers over 1: **{r['speedup_2_over_1']:.2f}x** (medians over {r['rounds']} "
-        f"round{'s' * (r['rounds'] > 1)}); samples byte-identical across the runs: "
-        f"**{'yes' if r['byte_identical'] else 'NO'}**. A run's seconds include starting its "
-        "workers (processes, GL contexts, shaders), not `ray.init`.",
+        f"round{'s' * (r['rounds'] > 1)}; issue 16 asks for at least 1.7x: "
+        f"{'met' if r['speedup_2_over_1'] >= 1.7 else 'not met'}); samples byte-identical "
+        f"across the runs: **{'yes' if r['byte_identical'] else 'NO'}**. A run's seconds "
+        "include starting its workers (processes, GL contexts, shaders), not `ray.init`."
+        + (
+            " The machine was not idle (load average above 0.5 at the start): this ratio "
+            "measures the other load as much as the scaling."
+            if (r["machine"]["loadavg_start"] or [0])[0] > 0.5
+            else ""
+        ),
         MARKERS[1],
     ]
     return "\n".join(lines)
