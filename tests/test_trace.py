@@ -392,7 +392,9 @@ def test_reference_files_round_trip_and_compare(crease_frames, tmp_path):
         np.testing.assert_array_equal(npz["obscurance"], ref.maps.obscurance)
     metrics = compare_maps(maps, tmp_path / "ref" / "reference.npz")
     assert metrics["obscurance"]["pixels"] == int(maps.mask.sum())
-    assert 0 <= metrics["obscurance"]["mae"] < 0.5
+    # The defaults against a 32-ray trace of the crease: 0.023 measured; 0.05 leaves the trace's
+    # own noise room and still fails for a map that ignores the reference (0.5 did not).
+    assert 0 <= metrics["obscurance"]["mae"] < 0.05
 
 
 def test_reference_command(tmp_path, _renderer, capsys):
