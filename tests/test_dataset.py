@@ -280,6 +280,16 @@ def test_same_manifest_same_bytes_and_a_rerun_writes_nothing(small_run, tmp_path
     assert all(r["timings"]["total_s"] > 0 for r in index)  # the first run's rows carried over
 
 
+def test_two_manifests_into_one_folder_keep_both_in_the_index(tmp_path):
+    text = "spp = 4\nsizes = ['64x48']\n[[models]]\nbuiltin = '{}'"
+    one = write_manifest(tmp_path, text.format("plane"))
+    two = write_manifest(tmp_path, text.format("bump"), "2.toml")
+    run_dataset(one, tmp_path / "out", engine="process", echo=quiet)
+    run_dataset(two, tmp_path / "out", engine="process", echo=quiet)
+    assert [r["model"] for r in rows(tmp_path / "out")] == ["bump", "plane"]
+    assert len(list(read(tmp_path / "out"))) == 2
+
+
 def test_the_reader_yields_dicts_of_arrays(small_run):
     _, out, _ = small_run
     samples = list(read(out))

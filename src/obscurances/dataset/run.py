@@ -105,7 +105,7 @@ def run_dataset(
 
 def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> Summary:
     plan = plan_samples(m)
-    todo, rows = _resume(plan, folder)
+    todo, rows, others = _resume(plan, folder)
     if ray is None and engine == "auto":
         echo(
             "obscurances dataset: Ray is not installed (pip install 'obscurances[dataset]'); "
@@ -130,15 +130,24 @@ def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> S
     finally:
         summary.seconds = time.perf_counter() - start
         sink.close()
-        rewrite_index(folder, [rows[p.key] for p in plan if p.key in rows])
+        rewrite_index(folder, [rows[p.key] for p in plan if p.key in rows] + others)
     summary.rays_per_second = sink.rates()
     return summary
 
 
-def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str, dict]]:
-    """Samples whose file is missing, and the rows of those already written (status skipped,
-    keeping what the earlier run recorded of them)."""
+def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str, dict], list]:
+    """Samples whose file is missing; the rows of those already written (status skipped,
+    keeping what the earlier run recorded of them); and the rows of written samples that are
+    not this manifest's (another manifest run into the same folder), which the index keeps."""
     previous = {r["key"]: r for r in read_index(folder)}
+    planned = {p.key for p in plan}
+    others = [
+        r
+        for k, r in previous.items()
+        if k not in planned
+        and r.get("status") in ("ok", "skipped")
+        and sample_path(folder, k).exists()
+    ]
     todo, rows = [], {}
     for p in plan:
         if sample_path(folder, p.key).exists():
@@ -148,7 +157,7 @@ def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str,
             rows[p.key] = row
         else:
             todo.append(p)
-    return todo, rows
+    return todo, rows, others
 
 
 def _import_ray(engine: str, address: str | None):
