@@ -95,9 +95,15 @@ def references(name, scene, maps, spp: int, cache: Path) -> dict[str, dict[str, 
 
 # ---------------------------------------------------------------------------------- measures
 def tile_peak(o: np.ndarray, mask: np.ndarray) -> float:
-    """Power at the 4x4 tile's frequencies over the median power of the same radius band:
-    about 1 for noise without period, far above for a regular dot pattern."""
-    a = np.where(mask, o - o[mask].mean(), 0.0)
+    """Power of the single frame's fine grain at the 4x4 tile's frequencies over the median
+    power at the same radius: about 1 for grain without a period, far above for a regular dot
+    pattern. The grain is the map less its 9x9 masked mean, so that the image's own content
+    (edges, gradients) does not count."""
+    from scipy.ndimage import uniform_filter
+
+    m = mask.astype(np.float64)
+    local = uniform_filter(np.where(mask, o, 0.0), 9) / np.maximum(uniform_filter(m, 9), 1e-9)
+    a = np.where(mask, o - local, 0.0)
     p = np.abs(np.fft.fft2(a)) ** 2
     h, w = a.shape
     fy, fx = np.meshgrid(np.fft.fftfreq(h), np.fft.fftfreq(w), indexing="ij")
@@ -177,6 +183,32 @@ def _machine(m: dict) -> str:
     return f"{m.get('cpus', '?')} CPUs, {m.get('platform', '?')}, Python {m.get('python', '?')}"
 
 
+def short_of_the_bars(result: dict, new: str, old: str) -> list[str]:
+    """Where the default misses a bar: the configuration of this run that comes closest, and
+    its cost."""
+    out = []
+    for scene, rec in result["scenes"].items():
+        cfgs = rec["configs"]
+        for b, (mae_bar, ssim_bar) in BARS.items():
+            n = cfgs[new]["heightfield"][b]
+            if n["mae"] <= mae_bar and (n["ssim"] or 0) >= ssim_bar:
+                continue
+            best = max(cfgs, key=lambda k: cfgs[k]["heightfield"][b]["ssim"] or 0)
+            bb = cfgs[best]["heightfield"][b]
+            cost = rec["frame_ms"][best] / rec["frame_ms"][old]
+            out.append(
+                f"- {scene}, {b} band: the default {_f(n['mae'])} / {_f(n['ssim'], 2)} "
+                f"(bar {mae_bar} / {ssim_bar}); closest here: *{best}*, {_f(bb['mae'])} / "
+                f"{_f(bb['ssim'], 2)} at {cost:.2f}x the f9b8da4 frame."
+            )
+        n, o = cfgs[new]["scene"]["obscurance"]["mae"], cfgs[old]["scene"]["obscurance"]["mae"]
+        if n >= o:
+            out.append(f"- {scene}, combined against the scene: {_f(n)}, not below {_f(o)}.")
+    if not out:
+        return ["Every bar is met on every scene."]
+    return ["What the default does not reach (MAE / SSIM against the height field):", "", *out]
+
+
 def report(result: dict) -> list[str]:
     names = list(result["configs"])
     new, old = "horizon (default)", "before (paper, f9b8da4 default)"
@@ -213,6 +245,7 @@ def report(result: dict) -> list[str]:
         )
         cells.append(f"{rec['frame_ms'][new] / rec['frame_ms'][old]:.2f}x")
         lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", *short_of_the_bars(result, new, old)]
     lines += ["", "### Every configuration, per scene", ""]
     head = (
         "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
