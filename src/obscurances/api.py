@@ -8,9 +8,9 @@ Arrays are top row first. Camera space follows OpenGL: x right, y up, the camera
 
 Every argument is checked first: a wrong one raises :class:`~obscurances.errors.SettingsError`
 (a :class:`~obscurances.errors.ObscuranceError`) naming the argument and the fix, never a raw
-``TypeError`` from deep inside. Without ``renderer=`` each call makes a headless GL context and
-releases it before returning, so a loop of calls holds its memory flat
-(``benchmarks/api_memory.py`` measures it).
+``TypeError`` from deep inside. Without ``renderer=`` each call makes a renderer on a headless
+GL context that the calls of a thread share, and releases every GL object it made before
+returning, so a loop of calls holds its memory flat (``benchmarks/api_memory.py`` measures it).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import math
 import numbers
 import os
 import resource
+import threading
 from collections.abc import Iterator, Mapping
 
 import numpy as np
@@ -35,12 +36,12 @@ from .settings import SSOSettings
 __all__ = ["check_memory", "compute_obscurances", "frame_camera", "render_scene"]
 
 # Memory a frame of W x H pixels needs, bytes per pixel. HOST: the read-back Maps (113 B of
-# float32 arrays and the mask) and the temporaries of writing its PNGs and maps.npz. SOFTWARE:
-# on a software rasteriser (llvmpipe) the GL targets live in the same memory. The software
+# float32 arrays and the mask) and the temporaries of writing its PNGs, maps.npz and maps.exr.
+# SOFTWARE: on a software rasteriser (llvmpipe) the GL targets live in the same memory. The software
 # figure is measured by benchmarks/api_memory.py (docs/bench/api_memory.json,
 # frame_bytes_per_pixel) and kept above it, so the check refuses only what could not fit.
-HOST_BYTES_PER_PIXEL = 180
-SOFTWARE_BYTES_PER_PIXEL = 340
+HOST_BYTES_PER_PIXEL = 250
+SOFTWARE_BYTES_PER_PIXEL = 400
 
 
 def frame_camera(scene: Scene, size: tuple[int, int] = (800, 600), fov: float = 45.0) -> Camera:
@@ -162,20 +163,36 @@ def check_memory(size: tuple[int, int], software: bool = True) -> int:
     return need
 
 
+_SHARED = threading.local()  # per thread: a GL context is current in one thread at a time
+
+
+def _shared_context():
+    """The headless context that calls without ``renderer=`` share in this thread. Made once:
+    creating and releasing an EGL context per call left about 40 KB a call inside the driver
+    (Mesa llvmpipe), while a context kept and emptied after each call holds memory flat
+    (benchmarks/api_memory.py)."""
+    ctx = getattr(_SHARED, "ctx", None)
+    if ctx is None:
+        from .gl import create_context
+
+        ctx = _SHARED.ctx = create_context()
+    return ctx
+
+
 @contextlib.contextmanager
 def _renderer(renderer: Renderer | None) -> Iterator[Renderer]:
-    """The caller's renderer, or a fresh one whose GL objects and context are released on
-    leaving (a leaked context keeps its GL targets: benchmarks/api_memory.py's leak_baseline)."""
+    """The caller's renderer, or a fresh one on the thread's shared context whose GL objects
+    (targets, scene buffers, programs) are all released on leaving; before, each call kept a
+    context with its targets (benchmarks/api_memory.py's leak_baseline)."""
     _check_type(renderer, "renderer", Renderer, "pass a Renderer() or leave renderer out")
     if renderer is not None:
         yield renderer
         return
-    own = Renderer()
+    own = Renderer(_shared_context())
     try:
         yield own
     finally:
         own.release()
-        own.ctx.release()
 
 
 def render_scene(
@@ -201,7 +218,7 @@ def render_scene(
         ``Maps.settings`` (their JSON); relative reaches refer to this scene's bounding-box
         diagonal.
     renderer : reuse GL state across calls (otherwise a headless EGL one is made for this call
-        and released before it returns).
+        whose GL objects are all released before it returns).
     timing : fill ``Maps.timings_ms`` with wall-clock milliseconds per pass.
 
     Returns
