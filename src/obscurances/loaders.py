@@ -148,11 +148,11 @@ def interrupts_kept():
     """Run a block in which a Ctrl-C cannot be lost: trimesh catches ``BaseException`` around
     its optional imports and inside its parsers (MTL, textures), which swallows a
     KeyboardInterrupt raised there. The interrupt is recorded and raised again afterwards."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous is None:
+        yield  # signals reach the main thread only; None: a handler Python did not install
         return
     pending: list[int] = []
-    previous = signal.getsignal(signal.SIGINT)
 
     def handler(signum, frame):
         pending.append(signum)

@@ -333,8 +333,8 @@ def _main_thread() -> bool:
 @contextlib.contextmanager
 def _terminate_as_interrupt() -> Iterator[None]:
     """SIGTERM raises KeyboardInterrupt in here, so a write is rolled back, not cut short."""
-    if not _main_thread():
-        yield
+    if not _main_thread() or signal.getsignal(signal.SIGTERM) is None:
+        yield  # None: a handler Python did not install, which it could not put back
         return
 
     def handler(signum, frame):
@@ -350,11 +350,11 @@ def _terminate_as_interrupt() -> Iterator[None]:
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
     """SIGINT and SIGTERM wait until the block (a rollback) is done, then raise."""
-    if not _main_thread():
+    kinds = (signal.SIGINT, signal.SIGTERM)
+    if not _main_thread() or any(signal.getsignal(s) is None for s in kinds):
         yield
         return
     pending: list[int] = []
-    kinds = (signal.SIGINT, signal.SIGTERM)
     previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in kinds}
     try:
         yield
