@@ -3,8 +3,8 @@
     python benchmarks/bounds.py [--scenes default,cornell,sponza] [--size 200x150] [--spp 128]
                                 [--cache /tmp/obscurances-bounds] [--report-only]
 
-For every scene of the quality report (benchmarks/quality.py: its scenes, cameras and settings,
-``quality.paper_centre()``) the SSO G-buffer is rendered once and its covered pixels are traced
+For every scene of the quality report (benchmarks/common.py: its scenes, cameras and settings,
+``common.paper_centre()``) the SSO G-buffer is rendered once and its covered pixels are traced
 (:func:`obscurances.trace.trace_points`, the same cosine-weighted rays, seed 1, as the scene
 reference) against each *source of information* alone, every one an exact Embree mesh:
 
@@ -47,8 +47,8 @@ import sys
 import time
 from pathlib import Path
 
+import common
 import numpy as np
-import quality
 from _provenance import git_state, loadavg
 
 from obscurances import Camera, Renderer
@@ -77,22 +77,21 @@ CACHE_VERSION = 1  # bump when a source's definition changes
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    words = quality._words
+    words = common.words
     p.add_argument("--scenes", type=words, default=None, help="comma list; default all nine")
-    p.add_argument("--models", type=Path, default=quality._default_models())
-    p.add_argument("--size", type=quality._size, default=(200, 150), help="WxH; default 200x150")
+    p.add_argument("--models", type=Path, default=common.MODELS_DIR)
+    p.add_argument("--size", type=common.size, default=(200, 150), help="WxH; default 200x150")
     p.add_argument("--spp", type=int, default=128, help="rays per pixel; default 128")
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--guards", type=quality._floats, default=GUARDS)
-    p.add_argument("--separations", type=quality._floats, default=SEPARATIONS)
-    p.add_argument("--voxels", type=quality._ints, default=VOXELS)
+    p.add_argument("--guards", type=common.floats, default=GUARDS)
+    p.add_argument("--separations", type=common.floats, default=SEPARATIONS)
+    p.add_argument("--voxels", type=common.ints, default=VOXELS)
     p.add_argument("--cache", type=Path, default=Path("/tmp/obscurances-bounds"))
     p.add_argument("--out", type=Path, default=ROOT / "docs")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from JSON")
     a = p.parse_args(argv)
     if a.scenes is None:
-        found = [m for m, (f, _) in quality.MODELS.items() if (a.models / f).is_file()]
-        a.scenes = (*quality.BUILTIN, *found)
+        a.scenes = common.found_scenes(a.models)
     return a
 
 
@@ -129,7 +128,7 @@ class View:
     def __init__(self, name: str, scene, camera: Camera, renderer: Renderer, args):
         self.name, self.args, self.renderer = name, args, renderer
         self.scene, self.camera = scene, camera
-        self.settings = quality.paper_centre().validate().resolved(self.scene.diagonal)
+        self.settings = common.paper_centre().validate().resolved(self.scene.diagonal)
         renderer.set_scene(self.scene)
         renderer.render(self.camera, self.settings, args.size)
         self.gmaps = renderer.read_maps(self.settings)
@@ -451,7 +450,7 @@ def hybrid_sets(args) -> list[tuple[str, str, str]]:
 
 def run_scene(name: str, args, renderer: Renderer) -> dict:
     t0 = time.perf_counter()
-    view = View(name, *quality.load(name, args.models, args.size), renderer, args)
+    view = View(name, *common.load(name, args.models, args.size), renderer, args)
     mask = np.asarray(view.gmaps.mask, bool)
     traced = {}
     rows = []

@@ -85,27 +85,32 @@ import tempfile
 import time
 from pathlib import Path
 
+import common
 import numpy as np
+import quality_temporal
 from _provenance import git_state, loadavg
+from common import (
+    CONVERGED_SAMPLES,
+    FILTER_MIN_GAIN,
+    MULTIRES_MAX_LOSS,
+    ROOT,
+    all_bands,
+    describe,
+    fmt,
+    geomean,
+    load,
+    log,
+    md_table,
+    ms_text,
+    paper_centre,
+    pct,
+)
 
-from obscurances import Camera, Renderer, SSOSettings
-from obscurances.api import frame_camera
+from obscurances import Renderer, SSOSettings
 from obscurances.compare import compare_maps, to_json, write_figures
-from obscurances.loaders import load_scene
 from obscurances.settings import BANDS, Pattern
 from obscurances.trace import combine_bands, trace_reference
 
-ROOT = Path(__file__).resolve().parents[1]
-BUILTIN = ("default", "wall", "city", "cornell")
-# Model scenes: (path under the models folder, camera or None for auto-framing). The closed
-# interiors get a camera inside (auto-framing would see the roof): Sponza's is the README's.
-MODELS: dict[str, tuple[str, Camera | None]] = {
-    "sponza": ("crytek-sponza/sponza.glb", Camera((1150, 180, -60), (-800, 420, 60), fov=60)),
-    "sibenik": ("sibenik/sibenik.glb", Camera((-18, -10, 0), (10, -9, 0), fov=60)),
-    "breakfast-room": ("breakfast-room/breakfast-room.glb", Camera((0, 2, 9), (0, 1.5, 0), fov=60)),
-    "cornell-box": ("cornell-box/CornellBox-Original.obj", None),
-    "bunny": ("stanford-bunny/bun_zipper.ply", None),
-}
 ESTIMATORS = ("paper", "hemisphere")
 COMBINES = ("product", "min", "mean")
 SAMPLES = (4, 8, 16, 32, 64)
@@ -124,73 +129,50 @@ ANGLE_SETS = {
 SAMPLE_TRY = (4, 8, 12, 16)  # one band at a time, the others at their defaults
 ANGLE_SET_ROWS = 8  # rows of the joint angle table in the report
 SSIM_TOL = 0.01  # a band's choice may not lose more SSIM than this against the current one
-CONVERGED_SAMPLES = 256
 FILTER_TRY = 2  # filter radius tried on a band whose default is off (2 cancels the 4x4 tile)
 METRIC_MAPS = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 NOISE_MAPS = ("low", "mid", "high", "obscurance")
-BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
 JSON_NAME = Path("bench") / "quality.json"
 SUMMARY_NAME = Path("bench") / "quality_verdicts.json"  # what docs/performance.md quotes
 JSON_DIGITS = 6  # significant digits of the raw record's floats
 # Each scene's traced reference (mask and combined maps), kept for quality_temporal.run: the
 # same camera and G-buffer of the same defaults, so it need not trace them again.
 REFERENCES: dict[str, dict] = {}
-# Targets the report checks (the project's issues 4 and 6).
-ISSUE4_MAX_LOSS = 0.10  # multi-resolution may lose at most 10 % MAE against full size, unfiltered
-ISSUE6_MIN_GAIN = 0.30  # filtering: at least 30 % lower MAE at equal frame time, and higher SSIM
-
-
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
-def _ints(text: str) -> tuple[int, ...]:
-    return tuple(int(p) for p in text.split(",") if p)
-
-
-def _floats(text: str) -> tuple[float, ...]:
-    return tuple(float(p) for p in text.split(",") if p)
-
-
-def _words(text: str) -> tuple[str, ...]:
-    return tuple(p.strip() for p in text.split(",") if p.strip())
-
-
-def _default_models() -> Path:
-    for cand in (ROOT.parent / "shared" / "models", Path("/work/shared/models")):
-        if cand.is_dir():
-            return cand
-    return ROOT.parent / "shared" / "models"
 
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--size", type=_size, default=None, help="WxH; default 400x300 (quick 200x150)")
-    p.add_argument("--scenes", type=_words, default=None, help="comma list; default all found")
+    p.add_argument(
+        "--size", type=common.size, default=None, help="WxH; default 400x300 (quick 200x150)"
+    )
+    p.add_argument(
+        "--scenes", type=common.words, default=None, help="comma list; default all found"
+    )
     p.add_argument(
         "--sweep-scenes",
-        type=_words,
+        type=common.words,
         default=None,
         help="scenes that also get the one-factor sweeps; default all of --scenes",
     )
-    p.add_argument("--models", type=Path, default=_default_models(), help="shared models folder")
-    p.add_argument("--estimators", type=_words, default=ESTIMATORS, help="grid estimators")
-    p.add_argument("--combines", type=_words, default=COMBINES, help="grid combination modes")
-    p.add_argument("--samples", type=_ints, default=None, help="grid; default 4,8,16,32,64")
+    common.add_models_argument(p)
+    p.add_argument("--estimators", type=common.words, default=ESTIMATORS, help="grid estimators")
+    p.add_argument("--combines", type=common.words, default=COMBINES, help="grid combination modes")
+    p.add_argument("--samples", type=common.ints, default=None, help="grid; default 4,8,16,32,64")
     p.add_argument(
         "--sweep-estimators",
-        type=_words,
+        type=common.words,
         default=ESTIMATORS,
         help="the sweeps' centres: the defaults with each of these estimators",
     )
-    p.add_argument("--angles", type=_floats, default=ANGLES, help="limit angles (deg) per band")
-    p.add_argument("--patterns", type=_words, default=PATTERNS)
-    p.add_argument("--filter-multipliers", type=_floats, default=FILTER_MULTIPLIERS)
-    p.add_argument("--seeds", type=_ints, default=SEEDS, help="extra seeds of the centre")
+    p.add_argument(
+        "--angles", type=common.floats, default=ANGLES, help="limit angles (deg) per band"
+    )
+    p.add_argument("--patterns", type=common.words, default=PATTERNS)
+    p.add_argument("--filter-multipliers", type=common.floats, default=FILTER_MULTIPLIERS)
+    p.add_argument("--seeds", type=common.ints, default=SEEDS, help="extra seeds of the centre")
     p.add_argument(
         "--sample-try",
-        type=_ints,
+        type=common.ints,
         default=SAMPLE_TRY,
         help="one band's samples at a time (the others at their defaults)",
     )
@@ -236,21 +218,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         if getattr(a, key) is None:
             setattr(a, key, value)
     if a.scenes is None:
-        a.scenes = BUILTIN + tuple(m for m, (f, _) in MODELS.items() if (a.models / f).is_file())
+        a.scenes = common.found_scenes(a.models)
     if a.sweep_scenes is None:
         a.sweep_scenes = a.scenes
     return a
-
-
-_LOG: Path | None = None
-
-
-def log(text: str) -> None:
-    stamp = datetime.datetime.now().strftime("%H:%M:%S")
-    print(f"{stamp} {text}", flush=True)
-    if _LOG is not None:
-        with _LOG.open("a") as f:
-            f.write(f"{stamp} {text}\n")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -264,44 +235,6 @@ class Config:
     label: str
     studies: list[dict]
     timed: bool = True
-
-
-def paper_centre() -> SSOSettings:
-    """The paper estimator's centre of this report: the package's default until the horizon
-    estimator replaced it (commit f9b8da4): ``--preset paper`` with the bands at 1/4, 1/2 and 1
-    of the size and filtered at radii 3, 2 and 0. benchmarks/estimators.py sets the horizon
-    default against it."""
-    s = SSOSettings.preset("paper")
-    for b, (k, r) in zip(BANDS, ((4, 3), (2, 2), (1, 0)), strict=True):
-        s = s.replace_band(b, resolution=k, filter_radius=r)
-    return s
-
-
-def describe(s: SSOSettings) -> dict:
-    """The knobs this report varies (and the reaches, as context), as plain JSON."""
-    return {
-        "estimator": s.estimator.name.lower(),
-        "combine": s.combine.name.lower(),
-        "pattern": s.pattern.name.lower(),
-        "seed": s.seed,
-        "bands": {
-            b: {
-                "angle": s.band(b).angle,
-                "samples": s.band(b).samples,
-                "resolution": s.band(b).resolution,
-                "filter_radius": s.band(b).filter_radius,
-                "dmax": s.band(b).dmax,
-                "enabled": s.band(b).enabled,
-            }
-            for b in BANDS
-        },
-    }
-
-
-def all_bands(s: SSOSettings, **changes) -> SSOSettings:
-    for b in BANDS:
-        s = s.replace_band(b, **changes)
-    return s
 
 
 def parse_alternative(text: str) -> tuple[str, str]:
@@ -462,19 +395,6 @@ def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
 # ----------------------------------------------------------------------------------------------
 # Measuring
 # ----------------------------------------------------------------------------------------------
-def load(name: str, models: Path, size: tuple[int, int]):
-    if name in MODELS:
-        rel, camera = MODELS[name]
-        path = models / rel
-        if not path.is_file():
-            raise SystemExit(f"quality.py: model '{name}' not found at {path} (see --models)")
-        scene = load_scene(str(path))
-    else:
-        scene, camera = load_scene(name), None
-    camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
-    return scene, camera
-
-
 def reference_for(ref_arrays: dict, base: SSOSettings, combine: str) -> dict:
     """The traced arrays with the combined maps recombined in ``combine`` mode."""
     band4 = {
@@ -487,33 +407,6 @@ def reference_for(ref_arrays: dict, base: SSOSettings, combine: str) -> dict:
     out["obscurance"] = np.where(mask, comb[:, :, 3], 1.0).astype(np.float32)
     out["obscurance_rgb"] = np.where(mask[:, :, None], comb[:, :, :3], 1.0).astype(np.float32)
     return out
-
-
-def time_configs(renderer: Renderer, camera, size, runs: list[tuple[Config, dict]], args) -> None:
-    """Interleaved timing: per round, each configuration gets one untimed frame and then
-    ``args.frames`` timed ones; medians over all rounds go into each run record."""
-    timed = [(c, r) for c, r in runs if c.timed]
-    totals: dict[int, list[float]] = {id(r): [] for _, r in timed}
-    bands: dict[int, list[float]] = {id(r): [] for _, r in timed}
-    passes: dict[int, dict[str, list[float]]] = {id(r): {} for _, r in timed}
-    for _ in range(args.rounds):
-        for c, r in timed:
-            renderer.render(camera, c.settings, size, timing=True, keep_bands=False)
-            for _ in range(args.frames):
-                renderer.render(camera, c.settings, size, timing=True, keep_bands=False)
-                t = renderer.timings_ms
-                totals[id(r)].append(sum(t.values()))
-                bands[id(r)].append(sum(t.get(k, 0.0) for k in BAND_PASSES))
-                for k, v in t.items():
-                    passes[id(r)].setdefault(k, []).append(v)
-    for _, r in timed:
-        r["frame_ms"] = statistics.median(totals[id(r)])
-        r["band_ms"] = statistics.median(bands[id(r)])
-        r["band_ms_min"] = min(bands[id(r)])
-        r["frame_ms_min"] = min(totals[id(r)])
-        r["pass_ms_min"] = {k: min(v) for k, v in passes[id(r)].items()}
-        r["frame_ms_all"] = totals[id(r)]
-        r["pass_ms"] = {k: statistics.median(v) for k, v in passes[id(r)].items()}
 
 
 def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
@@ -642,7 +535,14 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
                     paths.append(str(dst.relative_to(args.out)))
             record["gallery"] = paths
     log(f"[{name}] timing {sum(c.timed for c in configs)} configurations, {args.rounds} rounds ...")
-    time_configs(renderer, camera, size, runs, args)
+    common.time_configs(
+        renderer,
+        camera,
+        size,
+        [(c.settings, r) for c, r in runs if c.timed],
+        args.rounds,
+        args.frames,
+    )
     record["loadavg_after"] = loadavg()
     record["seconds"] = time.perf_counter() - t0
     log(f"[{name}] done in {record['seconds']:.0f} s")
@@ -699,7 +599,7 @@ def _seed_mean_noise(recs: list[dict], center: str) -> tuple[float, int]:
     for rec in recs:
         for tag, run in find(rec, "seed", center=center):
             per_seed.setdefault(tag["value"], []).append(metric(run))
-    means = [_geomean(v) for v in per_seed.values() if len(v) == len(recs)]
+    means = [geomean(v) for v in per_seed.values() if len(v) == len(recs)]
     if len(means) < 2:
         return 0.0, 1
     sigma = statistics.stdev(means) / statistics.mean(means)
@@ -872,33 +772,6 @@ def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
 # ----------------------------------------------------------------------------------------------
 # Report
 # ----------------------------------------------------------------------------------------------
-def _f(x, digits=4) -> str:
-    return "–" if x is None else f"{x:.{digits}f}"
-
-
-def _pct(x) -> str:
-    return "–" if x is None else f"{x * 100:+.1f} %"
-
-
-def _ms(run) -> str:
-    return "–" if run is None or "frame_ms" not in run else f"{run['frame_ms']:.1f}"
-
-
-def _geomean(xs) -> float | None:
-    xs = [x for x in xs if x is not None and x > 0]
-    return math.exp(sum(math.log(x) for x in xs) / len(xs)) if xs else None
-
-
-def _table(header: list[str], rows: list[list[str]], align: str | None = None) -> list[str]:
-    align = align or "l" + "r" * (len(header) - 1)
-    sep = ["---:" if a == "r" else "---" for a in align]
-    return [
-        "| " + " | ".join(header) + " |",
-        "| " + " | ".join(sep) + " |",
-        *("| " + " | ".join(r) + " |" for r in rows),
-    ]
-
-
 def defaults_text(d: dict) -> list[str]:
     lines = [
         "The package's default is the horizon estimator, chosen in \"Estimators against both "
@@ -919,7 +792,7 @@ def defaults_text(d: dict) -> list[str]:
         ]
         for b in BANDS
     ]
-    return lines + _table(
+    return lines + md_table(
         ["band", "limit angle", "samples", "resolution", "filter radius", "d_max (× diagonal)"],
         rows,
     )
@@ -948,19 +821,19 @@ def summary_section(result: dict) -> list[str]:
         rows.append(
             [
                 rec["scene"],
-                _f(o["mae"]),
-                _f(o["rmse"]),
-                _f(o["ssim"], 3),
+                fmt(o["mae"]),
+                fmt(o["rmse"]),
+                fmt(o["ssim"], 3),
                 f"{o['bias']:+.4f}",
-                _f(c["mae"]),
-                _f(c["ssim"], 3),
-                _ms(r),
-                _f(seed_spread(rec, d["estimator"])),
-                _f(rec["reference"].get("noise_rmse", {}).get("obscurance")),
-                _f(hf.get("mae")),
+                fmt(c["mae"]),
+                fmt(c["ssim"], 3),
+                ms_text(r),
+                fmt(seed_spread(rec, d["estimator"])),
+                fmt(rec["reference"].get("noise_rmse", {}).get("obscurance")),
+                fmt(hf.get("mae")),
             ]
         )
-    lines += _table(
+    lines += md_table(
         [
             "scene",
             "MAE",
@@ -993,19 +866,19 @@ def alternatives_section(result: dict) -> list[str]:
                 continue
 
             def rel(run, m, k="mae", c=c):
-                return _pct(metric(run, k, m) / metric(c, k, m) - 1.0)
+                return pct(metric(run, k, m) / metric(c, k, m) - 1.0)
 
             rows.append(
                 [
                     rec["scene"],
-                    f"{_f(metric(a))} ({rel(a, 'obscurance')})",
-                    f"{_f(metric(a, 'mae', 'obscurance_rgb'))} ({rel(a, 'obscurance_rgb')})",
-                    f"{_f(metric(a, 'ssim'), 3)} / {_f(metric(c, 'ssim'), 3)}",
-                    f"{_f(metric(a, 'ssim', 'obscurance_rgb'), 3)} / "
-                    f"{_f(metric(c, 'ssim', 'obscurance_rgb'), 3)}",
+                    f"{fmt(metric(a))} ({rel(a, 'obscurance')})",
+                    f"{fmt(metric(a, 'mae', 'obscurance_rgb'))} ({rel(a, 'obscurance_rgb')})",
+                    f"{fmt(metric(a, 'ssim'), 3)} / {fmt(metric(c, 'ssim'), 3)}",
+                    f"{fmt(metric(a, 'ssim', 'obscurance_rgb'), 3)} / "
+                    f"{fmt(metric(c, 'ssim', 'obscurance_rgb'), 3)}",
                     f"{metric(a, 'bias'):+.4f} / {metric(c, 'bias'):+.4f}",
                     ", ".join(f"{b} {rel(a, b)}" for b in BANDS),
-                    f"{_ms(a)} / {_ms(c)}",
+                    f"{ms_text(a)} / {ms_text(c)}",
                 ]
             )
         if not rows:
@@ -1018,12 +891,12 @@ def alternatives_section(result: dict) -> list[str]:
         lines += [
             "",
             f"**Alternative `{label}`** (the defaults with `{alt['spec']}`) against the current "
-            f"defaults: combined MAE {_pct(v['ratio'] - 1.0)} (geometric mean), better / worse "
+            f"defaults: combined MAE {pct(v['ratio'] - 1.0)} (geometric mean), better / worse "
             f"beyond the seed spread on {v['wins']} / {v['losses']} of {v['n']} scenes; colour "
-            f"bleeding map {_pct(vc['ratio'] - 1.0)}, {vc['wins']} / {vc['losses']}. Per scene, "
+            f"bleeding map {pct(vc['ratio'] - 1.0)}, {vc['wins']} / {vc['losses']}. Per scene, "
             "the alternative's value (its change) or alternative / current:",
             "",
-            *_table(
+            *md_table(
                 [
                     "scene",
                     "MAE",
@@ -1044,7 +917,7 @@ def issue4_section(result: dict) -> list[str]:
     lines = [
         "## Issue 4, target 2: band resolutions",
         "",
-        f"Target: the multi-resolution defaults lose no more than {ISSUE4_MAX_LOSS:.0%} of MAE "
+        f"Target: the multi-resolution defaults lose no more than {MULTIRES_MAX_LOSS:.0%} of MAE "
         "against every band at full size, both with every filter off (same samples, same angles). "
         "Loss = MAE(multi) / MAE(full) − 1 on the combined obscurance; the last columns add the "
         "filtered defaults against the same full-size, unfiltered frame.",
@@ -1063,23 +936,23 @@ def issue4_section(result: dict) -> list[str]:
             loss_on = metric(on) / metric(full) - 1.0
             small = [b for b in BANDS if multi["bands"][b]["resolution"] > 1]
             per_band = ", ".join(
-                f"{b} {_pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
+                f"{b} {pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
             )
-            ok.append(loss <= ISSUE4_MAX_LOSS)
+            ok.append(loss <= MULTIRES_MAX_LOSS)
             losses.setdefault(est, {})[rec["scene"]] = loss
             rows.append(
                 [
                     rec["scene"],
-                    _f(metric(full)),
-                    _ms(full),
-                    _f(metric(multi)),
-                    _ms(multi),
-                    _pct(loss),
-                    "yes" if loss <= ISSUE4_MAX_LOSS else "**no**",
+                    fmt(metric(full)),
+                    ms_text(full),
+                    fmt(metric(multi)),
+                    ms_text(multi),
+                    pct(loss),
+                    "yes" if loss <= MULTIRES_MAX_LOSS else "**no**",
                     per_band or "–",
-                    _f(metric(multi, "ssim"), 3) + " / " + _f(metric(full, "ssim"), 3),
-                    _f(metric(on)),
-                    _pct(loss_on),
+                    fmt(metric(multi, "ssim"), 3) + " / " + fmt(metric(full, "ssim"), 3),
+                    fmt(metric(on)),
+                    pct(loss_on),
                 ]
             )
         if not rows:
@@ -1091,7 +964,7 @@ def issue4_section(result: dict) -> list[str]:
             + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
             + f": the target holds on {sum(ok)} of {len(ok)} scenes.",
             "",
-            *_table(
+            *md_table(
                 [
                     "scene",
                     "full size MAE",
@@ -1117,7 +990,7 @@ def issue6_section(result: dict) -> list[str]:
     lines = [
         "## Issue 6: the per-band filter at equal frame time",
         "",
-        f"Aim: at equal frame time, the filtered frame has at least {ISSUE6_MIN_GAIN:.0%} lower "
+        f"Aim: at equal frame time, the filtered frame has at least {FILTER_MIN_GAIN:.0%} lower "
         "MAE than the unfiltered single frame, and a higher SSIM, on every scene. *Filtered*: the "
         "centre as it is. *Unfiltered*: every filter off, the samples of the filtered bands "
         "multiplied by m. *Equal time*: the unfiltered error interpolated at the m where its "
@@ -1142,25 +1015,25 @@ def issue6_section(result: dict) -> list[str]:
             on, same, bud = eq["filtered"], eq["same_samples"], eq["budget"]
             gain_eq = 1.0 - metric(on) / eq["mae"]
             gain = 1.0 - metric(on) / bud["mae"]
-            passed = gain >= ISSUE6_MIN_GAIN and metric(on, "ssim") > bud["ssim"]
+            passed = gain >= FILTER_MIN_GAIN and metric(on, "ssim") > bud["ssim"]
             ok.append(passed)
-            ok_eq.append(gain_eq >= ISSUE6_MIN_GAIN and metric(on, "ssim") > eq["ssim"])
+            ok_eq.append(gain_eq >= FILTER_MIN_GAIN and metric(on, "ssim") > eq["ssim"])
             rows.append(
                 [
                     rec["scene"],
-                    _f(metric(on)),
-                    _f(metric(on, "ssim"), 3),
+                    fmt(metric(on)),
+                    fmt(metric(on, "ssim"), 3),
                     f"{band_cost(on):.1f}",
-                    _f(metric(same)) + " / " + _f(metric(same, "ssim"), 3),
+                    fmt(metric(same)) + " / " + fmt(metric(same, "ssim"), 3),
                     "< 1 (timing noise)"
                     if eq["multiplier"] < 1.0
                     else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
-                    _f(eq["mae"]) + " / " + _f(eq["ssim"], 3),
-                    _pct(-gain_eq),
-                    f"{bud['multiplier']:.2f}: " + _f(bud["mae"]) + " / " + _f(bud["ssim"], 3),
-                    _pct(-gain),
+                    fmt(eq["mae"]) + " / " + fmt(eq["ssim"], 3),
+                    pct(-gain_eq),
+                    f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
+                    pct(-gain),
                     "yes" if passed else "**no**",
-                    _f(_noise_part(rec, est, on)) + " / " + _f(_noise_part(rec, est, same)),
+                    fmt(_noise_part(rec, est, on)) + " / " + fmt(_noise_part(rec, est, same)),
                 ]
             )
         if not rows:
@@ -1190,7 +1063,7 @@ def issue6_section(result: dict) -> list[str]:
                 else ""
             ),
             "",
-            *_table(
+            *md_table(
                 [
                     "scene",
                     "filtered MAE",
@@ -1255,13 +1128,13 @@ def main_grid_section(result: dict) -> list[str]:
                     for rec in recs
                     if ref_vals[rec["scene"]]
                 ]
-                row.append(_f(_geomean(rel), 3))
+                row.append(fmt(geomean(rel), 3))
             rows.append(row)
     lines += [
         f"MAE relative to `{d['estimator']}/{d['combine']}/{n_def}` (geometric mean over "
         f"{len(recs)} scenes), by samples per band:",
         "",
-        *_table(header, rows, "ll" + "r" * len(meta["samples"])),
+        *md_table(header, rows, "ll" + "r" * len(meta["samples"])),
         "",
     ]
     # Estimator wins per combine and samples.
@@ -1279,7 +1152,7 @@ def main_grid_section(result: dict) -> list[str]:
     lines += [
         "Scenes on which each estimator has the lower combined MAE:",
         "",
-        *_table(
+        *md_table(
             ["combine", "samples", *meta["estimators"]], rows, "ll" + "r" * len(meta["estimators"])
         ),
         "",
@@ -1307,11 +1180,11 @@ def main_grid_section(result: dict) -> list[str]:
                     [
                         b,
                         str(n),
-                        _f(statistics.mean(metric(v, "mae", b) for v in vals)),
-                        _f(_geomean(rel), 3),
-                        _f(statistics.mean(metric(v, "ssim", b) for v in vals), 3),
-                        _f(statistics.mean(metric(v, "bias", b) for v in vals)),
-                        _f(statistics.median(ms), 2) if ms else "–",
+                        fmt(statistics.mean(metric(v, "mae", b) for v in vals)),
+                        fmt(geomean(rel), 3),
+                        fmt(statistics.mean(metric(v, "ssim", b) for v in vals), 3),
+                        fmt(statistics.mean(metric(v, "bias", b) for v in vals)),
+                        fmt(statistics.median(ms), 2) if ms else "–",
                     ]
                 )
         lines += [
@@ -1320,7 +1193,9 @@ def main_grid_section(result: dict) -> list[str]:
             f"grid's largest count ({max(meta['samples'])}, geometric mean), mean SSIM, mean "
             "bias, and the band's pass + filter ms (fastest frame, median over the scenes):",
             "",
-            *_table(["band", "samples", "MAE", "rel. MAE", "SSIM", "bias", "ms"], rows, "llrrrrr"),
+            *md_table(
+                ["band", "samples", "MAE", "rel. MAE", "SSIM", "bias", "ms"], rows, "llrrrrr"
+            ),
             "",
         ]
     return lines
@@ -1354,13 +1229,13 @@ def sweep_section(result: dict) -> list[str]:
                 sp = seed_spread(rec, est) or 0.0
                 wins += dlt < -sp
                 losses += dlt > sp
-                cells.append(f"{_f(metric(r))} / {_f(metric(r, 'ssim'), 3)} / {_ms(r)}")
+                cells.append(f"{fmt(metric(r))} / {fmt(metric(r, 'ssim'), 3)} / {ms_text(r)}")
             rows.append([pat, *cells, f"{wins} / {losses}"])
         lines += [
             "Sample pattern: combined MAE / SSIM / ms per scene; scenes better / worse than the "
             "centre beyond the seed spread:",
             "",
-            *_table(["pattern", *(r["scene"] for r in recs), "better / worse"], rows),
+            *md_table(["pattern", *(r["scene"] for r in recs), "better / worse"], rows),
             "",
         ]
         # Angles.
@@ -1374,18 +1249,20 @@ def sweep_section(result: dict) -> list[str]:
                 for rec in recs:
                     r = one(rec, "angle", center=est, band=b, value=a)
                     c = one(rec, "centre", center=est)
-                    cells.append(f"{_f(metric(r, 'mae', b))} / {_f(metric(r))}")
+                    cells.append(f"{fmt(metric(r, 'mae', b))} / {fmt(metric(r))}")
                     rel_b.append(metric(r, "mae", b) / metric(c, "mae", b))
                     rel_o.append(metric(r) / metric(c))
                 mark = " (default)" if a == meta["defaults"]["bands"][b]["angle"] else ""
                 rows.append(
-                    [f"{a:g}°{mark}", *cells, _f(_geomean(rel_b), 3), _f(_geomean(rel_o), 3)]
+                    [f"{a:g}°{mark}", *cells, fmt(geomean(rel_b), 3), fmt(geomean(rel_o), 3)]
                 )
             lines += [
                 f"Limit angle of the {b} band: {b} band MAE / combined MAE per scene; then both "
                 "relative to the centre (geometric mean over the scenes):",
                 "",
-                *_table(["angle", *(r["scene"] for r in recs), f"{b} rel.", "combined rel."], rows),
+                *md_table(
+                    ["angle", *(r["scene"] for r in recs), f"{b} rel.", "combined rel."], rows
+                ),
                 "",
             ]
     return lines
@@ -1410,14 +1287,14 @@ def scene_sections(result: dict) -> list[str]:
             m = rec["heightfield"]["metrics"]["obscurance"]
             lines.append(
                 f"Height-field reference ({rec['heightfield']['triangles']:,} G-buffer triangles) "
-                f"vs scene reference, combined obscurance: MAE {_f(m['mae'])}, RMSE "
-                f"{_f(m['rmse'])}, SSIM {_f(m['ssim'], 3)}, bias {m['bias']:+.4f}."
+                f"vs scene reference, combined obscurance: MAE {fmt(m['mae'])}, RMSE "
+                f"{fmt(m['rmse'])}, SSIM {fmt(m['ssim'], 3)}, bias {m['bias']:+.4f}."
             )
         if "noise_rmse" in r:
             n = r["noise_rmse"]
             lines.append(
                 "Reference noise (RMSE): "
-                + ", ".join(f"{k} {_f(n[k])}" for k in METRIC_MAPS if k in n)
+                + ", ".join(f"{k} {fmt(n[k])}" for k in METRIC_MAPS if k in n)
                 + "."
             )
         rows = []
@@ -1431,18 +1308,18 @@ def scene_sections(result: dict) -> list[str]:
                     tag["estimator"],
                     tag["combine"],
                     str(tag["samples"]),
-                    _ms(run),
-                    _f(o["mae"]),
-                    _f(o["rmse"]),
-                    _f(o["ssim"], 3),
+                    ms_text(run),
+                    fmt(o["mae"]),
+                    fmt(o["rmse"]),
+                    fmt(o["ssim"], 3),
                     f"{o['bias']:+.4f}",
-                    *(f"{_f(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS),
-                    f"{_f(m['obscurance_rgb']['mae'])} / {_f(m['obscurance_rgb']['ssim'], 3)}",
+                    *(f"{fmt(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS),
+                    f"{fmt(m['obscurance_rgb']['mae'])} / {fmt(m['obscurance_rgb']['ssim'], 3)}",
                 ]
             )
         lines += [
             "",
-            *_table(
+            *md_table(
                 [
                     "estimator",
                     "combine",
@@ -1469,20 +1346,10 @@ def scene_sections(result: dict) -> list[str]:
     return lines
 
 
-def _temporal_module():
-    """benchmarks/quality_temporal.py, imported on first use (it imports this module)."""
-    here = str(Path(__file__).resolve().parent)
-    if here not in sys.path:
-        sys.path.insert(0, here)
-    import quality_temporal
-
-    return quality_temporal
-
-
 def temporal_section(result: dict) -> list[str]:
     if "temporal" not in result:
         return []
-    return [*_temporal_module().section(result["temporal"]), ""]
+    return [*quality_temporal.section(result["temporal"]), ""]
 
 
 ESTIMATORS_BEGIN, ESTIMATORS_END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
@@ -1565,7 +1432,7 @@ def write_report(result: dict, out: Path) -> Path:
         "date": meta["date"],
         "git": meta.get("git", {}),
         "defaults": meta["defaults"],
-        "max_loss": ISSUE4_MAX_LOSS,
+        "max_loss": MULTIRES_MAX_LOSS,
         "issue4_target2": {
             est: {"holds": held, "scenes": n, "loss": result["verdicts"]["issue4_losses"][est]}
             for est, (held, n) in result["verdicts"]["issue4"].items()
@@ -1599,7 +1466,7 @@ def versus(recs, est, pick, base=None, map_name="obscurance") -> dict:
             dms.append(a["frame_ms"] / c["frame_ms"] - 1.0)
     return {
         "n": len(ratios),
-        "ratio": _geomean(ratios),
+        "ratio": geomean(ratios),
         "wins": wins,
         "losses": losses,
         "dssim": statistics.mean(dssim) if dssim else None,
@@ -1615,10 +1482,10 @@ def _better(v: dict) -> bool:
 
 def _vs_cells(v: dict) -> list[str]:
     return [
-        _pct(None if v["ratio"] is None else v["ratio"] - 1.0),
+        pct(None if v["ratio"] is None else v["ratio"] - 1.0),
         f"{v['wins']} / {v['losses']} of {v['n']}",
         "–" if v["dssim"] is None else f"{v['dssim']:+.3f}",
-        _pct(v["dms"]),
+        pct(v["dms"]),
     ]
 
 
@@ -1697,11 +1564,11 @@ def whole_set_lines(result: dict) -> list[str]:
         out += [
             "",
             f"As a whole against `{label}` (`{alt['spec']}`, measured on every scene; table "
-            f"under the summary): `{label}` has {_pct(v['ratio'] - 1.0)} combined MAE "
+            f"under the summary): `{label}` has {pct(v['ratio'] - 1.0)} combined MAE "
             f"(better / worse on {v['wins']} / {v['losses']} of {v['n']}), "
-            f"{_pct(vc['ratio'] - 1.0)} on the colour-bleeding map ({vc['wins']} / "
+            f"{pct(vc['ratio'] - 1.0)} on the colour-bleeding map ({vc['wins']} / "
             f"{vc['losses']}), and band MAE "
-            + ", ".join(f"{b} {_pct(vb[b]['ratio'] - 1.0)}" for b in BANDS)
+            + ", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS)
             + ".",
         ]
         worse = [b for b in BANDS if vb[b]["ratio"] > 1.0 and 2 * vb[b]["losses"] > vb[b]["n"]]
@@ -1762,12 +1629,12 @@ def choice_section(result: dict) -> list[str]:
         v = versus(recs, est, pick)
         vc = versus(recs, est, pick, map_name="obscurance_rgb")
         bias = [metric(one(rec, "centre", center=e), "bias") for rec in recs]
-        rows.append([f"`{e}`", *_vs_cells(v), _f(statistics.mean(bias)), *_vs_cells(vc)[:3]])
+        rows.append([f"`{e}`", *_vs_cells(v), fmt(statistics.mean(bias)), *_vs_cells(vc)[:3]])
         if _better(v) and v["ratio"] < best_ratio:
             choice, best_ratio = e, v["ratio"]
     bias_d = [metric(one(rec, "centre", center=est), "bias") for rec in recs]
     rows.insert(
-        0, [f"`{est}` (current)", "–", "–", "–", "–", _f(statistics.mean(bias_d)), "–", "–", "–"]
+        0, [f"`{est}` (current)", "–", "–", "–", "–", fmt(statistics.mean(bias_d)), "–", "–", "–"]
     )
     rec_settings["estimator"] = choice
     lines += [
@@ -1777,7 +1644,7 @@ def choice_section(result: dict) -> list[str]:
         "scenes (positive: too bright). The grid below repeats the comparison at every sample "
         "count and combination mode.",
         "",
-        *_table(
+        *md_table(
             [
                 "estimator",
                 *VS_HEADER,
@@ -1834,14 +1701,14 @@ def choice_section(result: dict) -> list[str]:
                 for c in meta["combines"]
             }
             wins += min(per, key=per.get) == comb
-        norm[comb] = _geomean(vals)
+        norm[comb] = geomean(vals)
         occs = [rec["reference"]["occlusion"][comb]["obscurance"] for rec in result["scenes"]]
         rows.append(
             [
                 f"`{comb}`" + (" (current)" if comb == comb_d else ""),
-                _f(statistics.mean(occs)),
-                _f(norm[comb], 3),
-                _f(statistics.mean(ssim), 3),
+                fmt(statistics.mean(occs)),
+                fmt(norm[comb], 3),
+                fmt(statistics.mean(ssim), 3),
                 f"{wins} of {len(result['scenes'])}",
             ]
         )
@@ -1856,7 +1723,7 @@ def choice_section(result: dict) -> list[str]:
         "plain MAE favours the lightest mode; *relative MAE* divides it by the reference's mean "
         "occlusion (mean 1 − W). *best on*: scenes where the mode has the lowest relative MAE.",
         "",
-        *_table(["mode", "reference occlusion", "relative MAE", "SSIM", "best on"], rows),
+        *md_table(["mode", "reference occlusion", "relative MAE", "SSIM", "best on"], rows),
         "",
         f"Lowest relative MAE: `{best_comb}`. The mode decides *what* is being approximated "
         "(the paper's aim, every band's detail kept, is what `product` does; `min` and `mean` "
@@ -1888,7 +1755,7 @@ def choice_section(result: dict) -> list[str]:
             vo = versus(recs, E, pick)
             rows.append([b, f"{a:g}°", *_vs_cells(vb)[:3], *_vs_cells(vo)[:3]])
     lines += [
-        *_table(
+        *md_table(
             [
                 "band",
                 "angle",
@@ -1937,8 +1804,8 @@ def choice_section(result: dict) -> list[str]:
                     "/".join(f"{x:g}°" for x in a)
                     + (" **(chosen)**" if list(a) == angle_choice else ""),
                     *_vs_cells(v)[:3],
-                    _pct(vc["ratio"] - 1.0),
-                    ", ".join(f"{b} {_pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
+                    pct(vc["ratio"] - 1.0),
+                    ", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
                 ]
             )
         worst = scored[-1] if scored else None
@@ -1960,7 +1827,7 @@ def choice_section(result: dict) -> list[str]:
             f"the current {'/'.join(f'{x:g}°' for x in cur_angles)} (median seed spread "
             f"{statistics.median(spreads):.1%} of the combined MAE):",
             "",
-            *_table(
+            *md_table(
                 [
                     "low / mid / high",
                     "combined MAE vs current",
@@ -1982,7 +1849,7 @@ def choice_section(result: dict) -> list[str]:
                 )
                 + (
                     f" The farthest set, {'/'.join(f'{x:g}°' for x in worst[1])}, is "
-                    f"{_pct(worst[0] - 1.0)} off."
+                    f"{pct(worst[0] - 1.0)} off."
                     if worst is not None
                     else ""
                 )
@@ -2071,9 +1938,9 @@ def choice_section(result: dict) -> list[str]:
             if n == chosen:
                 label = f"**{label}**"
             cells = ["–", "–", "–"] if n == cur_n else _vs_cells(v)[:3]
-            rows.append([b, label, *cells, _f(statistics.median(ms), 2) if ms else "–"])
+            rows.append([b, label, *cells, fmt(statistics.median(ms), 2) if ms else "–"])
     lines += [
-        *_table(
+        *md_table(
             ["band", "samples", "combined MAE vs current", "better / worse", "SSIM change", "ms"],
             rows,
             "ll" + "r" * 4,
@@ -2109,14 +1976,14 @@ def choice_section(result: dict) -> list[str]:
                 [
                     b,
                     f"{n}" + (" (current)" if n == cur else ""),
-                    _f(_geomean(ratios), 3),
-                    _f(statistics.mean(ss), 3) if ss else "–",
-                    _f(statistics.mean(bs)) if bs else "–",
-                    _f(statistics.median(ms), 2) if ms else "–",
+                    fmt(geomean(ratios), 3),
+                    fmt(statistics.mean(ss), 3) if ss else "–",
+                    fmt(statistics.mean(bs)) if bs else "–",
+                    fmt(statistics.median(ms), 2) if ms else "–",
                 ]
             )
     lines += [
-        *_table(
+        *md_table(
             ["band", "samples", "band MAE rel.", "band SSIM", "band bias", "ms"], rows, "llrrrr"
         ),
         "",
@@ -2158,15 +2025,15 @@ def choice_section(result: dict) -> list[str]:
             losses += f_mae > bt["mae_budget"] + spread
             costs.append(bt["cost"] / bt["cost_unfiltered"] - 1.0)
         if cur > 0:  # on unless the unfiltered band is better within its cost
-            on = not (n > 0 and 2 * losses > n and (_geomean(eq_r) or 1.0) > 1.0)
+            on = not (n > 0 and 2 * losses > n and (geomean(eq_r) or 1.0) > 1.0)
         else:  # an option only: it adds a filter's cost to the frame
             on = False
-            if n > 0 and 2 * wins > n and (_geomean(eq_r) or 1.0) < 1.0:
+            if n > 0 and 2 * wins > n and (geomean(eq_r) or 1.0) < 1.0:
                 options.append(
                     f"the {b} band's filter at radius {radius} lowers its MAE by "
-                    f"{_pct(_geomean(eq_r) - 1.0)} against the best unfiltered band within the "
+                    f"{pct(geomean(eq_r) - 1.0)} against the best unfiltered band within the "
                     f"same cost (better on {wins} of {n} scenes), for "
-                    f"{_pct(statistics.median(costs))} of the band's cost"
+                    f"{pct(statistics.median(costs))} of the band's cost"
                 )
         rec_settings["bands"][b]["filter_radius"] = radius if on else 0
         rows.append(
@@ -2174,15 +2041,15 @@ def choice_section(result: dict) -> list[str]:
                 b,
                 f"{cur}",
                 f"{radius}",
-                _pct(None if not same_r else _geomean(same_r) - 1.0),
-                _pct(None if not eq_r else _geomean(eq_r) - 1.0),
+                pct(None if not same_r else geomean(same_r) - 1.0),
+                pct(None if not eq_r else geomean(eq_r) - 1.0),
                 f"{wins} / {losses} of {n}",
-                _pct(statistics.median(costs) if costs else None),
+                pct(statistics.median(costs) if costs else None),
                 f"**{radius if on else 0}**",
             ]
         )
     lines += [
-        *_table(
+        *md_table(
             [
                 "band",
                 "current radius",
@@ -2213,7 +2080,7 @@ def choice_section(result: dict) -> list[str]:
     lines += [
         f"### Sample pattern: `{pat_choice}` (centre `{E}`, current `{d['pattern']}`)",
         "",
-        *_table(["pattern", *VS_HEADER], rows),
+        *md_table(["pattern", *VS_HEADER], rows),
         "",
     ]
 
@@ -2283,10 +2150,9 @@ def _significant(obj, digits: int = JSON_DIGITS):
 
 
 def main(argv=None) -> int:
-    global _LOG
     args = parse_args(argv)
     out: Path = args.out
-    _LOG = args.log
+    common.log_to(args.log)
     json_path = out / JSON_NAME
     if args.report_only:
         result = json.loads(json_path.read_text())
@@ -2345,7 +2211,7 @@ def main(argv=None) -> int:
         scenes.append(run_scene(name, args, renderer, img_dir))
         save()  # after every scene
     if not args.no_temporal:
-        result["temporal"] = _temporal_module().run(renderer, args, log=log, references=REFERENCES)
+        result["temporal"] = quality_temporal.run(renderer, args, log=log, references=REFERENCES)
         save()
     report = write_report(result, out)
     seconds = time.perf_counter() - started

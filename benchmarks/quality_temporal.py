@@ -50,8 +50,9 @@ import sys
 import time
 from pathlib import Path
 
+import common
 import numpy as np
-import quality as q
+from _provenance import git_state
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
@@ -130,16 +131,16 @@ def options(args) -> Options:
 
     scenes = tuple(args.scenes)
     # Flicker needs 3 x 60 frames: the built-in scenes (cheap), or the first scene.
-    builtin = tuple(s for s in scenes if s not in q.MODELS) or scenes[:1]
+    builtin = tuple(s for s in scenes if s not in common.MODELS) or scenes[:1]
     return Options(
         size=tuple(args.size),
         scenes=scenes,
-        models=Path(getattr(args, "models", q._default_models())),
+        models=Path(getattr(args, "models", common.MODELS_DIR)),
         spp=int(args.spp),
         threads=int(getattr(args, "threads", 2)),
         rounds=int(args.rounds),
         frames=int(args.frames),
-        converged_samples=int(pick("converged_samples", q.CONVERGED_SAMPLES)),
+        converged_samples=int(pick("converged_samples", common.CONVERGED_SAMPLES)),
         multipliers=tuple(float(m) for m in pick("multipliers", MULTIPLIERS)),
         flicker_scenes=tuple(pick("flicker_scenes", builtin[:1] if quick else builtin)),
         flicker_frames=int(pick("flicker_frames", FLICKER_FRAMES)),
@@ -157,7 +158,7 @@ def options(args) -> Options:
 def unfiltered(base: SSOSettings, m: float = 1.0) -> SSOSettings:
     """Every band filter off and every band's samples times ``m``: the single frame that spends
     the filter's (or the history's) time on samples instead."""
-    s = q.all_bands(base, filter_radius=0)
+    s = common.all_bands(base, filter_radius=0)
     for b in BANDS:
         s = s.replace_band(b, samples=min(256, round(base.band(b).samples * m)))
     return s.validate()
@@ -222,9 +223,9 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
     """Part 1 (and 2 and 4 where the scene is listed): a still camera on ``name``."""
     t0 = time.perf_counter()
     size = o.size
-    scene, camera = q.load(name, o.models, size)
+    scene, camera = common.load(name, o.models, size)
     renderer.set_scene(scene)
-    base = q.paper_centre().validate()
+    base = common.paper_centre().validate()
     cap = int(base.temporal_frames)
     renderer.render(camera, base, size)
     default_maps = renderer.read_maps(base)
@@ -238,7 +239,7 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
         ref_info = {"spp": int(reference.get("spp", o.spp)), "reused": True}
         reference = _ref_arrays(reference)
 
-    converged_s = q.all_bands(unfiltered(base), samples=o.converged_samples)
+    converged_s = common.all_bands(unfiltered(base), samples=o.converged_samples)
     renderer.render(camera, converged_s, size)
     converged = renderer.read_maps(converged_s)
 
@@ -248,7 +249,7 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
         run = {
             "kind": kind,
             **extra,
-            **q.describe(s),
+            **common.describe(s),
             "temporal": s.temporal,
             "metrics": _metrics(maps, reference),
             "distance_to_converged": _distance(maps, converged),
@@ -269,7 +270,7 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
     flicker = name in o.flicker_scenes
     out_flicker, single_mean = None, None
     if flicker:
-        single_unf = single_advancing(q.all_bands(base, filter_radius=0))
+        single_unf = single_advancing(common.all_bands(base, filter_radius=0))
         single_fil = single_advancing(base)
         f = o.flicker_frames
         d_unf, _ = _run_flicker(renderer, camera, single_unf, size, f, mask)
@@ -341,13 +342,11 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
         for p in Pattern:
             if p != base.pattern:
                 s = base.replace(pattern=p).validate()
-                run = {"kind": "pattern", **q.describe(s), "temporal": False}
+                run = {"kind": "pattern", **common.describe(s), "temporal": False}
                 runs.append(run)
                 configs.append((s, run))
     log(f"[temporal {name}] timing {len(configs)} configurations, {o.rounds} rounds ...")
-    q.time_configs(
-        renderer, camera, size, [(q.Config(s, r["kind"], [], True), r) for s, r in configs], o
-    )
+    common.time_configs(renderer, camera, size, configs, o.rounds, o.frames)
     out["seconds"] = time.perf_counter() - t0
     d, t = runs[0]["metrics"]["obscurance"], timed_temporal["metrics"]["obscurance"]
     log(
@@ -402,7 +401,7 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
     argv = ["animate", scene_name, "--size", f"{w}x{h}", *(f"--{f}" for f in flags)]
     args = build_parser().parse_args(argv)
     anim = animation_from_args(args)
-    base = q.paper_centre().validate()
+    base = common.paper_centre().validate()
     cap = int(base.temporal_frames)
     temporal = base.replace(temporal=True).validate()
     count = max(1, round(anim.period * o.fps))
@@ -556,9 +555,9 @@ def run(renderer: Renderer, args, log=print, references: dict | None = None) -> 
             "cost_scenes": list(o.cost_scenes),
             "quick": o.quick,
             "gl_renderer": renderer.ctx.info["GL_RENDERER"],
-            "defaults": q.describe(q.paper_centre()),
-            "temporal_frames": int(q.paper_centre().temporal_frames),
-            "aim_gain": q.ISSUE6_MIN_GAIN,
+            "defaults": common.describe(common.paper_centre()),
+            "temporal_frames": int(common.paper_centre().temporal_frames),
+            "aim_gain": common.FILTER_MIN_GAIN,
             "aim_flicker": FLICKER_MIN_RATIO,
         },
         "scenes": [],
@@ -636,7 +635,7 @@ def equal_time(rec: dict) -> dict | None:
         "interp": interp,
         "budget": budget,
         "gain": gain,
-        "met": gain >= q.ISSUE6_MIN_GAIN and _m(on, "ssim") > budget["ssim"],
+        "met": gain >= common.FILTER_MIN_GAIN and _m(on, "ssim") > budget["ssim"],
     }
 
 
@@ -666,7 +665,7 @@ def section(result: dict) -> list[str]:
     meta = result["meta"]
     cap = meta["temporal_frames"]
     recs = result["scenes"]
-    f, pct, table = q._f, q._pct, q._table
+    f, pct, table = common.fmt, common.pct, common.md_table
     lines = [
         "## Issue 6: temporal accumulation, flicker, animation and feature costs",
         "",
@@ -1308,21 +1307,25 @@ def _verdict_part(result, recs, cap, pct) -> list[str]:
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument(
-        "--size", type=q._size, default=None, help="WxH; default 400x300 (quick 200x150)"
+        "--size", type=common.size, default=None, help="WxH; default 400x300 (quick 200x150)"
     )
-    p.add_argument("--scenes", type=q._words, default=None, help="still-camera scenes; default all")
-    p.add_argument("--models", type=Path, default=q._default_models(), help="shared models folder")
-    p.add_argument("--flicker-scenes", type=q._words, default=None, help="default: the built-ins")
+    p.add_argument(
+        "--scenes", type=common.words, default=None, help="still-camera scenes; default all"
+    )
+    common.add_models_argument(p)
+    p.add_argument(
+        "--flicker-scenes", type=common.words, default=None, help="default: the built-ins"
+    )
     p.add_argument("--flicker-frames", type=int, default=None, help=f"default {FLICKER_FRAMES}")
     p.add_argument(
-        "--animations", type=q._words, default=None, help=f"default {','.join(ANIMATIONS)}"
+        "--animations", type=common.words, default=None, help=f"default {','.join(ANIMATIONS)}"
     )
     p.add_argument("--fps", type=float, default=None, help=f"default {DEFAULT_FPS:g}")
     p.add_argument("--anim-frames", type=int, default=None, help=f"default {ANIM_FRAMES}")
     p.add_argument(
-        "--cost-scenes", type=q._words, default=None, help="default: default, city, sponza"
+        "--cost-scenes", type=common.words, default=None, help="default: default, city, sponza"
     )
-    p.add_argument("--multipliers", type=q._floats, default=None, help="unfiltered samples x m")
+    p.add_argument("--multipliers", type=common.floats, default=None, help="unfiltered samples x m")
     p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
     p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
     p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
@@ -1339,9 +1342,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         if getattr(a, key) is None:
             setattr(a, key, value)
     if a.scenes is None:
-        a.scenes = q.BUILTIN + tuple(
-            m for m, (f, _) in q.MODELS.items() if (a.models / f).is_file()
-        )
+        a.scenes = common.found_scenes(a.models)
     return a
 
 
@@ -1353,12 +1354,12 @@ def main(argv=None) -> int:
         result = json.loads((args.out / JSON_FILE).read_text())
     else:
         renderer = Renderer()
-        result = run(renderer, args, log=q.log)
+        result = run(renderer, args, log=common.log)
         result["meta"].update(
             command=" ".join(["python benchmarks/quality_temporal.py", *(argv or sys.argv[1:])]),
             date=datetime.datetime.now().isoformat(timespec="minutes"),
             machine=f"{platform.machine()}, {os.cpu_count()} CPUs",
-            git=q.git_state(),
+            git=git_state(),
         )
     if args.out is not None and not args.report_only:  # the numbers first, whatever follows
         args.out.mkdir(parents=True, exist_ok=True)
@@ -1368,7 +1369,7 @@ def main(argv=None) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / MD_FILE).write_text(text)
-        q.log(f"quality_temporal: wrote {args.out / MD_FILE} and {args.out / JSON_FILE}")
+        common.log(f"quality_temporal: wrote {args.out / MD_FILE} and {args.out / JSON_FILE}")
     return 0
 
 

@@ -128,3 +128,25 @@ def bench_frames(
         if query is not None:
             out.gpu_frames.append(query.elapsed / 1e6)
     return out
+
+
+def interleaved_laps(
+    renderer: Any,
+    camera: Any,
+    configs: Sequence[Any],
+    size: tuple[int, int],
+    rounds: int,
+    frames: int,
+) -> list[list[dict[str, float]]]:
+    """Per-pass laps (ms) of several settings on one scene, timed in turn so that a slow spell
+    of a shared machine falls on all of them: per round, each of ``configs`` gets one untimed
+    frame after the switch and then ``frames`` timed ones (``Renderer.render(timing=True)``, a
+    finish after every pass). Returns, per configuration, each timed frame's laps in order."""
+    out: list[list[dict[str, float]]] = [[] for _ in configs]
+    for _ in range(rounds):
+        for settings, laps in zip(configs, out, strict=True):
+            renderer.render(camera, settings, size, timing=True, keep_bands=False)
+            for _ in range(frames):
+                renderer.render(camera, settings, size, timing=True, keep_bands=False)
+                laps.append(dict(renderer.timings_ms))
+    return out
