@@ -913,7 +913,60 @@ def alternatives_section(result: dict) -> list[str]:
     return lines
 
 
-def issue4_section(result: dict) -> list[str]:
+def _multires_runs(rec: dict, est: str) -> tuple[dict, dict, dict | None] | None:
+    """The ``resolution`` study of ``rec`` around the ``est`` centre: the multi-resolution
+    and the full-size runs (every filter off) and the filtered centre; None where not run."""
+    multi = one(rec, "resolution", center=est, value="multi")
+    full = one(rec, "resolution", center=est, value="full")
+    if multi is None or full is None:
+        return None
+    return multi, full, one(rec, "centre", center=est)
+
+
+def multires_losses(result: dict) -> dict[str, dict[str, float]]:
+    """Per sweep estimator and scene, MAE(multi-resolution) / MAE(full size) − 1 on the
+    combined obscurance, every filter off."""
+    losses: dict[str, dict[str, float]] = {}
+    for est in result["meta"]["sweep_estimators"]:
+        for rec in result["scenes"]:
+            runs = _multires_runs(rec, est)
+            if runs is not None:
+                losses.setdefault(est, {})[rec["scene"]] = metric(runs[0]) / metric(runs[1]) - 1.0
+    return losses
+
+
+def multires_verdicts(losses: dict[str, dict[str, float]]) -> dict[str, tuple[int, int]]:
+    """Per estimator, (scenes where the multi-resolution loss is within MULTIRES_MAX_LOSS,
+    scenes)."""
+    return {
+        est: (sum(x <= MULTIRES_MAX_LOSS for x in by_scene.values()), len(by_scene))
+        for est, by_scene in losses.items()
+    }
+
+
+def _multires_row(rec: dict, multi: dict, full: dict, on: dict | None) -> list[str]:
+    loss = metric(multi) / metric(full) - 1.0
+    small = [b for b in BANDS if multi["bands"][b]["resolution"] > 1]
+    per_band = ", ".join(
+        f"{b} {pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
+    )
+    return [
+        rec["scene"],
+        fmt(metric(full)),
+        ms_text(full),
+        fmt(metric(multi)),
+        ms_text(multi),
+        pct(loss),
+        "yes" if loss <= MULTIRES_MAX_LOSS else "**no**",
+        per_band or "–",
+        fmt(metric(multi, "ssim"), 3) + " / " + fmt(metric(full, "ssim"), 3),
+        fmt(metric(on)),
+        pct(metric(on) / metric(full) - 1.0),
+    ]
+
+
+def multires_section(result: dict) -> list[str]:
+    """The band resolutions: the multi-resolution defaults against every band at full size."""
     lines = [
         "## Issue 4, target 2: band resolutions",
         "",
@@ -923,46 +976,18 @@ def issue4_section(result: dict) -> list[str]:
         "filtered defaults against the same full-size, unfiltered frame.",
         "",
     ]
-    verdicts, losses = {}, {}
+    verdicts = multires_verdicts(multires_losses(result))
     for est in result["meta"]["sweep_estimators"]:
-        rows, ok = [], []
-        for rec in result["scenes"]:
-            multi = one(rec, "resolution", center=est, value="multi")
-            full = one(rec, "resolution", center=est, value="full")
-            on = one(rec, "centre", center=est)
-            if multi is None or full is None:
-                continue
-            loss = metric(multi) / metric(full) - 1.0
-            loss_on = metric(on) / metric(full) - 1.0
-            small = [b for b in BANDS if multi["bands"][b]["resolution"] > 1]
-            per_band = ", ".join(
-                f"{b} {pct(metric(multi, 'mae', b) / metric(full, 'mae', b) - 1.0)}" for b in small
-            )
-            ok.append(loss <= MULTIRES_MAX_LOSS)
-            losses.setdefault(est, {})[rec["scene"]] = loss
-            rows.append(
-                [
-                    rec["scene"],
-                    fmt(metric(full)),
-                    ms_text(full),
-                    fmt(metric(multi)),
-                    ms_text(multi),
-                    pct(loss),
-                    "yes" if loss <= MULTIRES_MAX_LOSS else "**no**",
-                    per_band or "–",
-                    fmt(metric(multi, "ssim"), 3) + " / " + fmt(metric(full, "ssim"), 3),
-                    fmt(metric(on)),
-                    pct(loss_on),
-                ]
-            )
+        found = [(rec, _multires_runs(rec, est)) for rec in result["scenes"]]
+        rows = [_multires_row(rec, *runs) for rec, runs in found if runs is not None]
         if not rows:
             continue
-        verdicts[est] = (sum(ok), len(ok))
+        held, n = verdicts[est]
         lines += [
             "",
             f"Estimator `{est}`"
             + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
-            + f": the target holds on {sum(ok)} of {len(ok)} scenes.",
+            + f": the target holds on {held} of {n} scenes.",
             "",
             *md_table(
                 [
@@ -981,12 +1006,71 @@ def issue4_section(result: dict) -> list[str]:
                 rows,
             ),
         ]
-    result.setdefault("verdicts", {})["issue4"] = verdicts
-    result["verdicts"]["issue4_losses"] = losses
     return lines
 
 
-def issue6_section(result: dict) -> list[str]:
+def _filter_row(rec: dict, est: str, eq: dict) -> tuple[list[str], bool, bool]:
+    """One scene's row of the filter section from its :func:`equal_time` comparison, and
+    whether the aim holds against the best unfiltered frame within the time and against the
+    equal-time one."""
+    on, same, bud = eq["filtered"], eq["same_samples"], eq["budget"]
+    gain_eq = 1.0 - metric(on) / eq["mae"]
+    gain = 1.0 - metric(on) / bud["mae"]
+    passed = gain >= FILTER_MIN_GAIN and metric(on, "ssim") > bud["ssim"]
+    passed_eq = gain_eq >= FILTER_MIN_GAIN and metric(on, "ssim") > eq["ssim"]
+    row = [
+        rec["scene"],
+        fmt(metric(on)),
+        fmt(metric(on, "ssim"), 3),
+        f"{band_cost(on):.1f}",
+        fmt(metric(same)) + " / " + fmt(metric(same, "ssim"), 3),
+        "< 1 (timing noise)"
+        if eq["multiplier"] < 1.0
+        else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
+        fmt(eq["mae"]) + " / " + fmt(eq["ssim"], 3),
+        pct(-gain_eq),
+        f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
+        pct(-gain),
+        "yes" if passed else "**no**",
+        fmt(_noise_part(rec, est, on)) + " / " + fmt(_noise_part(rec, est, same)),
+    ]
+    return row, passed, passed_eq
+
+
+def _converged_shares(result: dict, est: str) -> tuple[list[float], list[float]]:
+    """Per scene, the unfiltered frame's distance to converged as a share of its MAE, and the
+    part of that distance the filter takes off."""
+    share, cut = [], []
+    for rec in result["scenes"]:
+        eq = equal_time(rec, est)
+        if eq is None or eq["same_samples"] is None:
+            continue
+        d_on = _noise_part(rec, est, eq["filtered"])
+        d_off = _noise_part(rec, est, eq["same_samples"])
+        if d_on is not None and d_off:
+            share.append(d_off / metric(eq["same_samples"]))
+            cut.append(1.0 - d_on / d_off)
+    return share, cut
+
+
+FILTER_HEADER = [
+    "scene",
+    "filtered MAE",
+    "SSIM",
+    "band ms (fastest frame)",
+    "unfiltered, same samples: MAE / SSIM",
+    "equal-time m",
+    "unfiltered, equal time: MAE / SSIM",
+    "MAE change",
+    "best unfiltered within the time: m: MAE / SSIM",
+    "MAE change",
+    "aim met",
+    "distance to converged, filtered / unfiltered",
+]
+
+
+def filter_section(result: dict) -> list[str]:
+    """The per-band filter against the unfiltered single frame at equal frame time."""
     lines = [
         "## Issue 6: the per-band filter at equal frame time",
         "",
@@ -1005,50 +1089,15 @@ def issue6_section(result: dict) -> list[str]:
         "filter removes.",
         "",
     ]
-    verdicts = {}
     for est in result["meta"]["sweep_estimators"]:
-        rows, ok, ok_eq = [], [], []
-        for rec in result["scenes"]:
-            eq = equal_time(rec, est)
-            if eq is None:
-                continue
-            on, same, bud = eq["filtered"], eq["same_samples"], eq["budget"]
-            gain_eq = 1.0 - metric(on) / eq["mae"]
-            gain = 1.0 - metric(on) / bud["mae"]
-            passed = gain >= FILTER_MIN_GAIN and metric(on, "ssim") > bud["ssim"]
-            ok.append(passed)
-            ok_eq.append(gain_eq >= FILTER_MIN_GAIN and metric(on, "ssim") > eq["ssim"])
-            rows.append(
-                [
-                    rec["scene"],
-                    fmt(metric(on)),
-                    fmt(metric(on, "ssim"), 3),
-                    f"{band_cost(on):.1f}",
-                    fmt(metric(same)) + " / " + fmt(metric(same, "ssim"), 3),
-                    "< 1 (timing noise)"
-                    if eq["multiplier"] < 1.0
-                    else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
-                    fmt(eq["mae"]) + " / " + fmt(eq["ssim"], 3),
-                    pct(-gain_eq),
-                    f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
-                    pct(-gain),
-                    "yes" if passed else "**no**",
-                    fmt(_noise_part(rec, est, on)) + " / " + fmt(_noise_part(rec, est, same)),
-                ]
-            )
-        if not rows:
+        found = [(rec, equal_time(rec, est)) for rec in result["scenes"]]
+        scored = [_filter_row(rec, est, eq) for rec, eq in found if eq is not None]
+        if not scored:
             continue
-        verdicts[est] = (sum(ok), len(ok))
-        share, cut = [], []
-        for rec in result["scenes"]:
-            eq = equal_time(rec, est)
-            if eq is None or eq["same_samples"] is None:
-                continue
-            d_on = _noise_part(rec, est, eq["filtered"])
-            d_off = _noise_part(rec, est, eq["same_samples"])
-            if d_on is not None and d_off:
-                share.append(d_off / metric(eq["same_samples"]))
-                cut.append(1.0 - d_on / d_off)
+        rows = [row for row, _, _ in scored]
+        ok = [passed for _, passed, _ in scored]
+        ok_eq = [passed_eq for _, _, passed_eq in scored]
+        share, cut = _converged_shares(result, est)
         lines += [
             "",
             f"Estimator `{est}`"
@@ -1063,25 +1112,8 @@ def issue6_section(result: dict) -> list[str]:
                 else ""
             ),
             "",
-            *md_table(
-                [
-                    "scene",
-                    "filtered MAE",
-                    "SSIM",
-                    "band ms (fastest frame)",
-                    "unfiltered, same samples: MAE / SSIM",
-                    "equal-time m",
-                    "unfiltered, equal time: MAE / SSIM",
-                    "MAE change",
-                    "best unfiltered within the time: m: MAE / SSIM",
-                    "MAE change",
-                    "aim met",
-                    "distance to converged, filtered / unfiltered",
-                ],
-                rows,
-            ),
+            *md_table(FILTER_HEADER, rows),
         ]
-    result.setdefault("verdicts", {})["issue6"] = verdicts
     return lines
 
 
@@ -1375,6 +1407,9 @@ def write_report(result: dict, out: Path) -> Path:
         if p:
             sweep_plots[est] = str(p.relative_to(out))
     sweep_scenes = [r["scene"] for r in result["scenes"] if r.get("sweeps")]
+    losses = multires_losses(result)
+    multires = multires_verdicts(losses)
+    choice_lines, recommended = choice_section(result, multires)
     lines = [
         "# Quality: SSO against a ray-traced reference",
         "",
@@ -1410,12 +1445,12 @@ def write_report(result: dict, out: Path) -> Path:
         *summary_section(result),
         *alternatives_section(result),
         "",
-        *issue4_section(result),
+        *multires_section(result),
         "",
-        *issue6_section(result),
+        *filter_section(result),
         "",
         *temporal_section(result),
-        *choice_section(result),
+        *choice_lines,
         "",
         *main_grid_section(result),
         *sweep_section(result),
@@ -1434,10 +1469,10 @@ def write_report(result: dict, out: Path) -> Path:
         "defaults": meta["defaults"],
         "max_loss": MULTIRES_MAX_LOSS,
         "issue4_target2": {
-            est: {"holds": held, "scenes": n, "loss": result["verdicts"]["issue4_losses"][est]}
-            for est, (held, n) in result["verdicts"]["issue4"].items()
+            est: {"holds": held, "scenes": n, "loss": losses[est]}
+            for est, (held, n) in multires.items()
         },
-        "recommended": result.get("recommended"),
+        "recommended": recommended,
     }
     (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=1) + "\n")
     return path
@@ -1591,31 +1626,10 @@ def whole_set_lines(result: dict) -> list[str]:
     return out
 
 
-def choice_section(result: dict) -> list[str]:
-    meta = result["meta"]
+def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
+    """The centres of the sweep estimators against each other: the lines, the estimator chosen."""
     d = meta["defaults"]
-    recs = [r for r in result["scenes"] if r.get("sweeps")]
-    if not recs:
-        return []
-    lines = [
-        "## Choosing the defaults",
-        "",
-        "Each knob is judged against the paper centre on the scenes with the sweeps: the "
-        "estimator, pattern, limit angles (the three together) and sample counts on the "
-        "combined map, what a frame shows; a band's filter on that band's own map, the one it "
-        "smooths. An option replaces the current value when its MAE is lower on the geometric "
-        "mean over the scenes *and* lower beyond the seed spread on more than half of them; "
-        "otherwise the current value stays, and where the two are within the noise the cheaper "
-        "one is preferred. The "
-        "*better / worse* columns count scenes beyond the spread. *ms change*: median over the "
-        "scenes of the relative frame-time change (differences under about 15 % are noise). "
-        "One-factor choices can interact; the recommended set is measured as a whole when the "
-        "defaults in `settings.py` are changed and this script is run again (the tables above "
-        "are then about it).",
-        "",
-    ]
-    rec_settings: dict = {"bands": {b: {} for b in BANDS}}
-
+    lines: list[str] = []
     # 1. Estimator: the centres against each other.
     est = d["estimator"]
     rows = []
@@ -1636,7 +1650,6 @@ def choice_section(result: dict) -> list[str]:
     rows.insert(
         0, [f"`{est}` (current)", "–", "–", "–", "–", fmt(statistics.mean(bias_d)), "–", "–", "–"]
     )
-    rec_settings["estimator"] = choice
     lines += [
         f"### Estimator: `{choice}`",
         "",
@@ -1682,15 +1695,20 @@ def choice_section(result: dict) -> list[str]:
             ),
             "",
         ]
-    E = choice if choice in meta["sweep_estimators"] else est
+    return lines, choice
 
+
+def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
+    """The grid's combination modes, each against its own reference's occlusion (it stays)."""
+    d = meta["defaults"]
+    lines: list[str] = []
     # 2. Combination mode: grid, errors relative to each mode's own reference occlusion.
     comb_d = d["combine"]
     n_grid = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
     rows, norm = [], {}
     for comb in meta["combines"]:
         vals, ssim, wins = [], [], 0
-        for rec in result["scenes"]:
+        for rec in scenes:
             r = one(rec, "grid", estimator=E, combine=comb, samples=n_grid)
             occ = rec["reference"]["occlusion"][comb]["obscurance"]
             vals.append(metric(r) / occ)
@@ -1702,23 +1720,22 @@ def choice_section(result: dict) -> list[str]:
             }
             wins += min(per, key=per.get) == comb
         norm[comb] = geomean(vals)
-        occs = [rec["reference"]["occlusion"][comb]["obscurance"] for rec in result["scenes"]]
+        occs = [rec["reference"]["occlusion"][comb]["obscurance"] for rec in scenes]
         rows.append(
             [
                 f"`{comb}`" + (" (current)" if comb == comb_d else ""),
                 fmt(statistics.mean(occs)),
                 fmt(norm[comb], 3),
                 fmt(statistics.mean(ssim), 3),
-                f"{wins} of {len(result['scenes'])}",
+                f"{wins} of {len(scenes)}",
             ]
         )
     best_comb = min(norm, key=norm.get)
-    rec_settings["combine"] = comb_d
     lines += [
         f"### Combination: `{comb_d}` stays",
         "",
         f"Grid runs with estimator `{E}` at {n_grid} samples per band, on all "
-        f"{len(result['scenes'])} scenes. Each mode is compared with the traced bands combined "
+        f"{len(scenes)} scenes. Each mode is compared with the traced bands combined "
         "the same way, and the modes' references differ in how much they are obscured, so the "
         "plain MAE favours the lightest mode; *relative MAE* divides it by the reference's mean "
         "occlusion (mean 1 − W). *best on*: scenes where the mode has the lowest relative MAE.",
@@ -1732,6 +1749,13 @@ def choice_section(result: dict) -> list[str]:
         "",
     ]
 
+    return lines
+
+
+def _band_angle_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
+    """Each band's limit angle alone, the others at their defaults: band and combined MAE."""
+    d = meta["defaults"]
+    lines: list[str] = []
     # 3. Angles per band, one at a time: the band's own MAE and the combined one.
     lines += [
         f"### Limit angle and samples per band (centre `{E}`)",
@@ -1771,6 +1795,13 @@ def choice_section(result: dict) -> list[str]:
         ),
         "",
     ]
+    return lines
+
+
+def _angle_set_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], list[float]]:
+    """The three limit angles together (the angleset study): the lines, the angles chosen."""
+    d = meta["defaults"]
+    lines: list[str] = []
     # The three angles together (the angleset study): judged on the combined map, since the
     # reference integrates the whole hemisphere and the bands make up for each other there.
     cur_angles = [float(d["bands"][b]["angle"]) for b in BANDS]
@@ -1856,9 +1887,14 @@ def choice_section(result: dict) -> list[str]:
             ),
             "",
         ]
-    for i, b in enumerate(BANDS):
-        rec_settings["bands"][b]["angle"] = angle_choice[i]
+    return lines, angle_choice
 
+
+def _samples_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dict[str, int]]:
+    """Each band's sample count alone (the samples study): the lines, the counts chosen."""
+    d = meta["defaults"]
+    counts_chosen: dict[str, int] = {}
+    lines: list[str] = []
     # Samples, one band at a time (the samples study): also judged on the combined map. With
     # the paper's estimator the count moves the value as well as the noise (fewer samples can
     # bring a band closer to its traced band while the frame moves away), so a band's own
@@ -1925,7 +1961,7 @@ def choice_section(result: dict) -> list[str]:
                     cheaper.append(n)
             if cheaper:
                 chosen = min(cheaper)
-        rec_settings["bands"][b]["samples"] = chosen
+        counts_chosen[b] = chosen
         for n in counts:
             pick = seed_mean(b, n)
             v = versus(recs, E, pick, current)
@@ -1948,6 +1984,14 @@ def choice_section(result: dict) -> list[str]:
         "",
     ]
 
+    return lines, counts_chosen
+
+
+def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
+    """Every band at each of the grid's sample counts: band MAE, SSIM, bias and cost."""
+    d = meta["defaults"]
+    comb_d = d["combine"]
+    lines: list[str] = []
     # 4. Samples per band at the default angles (the estimator x samples grid).
     lines += [
         f"Samples per band at the default angles (the grid, estimator `{E}`, combination "
@@ -1989,6 +2033,15 @@ def choice_section(result: dict) -> list[str]:
         "",
     ]
 
+    return lines
+
+
+def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dict[str, int]]:
+    """Each band filtered against unfiltered within its cost: the lines, the radii chosen."""
+    d = meta["defaults"]
+    comb_d = d["combine"]
+    radii: dict[str, int] = {}
+    lines: list[str] = []
     # 5. Filter per band.
     lines += [
         f"### Filter per band (centre `{E}`)",
@@ -2035,7 +2088,7 @@ def choice_section(result: dict) -> list[str]:
                     f"same cost (better on {wins} of {n} scenes), for "
                     f"{pct(statistics.median(costs))} of the band's cost"
                 )
-        rec_settings["bands"][b]["filter_radius"] = radius if on else 0
+        radii[b] = radius if on else 0
         rows.append(
             [
                 b,
@@ -2067,6 +2120,13 @@ def choice_section(result: dict) -> list[str]:
         *([""] if options else []),
     ]
 
+    return lines, radii
+
+
+def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], str]:
+    """Each sample pattern against the current one: the lines, the pattern chosen."""
+    d = meta["defaults"]
+    lines: list[str] = []
     # 6. Pattern.
     rows, pat_choice, best_ratio = [], d["pattern"], 1.0
     for pat in meta["patterns"]:
@@ -2076,7 +2136,6 @@ def choice_section(result: dict) -> list[str]:
         rows.append([f"`{pat}`", *_vs_cells(v)])
         if _better(v) and v["ratio"] < best_ratio:
             pat_choice, best_ratio = pat, v["ratio"]
-    rec_settings["pattern"] = pat_choice
     lines += [
         f"### Sample pattern: `{pat_choice}` (centre `{E}`, current `{d['pattern']}`)",
         "",
@@ -2084,8 +2143,14 @@ def choice_section(result: dict) -> list[str]:
         "",
     ]
 
+    return lines, pat_choice
+
+
+def _resolution_lines(multires: dict, E: str) -> list[str]:
+    """Why the band resolutions stay: the multi-resolution verdict of estimator ``E``."""
+    lines: list[str] = []
     # 7. Resolution: context from issue 4.
-    v4 = result.get("verdicts", {}).get("issue4", {}).get(E)
+    v4 = multires.get(E)
     lines += [
         "### Band resolutions stay",
         "",
@@ -2095,10 +2160,16 @@ def choice_section(result: dict) -> list[str]:
         "",
     ]
 
+    return lines
+
+
+def _recommended_lines(chosen: dict, d: dict) -> list[str]:
+    """The recommended set as the Python that writes it, and whether it is the paper centre."""
+    lines: list[str] = []
     # The set.
     bands_txt = []
     for b in BANDS:
-        r = rec_settings["bands"][b]
+        r = chosen["bands"][b]
         changed = [
             f"{k}={r[k]:g}" if isinstance(r[k], float) else f"{k}={r[k]}"
             for k in ("angle", "samples", "filter_radius")
@@ -2109,19 +2180,19 @@ def choice_section(result: dict) -> list[str]:
         "",
         "```python",
         "SSOSettings(",
-        f'    estimator="{rec_settings["estimator"]}",',
-        f'    combine="{rec_settings["combine"]}",',
-        f'    pattern="{rec_settings["pattern"]}",',
+        f'    estimator="{chosen["estimator"]}",',
+        f'    combine="{chosen["combine"]}",',
+        f'    pattern="{chosen["pattern"]}",',
         *bands_txt,
         ")",
         "```",
         "",
     ]
     same = (
-        rec_settings["estimator"] == d["estimator"]
-        and rec_settings["pattern"] == d["pattern"]
+        chosen["estimator"] == d["estimator"]
+        and chosen["pattern"] == d["pattern"]
         and all(
-            rec_settings["bands"][b][k] == d["bands"][b][k]
+            chosen["bands"][b][k] == d["bands"][b][k]
             for b in BANDS
             for k in ("angle", "samples", "filter_radius")
         )
@@ -2131,9 +2202,64 @@ def choice_section(result: dict) -> list[str]:
         if same
         else "Where this differs from the paper centre, the rows above say why."
     )
-    lines += whole_set_lines(result)
-    result["recommended"] = rec_settings
     return lines
+
+
+def choice_section(result: dict, multires: dict) -> tuple[list[str], dict]:
+    """ "Choosing the defaults": each knob judged against the paper centre on the scenes with
+    the sweeps; the lines and the recommended settings. ``multires``: per estimator, (scenes
+    where the multi-resolution target holds, scenes) (:func:`multires_verdicts`)."""
+    meta = result["meta"]
+    d = meta["defaults"]
+    recs = [r for r in result["scenes"] if r.get("sweeps")]
+    if not recs:
+        return [], None
+    lines = [
+        "## Choosing the defaults",
+        "",
+        "Each knob is judged against the paper centre on the scenes with the sweeps: the "
+        "estimator, pattern, limit angles (the three together) and sample counts on the "
+        "combined map, what a frame shows; a band's filter on that band's own map, the one it "
+        "smooths. An option replaces the current value when its MAE is lower on the geometric "
+        "mean over the scenes *and* lower beyond the seed spread on more than half of them; "
+        "otherwise the current value stays, and where the two are within the noise the cheaper "
+        "one is preferred. The "
+        "*better / worse* columns count scenes beyond the spread. *ms change*: median over the "
+        "scenes of the relative frame-time change (differences under about 15 % are noise). "
+        "One-factor choices can interact; the recommended set is measured as a whole when the "
+        "defaults in `settings.py` are changed and this script is run again (the tables above "
+        "are then about it).",
+        "",
+    ]
+    est_lines, choice = _estimator_choice(meta, recs)
+    E = choice if choice in meta["sweep_estimators"] else d["estimator"]
+    angle_lines, angles = _angle_set_choice(meta, recs, E)
+    samples_lines, counts = _samples_choice(meta, recs, E)
+    filter_lines, radii = _filter_choice(meta, recs, E)
+    pattern_lines, pattern = _pattern_choice(meta, recs, E)
+    chosen = {
+        "bands": {
+            b: {"angle": angles[i], "samples": counts[b], "filter_radius": radii[b]}
+            for i, b in enumerate(BANDS)
+        },
+        "estimator": choice,
+        "combine": d["combine"],
+        "pattern": pattern,
+    }
+    return [
+        *lines,
+        *est_lines,
+        *_combination_lines(meta, result["scenes"], E),
+        *_band_angle_lines(meta, recs, E),
+        *angle_lines,
+        *samples_lines,
+        *_grid_samples_lines(meta, recs, E),
+        *filter_lines,
+        *pattern_lines,
+        *_resolution_lines(multires, E),
+        *_recommended_lines(chosen, d),
+        *whole_set_lines(result),
+    ], chosen
 
 
 # ----------------------------------------------------------------------------------------------
