@@ -8,6 +8,7 @@ in). Samples are small (64x48, 8 rays per pixel) so the whole file runs in about
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -75,6 +76,25 @@ def rows(folder: Path) -> list[dict]:
 
 def quiet(text: str) -> None:
     pass
+
+
+def fresh_code_version() -> str:
+    code_version.cache_clear()
+    return code_version()
+
+
+@contextlib.contextmanager
+def unless_sources_change():
+    """A failure becomes a skip when the package's sources changed while the test ran (a tree
+    that others edit): the sample keys and the Ray workers' code version change with them. The
+    driver's code version is computed afresh first, as the workers compute theirs."""
+    before = fresh_code_version()
+    try:
+        yield
+    except (AssertionError, ObscuranceError):
+        if fresh_code_version() != before:
+            pytest.skip("the package's sources changed while the test ran (and the keys)")
+        raise
 
 
 # ----------------------------------------------------------------------------------------------
@@ -403,9 +423,13 @@ seed = 1
 
 
 def test_a_killed_run_keeps_whole_samples_and_the_rerun_writes_only_the_missing(tmp_path):
+    with unless_sources_change():
+        killed_and_rerun(tmp_path)
+
+
+def killed_and_rerun(tmp_path: Path) -> None:
     manifest = write_manifest(tmp_path, RESUME)
     out = tmp_path / "out"
-    version = code_version()
     code = (
         "from obscurances.dataset import run_dataset; "
         f"run_dataset({str(manifest)!r}, {str(out)!r}, engine='process', workers=1)"
@@ -430,9 +454,6 @@ def test_a_killed_run_keeps_whole_samples_and_the_rerun_writes_only_the_missing(
     appended = [r["file"] for r in rows_tolerant(out) if r["status"] == "ok"]
     assert set(appended) <= set(done) and len(appended) >= len(done) - 1
 
-    code_version.cache_clear()
-    if code_version() != version:
-        pytest.skip("the package's sources changed while the test ran (the keys with them)")
     summary = run_dataset(manifest, out, engine="process", workers=1, echo=quiet)
     assert summary.skipped == len(done)
     assert summary.written == 24 - len(done) and summary.failed == 0
@@ -469,13 +490,15 @@ def ray_session():
     ray.shutdown()
 
 
-def test_one_or_two_ray_workers_give_the_bytes_of_one_process(small_run, ray_session, tmp_path):
-    manifest, out, _ = small_run
-    for workers in (1, 2):
-        summary = run_dataset(manifest, tmp_path / f"ray{workers}", workers=workers, echo=quiet)
-        assert (summary.engine, summary.workers, summary.written) == ("ray", workers, 12)
-        assert len(summary.rays_per_second) == workers
-        assert digests(tmp_path / f"ray{workers}") == digests(out)
+def test_one_or_two_ray_workers_give_the_bytes_of_one_process(ray_session, tmp_path):
+    manifest = write_manifest(tmp_path, SMALL)
+    with unless_sources_change():
+        run_dataset(manifest, tmp_path / "process", engine="process", echo=quiet)
+        for workers in (1, 2):
+            summary = run_dataset(manifest, tmp_path / f"ray{workers}", workers=workers, echo=quiet)
+            assert (summary.engine, summary.workers, summary.written) == ("ray", workers, 12)
+            assert len(summary.rays_per_second) == workers
+            assert digests(tmp_path / f"ray{workers}") == digests(tmp_path / "process")
 
 
 def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path):
@@ -486,21 +509,34 @@ def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path
     manifest = write_manifest(tmp_path, RESUME.replace("count = 12", "count = 6"))
     out = tmp_path / "out"
     result: dict = {}
-    thread = threading.Thread(
-        target=lambda: result.update(s=run_dataset(manifest, out, workers=1, echo=quiet))
-    )
-    thread.start()
+
+    def run() -> None:
+        try:
+            result["s"] = run_dataset(manifest, out, workers=1, echo=quiet)
+        except ObscuranceError as exc:
+            result["error"] = exc
+
+    with unless_sources_change():
+        thread = threading.Thread(target=run)
+        thread.start()
+        killed_worker(out, thread, result)
+        rerun = run_dataset(manifest, out, workers=1, echo=quiet)
+        summary = result["s"]
+        assert (rerun.written, rerun.skipped, rerun.failed) == (summary.failed, summary.written, 0)
+
+
+def killed_worker(out: Path, thread, result: dict) -> None:
     deadline = time.monotonic() + 120
     while not (out / "index.jsonl").exists() or not (out / "index.jsonl").read_text():
         assert time.monotonic() < deadline and thread.is_alive(), "no sample in 120 s"
         time.sleep(0.02)
     os.kill(int(rows_tolerant(out)[0]["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
     thread.join(timeout=300)
+    if "error" in result:
+        raise result["error"]
     summary = result["s"]
     assert summary.failed >= 1 and summary.written + summary.failed == 12
     assert "the worker died" in next(iter(summary.failures.values()))
-    rerun = run_dataset(manifest, out, workers=1, echo=quiet)
-    assert (rerun.written, rerun.skipped, rerun.failed) == (summary.failed, summary.written, 0)
 
 
 @pytest.mark.skipif(not BUNNY.is_dir(), reason="../shared/models/stanford-bunny is not here")
@@ -520,7 +556,8 @@ def test_a_real_model_on_ray_with_a_broken_one_beside_it(ray_session, tmp_path):
         count = 3
         """,
     )
-    summary = run_dataset(manifest, tmp_path / "out", workers=2, echo=quiet)
+    with unless_sources_change():
+        summary = run_dataset(manifest, tmp_path / "out", workers=2, echo=quiet)
     assert (summary.written, summary.failed) == (3, 3)
     assert list(summary.failures) == ["no_such_bunny.ply"]
     ok = [r for r in rows(tmp_path / "out") if r["status"] == "ok"]
