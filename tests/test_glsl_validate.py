@@ -53,6 +53,7 @@ from obscurances.settings import (
     filter_defines,
     temporal_constants,
     temporal_defines,
+    voxel_constants,
 )
 
 STAGES = {".vert": "vert", ".frag": "frag"}
@@ -172,6 +173,13 @@ def _variants() -> dict[str, Request]:
         gbuffer._program(part, smooth)
         flags = f"s{int(smooth)}c{int(colors)}t{int(textured)}m{int(motion)}"
         out[f"gbuffer-{flags}"] = req.requests[-1]
+    # Voxelisation (passes.VoxelizePass, --low-source voxels): vertex colours and texture; the
+    # geometry stage rides in the vertex slot (its extension gives glslang the stage).
+    grid = voxel_constants(base, np.array([[0.0] * 3, [1.0] * 3]), np.eye(4), 1.0)
+    for colors, textured, first in itertools.product((0, 1), (0, 1), ("vert", "geom")):
+        defines = {"SSO_VERTEX_COLORS": colors, "SSO_TEXTURED": textured}
+        request = (f"voxelize.{first}", "voxelize.frag", defines, {"voxel_constants": grid.glsl()})
+        out[f"voxelize-c{colors}t{textured}-{first}"] = request
     # The viewer's display pass (viewer: view_programs.get("fullscreen.vert", "view.frag", ...)).
     req.get("fullscreen.vert", "view.frag", _view_defines())
     out["view"] = req.requests[-1]

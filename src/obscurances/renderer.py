@@ -37,6 +37,8 @@ from .passes import (
     HorizonPass,
     ObscurancePass,
     TemporalPass,
+    VoxelizePass,
+    VoxelObscurancePass,
     read_gbuffer,
     read_texture,
 )
@@ -46,6 +48,7 @@ from .settings import (
     BandConstants,
     Estimator,
     FilterConstants,
+    LowSource,
     SSOSettings,
     TemporalConstants,
     band_constants,
@@ -53,6 +56,7 @@ from .settings import (
     composite_constants,
     filter_constants,
     temporal_constants,
+    voxel_constants,
 )
 
 PASS_NAMES: tuple[str, ...] = (
@@ -156,6 +160,11 @@ class Renderer:
         self.levels: dict[int, DownsamplePass] = {}
         self._bands_kept = False
         self.combiner = CombinePass(self.ctx, self.programs)
+        # --low-source voxels: the scene's voxel grid, made every frame, and the low band traced
+        # through it (docs/algorithm.md, section 3.3); voxel_constants: the last frame's grid.
+        self.voxelizer = VoxelizePass(self.ctx, self.programs)
+        self.voxel_band = VoxelObscurancePass(self.ctx, self.programs)
+        self.voxel_constants = None
         self.scene: Scene | None = None
         self.timings_ms: dict[str, float] = {}
         self._queries: list[moderngl.Query] = []  # GL timer queries, reused (timer "gpu")
@@ -298,6 +307,11 @@ class Renderer:
     ) -> moderngl.Texture:
         """Phases 2–4 on a user-supplied G-buffer (see :func:`obscurances.compute_obscurances`)."""
         settings.validate()
+        if settings.low_source == LowSource.VOXELS:
+            raise SettingsError(
+                "--low-source voxels needs the scene: a G-buffer alone has no voxel grid",
+                "use --low-source screen with your own G-buffer",
+            )
         h, w = mask.shape
         self.check_size((w, h))
         clock = _PassClock(self.ctx, timing)
@@ -354,7 +368,9 @@ class Renderer:
                 settings, b, diagonal, focal / k, src.size[1], mean_albedo, self.frame
             )
             self.constants[b] = c
-            if settings.band(b).enabled:
+            if b == "low" and settings.low.enabled and settings.low_source == LowSource.VOXELS:
+                outputs[b] = self._voxel_low(settings, src, c, clock)
+            elif settings.band(b).enabled:
                 outputs[b] = self.bands[b].render(src, c)
             else:
                 self.bands[b].clear(size)
@@ -410,6 +426,16 @@ class Renderer:
         self._bands_kept = keep_bands
         clock.lap("combine")
 
+    def _voxel_low(self, settings, source, constants, clock) -> moderngl.Texture:
+        """The low band from the voxel grid: the scene voxelised as it is this frame, then
+        traced from ``source`` (the low band's G-buffer level). ``texture('low')`` shows it."""
+        grid = voxel_constants(settings, self.scene.bounds, self.view, constants.d_max)
+        self.voxel_constants = grid
+        voxels = self.voxelizer.render(self.gbuffer, grid)
+        clock.lap("voxelize")
+        self.bands["low"] = self.voxel_band
+        return self.voxel_band.render(source, constants, voxels, grid)
+
     # ------------------------------------------------------------------------------------------
     def texture(self, name: str) -> moderngl.Texture:
         """The last frame's texture ``name`` as the viewer and ``animate`` show it: "final"
@@ -459,6 +485,8 @@ class Renderer:
             *self.filters.values(),
             *self.levels.values(),
             self.combiner,
+            self.voxelizer,
+            self.voxel_band,
         ]
 
     @_current

@@ -74,6 +74,16 @@ class Pattern(enum.IntEnum):
     IGN = 2  #: interleaved gradient noise (Jimenez 2014): neighbouring pixels spread evenly.
 
 
+class LowSource(enum.IntEnum):
+    """Where the low band finds its occluders (docs/algorithm.md, section 3.3)."""
+
+    SCREEN = 0  #: the depth buffer, as the other bands: one layer, nothing off screen.
+    #: A voxel grid of the whole scene made every frame (``voxelize.*``), traced per pixel
+    #: (``voxel_obscurance.frag``): sees behind the camera, above the frame and behind the first
+    #: visible surface.
+    VOXELS = 1
+
+
 def _choice(enum_cls: type[enum.IntEnum], value: Any) -> enum.IntEnum:
     if isinstance(value, enum_cls):
         return value
@@ -426,17 +436,39 @@ class SSOSettings:
         1,
         256,
     )
+    low_source: LowSource = field(
+        default=LowSource.SCREEN,
+        metadata={
+            "help": "where the low band finds its occluders: screen (the depth buffer, one "
+            "layer) or voxels (a voxel grid of the whole scene made every frame and traced "
+            "with --low-samples cosine-weighted rays per pixel: occluders off screen and "
+            "behind the first surface count)",
+            "choices": LowSource,
+        },
+    )
+    voxel_resolution: int = _knob(
+        128,
+        "cells along the longest side of the scene's voxel grid (--low-source voxels); "
+        "GPU memory 4 bytes a cell",
+        "cells",
+        8,
+        512,
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "transfer", _choice(Transfer, self.transfer))
         object.__setattr__(self, "estimator", _choice(Estimator, self.estimator))
         object.__setattr__(self, "combine", _choice(Combine, self.combine))
         object.__setattr__(self, "pattern", _choice(Pattern, self.pattern))
+        object.__setattr__(self, "low_source", _choice(LowSource, self.low_source))
         for name in ("ambient_color", "light_dir", "background"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         n = self.temporal_frames  # generated CLI flags parse numbers as floats: 16.0 is 16
         if isinstance(n, float) and n.is_integer():
             object.__setattr__(self, "temporal_frames", int(n))
+        v = self.voxel_resolution
+        if isinstance(v, float) and v.is_integer():
+            object.__setattr__(self, "voxel_resolution", int(v))
 
     def band(self, name: str) -> BandSettings:
         return getattr(self, name)
@@ -465,6 +497,9 @@ class SSOSettings:
         n = self.temporal_frames
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
             raise SettingsError("--temporal-frames must be an integer", "give a whole number")
+        v = self.voxel_resolution
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool):
+            raise SettingsError("--voxel-resolution must be an integer", "give a whole number")
         s = self.seed  # the patterns use 32 bits of it: a larger seed would wrap silently
         if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or not 0 <= s < 2**32:
             raise SettingsError(
@@ -1192,4 +1227,88 @@ def combine_defines(c: CombineConstants) -> dict[str, int]:
     return {
         **enum_defines(Combine),
         "SSO_COMBINE": int(c.mode),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# The low band's voxel grid (--low-source voxels; docs/algorithm.md, section 3.3)
+# --------------------------------------------------------------------------------------------
+
+
+def voxel_grid(bounds: np.ndarray, resolution: int) -> tuple[np.ndarray, float, np.ndarray]:
+    """The grid over a scene's (2, 3) ``bounds``: (origin (3,) float64, cell size, dims (3,)).
+
+    Cubic cells, ``resolution`` of them along the box's longest side, which they overhang by
+    half a cell at each end (every side at least that), so the box's faces (a floor, the walls
+    of a room) lie inside cells, not on the grid's boundary.
+    """
+    lo, hi = (np.asarray(b, np.float64) for b in bounds)
+    extent = np.maximum(hi - lo, 0.0)
+    n = int(resolution)
+    cell = float(extent.max()) / (n - 1)
+    dims = np.minimum(np.ceil(extent / cell - 1e-9).astype(np.int64) + 1, n)
+    origin = (lo + hi) / 2.0 - dims * cell / 2.0
+    return origin, cell, dims
+
+
+@dataclass(frozen=True)
+class VoxelConstants(UniformBlock):
+    """Packed constants of the voxel grid (``voxelize.*``, ``voxel_obscurance.frag``; twins
+    ``reference.voxelize``, ``reference.voxel_obscurance``).
+
+    ``to_world`` rows (3 x vec4) take a camera-space point (x, y, z, 1) to world space (the
+    inverse view); ``origin`` (xyz) is the grid's lowest corner in world units, ``dims`` (xyz)
+    its cells per axis, ``cell_size`` a cell's side. Rays start ``start`` cells (one cell diagonal,
+    √3) out along P's normal, so that they leave the cells of P's own surface, and march at most
+    ``steps`` cells (the DDA's loop bound, a ``#define``).
+    """
+
+    BLOCK: ClassVar[str] = "VoxelConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("vec4[]", "to_world"),
+        ("vec4", "origin"),
+        ("vec4", "dims"),
+        ("float", "cell_size"),
+        ("float", "start"),
+    )
+    to_world: np.ndarray  # (3, 4) float32
+    origin: np.ndarray  # (4,) float32
+    dims: np.ndarray  # (4,) float32, whole numbers
+    cell_size: float
+    start: float = math.sqrt(3.0)
+    steps: int = 1
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return tuple(int(d) for d in self.dims[:3])
+
+
+def voxel_constants(
+    settings: SSOSettings, bounds: np.ndarray, view: np.ndarray, d_max: float
+) -> VoxelConstants:
+    """The grid of ``settings.voxel_resolution`` over ``bounds`` (this frame's scene) and the
+    low band's ray march for a camera of ``view`` (4, 4) and reach ``d_max`` (world units)."""
+    origin, cell, dims = voxel_grid(bounds, settings.voxel_resolution)
+    to_world = np.linalg.inv(np.asarray(view, np.float64))[:3].astype(np.float32)
+    # A ray crosses at most |dx| + |dy| + |dz| <= sqrt(3) * length cells, plus the first one.
+    reach = d_max / cell
+    steps = int(min(math.ceil(math.sqrt(3.0) * reach) + 2, int(dims.sum()) + 2))
+    return VoxelConstants(
+        to_world=to_world,
+        origin=np.array([*origin, 0.0], np.float32),
+        dims=np.array([*dims, 0], np.float32),
+        cell_size=float(cell),
+        start=math.sqrt(3.0),
+        steps=steps,
+    )
+
+
+def voxel_defines(c: BandConstants, v: VoxelConstants) -> dict[str, object]:
+    """Defines of ``voxel_obscurance.frag``."""
+    return {
+        **enum_defines(Transfer),
+        **pattern_defines(c),
+        "SSO_SAMPLES": c.samples,
+        "SSO_TRANSFER": int(c.transfer),
+        "SSO_VOXEL_STEPS": int(v.steps),
     }

@@ -1,0 +1,229 @@
+"""The low band from a voxel grid (``--low-source voxels``; docs/algorithm.md, section 3.3):
+``voxelize.*`` against ``reference.voxelize``, ``voxel_obscurance.frag`` against
+``reference.voxel_obscurance``, and what one layer of depth cannot see, against the scene
+reference (``trace.trace_reference``): a ceiling above the view, a thin pillar in front of a
+corner, a moving part's occlusion in the same frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from obscurances import reference
+from obscurances.animation import Animation
+from obscurances.builtin import make
+from obscurances.camera import Camera, auto_camera
+from obscurances.errors import SettingsError
+from obscurances.loaders import load_scene
+from obscurances.passes import read_gbuffer, read_texture
+from obscurances.scene import MeshPart, Scene
+from obscurances.settings import SSOSettings, voxel_grid
+
+from .conftest import assert_images_close
+
+SIZE = (64, 48)
+# GPU and twin march the same rays in float32; a ray that grazes a cell's corner may take the
+# other side on one of them (cos, sin and the DDA's divisions round differently): a few pixels.
+ATOL, FRACTION = 1e-4, 0.01
+
+
+def _voxels(**changes) -> SSOSettings:
+    return SSOSettings(low_source="voxels", **changes).validate()
+
+
+def _frame(renderer, scene, settings, camera=None, size=SIZE):
+    camera = (camera or auto_camera(scene.bounds, aspect=size[0] / size[1])).with_clip_planes(
+        scene.bounds
+    )
+    renderer.set_scene(scene)
+    renderer.render(camera, settings, size)
+    return renderer.read_maps(settings)
+
+
+def _quad(corners, color=(0.8, 0.8, 0.8), name="quad") -> MeshPart:
+    """A two-triangle quad, corners counter-clockwise seen from the front."""
+    return MeshPart(
+        positions=np.asarray(corners, np.float32),
+        faces=np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+        base_color=np.asarray(color, np.float32),
+        name=name,
+    )
+
+
+def _box(lo, hi, name="box") -> MeshPart:
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    p = np.array(
+        [[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)], np.float32
+    )  # index = 4 ix + 2 iy + iz
+    faces = [
+        [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5],  # x faces
+        [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6],  # y faces
+        [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],  # z faces
+    ]  # fmt: skip
+    return MeshPart(p, np.array(faces, np.uint32), np.full(3, 0.7, np.float32), name=name)
+
+
+# ------------------------------------------------------------------------------ GPU and twins
+@pytest.mark.parametrize("name, resolution", [("default", 24), ("cornell", 32), ("wall", 20)])
+def test_voxelize_matches_reference(renderer, name, resolution):
+    scene = make(name)
+    _frame(renderer, scene, _voxels(voxel_resolution=resolution))
+    gpu = renderer.voxelizer.read()
+    grid = renderer.voxel_constants
+    tris, low, high = reference.scene_triangles(scene)
+    occupied, lo, hi = reference.voxelize(tris, low, high, grid)
+    assert grid.shape == tuple(voxel_grid(scene.bounds, resolution)[2])
+    assert occupied.any() and not occupied.all()
+    mine = gpu[..., 3] > 0.5
+    # The same cells, but for triangles that only touch a cell's face or edge (a tie that
+    # float rounding decides either way on the two sides).
+    assert (mine != occupied).sum() <= 0.002 * occupied.sum(), (
+        f"{(mine & ~occupied).sum()} cells only on the GPU, {(occupied & ~mine).sum()} only in "
+        f"the twin, of {occupied.sum()}"
+    )
+    # Each cell's colour is one of its triangles' (8-bit square-root code: within 1/255).
+    both = mine & occupied
+    albedo = gpu[..., :3][both]
+    tol = 2.0 * np.sqrt(np.maximum(albedo, 1e-4)) / 255.0 + 1e-3
+    assert (albedo**2 >= lo[both] - tol).all() and (albedo**2 <= hi[both] + tol).all()
+
+
+@pytest.mark.parametrize(
+    "name, settings",
+    [
+        ("ign_sqrt", _voxels(voxel_resolution=32)),
+        ("hash_linear", _voxels(voxel_resolution=24, pattern="hash", transfer="linear", seed=5)),
+        (
+            "tile_exp_cone",
+            _voxels(voxel_resolution=40, pattern="tile", transfer="exp").replace_band(
+                "low", angle=60.0, samples=7, dmax=0.4
+            ),
+        ),
+    ],
+)
+def test_voxel_low_band_matches_reference(renderer, name, settings):
+    scene = make("default")
+    maps = _frame(renderer, scene, settings)
+    k = settings.low.resolution
+    g = read_gbuffer(renderer.levels[k]) if k > 1 else vars(maps)
+    gpu = read_texture(renderer.bands["low"].output)
+    voxels = renderer.voxelizer.read()
+    ref = reference.voxel_obscurance(
+        g["position"],
+        g["normal"],
+        g["mask"],
+        voxels,
+        renderer.constants["low"],
+        renderer.voxel_constants,
+    )
+    assert (gpu[g["mask"]][:, 3] < 0.95).any(), "the low band sees no occlusion at all"
+    assert_images_close(f"voxel_low_{name}", gpu, ref, ATOL, FRACTION)
+
+
+def test_the_option_is_off_by_default_and_needs_a_scene():
+    assert SSOSettings().low_source.name == "SCREEN"
+    with pytest.raises(SettingsError, match="voxel-resolution"):
+        SSOSettings(low_source="voxels", voxel_resolution=4).validate()
+    with pytest.raises(SettingsError, match="use one of screen, voxels"):
+        SSOSettings(low_source="guard")
+    from obscurances.api import compute_obscurances
+
+    z = np.zeros((8, 8, 3), np.float32)
+    z[..., 2] = -1.0
+    with pytest.raises(SettingsError, match="needs the scene"):
+        compute_obscurances(
+            z,
+            np.broadcast_to(np.float32([0, 0, 1]), z.shape).copy(),
+            np.full(z.shape, 0.5, np.float32),
+            settings=_voxels(),
+            projection=np.eye(4),
+            diagonal=1.0,
+        )
+
+
+# ------------------------------------------------------------------------------ beyond one layer
+def _reference_low(scene, maps, settings):
+    from obscurances.trace import trace_reference
+
+    return trace_reference(scene, maps, settings, spp=96, seed=3).maps.low
+
+
+def test_a_ceiling_above_the_view_darkens_the_floor_as_the_scene_says(renderer):
+    """The camera looks down at a floor under a ceiling it cannot see: one layer of depth holds
+    nothing above the floor, the voxel grid holds the ceiling."""
+    floor = _quad([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], name="floor")
+    ceiling = _quad([[-2, 0.5, -2], [2, 0.5, -2], [2, 0.5, 2], [-2, 0.5, 2]], name="ceiling")
+    scene = Scene([floor, ceiling], name="ceiling")
+    camera = Camera((0.0, 0.35, -1.5), (0.0, 0.0, -0.9), fov=40.0)
+    screen = SSOSettings().validate()
+    voxels = _voxels(voxel_resolution=64)
+    a = _frame(renderer, scene, screen, camera)
+    assert a.mask.all(), "the view should see the floor only"
+    b = _frame(renderer, scene, voxels, camera)
+    truth = _reference_low(scene, b, voxels)
+    t, s, v = truth[b.mask].mean(), a.low[a.mask].mean(), b.low[b.mask].mean()
+    assert t < 0.9, f"the scene reference sees little occlusion ({t:.3f})"
+    assert s > 0.99, f"the screen-space low band should see nothing here ({s:.3f})"
+    assert abs(v - t) < 0.04, f"voxel low band {v:.3f}, scene reference {t:.3f}"
+    assert np.abs(b.low - truth)[b.mask].mean() < 0.05
+
+
+def test_a_thin_pillar_in_front_keeps_the_occlusion_behind_it(renderer):
+    """A thin pillar between the camera and a wall's foot: the floor beside the pillar keeps the
+    wall's occlusion (the scene reference says the pillar changes it little)."""
+    floor = _quad([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], name="floor")
+    wall = _quad([[-2, 0, -1], [2, 0, -1], [2, 1.5, -1], [-2, 1.5, -1]], name="wall")
+    pillar = _box((-0.06, 0.0, 0.6), (0.06, 1.2, 0.72), name="pillar")
+    camera = Camera((0.0, 0.9, 2.0), (0.0, 0.2, -0.8), fov=45.0)
+    settings = _voxels(voxel_resolution=96)
+    with_pillar = Scene([floor, wall, pillar], name="pillar")
+    # A speck in a far corner gives the scene without the pillar the same bounds, hence the
+    # same grid and reaches.
+    speck = _box((-2.0, 0.0, 1.99), (-1.99, 1.5, 2.0), name="speck")
+    without = Scene([floor, wall, speck], name="corner")
+    np.testing.assert_allclose(without.bounds, with_pillar.bounds)
+    a = _frame(renderer, without, settings, camera)
+    b = _frame(renderer, with_pillar, settings, camera)
+    floor_px = a.mask & b.mask & (np.abs(a.position - b.position).max(axis=2) < 1e-4)
+    truth_a, truth_b = (
+        _reference_low(without, a, settings),
+        _reference_low(with_pillar, b, settings),
+    )
+    near = floor_px & (truth_a < 0.85)  # the floor near the wall's foot, seen in both frames
+    assert near.sum() > 50
+    dt = (truth_b - truth_a)[near].mean()
+    dv = (b.low - a.low)[near].mean()
+    assert abs(dv - dt) < 0.02, f"pillar changes the voxel band by {dv:+.3f}, the scene {dt:+.3f}"
+    # Near the wall's foot the low band's quarter resolution and filter blur a crease the
+    # reference resolves per pixel; the voxel band is still nearer to it than the screen's.
+    screen = _frame(renderer, with_pillar, SSOSettings().validate(), camera)
+    err_v = np.abs(b.low - truth_b)[near].mean()
+    err_s = np.abs(screen.low - truth_b)[near].mean()
+    assert err_v < err_s, f"voxel low band MAE {err_v:.3f}, screen {err_s:.3f}"
+    assert np.abs(b.low - truth_b)[b.mask].mean() < 0.04
+
+
+def test_a_moving_part_moves_its_occlusion_in_the_same_frame(renderer):
+    """The slide animation's box: each frame's grid is that frame's scene, voxelised, and the
+    low band darkens where the box now is, not where it was."""
+    anim = Animation(load_scene("slide"))
+    camera = Camera((0.6, 1.6, 4.2), (0.0, 0.6, 0.5), fov=50.0).with_clip_planes(anim.bounds)
+    settings = _voxels(voxel_resolution=48)
+    grids, maps = [], []
+    for t in (0.0, 2.0):
+        scene = anim.scene_at(t)
+        renderer.set_scene(scene)
+        renderer.render(camera, settings, SIZE)
+        maps.append(renderer.read_maps(settings))
+        gpu = renderer.voxelizer.read()[..., 3] > 0.5
+        occupied, _, _ = reference.voxelize(
+            *reference.scene_triangles(scene), renderer.voxel_constants
+        )
+        assert (gpu != occupied).sum() <= 0.002 * occupied.sum()
+        grids.append(gpu)
+    assert (grids[0] != grids[1]).sum() > 20, "the grid did not follow the box"
+    a, b = maps
+    moved = np.abs(a.position - b.position).max(axis=2) > 1e-4
+    assert 0.05 < moved.mean() < 0.5
+    assert np.abs(a.low - b.low)[moved].mean() > 0.05
