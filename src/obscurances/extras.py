@@ -8,6 +8,7 @@ extra       packages                                 for
 reference   embreex, scikit-image, matplotlib        ``reference``, ``compare`` (SSIM, figures)
 viewer      glfw, imgui-bundle                       ``view``
 video       imageio, imageio-ffmpeg                  ``animate`` to MP4
+dataset     ray[default]                             ``dataset`` on Ray (else in one process)
 ==========  =======================================  ==========================================
 
 Call :func:`require` where a feature first needs its module, instead of a bare import.
