@@ -192,7 +192,9 @@ def test_gif_and_png_sequences(tmp_path, renderer):
     names = sorted(p.name for p in folder.iterdir())
     assert names == [f"frame_{i:04d}.png" for i in range(4)]
     first = np.asarray(Image.open(folder / names[0]))
-    assert first.shape == (48, 64, 3) and (first[..., 0] == first[..., 1]).all()  # grey map
+    surface = (first != (204, 217, 237)).any(axis=-1)  # elsewhere: the maps' background
+    assert first.shape == (48, 64, 3) and surface.any() and (~surface).any()
+    assert (first[surface, 0] == first[surface, 1]).all()  # a grey map
     (folder / "notes.txt").write_text("mine")
     write_animation(_animation(), folder, size=SIZE, frames=2, renderer=renderer)
     # A rerun replaces the sequence whole (no stale frame 2, 3) and leaves other files alone.

@@ -66,6 +66,7 @@ def test_missing_module_names_the_extra(blocked, extra, argv, frame_npz, tmp_pat
 
 def test_require_names_the_package_and_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "skimage", None)
+    monkeypatch.setitem(sys.modules, "skimage.metrics", None)  # imported by an earlier test
     with pytest.raises(ObscuranceError) as info:
         require("skimage.metrics", "reference", "SSIM")
     assert str(info.value) == (

@@ -37,7 +37,7 @@ from PIL import Image
 from .animation import Animation
 from .color import to_srgb8
 from .errors import ObscuranceError, SettingsError
-from .output import _missing_dirs, _remove_dirs, factor8, figure3, images
+from .output import _missing_dirs, _remove_dirs, figure3, images, map8
 from .progress import progress_bar
 from .settings import SSOSettings
 from .timing import check_frames
@@ -302,7 +302,8 @@ def _frame_image(renderer: Any, settings: SSOSettings, which: str) -> np.ndarray
         return to_srgb8(read_texture(renderer.texture("final"), 3))
     if which in ("obscurance", "bleeding"):
         combined = read_texture(renderer.texture("combined"))
-        img = factor8(combined[..., 3] if which == "obscurance" else combined[..., :3])
+        covered = read_texture(renderer.texture("position"))[..., 3] > 0  # albedo code: surface
+        img = map8(combined[..., 3] if which == "obscurance" else combined[..., :3], covered)
     else:
         maps = renderer.read_maps(settings)
         img = figure3(maps) if which == "panel" else images(maps)[which]
