@@ -7,6 +7,7 @@ package reads argparse's namespaces.
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -31,6 +32,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         globals()["main"] = _main  # importing the submodule .main rebinds the package's name
         return run(argv)
     except KeyboardInterrupt:
+        with contextlib.suppress(ValueError):  # from now on the process only ends
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("obscurances: interrupted", file=sys.stderr)
         return 130
 
