@@ -274,18 +274,23 @@ def grid_settings(base: SSOSettings, estimator: str, combine: str, samples: int)
     return all_bands(base.replace(estimator=estimator, combine=combine), samples=int(samples))
 
 
-def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
-    """Every configuration of a scene, each settings once, with the studies it serves."""
-    configs: dict[str, Config] = {}
+class _Configs:
+    """Configurations by settings, each rendered once with every study it serves."""
 
-    def add(s: SSOSettings, label: str, study: dict, timed: bool = True) -> None:
+    def __init__(self) -> None:
+        self.by_key: dict[str, Config] = {}
+
+    def add(self, s: SSOSettings, label: str, study: dict, timed: bool = True) -> None:
         s = s.validate()
         key = s.to_json()
-        if key not in configs:
-            configs[key] = Config(s, label, [], timed)
-        configs[key].studies.append(study)
-        configs[key].timed |= timed
+        if key not in self.by_key:
+            self.by_key[key] = Config(s, label, [], timed)
+        self.by_key[key].studies.append(study)
+        self.by_key[key].timed |= timed
 
+
+def _grid_studies(add, base: SSOSettings, args) -> None:
+    """The grid (estimator x combination x samples), the centre and the ``--alternative``s."""
     for est in args.estimators:
         for comb in args.combines:
             for n in args.samples:
@@ -301,95 +306,115 @@ def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
         add(
             apply_changes(base, spec), label, {"study": "alternative", "label": label, "spec": spec}
         )
-    if not sweeps:
-        return list(configs.values())
-    for est in args.sweep_estimators:
-        c = base.replace(estimator=est)
-        add(c, f"{est} centre", {"study": "centre", "center": est})
-        add(c, f"{est} centre", {"study": "seed", "center": est, "value": c.seed})
-        for seed in args.seeds:
-            add(
-                c.replace(seed=seed),
-                f"{est} seed {seed}",
-                {"study": "seed", "center": est, "value": seed},
-            )
-        off = all_bands(c, filter_radius=0)
-        add(off, f"{est} filters off", {"study": "resolution", "center": est, "value": "multi"})
+
+
+def _noise_studies(add, c: SSOSettings, est: str, args) -> None:
+    """Around centre ``c``: the seeds, the band resolutions, the filters against more samples
+    and the converged limit (every filter off)."""
+    add(c, f"{est} centre", {"study": "centre", "center": est})
+    add(c, f"{est} centre", {"study": "seed", "center": est, "value": c.seed})
+    for seed in args.seeds:
         add(
-            all_bands(off, resolution=1),
-            f"{est} filters off, full size",
-            {"study": "resolution", "center": est, "value": "full"},
+            c.replace(seed=seed),
+            f"{est} seed {seed}",
+            {"study": "seed", "center": est, "value": seed},
         )
-        add(c, f"{est} centre", {"study": "filter", "center": est, "value": "on"})
-        for m in args.filter_multipliers:
-            s = off
-            for b in BANDS:
-                if c.band(b).filter_radius > 0:
-                    s = s.replace_band(b, samples=min(256, round(c.band(b).samples * m)))
-            add(
-                s,
-                f"{est} filters off, samples x{m:g}",
-                {"study": "filter", "center": est, "value": m},
-            )
-        for b in BANDS:  # a band whose filter is off by default, with one
-            if c.band(b).filter_radius == 0:
-                add(
-                    c.replace_band(b, filter_radius=FILTER_TRY),
-                    f"{est} {b} filter {FILTER_TRY}",
-                    {"study": "filter_band", "center": est, "band": b, "value": FILTER_TRY},
-                )
+    off = all_bands(c, filter_radius=0)
+    add(off, f"{est} filters off", {"study": "resolution", "center": est, "value": "multi"})
+    add(
+        all_bands(off, resolution=1),
+        f"{est} filters off, full size",
+        {"study": "resolution", "center": est, "value": "full"},
+    )
+    add(c, f"{est} centre", {"study": "filter", "center": est, "value": "on"})
+    for m in args.filter_multipliers:
+        s = off
+        for b in BANDS:
+            if c.band(b).filter_radius > 0:
+                s = s.replace_band(b, samples=min(256, round(c.band(b).samples * m)))
         add(
-            all_bands(off, samples=int(args.converged_samples)),
-            f"{est} filters off, {args.converged_samples} samples",
-            {"study": "converged", "center": est, "value": int(args.converged_samples)},
+            s,
+            f"{est} filters off, samples x{m:g}",
+            {"study": "filter", "center": est, "value": m},
+        )
+    for b in BANDS:  # a band whose filter is off by default, with one
+        if c.band(b).filter_radius == 0:
+            add(
+                c.replace_band(b, filter_radius=FILTER_TRY),
+                f"{est} {b} filter {FILTER_TRY}",
+                {"study": "filter_band", "center": est, "band": b, "value": FILTER_TRY},
+            )
+    add(
+        all_bands(off, samples=int(args.converged_samples)),
+        f"{est} filters off, {args.converged_samples} samples",
+        {"study": "converged", "center": est, "value": int(args.converged_samples)},
+        timed=False,
+    )
+
+
+def _knob_studies(add, c: SSOSettings, est: str, args) -> None:
+    """Around centre ``c``: each sample pattern and each band's limit angle."""
+    for pat in args.patterns:
+        add(
+            c.replace(pattern=pat),
+            f"{est} pattern {pat}",
+            {"study": "pattern", "center": est, "value": pat},
+        )
+    for b in BANDS:
+        for a in sorted({*args.angles, c.band(b).angle}):
+            add(
+                c.replace_band(b, angle=float(a)),
+                f"{est} {b} angle {a:g}",
+                {"study": "angle", "center": est, "band": b, "value": float(a)},
+            )
+
+
+def _sample_studies(add, c: SSOSettings, est: str, args) -> None:
+    """Each band's sample count alone, at the centre's seed and the extra seeds (those
+    untimed): a sample count moves the error by about as much as the seed does, so the rule
+    reads seed means."""
+    for b in BANDS:
+        for n in sorted({*args.sample_try, c.band(b).samples}):
+            for seed in (c.seed, *args.seeds):
+                add(
+                    c.replace_band(b, samples=int(n)).replace(seed=seed),
+                    f"{est} {b} samples {n}, seed {seed}",
+                    {"study": "samples", "center": est, "band": b, "value": int(n), "seed": seed},
+                    timed=seed == c.seed,
+                )
+
+
+def _angle_set_studies(add, c: SSOSettings, est: str) -> None:
+    """The three limit angles together, every combination of ANGLE_SETS (untimed)."""
+    grids = [sorted({*ANGLE_SETS[b], c.band(b).angle}) for b in BANDS]
+    for angles in itertools.product(*grids):
+        s = c
+        for b, a in zip(BANDS, angles, strict=True):
+            s = s.replace_band(b, angle=float(a))
+        add(
+            s,
+            f"{est} angles " + "/".join(f"{a:g}" for a in angles),
+            {"study": "angleset", "center": est, "angles": [float(a) for a in angles]},
             timed=False,
         )
-        for pat in args.patterns:
-            add(
-                c.replace(pattern=pat),
-                f"{est} pattern {pat}",
-                {"study": "pattern", "center": est, "value": pat},
-            )
-        for b in BANDS:
-            for a in sorted({*args.angles, c.band(b).angle}):
-                add(
-                    c.replace_band(b, angle=float(a)),
-                    f"{est} {b} angle {a:g}",
-                    {"study": "angle", "center": est, "band": b, "value": float(a)},
-                )
-        if est != d:
-            continue
-        # Every count at the centre's seed and the extra seeds (those untimed): a sample count
-        # moves the error by about as much as the seed does, so the rule reads seed means.
-        for b in BANDS:
-            for n in sorted({*args.sample_try, c.band(b).samples}):
-                for seed in (c.seed, *args.seeds):
-                    add(
-                        c.replace_band(b, samples=int(n)).replace(seed=seed),
-                        f"{est} {b} samples {n}, seed {seed}",
-                        {
-                            "study": "samples",
-                            "center": est,
-                            "band": b,
-                            "value": int(n),
-                            "seed": seed,
-                        },
-                        timed=seed == c.seed,
-                    )
-        if args.no_angle_sets:
-            continue
-        grids = [sorted({*ANGLE_SETS[b], c.band(b).angle}) for b in BANDS]
-        for angles in itertools.product(*grids):
-            s = c
-            for b, a in zip(BANDS, angles, strict=True):
-                s = s.replace_band(b, angle=float(a))
-            add(
-                s,
-                f"{est} angles " + "/".join(f"{a:g}" for a in angles),
-                {"study": "angleset", "center": est, "angles": [float(a) for a in angles]},
-                timed=False,
-            )
-    return list(configs.values())
+
+
+def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
+    """Every configuration of a scene, each settings once, with the studies it serves."""
+    configs = _Configs()
+    _grid_studies(configs.add, base, args)
+    if sweeps:
+        d = base.estimator.name.lower()
+        for est in args.sweep_estimators:
+            c = base.replace(estimator=est)
+            _noise_studies(configs.add, c, est, args)
+            _knob_studies(configs.add, c, est, args)
+            if est != d:
+                continue
+            _sample_studies(configs.add, c, est, args)
+            if not args.no_angle_sets:
+                _angle_set_studies(configs.add, c, est)
+    return list(configs.by_key.values())
 
 
 # ----------------------------------------------------------------------------------------------
@@ -409,7 +434,125 @@ def reference_for(ref_arrays: dict, base: SSOSettings, combine: str) -> dict:
     return out
 
 
+def _trace(name: str, scene, gmaps, base: SSOSettings, args):
+    """The scene reference at ``args.spp``, kept in REFERENCES for quality_temporal.run."""
+    ref = trace_reference(scene, gmaps, base, spp=args.spp, seed=1, threads=args.threads)
+    log(
+        f"[{name}]   {ref.rays:,} rays in {ref.seconds:.1f} s = "
+        f"{ref.rays_per_second / 1e6:.2f} M rays/s"
+    )
+    ref_arrays = ref.arrays()
+    REFERENCES[name] = {
+        "spp": ref.spp,
+        **{k: ref_arrays[k] for k in ("mask", "obscurance", "obscurance_rgb")},
+    }
+    return ref, ref_arrays
+
+
+def _occlusion(refs: dict[str, dict], mask: np.ndarray) -> dict:
+    """How much each reference map is obscured (mean 1 − W over covered pixels): the scale that
+    makes errors against different combination modes' references comparable."""
+    return {
+        c: {k: float((1.0 - np.asarray(r[k], np.float64))[mask].mean()) for k in METRIC_MAPS}
+        for c, r in refs.items()
+    }
+
+
+def _reference_noise(name: str, scene, gmaps, base: SSOSettings, ref: dict, args) -> dict:
+    """Per map, the RMSE of the reference itself, from a second trace at spp / 4."""
+    low_spp = max(1, args.spp // 4)
+    noisy = trace_reference(scene, gmaps, base, spp=low_spp, seed=2, threads=args.threads)
+    m = compare_maps(noisy.arrays(), ref)
+    # RMSE(noisy − ref)² = σ²/low + σ²/spp, so the reference's σ/√spp = RMSE / √(1 + spp/low).
+    factor = 1.0 / np.sqrt(1.0 + args.spp / low_spp)
+    noise = {k: m[k]["rmse"] * factor for k in METRIC_MAPS}
+    log(f"[{name}]   reference noise (RMSE of obscurance) {noise['obscurance']:.4f}")
+    return noise
+
+
+def _heightfield(name: str, scene, gmaps, base: SSOSettings, ref: dict, args) -> dict:
+    """The depth buffer's height field traced and compared with the scene reference."""
+    hf = trace_reference(
+        scene, gmaps, base, spp=args.spp, seed=1, heightfield=True, threads=args.threads
+    )
+    out = {
+        "triangles": hf.triangles,
+        "seconds": hf.seconds,
+        "metrics": compare_maps(hf.arrays(), ref),
+    }
+    mae = out["metrics"]["obscurance"]["mae"]
+    log(f"[{name}]   height field vs scene: obscurance MAE {mae:.4f}")
+    return out
+
+
+def _gallery(name: str, maps, ref: dict, args, img_dir: Path) -> list[str]:
+    """The centre's maps beside the reference's, as images under ``img_dir``."""
+    paths = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for p in write_figures(
+            maps,
+            ref,
+            tmp,
+            names=("obscurance", "obscurance_rgb"),
+            labels=("SSO defaults", f"reference {args.spp} spp"),
+        ):
+            dst = img_dir / f"quality_{name}_{p.stem.replace('_compare', '')}.png"
+            shutil.move(str(p), dst)
+            shrink_png(dst)
+            paths.append(str(dst.relative_to(args.out)))
+    return paths
+
+
+def _measure(c: Config, maps, ref: dict, base: SSOSettings, converged: dict) -> dict:
+    """The run record of configuration ``c`` drawn as ``maps``; a converged run's maps go into
+    ``converged``, and every run of that estimator gets its ``noise_mae`` distance to them."""
+    s = c.settings
+    run = {
+        "label": c.label,
+        "studies": c.studies,
+        **describe(s),
+        "metrics": compare_maps(maps, ref),
+    }
+    est = s.estimator.name.lower()
+    for t in c.studies:
+        if t["study"] == "converged":
+            converged[t["center"]] = {k: getattr(maps, k) for k in NOISE_MAPS}
+    if est in converged and s.combine == base.combine:
+        run["noise_mae"] = {
+            est: {
+                k: float(np.abs(getattr(maps, k) - converged[est][k])[maps.mask].mean())
+                for k in NOISE_MAPS
+            }
+        }
+    return run
+
+
+def _measure_configs(name, renderer, camera, configs, refs, base, args, img_dir, record) -> list:
+    """Render and compare every configuration (into ``record``: its runs, and the gallery of
+    the centre); returns the (config, run) pairs to time."""
+    converged: dict[str, dict] = {}
+    runs: list[tuple[Config, dict]] = []
+    default_key = base.to_json()
+    for i, c in enumerate(configs, 1):
+        s = c.settings
+        renderer.render(camera, s, args.size)
+        maps = renderer.read_maps(s)
+        ref = refs[s.combine.name.lower()]
+        run = _measure(c, maps, ref, base, converged)
+        record["runs"].append(run)
+        runs.append((c, run))
+        o = run["metrics"]["obscurance"]
+        log(
+            f"[{name}] {i}/{len(configs)} {c.label:40s} MAE {o['mae']:.4f} RMSE {o['rmse']:.4f} "
+            f"SSIM {o['ssim']:.3f} bias {o['bias']:+.4f}"
+        )
+        if s.to_json() == default_key:
+            record["gallery"] = _gallery(name, maps, ref, args, img_dir)
+    return runs
+
+
 def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
+    """Trace scene ``name``'s reference and measure and time its configurations."""
     size = args.size
     t0 = time.perf_counter()
     scene, camera = load(name, args.models, size)
@@ -422,25 +565,9 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
         f"[{name}] {scene.triangle_count:,} triangles, coverage {coverage:.0%}; tracing the "
         f"reference at {args.spp} spp ..."
     )
-    ref = trace_reference(scene, gmaps, base, spp=args.spp, seed=1, threads=args.threads)
-    log(
-        f"[{name}]   {ref.rays:,} rays in {ref.seconds:.1f} s = "
-        f"{ref.rays_per_second / 1e6:.2f} M rays/s"
-    )
-    ref_arrays = ref.arrays()
-    REFERENCES[name] = {
-        "spp": ref.spp,
-        **{k: ref_arrays[k] for k in ("mask", "obscurance", "obscurance_rgb")},
-    }
+    ref, ref_arrays = _trace(name, scene, gmaps, base, args)
     combines = sorted({*args.combines, base.combine.name.lower()})
     refs = {c: reference_for(ref_arrays, base, c) for c in combines}
-    mask = np.asarray(ref_arrays["mask"], bool)
-    # How much each reference map is obscured (mean 1 − W over covered pixels): the scale that
-    # makes errors against different combination modes' references comparable.
-    occlusion = {
-        c: {k: float((1.0 - np.asarray(r[k], np.float64))[mask].mean()) for k in METRIC_MAPS}
-        for c, r in refs.items()
-    }
     sweeps = name in args.sweep_scenes
     record = {
         "scene": name,
@@ -456,84 +583,24 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
             "seconds": ref.seconds,
             "build_seconds": ref.build_seconds,
             "rays_per_second": ref.rays_per_second,
-            "occlusion": occlusion,
+            "occlusion": _occlusion(refs, np.asarray(ref_arrays["mask"], bool)),
         },
         "runs": [],
     }
+    base_ref = refs[base.combine.name.lower()]
     if not args.no_noise:
-        low_spp = max(1, args.spp // 4)
-        noisy = trace_reference(scene, gmaps, base, spp=low_spp, seed=2, threads=args.threads)
-        m = compare_maps(noisy.arrays(), refs[base.combine.name.lower()])
-        # RMSE(noisy − ref)² = σ²/low + σ²/spp, so the reference's σ/√spp = RMSE / √(1 + spp/low).
-        factor = 1.0 / np.sqrt(1.0 + args.spp / low_spp)
-        record["reference"]["noise_rmse"] = {k: m[k]["rmse"] * factor for k in METRIC_MAPS}
-        log(
-            f"[{name}]   reference noise (RMSE of obscurance) "
-            f"{record['reference']['noise_rmse']['obscurance']:.4f}"
+        record["reference"]["noise_rmse"] = _reference_noise(
+            name, scene, gmaps, base, base_ref, args
         )
     if not args.no_heightfield:
-        hf = trace_reference(
-            scene, gmaps, base, spp=args.spp, seed=1, heightfield=True, threads=args.threads
-        )
-        record["heightfield"] = {
-            "triangles": hf.triangles,
-            "seconds": hf.seconds,
-            "metrics": compare_maps(hf.arrays(), refs[base.combine.name.lower()]),
-        }
-        log(
-            f"[{name}]   height field vs scene: obscurance MAE "
-            f"{record['heightfield']['metrics']['obscurance']['mae']:.4f}"
-        )
-
+        record["heightfield"] = _heightfield(name, scene, gmaps, base, base_ref, args)
     # The converged runs first: every run of the same estimator is also compared with them
     # (``noise_mae``: the part of its error that more samples or a filter can remove).
     configs = sorted(
         build_configs(base, args, sweeps),
         key=lambda c: not any(t["study"] == "converged" for t in c.studies),
     )
-    converged: dict[str, np.ndarray] = {}
-    runs: list[tuple[Config, dict]] = []
-    default_key = base.to_json()
-    for i, c in enumerate(configs, 1):
-        s = c.settings
-        renderer.render(camera, s, size)
-        maps = renderer.read_maps(s)
-        comb = s.combine.name.lower()
-        metrics = compare_maps(maps, refs[comb])
-        run = {"label": c.label, "studies": c.studies, **describe(s), "metrics": metrics}
-        est = s.estimator.name.lower()
-        for t in c.studies:
-            if t["study"] == "converged":
-                converged[t["center"]] = {k: getattr(maps, k) for k in NOISE_MAPS}
-        if est in converged and s.combine == base.combine:
-            run["noise_mae"] = {
-                est: {
-                    k: float(np.abs(getattr(maps, k) - converged[est][k])[maps.mask].mean())
-                    for k in NOISE_MAPS
-                }
-            }
-        record["runs"].append(run)
-        runs.append((c, run))
-        o = metrics["obscurance"]
-        log(
-            f"[{name}] {i}/{len(configs)} {c.label:40s} MAE {o['mae']:.4f} RMSE {o['rmse']:.4f} "
-            f"SSIM {o['ssim']:.3f} bias {o['bias']:+.4f}"
-        )
-        if s.to_json() == default_key:
-            paths = []
-            with tempfile.TemporaryDirectory() as tmp:
-                for p in write_figures(
-                    maps,
-                    refs[comb],
-                    tmp,
-                    names=("obscurance", "obscurance_rgb"),
-                    labels=("SSO defaults", f"reference {args.spp} spp"),
-                ):
-                    dst = img_dir / f"quality_{name}_{p.stem.replace('_compare', '')}.png"
-                    shutil.move(str(p), dst)
-                    shrink_png(dst)
-                    paths.append(str(dst.relative_to(args.out)))
-            record["gallery"] = paths
+    runs = _measure_configs(name, renderer, camera, configs, refs, base, args, img_dir, record)
     log(f"[{name}] timing {sum(c.timed for c in configs)} configurations, {args.rounds} rounds ...")
     common.time_configs(
         renderer,
