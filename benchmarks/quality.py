@@ -1193,20 +1193,9 @@ def _noise_part(
     return run.get("noise_mae", {}).get(center, {}).get(map_name)
 
 
-def main_grid_section(result: dict) -> list[str]:
-    recs = result["scenes"]
-    meta = result["meta"]
-    lines = [
-        "## Estimator × combination × samples",
-        "",
-        "Every band at the same sample count, every other knob at its default. Each combination "
-        "mode is compared with the traced bands combined the same way, so the columns of one "
-        "mode measure how well SSO reproduces that mode, not which mode is right. Cells: MAE of "
-        "the combined obscurance, geometric mean over the scenes relative to the current "
-        "defaults' estimator and combination at the grid's sample count nearest theirs; then, "
-        "per mode and count, the number of scenes on which each estimator has the lower MAE.",
-        "",
-    ]
+def _grid_relative_lines(meta: dict, recs: list[dict]) -> list[str]:
+    """The grid's MAE relative to the defaults' estimator and combination, by samples."""
+    lines: list[str] = []
     d = meta["defaults"]
     n_def = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
     ref_vals = {
@@ -1236,7 +1225,12 @@ def main_grid_section(result: dict) -> list[str]:
         *md_table(header, rows, "ll" + "r" * len(meta["samples"])),
         "",
     ]
-    # Estimator wins per combine and samples.
+    return lines
+
+
+def _grid_wins_lines(meta: dict, recs: list[dict]) -> list[str]:
+    """Per combination and samples, the scenes on which each estimator has the lower MAE."""
+    lines: list[str] = []
     rows = []
     for comb in meta["combines"]:
         for n in meta["samples"]:
@@ -1256,7 +1250,14 @@ def main_grid_section(result: dict) -> list[str]:
         ),
         "",
     ]
-    # Per band: MAE and pass cost against samples (product runs; bands do not depend on the mode).
+    return lines
+
+
+def _grid_band_lines(meta: dict, recs: list[dict]) -> list[str]:
+    """Per estimator and band: MAE and pass cost against samples (the defaults' combination
+    mode; bands do not depend on the mode)."""
+    d = meta["defaults"]
+    lines: list[str] = []
     comb0 = d["combine"] if d["combine"] in meta["combines"] else meta["combines"][0]
     for est in meta["estimators"]:
         rows = []
@@ -1298,6 +1299,29 @@ def main_grid_section(result: dict) -> list[str]:
             "",
         ]
     return lines
+
+
+def main_grid_section(result: dict) -> list[str]:
+    """The grid: estimator x combination x samples per band."""
+    recs = result["scenes"]
+    meta = result["meta"]
+    lines = [
+        "## Estimator × combination × samples",
+        "",
+        "Every band at the same sample count, every other knob at its default. Each combination "
+        "mode is compared with the traced bands combined the same way, so the columns of one "
+        "mode measure how well SSO reproduces that mode, not which mode is right. Cells: MAE of "
+        "the combined obscurance, geometric mean over the scenes relative to the current "
+        "defaults' estimator and combination at the grid's sample count nearest theirs; then, "
+        "per mode and count, the number of scenes on which each estimator has the lower MAE.",
+        "",
+    ]
+    return [
+        *lines,
+        *_grid_relative_lines(meta, recs),
+        *_grid_wins_lines(meta, recs),
+        *_grid_band_lines(meta, recs),
+    ]
 
 
 def sweep_section(result: dict) -> list[str]:
