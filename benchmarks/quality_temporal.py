@@ -53,6 +53,7 @@ from pathlib import Path
 import common
 import numpy as np
 from _provenance import git_state
+from common import fmt, md_table, pct
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
@@ -665,7 +666,6 @@ def section(result: dict) -> list[str]:
     meta = result["meta"]
     cap = meta["temporal_frames"]
     recs = result["scenes"]
-    f, pct, table = common.fmt, common.pct, common.md_table
     lines = [
         "## Issue 6: temporal accumulation, flicker, animation and feature costs",
         "",
@@ -680,17 +680,17 @@ def section(result: dict) -> list[str]:
         "estimator's bias against the reference, which neither a filter nor accumulation "
         "removes.",
     ]
-    lines += _accumulation_part(result, recs, cap, f, pct, table)
-    lines += _flicker_part(result, recs, cap, f, table)
-    lines += _animation_part(result, cap, f, pct, table)
-    lines += _cost_part(result, recs, f, table)
-    lines += _verdict_part(result, recs, cap, pct)
+    lines += _accumulation_part(result, recs, cap)
+    lines += _flicker_part(result, recs, cap)
+    lines += _animation_part(result, cap)
+    lines += _cost_part(result, recs)
+    lines += _verdict_part(result, recs, cap)
     return lines
 
 
-def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
-    meta = result["meta"]
-    ns = sorted({n for rec in recs for n in rec["ns"]})
+def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) -> list[str]:
+    """The still camera's MAE / SSIM by frames accumulated, with colour bleeding and the
+    distance to converged."""
     lines = [
         "",
         "### Accumulation on a still camera, at equal frame time",
@@ -710,14 +710,18 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
     for rec in recs:
         row = [
             rec["scene"],
-            f(_m(_unfiltered_at(rec, 1.0))) + " / " + f(_m(_unfiltered_at(rec, 1.0), "ssim"), 3),
-            f(_m(_runs(rec, "default")[0])) + " / " + f(_m(_runs(rec, "default")[0], "ssim"), 3),
+            fmt(_m(_unfiltered_at(rec, 1.0)))
+            + " / "
+            + fmt(_m(_unfiltered_at(rec, 1.0), "ssim"), 3),
+            fmt(_m(_runs(rec, "default")[0]))
+            + " / "
+            + fmt(_m(_runs(rec, "default")[0], "ssim"), 3),
         ]
         for n in ns:
             r = _temporal_at(rec, n)
-            row.append(f(_m(r)) + " / " + f(_m(r, "ssim"), 3) if r else "–")
+            row.append(fmt(_m(r)) + " / " + fmt(_m(r, "ssim"), 3) if r else "–")
         rows.append(row)
-    lines += table(
+    lines += md_table(
         ["scene", "unfiltered", "default", *(f"temporal, {_frames(n)}" for n in ns)], rows
     )
     lines += [
@@ -733,20 +737,20 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
         rows.append(
             [
                 rec["scene"],
-                f(_m(unf, "mae", "obscurance_rgb")),
-                f(_m(dft, "mae", "obscurance_rgb")),
-                f(_m(t, "mae", "obscurance_rgb")),
-                f(unf["distance_to_converged"]),
-                f(dft["distance_to_converged"]),
+                fmt(_m(unf, "mae", "obscurance_rgb")),
+                fmt(_m(dft, "mae", "obscurance_rgb")),
+                fmt(_m(t, "mae", "obscurance_rgb")),
+                fmt(unf["distance_to_converged"]),
+                fmt(dft["distance_to_converged"]),
                 *(
-                    f(_temporal_at(rec, n)["distance_to_converged"])
+                    fmt(_temporal_at(rec, n)["distance_to_converged"])
                     if _temporal_at(rec, n)
                     else "–"
                     for n in ns
                 ),
             ]
         )
-    lines += table(
+    lines += md_table(
         [
             "scene",
             "rgb MAE unfiltered",
@@ -758,6 +762,12 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
         ],
         rows,
     )
+    return lines
+
+
+def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
+    """The accumulated frame against the unfiltered one at equal frame time."""
+    lines: list[str] = []
     rows, oks = [], []
     for rec in recs:
         eq = equal_time(rec)
@@ -775,9 +785,9 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
                 "< 1 (timing noise)"
                 if eq["multiplier"] < 1.0
                 else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
-                f(eq["interp"]["mae"]) + " / " + f(eq["interp"]["ssim"], 3),
-                f"{bud['multiplier']:.2f}: " + f(bud["mae"]) + " / " + f(bud["ssim"], 3),
-                f(_m(on)) + " / " + f(_m(on, "ssim"), 3),
+                fmt(eq["interp"]["mae"]) + " / " + fmt(eq["interp"]["ssim"], 3),
+                f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
+                fmt(_m(on)) + " / " + fmt(_m(on, "ssim"), 3),
                 pct(-eq["gain"]),
                 _yes(eq["met"]),
             ]
@@ -786,7 +796,7 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
         "",
         f"Equal frame time: the aim holds on {_count(oks)} scenes.",
         "",
-        *table(
+        *md_table(
             [
                 "scene",
                 "default frame ms",
@@ -803,6 +813,12 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
             rows,
         ),
     ]
+    return lines
+
+
+def _accumulation_limit(recs: list[dict], ns: list[int]) -> list[str]:
+    """The first frame against the still image, and where accumulation should converge."""
+    lines: list[str] = []
     same = [rec["first_frame_is_still_image"] for rec in recs]
     lines += [
         "",
@@ -817,10 +833,10 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
             rows.append(
                 [
                     rec["scene"],
-                    f(_m(lim)) + " / " + f(_m(lim, "ssim"), 3),
-                    f(lim["distance_to_converged"]),
+                    fmt(_m(lim)) + " / " + fmt(_m(lim, "ssim"), 3),
+                    fmt(lim["distance_to_converged"]),
                     *(
-                        f(r["vs_single_mean"]["mae"])
+                        fmt(r["vs_single_mean"]["mae"])
                         + " / "
                         + f"{r['vs_single_mean']['bias']:+.4f}"
                         if (r := _temporal_at(rec, n)) and "vs_single_mean" in r
@@ -839,7 +855,7 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
             "it after N frames (MAE / mean signed difference, positive: the accumulation is "
             "brighter):",
             "",
-            *table(
+            *md_table(
                 [
                     "scene",
                     "mean of single frames: MAE / SSIM",
@@ -852,7 +868,17 @@ def _accumulation_part(result, recs, cap, f, pct, table) -> list[str]:
     return lines
 
 
-def _flicker_part(result, recs, cap, f, table) -> list[str]:
+def _accumulation_part(result, recs, cap) -> list[str]:
+    meta = result["meta"]
+    ns = sorted({n for rec in recs for n in rec["ns"]})
+    return [
+        *_accumulation_tables(meta, recs, cap, ns),
+        *_accumulation_equal_time(recs, cap),
+        *_accumulation_limit(recs, ns),
+    ]
+
+
+def _flicker_part(result, recs, cap) -> list[str]:
     meta = result["meta"]
     flick = [r for r in recs if r.get("flicker")]
     if not flick:
@@ -867,9 +893,9 @@ def _flicker_part(result, recs, cap, f, table) -> list[str]:
         rows.append(
             [
                 rec["scene"],
-                f(su["mean"]),
-                f(sf["mean"]),
-                f(acc["mean"]),
+                fmt(su["mean"]),
+                fmt(sf["mean"]),
+                fmt(acc["mean"]),
                 f"{ratio:.1f}",
                 _yes(ratio >= meta["aim_flicker"]),
                 f"{sf['mean'] / acc['mean']:.1f}",
@@ -889,7 +915,7 @@ def _flicker_part(result, recs, cap, f, table) -> list[str]:
         f"single frames; it holds on {_count(oks)} scenes. *After the cap*: the same over the "
         f"frames after the {cap}th, when the history is full.",
         "",
-        *table(
+        *md_table(
             [
                 "scene",
                 "single, unfiltered",
@@ -905,7 +931,7 @@ def _flicker_part(result, recs, cap, f, table) -> list[str]:
     ]
 
 
-def _animation_part(result, cap, f, pct, table) -> list[str]:
+def _animation_part(result, cap) -> list[str]:
     anims = result["animations"]
     if not anims:
         return []
@@ -933,16 +959,16 @@ def _animation_part(result, cap, f, pct, table) -> list[str]:
                     a["animation"],
                     desc,
                     f"{fr['t']:.2f} ({fr['history_frames']})",
-                    f(m["unfiltered"]["obscurance"]["mae"])
+                    fmt(m["unfiltered"]["obscurance"]["mae"])
                     + " / "
-                    + f(m["unfiltered"]["obscurance"]["ssim"], 3),
-                    f(off["mae"]) + " / " + f(off["ssim"], 3),
-                    f(on["mae"]) + " / " + f(on["ssim"], 3),
+                    + fmt(m["unfiltered"]["obscurance"]["ssim"], 3),
+                    fmt(off["mae"]) + " / " + fmt(off["ssim"], 3),
+                    fmt(on["mae"]) + " / " + fmt(on["ssim"], 3),
                     pct(_rel(on["mae"], off["mae"])),
                     f"{on['ssim'] - off['ssim']:+.3f}",
                 ]
             )
-    lines += table(
+    lines += md_table(
         [
             "animation",
             "camera, moving",
@@ -983,14 +1009,14 @@ def _animation_part(result, cap, f, pct, table) -> list[str]:
                         a["animation"],
                         label,
                         f"{g['pixels']:,}",
-                        f(g["off_minus_on_mean"]),
-                        f(g["off_minus_on_p95"]),
-                        f(g["off_minus_on_max"]),
-                        f(g["ref_minus_off_mean"]),
-                        f(g["ref_minus_on_mean"]),
+                        fmt(g["off_minus_on_mean"]),
+                        fmt(g["off_minus_on_p95"]),
+                        fmt(g["off_minus_on_max"]),
+                        fmt(g["ref_minus_off_mean"]),
+                        fmt(g["ref_minus_on_mean"]),
                     ]
                 )
-        lines += table(
+        lines += md_table(
             [
                 "animation",
                 "pixel set",
@@ -1007,7 +1033,7 @@ def _animation_part(result, cap, f, pct, table) -> list[str]:
     return lines
 
 
-def _cost_part(result, recs, f, table) -> list[str]:
+def _cost_part(result, recs) -> list[str]:
     costs = [r for r in recs if r["scene"] in result["meta"]["cost_scenes"]]
     if not costs:
         return []
@@ -1053,7 +1079,7 @@ def _cost_part(result, recs, f, table) -> list[str]:
         "temporal pass; an animation's frames draw one); patterns: the three band passes / the "
         "frame.",
         "",
-        *table(
+        *md_table(
             [
                 "scene",
                 "triangles",
@@ -1106,7 +1132,7 @@ def _drift(recs, cap) -> dict | None:
     }
 
 
-def _verdict_part(result, recs, cap, pct) -> list[str]:
+def _verdict_part(result, recs, cap) -> list[str]:
     """One paragraph per aim, every statement read from the numbers."""
     meta = result["meta"]
     lines = ["", "### Verdict", ""]
