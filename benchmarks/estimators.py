@@ -252,6 +252,41 @@ def short_of_the_bars(result: dict, new: str, old: str) -> list[str]:
     return ["What the default does not reach (MAE / SSIM against the height field):", "", *out]
 
 
+BLEEDING_JSON = ROOT / "docs" / "bench" / "bleeding_choice.json"
+
+
+def bleeding_section() -> list[str]:
+    """The colour-bleeding choice, from benchmarks/bleeding_choice.py's JSON."""
+    if not BLEEDING_JSON.exists():
+        return []
+    d = json.loads(BLEEDING_JSON.read_text())
+    mean = d["summary"]["mean_over_scenes"]
+    best = d["summary"]["best"]["sso_gain_rmse"]
+    lines = [
+        "### Colour bleeding against one bounce of light",
+        "",
+        f"Written by `{d['command'].strip()}` ({d['size'][0]}x{d['size'][1]}, one-bounce "
+        f"reference of {d['bounce_spp']} rays per pixel, `obscurances.bounce`): the final "
+        "image of each variant against one bounce of the ambient light within the low band's "
+        "reach, mean over the coloured built-in scenes. *gain*: RMSE after one least-squares "
+        "gain (the obscurance's own darkening left out, so the column judges the bleeding "
+        "model); *hue*: chromaticity error only; *traced*: the same for the ray-traced "
+        "obscurance reference of that variant (the model without the screen-space estimator).",
+        "",
+        "| variant | RMSE | bias | gain | hue | traced RMSE | traced gain |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for v, m in mean.items():
+        a, t = m["sso"], m["traced_model"]
+        mark = " **(default)**" if v == best else ""
+        lines.append(
+            f"| {v}{mark} | {a['rmse']:.4f} | {a['bias']:+.4f} | {a['gain_rmse']:.4f} | "
+            f"{a['hue_rmse']:.4f} | {t['rmse']:.4f} | {t['gain_rmse']:.4f} |"
+        )
+    lines += ["", f"The default is the variant of lowest *gain*: {best}.", ""]
+    return lines
+
+
 def report(result: dict) -> list[str]:
     names = list(result["configs"])
     new, old = "horizon (default)", "before (paper, f9b8da4 default)"
@@ -291,7 +326,7 @@ def report(result: dict) -> list[str]:
         )
         cells.append(f"{rec['frame_ms'][new] / rec['frame_ms'][old]:.2f}x")
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", *short_of_the_bars(result, new, old)]
+    lines += ["", *short_of_the_bars(result, new, old), "", *bleeding_section()]
     lines += ["", "### Every configuration, per scene", ""]
     head = (
         "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "

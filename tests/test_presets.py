@@ -22,6 +22,8 @@ PAPER_BEFORE = {
     "transfer": "sqrt",
     "combine": "product",
     "bias": 0.002,
+    "bleeding": 1.0,
+    "normalize_bleeding": True,
     "low": {"angle": 40.0, "dmax": 0.25, "max_radius": 0.4, "samples": 12},
     "mid": {"angle": 70.0, "dmax": 0.08, "max_radius": 0.2, "samples": 8},
     "high": {"angle": 65.0, "dmax": 0.02, "max_radius": 0.1, "samples": 12},
@@ -99,3 +101,17 @@ def test_viewer_shows_the_paper_preset(display, tmp_path, renderer):  # noqa: F8
     paper = SSOSettings.preset("paper")
     expected = images(tv.offscreen(renderer, scene, camera, settings=paper))["final"]
     tv.assert_matches("viewer_preset_paper", tv.png(tmp_path / "shot.png"), expected)
+
+
+def test_bleeding_default_is_the_reports_choice():
+    """The default bleeding is the variant of lowest error after one gain in
+    docs/bench/bleeding_choice.json (benchmarks/bleeding_choice.py; docs/quality.md)."""
+    import json
+    from pathlib import Path
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "bench" / "bleeding_choice.json"
+    best = json.loads(doc.read_text())["summary"]["best"]["sso_gain_rmse"]
+    fields = dict(kv.split("=") for kv in best.split(","))
+    s = SSOSettings()
+    assert s.normalize_bleeding == (fields["normalize"] == "on")
+    assert s.bleeding == float(fields["bleeding"])

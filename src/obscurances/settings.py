@@ -360,8 +360,10 @@ class SSOSettings:
             "choices": Pattern,
         },
     )
+    # 0.5: the final image's error against a one-bounce reference (docs/quality.md, "Colour
+    # bleeding", benchmarks/bleeding_choice.py) is lowest there, normalised.
     bleeding: float = _knob(
-        1.0,
+        0.5,
         "colour bleeding strength: 0 gives grey obscurance, 1 the occluder's full diffuse colour",
         "",
         0.0,
@@ -581,7 +583,11 @@ class SSOSettings:
 
 def _paper() -> SSOSettings:
     return SSOSettings(
-        estimator=Estimator.PAPER, pattern=Pattern.TILE, temporal=False, **PAPER_BANDS
+        estimator=Estimator.PAPER,
+        pattern=Pattern.TILE,
+        temporal=False,
+        bleeding=1.0,
+        **PAPER_BANDS,
     )
 
 
