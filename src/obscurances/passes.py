@@ -948,6 +948,13 @@ class VoxelizePass:
             self._ubo = None
 
 
+# The grid's image unit in voxel_obscurance.frag (its layout binding): after u_position and
+# u_normal, which _FullscreenPass._draw binds to units 0 and 1. Measured on llvmpipe (default
+# scene, 400x300, grid 128, medians of 5 frames, one process each, one after the other, on a
+# shared machine): the trace 188 ms through a sampler3D, 26 ms through the image; the same map.
+VOXEL_IMAGE_UNIT = 2
+
+
 class VoxelObscurancePass(_FullscreenPass):
     """Phase 2, ``--low-source voxels``: the low band traced through the voxel grid
     (``voxel_obscurance.frag``, ``reference.voxel_obscurance``). Output as
@@ -969,6 +976,9 @@ class VoxelObscurancePass(_FullscreenPass):
         if grid is None:
             grid = VoxelConstants(np.eye(3, 4, dtype=np.float32), np.zeros(4), np.ones(4), 1.0)
         blocks = (constants, grid)
-        program = self._program(blocks, voxel_defines(constants, grid))
-        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal, "u_voxels": voxels}
+        defines = {**voxel_defines(constants, grid), "SSO_VOXEL_UNIT": VOXEL_IMAGE_UNIT}
+        program = self._program(blocks, defines)
+        if voxels is not None:
+            voxels.bind_to_image(VOXEL_IMAGE_UNIT, read=True, write=False)
+        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
         return self._draw(program, blocks, textures)

@@ -23,6 +23,9 @@
 #ifndef SSO_VOXEL_STEPS
 #define SSO_VOXEL_STEPS 64
 #endif
+#ifndef SSO_VOXEL_UNIT
+#define SSO_VOXEL_UNIT 2
+#endif
 
 #include "band_constants"
 #include "voxel_constants"
@@ -33,7 +36,10 @@
 
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
-uniform sampler3D u_voxels;
+// An image, not a sampler: on llvmpipe an imageLoad costs far less than a texelFetch (as the
+// 2-D inputs, passes.py); its unit is fixed here (passes.VOXEL_IMAGE_UNIT, after the two 2-D
+// images), since moderngl sets no image3D uniform.
+layout(rgba8, binding = SSO_VOXEL_UNIT) readonly uniform image3D u_voxels;
 
 layout(location = 0) out vec4 out_obscurance;
 
@@ -64,7 +70,7 @@ bool sso_march(vec3 g0, vec3 d, float t_max, out float t, out ivec3 cell) {
     vec3 t_delta = abs(inv);
     ivec3 step = mix(ivec3(-1), ivec3(1), positive);
     for (int i = 0; i < SSO_VOXEL_STEPS; ++i) {
-        if (texelFetch(u_voxels, cell, 0).a > 0.5) {
+        if (imageLoad(u_voxels, cell).a > 0.5) {
             return true;
         }
         int ax = (t_next.x <= t_next.y && t_next.x <= t_next.z) ? 0
@@ -110,7 +116,7 @@ void main() {
         float th;
         ivec3 c;
         bool hit = sso_march(g0, d, t_max, th, c) && cz >= cos_limit;
-        vec3 sq = texelFetch(u_voxels, c, 0).rgb;
+        vec3 sq = imageLoad(u_voxels, c).rgb;
         // The distance from P itself (not from the ray's raised start) to where the ray enters
         // the cell, plus half a cell: where in the cell a surface lies is unknown, its middle on
         // average.
