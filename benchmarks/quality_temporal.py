@@ -1132,56 +1132,52 @@ def _drift(recs, cap) -> dict | None:
     }
 
 
-def _verdict_part(result, recs, cap) -> list[str]:
-    """One paragraph per aim, every statement read from the numbers."""
-    meta = result["meta"]
-    lines = ["", "### Verdict", ""]
-    eqs = [(rec, equal_time(rec)) for rec in recs]
-    eqs = [(rec, eq) for rec, eq in eqs if eq is not None]
-    drift = _drift(recs, cap)
-    met: list[bool] = []
-    if eqs:
-        met = [eq["met"] for _, eq in eqs]
-        unf_d = [_unfiltered_at(rec, 1.0)["distance_to_converged"] for rec, _ in eqs]
-        unf_mae = [_m(_unfiltered_at(rec, 1.0)) for rec, _ in eqs]
-        t_d = [eq["temporal"]["distance_to_converged"] for _, eq in eqs]
-        vs_default = [_rel(_m(eq["temporal"]), _m(_runs(rec, "default")[0])) for rec, eq in eqs]
-        share = _median(d / e for d, e in zip(unf_d, unf_mae, strict=True) if e > 0)
-        change = _median(_rel(a, b) for a, b in zip(t_d, unf_d, strict=True))
-        cost = _median(
-            _rel(_cost(eq["temporal"]), _cost(_runs(rec, "default")[0])) for rec, eq in eqs
+def _accumulation_verdict(meta: dict, recs: list[dict], eqs: list, cap: int, drift) -> list[str]:
+    """Accumulation at equal frame time, against the unfiltered and the default frame."""
+    met = [eq["met"] for _, eq in eqs]
+    unf_d = [_unfiltered_at(rec, 1.0)["distance_to_converged"] for rec, _ in eqs]
+    unf_mae = [_m(_unfiltered_at(rec, 1.0)) for rec, _ in eqs]
+    t_d = [eq["temporal"]["distance_to_converged"] for _, eq in eqs]
+    vs_default = [_rel(_m(eq["temporal"]), _m(_runs(rec, "default")[0])) for rec, eq in eqs]
+    share = _median(d / e for d, e in zip(unf_d, unf_mae, strict=True) if e > 0)
+    change = _median(_rel(a, b) for a, b in zip(t_d, unf_d, strict=True))
+    cost = _median(_rel(_cost(eq["temporal"]), _cost(_runs(rec, "default")[0])) for rec, eq in eqs)
+    ssim_up = sum(_m(eq["temporal"], "ssim") > eq["budget"]["ssim"] for _, eq in eqs)
+    gain = _median(eq["gain"] for _, eq in eqs)
+    text = (
+        f"**Accumulation at equal frame time.** After {cap} frames the aim holds on "
+        f"{_count(met)} scenes: the MAE changes by a median {pct(-gain)} "
+        "against the best unfiltered frame within the same time (SSIM higher on "
+        f"{ssim_up} of {len(eqs)}), and by a median {pct(_median(vs_default))} against the "
+        f"default frame, while a temporal frame costs a median {pct(cost)} more than a "
+        f"default one. The distance to converged is a median {share:.0%} of the unfiltered "
+        f"frame's MAE, and accumulation changes it by a median {pct(change)}. At best, "
+        "accumulation reaches the mean of the per-frame estimate over the turning pattern: "
+        f"for `{meta['defaults']['estimator']}`, whose value changes with the sample count, "
+        "that is neither the many-sample value nor the reference, so the estimator's own "
+        "error stays."
+    )
+    if drift:
+        text += (
+            f" On the {_scenes(drift['scenes'])} where that mean was measured, it has a "
+            f"median {pct(drift['limit_vs_default'])} MAE against the default frame's (the "
+            f"most accumulation could gain there), while after {2 * cap} frames the "
+            f"accumulated frame is a median {drift['mae']:.4f} (MAE) from it, with a median "
+            f"signed difference of {drift['bias']:+.4f}, and its own MAE a median "
+            f"{pct(drift['vs_own_limit'])} from the mean's."
         )
-        ssim_up = sum(_m(eq["temporal"], "ssim") > eq["budget"]["ssim"] for _, eq in eqs)
-        gain = _median(eq["gain"] for _, eq in eqs)
-        text = (
-            f"**Accumulation at equal frame time.** After {cap} frames the aim holds on "
-            f"{_count(met)} scenes: the MAE changes by a median {pct(-gain)} "
-            "against the best unfiltered frame within the same time (SSIM higher on "
-            f"{ssim_up} of {len(eqs)}), and by a median {pct(_median(vs_default))} against the "
-            f"default frame, while a temporal frame costs a median {pct(cost)} more than a "
-            f"default one. The distance to converged is a median {share:.0%} of the unfiltered "
-            f"frame's MAE, and accumulation changes it by a median {pct(change)}. At best, "
-            "accumulation reaches the mean of the per-frame estimate over the turning pattern: "
-            f"for `{meta['defaults']['estimator']}`, whose value changes with the sample count, "
-            "that is neither the many-sample value nor the reference, so the estimator's own "
-            "error stays."
-        )
-        if drift:
+        if drift["drifts"]:
             text += (
-                f" On the {_scenes(drift['scenes'])} where that mean was measured, it has a "
-                f"median {pct(drift['limit_vs_default'])} MAE against the default frame's (the "
-                f"most accumulation could gain there), while after {2 * cap} frames the "
-                f"accumulated frame is a median {drift['mae']:.4f} (MAE) from it, with a median "
-                f"signed difference of {drift['bias']:+.4f}, and its own MAE a median "
-                f"{pct(drift['vs_own_limit'])} from the mean's."
+                " So the accumulation does not converge to the mean of its own frames: it "
+                "drifts " + ("brighter" if drift["bias"] > 0 else "darker") + ", an error "
+                "of the temporal pass, not of the estimator."
             )
-            if drift["drifts"]:
-                text += (
-                    " So the accumulation does not converge to the mean of its own frames: it "
-                    "drifts " + ("brighter" if drift["bias"] > 0 else "darker") + ", an error "
-                    "of the temporal pass, not of the estimator."
-                )
-        lines += [text, ""]
+    return [text, ""]
+
+
+def _flicker_verdict(meta: dict, recs: list[dict]) -> tuple[list[str], bool | None]:
+    """Flicker against the aim; whether it holds everywhere (None: not measured)."""
+    lines: list[str] = []
     flick = [r for r in recs if r.get("flicker")]
     flicker_ok = None
     if flick:
@@ -1198,6 +1194,53 @@ def _verdict_part(result, recs, cap) -> list[str]:
             "viewer, `animate`, `render --frames N`) is what accumulation buys.",
             "",
         ]
+    return lines, flicker_ok
+
+
+def _ghost_text(a: dict) -> str:
+    """The uncovered pixels' excess darkness of animation ``a`` against its control and the
+    reference (empty where not measured)."""
+    w = GHOST_WINDOWS[-1]
+    g = (a.get("ghost") or {}).get(f"uncovered_{w}")
+    c = (a.get("ghost") or {}).get("control")
+    if not (g and g.get("pixels") and c and c.get("pixels")):
+        return ""
+    excess = g["off_minus_on_mean"] - c["off_minus_on_mean"]
+    text = (
+        f" On `{a['animation']}`, the excess darkness (off − on) of the "
+        f"{g['pixels']:,} pixel-frames uncovered in the last {w} frames averages "
+        f"{g['off_minus_on_mean']:+.4f}, against {c['off_minus_on_mean']:+.4f} on the "
+        f"control (largest single pixel {g['off_minus_on_max']:.3f}, control "
+        f"{c['off_minus_on_max']:.3f}, one frame's noise): "
+        + (
+            f"{excess:+.4f} beyond the control."
+            if excess > GHOST_TOL
+            else "no darkness beyond the control's."
+        )
+    )
+    # Darker than off is a ghost only where it is darker than the truth: the pixels
+    # beside a box that just moved may still be obscured by it (the reference says).
+    tail_on, tail_off = g["ref_minus_on_p95"], g["ref_minus_off_p95"]
+    closer = abs(g["ref_minus_on_mean"]) < abs(g["ref_minus_off_mean"])
+    text += (
+        f" Against the reference there, the accumulated frame is "
+        f"{'closer' if closer else 'farther'} on the mean (reference − frame "
+        f"{g['ref_minus_on_mean']:+.4f} on, {g['ref_minus_off_mean']:+.4f} off), and "
+        f"its 95th percentile of darkness beyond the truth is {tail_on:.4f} against "
+        f"{tail_off:.4f} off: "
+        + (
+            f"a faint ghost in the tail ({tail_on - tail_off:+.4f}): some of these "
+            "pixels keep a darkness the present scene does not have."
+            if tail_on - tail_off > GHOST_TOL
+            else "no ghost."
+        )
+    )
+    return text
+
+
+def _animation_verdict(result: dict) -> tuple[list[str], tuple[int, int] | None]:
+    """Temporal on against off in the animations; (frames better, frames) or None."""
+    lines: list[str] = []
     anims = result["animations"]
     anim_better = None
     if anims:
@@ -1222,42 +1265,14 @@ def _verdict_part(result, recs, cap) -> list[str]:
             )
         )
         for a in anims:
-            w = GHOST_WINDOWS[-1]
-            g = (a.get("ghost") or {}).get(f"uncovered_{w}")
-            c = (a.get("ghost") or {}).get("control")
-            if not (g and g.get("pixels") and c and c.get("pixels")):
-                continue
-            excess = g["off_minus_on_mean"] - c["off_minus_on_mean"]
-            text += (
-                f" On `{a['animation']}`, the excess darkness (off − on) of the "
-                f"{g['pixels']:,} pixel-frames uncovered in the last {w} frames averages "
-                f"{g['off_minus_on_mean']:+.4f}, against {c['off_minus_on_mean']:+.4f} on the "
-                f"control (largest single pixel {g['off_minus_on_max']:.3f}, control "
-                f"{c['off_minus_on_max']:.3f}, one frame's noise): "
-                + (
-                    f"{excess:+.4f} beyond the control."
-                    if excess > GHOST_TOL
-                    else "no darkness beyond the control's."
-                )
-            )
-            # Darker than off is a ghost only where it is darker than the truth: the pixels
-            # beside a box that just moved may still be obscured by it (the reference says).
-            tail_on, tail_off = g["ref_minus_on_p95"], g["ref_minus_off_p95"]
-            closer = abs(g["ref_minus_on_mean"]) < abs(g["ref_minus_off_mean"])
-            text += (
-                f" Against the reference there, the accumulated frame is "
-                f"{'closer' if closer else 'farther'} on the mean (reference − frame "
-                f"{g['ref_minus_on_mean']:+.4f} on, {g['ref_minus_off_mean']:+.4f} off), and "
-                f"its 95th percentile of darkness beyond the truth is {tail_on:.4f} against "
-                f"{tail_off:.4f} off: "
-                + (
-                    f"a faint ghost in the tail ({tail_on - tail_off:+.4f}): some of these "
-                    "pixels keep a darkness the present scene does not have."
-                    if tail_on - tail_off > GHOST_TOL
-                    else "no ghost."
-                )
-            )
+            text += _ghost_text(a)
         lines += [text, ""]
+    return lines, anim_better
+
+
+def _cost_verdict(meta: dict, recs: list[dict]) -> list[str]:
+    """The temporal passes' cost on the cost scenes."""
+    lines: list[str] = []
     costs = [r for r in recs if r["scene"] in meta["cost_scenes"]]
     if costs:
         parts = []
@@ -1274,57 +1289,83 @@ def _verdict_part(result, recs, cap) -> list[str]:
             + ".",
             "",
         ]
-    if eqs:
-        identical = all(rec["first_frame_is_still_image"] for rec in recs)
-        text = "**On by default?** " + (
-            "A single `render` frame is the first of an accumulation, identical to the "
-            "temporal-off image on every scene, so it would only pay the temporal passes: "
-            "`SSOSettings.temporal` stays off for `render`. "
-            if identical
-            else "The first accumulated frame is not the still image on every scene, as the "
-            "renderer promises it is: a bug to fix before any default changes. "
-        )
-        worse = drift is not None and drift["drifts"]
-        anim_worse = anim_better is not None and anim_better[0] * 2 < anim_better[1]
-        if flicker_ok and not worse and not anim_worse:
-            text += (
-                "For sequences of frames (the viewer, `animate`, `render --frames N`) the "
-                "flicker aim holds everywhere it was measured and moving scenes lose nothing, "
-                "so those accumulate by default (`cli.settings_from_args(sequence=True)`; "
-                "`--no-temporal` turns it off)"
-                + (
-                    "."
-                    if all(met)
-                    else f", for stability: the accuracy aim at equal frame time holds on "
-                    f"{_count(met)} scenes only."
-                )
-            )
-        elif flicker_ok:
-            text += (
-                "For sequences of frames (the viewer, `animate`, `render --frames N`) the "
-                "flicker aim holds everywhere it was measured, but "
-                + (
-                    "the accumulation drifts away from the mean of its frames"
-                    + (" and " if anim_worse else "")
-                    if worse
-                    else ""
-                )
-                + (
-                    f"moving scenes get worse (lower MAE on {anim_better[0]} of "
-                    f"{anim_better[1]} animated frames)"
-                    if anim_worse
-                    else ""
-                )
-                + ", so temporal should stay opt-in (`--temporal`) until that is fixed; "
-                "steadiness is then worth turning it on for the viewer and `animate`."
-            )
-        elif flicker_ok is not None:
-            text += (
-                "The flicker aim does not hold on every scene measured, so temporal should stay "
-                "opt-in (`--temporal`) for every use."
-            )
-        lines += [text]
     return lines
+
+
+def _default_verdict(recs, met, drift, flicker_ok, anim_better) -> list[str]:
+    """Whether temporal should be on by default, for a single frame and for sequences."""
+    lines: list[str] = []
+    identical = all(rec["first_frame_is_still_image"] for rec in recs)
+    text = "**On by default?** " + (
+        "A single `render` frame is the first of an accumulation, identical to the "
+        "temporal-off image on every scene, so it would only pay the temporal passes: "
+        "`SSOSettings.temporal` stays off for `render`. "
+        if identical
+        else "The first accumulated frame is not the still image on every scene, as the "
+        "renderer promises it is: a bug to fix before any default changes. "
+    )
+    worse = drift is not None and drift["drifts"]
+    anim_worse = anim_better is not None and anim_better[0] * 2 < anim_better[1]
+    if flicker_ok and not worse and not anim_worse:
+        text += (
+            "For sequences of frames (the viewer, `animate`, `render --frames N`) the "
+            "flicker aim holds everywhere it was measured and moving scenes lose nothing, "
+            "so those accumulate by default (`cli.settings_from_args(sequence=True)`; "
+            "`--no-temporal` turns it off)"
+            + (
+                "."
+                if all(met)
+                else f", for stability: the accuracy aim at equal frame time holds on "
+                f"{_count(met)} scenes only."
+            )
+        )
+    elif flicker_ok:
+        text += (
+            "For sequences of frames (the viewer, `animate`, `render --frames N`) the "
+            "flicker aim holds everywhere it was measured, but "
+            + (
+                "the accumulation drifts away from the mean of its frames"
+                + (" and " if anim_worse else "")
+                if worse
+                else ""
+            )
+            + (
+                f"moving scenes get worse (lower MAE on {anim_better[0]} of "
+                f"{anim_better[1]} animated frames)"
+                if anim_worse
+                else ""
+            )
+            + ", so temporal should stay opt-in (`--temporal`) until that is fixed; "
+            "steadiness is then worth turning it on for the viewer and `animate`."
+        )
+    elif flicker_ok is not None:
+        text += (
+            "The flicker aim does not hold on every scene measured, so temporal should stay "
+            "opt-in (`--temporal`) for every use."
+        )
+    lines += [text]
+    return lines
+
+
+def _verdict_part(result, recs, cap) -> list[str]:
+    """One paragraph per aim, every statement read from the numbers."""
+    meta = result["meta"]
+    eqs = [(rec, equal_time(rec)) for rec in recs]
+    eqs = [(rec, eq) for rec, eq in eqs if eq is not None]
+    drift = _drift(recs, cap)
+    met = [eq["met"] for _, eq in eqs]
+    flicker_lines, flicker_ok = _flicker_verdict(meta, recs)
+    animation_lines, anim_better = _animation_verdict(result)
+    return [
+        "",
+        "### Verdict",
+        "",
+        *(_accumulation_verdict(meta, recs, eqs, cap, drift) if eqs else []),
+        *flicker_lines,
+        *animation_lines,
+        *_cost_verdict(meta, recs),
+        *(_default_verdict(recs, met, drift, flicker_ok, anim_better) if eqs else []),
+    ]
 
 
 # ----------------------------------------------------------------------------------------------
