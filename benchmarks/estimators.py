@@ -69,6 +69,7 @@ def configs() -> dict[str, SSOSettings]:
         "horizon mid at full size": new.replace_band("mid", resolution=1),
         "horizon mid 8x16": new.replace_band("mid", slices=8, steps=16),
         "horizon high 2x4": new.replace_band("high", slices=2, steps=4),
+        "horizon, low band from voxels": new.replace(low_source="voxels"),
     }
 
 
@@ -214,7 +215,7 @@ def gallery(name: str, sso: dict, refs: dict, img_dir: Path) -> str:
     img = np.concatenate(cells, axis=1)
     path = img_dir / f"estimators_{name}.png"
     Image.fromarray((np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)).save(path, optimize=True)
-    return path.relative_to(ROOT).as_posix()
+    return f"{img_dir.name}/{path.name}"  # relative to the report
 
 
 # ---------------------------------------------------------------------------------- report
@@ -326,6 +327,18 @@ def report(result: dict) -> list[str]:
         )
         cells.append(f"{rec['frame_ms'][new] / rec['frame_ms'][old]:.2f}x")
         lines.append("| " + " | ".join(cells) + " |")
+    cost = result.get("cost")
+    if cost:
+        ok = "within" if cost["ratio"] <= COST_BAR else "over"
+        lines += [
+            "",
+            f"Frame cost on {cost['scene']} at {cost['size']} (the bar's measurement, "
+            f"{cost['rounds']} interleaved rounds, {cost['date']}, load average at the start "
+            f"{cost['machine'].get('loadavg_start', ['?'])[0]}): the default "
+            f"{cost['frame_ms']['horizon (default)']:.1f} ms against "
+            f"{cost['frame_ms']['before (paper, f9b8da4 default)']:.1f} ms, "
+            f"**{cost['ratio']:.2f}x**, {ok} the {COST_BAR}x bar.",
+        ]
     lines += ["", *short_of_the_bars(result, new, old), "", *bleeding_section()]
     lines += ["", "### Every configuration, per scene", ""]
     head = (
@@ -357,8 +370,7 @@ def report(result: dict) -> list[str]:
             f"Height field against the scene: combined MAE {_f(hfo['mae'])}, SSIM "
             f"{_f(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
             "",
-            f"![{scene}: SSO default | height field | scene reference | error]"
-            f"({Path(rec['gallery']).relative_to('docs').as_posix()})",
+            f"![{scene}: SSO default | height field | scene reference | error]({rec['gallery']})",
             "",
         ]
     lines.append(END)
@@ -379,6 +391,34 @@ def write_doc(result: dict, doc: Path) -> None:
 
 
 # ---------------------------------------------------------------------------------- main
+COST_BAR = 1.5  # issue 11: the default's frame at most 1.5 x the f9b8da4 default's
+
+
+def frame_cost(args) -> dict:
+    """The default's frame against the f9b8da4 default's on ``--cost-scene`` at
+    ``--cost-size``, interleaved over ``--cost-rounds`` rounds on this machine."""
+    from _provenance import machine
+
+    size = tuple(int(v) for v in args.cost_size.split("x"))
+    scene, camera = load(args.cost_scene, args.models, size)
+    renderer = Renderer()
+    renderer.set_scene(scene)
+    cfg = configs()
+    pair = {k: cfg[k].validate() for k in ("before (paper, f9b8da4 default)", "horizon (default)")}
+    ms = frame_times(renderer, camera, size, pair, args.cost_rounds)
+    renderer.release()
+    before, new = ms["before (paper, f9b8da4 default)"], ms["horizon (default)"]
+    return {
+        "scene": args.cost_scene,
+        "size": args.cost_size,
+        "rounds": args.cost_rounds,
+        "machine": machine(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "frame_ms": ms,
+        "ratio": new / before,
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", default="400x300")
@@ -389,10 +429,27 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "estimators.json")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "quality.md")
+    ap.add_argument("--cost-scene", default="sponza", help="the frame-cost bar's scene")
+    ap.add_argument("--cost-size", default="800x600")
+    ap.add_argument("--cost-rounds", type=int, default=8)
+    ap.add_argument(
+        "--cost-only",
+        action="store_true",
+        help="time the cost bar alone (on a quiet machine) into the existing JSON and rewrite "
+        "the section",
+    )
     args = ap.parse_args(argv)
+    if args.cost_only:
+        result = json.loads(args.json.read_text())
+        result["cost"] = frame_cost(args)
+        args.json.write_text(json.dumps(result, indent=1, sort_keys=True))
+        write_doc(result, args.doc)
+        print(f"cost {result['cost']['ratio']:.2f}x; wrote {args.json} and {args.doc}")
+        return 0
     size = tuple(int(v) for v in args.size.split("x"))
     args.cache.mkdir(parents=True, exist_ok=True)
-    img_dir = ROOT / "docs" / "img"
+    img_dir = args.doc.parent / "img"  # beside the report it belongs to
+    img_dir.mkdir(parents=True, exist_ok=True)
     from _provenance import machine
 
     renderer = Renderer()
@@ -430,6 +487,7 @@ def main(argv=None) -> int:
         n = rec["configs"]["horizon (default)"]["scene"]["obscurance"]["mae"]
         o = rec["configs"]["before (paper, f9b8da4 default)"]["scene"]["obscurance"]["mae"]
         print(f"{name}: combined MAE against the scene {o:.3f} -> {n:.3f}", flush=True)
+    result["cost"] = frame_cost(args)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=1, sort_keys=True))
     write_doc(result, args.doc)
