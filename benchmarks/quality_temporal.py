@@ -220,6 +220,98 @@ def _run_flicker(renderer, camera, settings, size, frames, mask) -> tuple[list[f
     return diffs, (total / frames).astype(np.float32)
 
 
+@dataclasses.dataclass
+class _Still:
+    """A still camera on one scene: where :func:`static_scene` draws and what it measures
+    every run against (the reference, and the converged map of the same method)."""
+
+    renderer: Renderer
+    camera: object
+    size: tuple[int, int]
+    reference: dict
+    converged: object
+    runs: list[dict] = dataclasses.field(default_factory=list)
+
+    def draw(self, s: SSOSettings, **options) -> None:
+        self.renderer.render(self.camera, s, self.size, **options)
+
+    def record(self, kind: str, s: SSOSettings, maps, **extra) -> dict:
+        run = {
+            "kind": kind,
+            **extra,
+            **common.describe(s),
+            "temporal": s.temporal,
+            "metrics": _metrics(maps, self.reference),
+            "distance_to_converged": _distance(maps, self.converged),
+        }
+        self.runs.append(run)
+        return run
+
+
+def _still_reference(name, scene, default_maps, base, o: Options, reference, log):
+    """The scene reference (quality.py's where given, else traced) and what is known of it."""
+    if reference is None:
+        log(f"[temporal {name}] tracing the reference at {o.spp} spp ...")
+        traced = trace_reference(scene, default_maps, base, spp=o.spp, seed=1, threads=o.threads)
+        return _ref_arrays(traced), {"spp": traced.spp, "seconds": traced.seconds, "reused": False}
+    ref_info = {"spp": int(reference.get("spp", o.spp)), "reused": True}
+    return _ref_arrays(reference), ref_info
+
+
+def _single_flicker(view: _Still, base: SSOSettings, cap: int, o: Options, mask):
+    """The single frames' flicker with the advancing pattern, unfiltered and filtered, and the
+    filtered frames' mean: also what the accumulation should converge to (the filter's weights
+    do not depend on the values, so filtering and averaging commute up to its range clamp)."""
+    single_unf = single_advancing(common.all_bands(base, filter_radius=0))
+    single_fil = single_advancing(base)
+    f = o.flicker_frames
+    d_unf, _ = _run_flicker(view.renderer, view.camera, single_unf, view.size, f, mask)
+    d_fil, mean = _run_flicker(view.renderer, view.camera, single_fil, view.size, f, mask)
+    single_mean = {"mask": mask, "obscurance": mean[:, :, 3], "obscurance_rgb": mean[:, :, :3]}
+    out_flicker = {
+        "frames": f,
+        "single_unfiltered": _flicker(d_unf, cap),
+        "single_filtered": _flicker(d_fil, cap),
+        "single_filtered_mean": {
+            "metrics": _metrics(single_mean, view.reference),
+            "distance_to_converged": _distance(_Obscurance(single_mean), view.converged),
+        },
+    }
+    return out_flicker, single_mean
+
+
+def _accumulate(view: _Still, temporal, ns, length, flicker, default_maps, single_mean, cap):
+    """One accumulating sequence of ``length`` frames, read back after each of ``ns`` frames
+    (on a flicker scene every frame's combined map is read for the frame-to-frame change).
+    Returns the changes, whether frame 1 is the still image and the run after ``cap``."""
+    mask = default_maps.mask
+    view.renderer.reset_history()
+    previous, diffs, identical = None, [], None
+    timed_temporal = None
+    for i in range(1, length + 1):
+        keep = i in ns
+        view.draw(temporal, keep_bands=keep)
+        if flicker:
+            now = read_texture(view.renderer.combiner.output)[:, :, 3]
+            if previous is not None:
+                diffs.append(float(np.abs(now - previous)[mask].mean()))
+            previous = now
+        if not keep:
+            continue
+        maps = view.renderer.read_maps(temporal)
+        run = view.record("temporal", temporal, maps, frames=i, history=view.renderer.frame + 1)
+        if single_mean is not None:
+            # Against its intended limit: the mean of the single frames (signed: + brighter).
+            both = maps.mask & mask
+            diff = (maps.obscurance - single_mean["obscurance"])[both]
+            run["vs_single_mean"] = {"mae": float(np.abs(diff).mean()), "bias": float(diff.mean())}
+        if i == 1:  # frame 0 of an accumulation should be the still image, bit for bit
+            identical = bool(np.array_equal(maps.obscurance_rgb, default_maps.obscurance_rgb))
+        if i == cap:
+            timed_temporal = run
+    return diffs, identical, timed_temporal
+
+
 def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> dict:
     """Part 1 (and 2 and 4 where the scene is listed): a still camera on ``name``."""
     t0 = time.perf_counter()
@@ -231,93 +323,27 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
     renderer.render(camera, base, size)
     default_maps = renderer.read_maps(base)
     mask = default_maps.mask
-    if reference is None:
-        log(f"[temporal {name}] tracing the reference at {o.spp} spp ...")
-        traced = trace_reference(scene, default_maps, base, spp=o.spp, seed=1, threads=o.threads)
-        reference = _ref_arrays(traced)
-        ref_info = {"spp": traced.spp, "seconds": traced.seconds, "reused": False}
-    else:
-        ref_info = {"spp": int(reference.get("spp", o.spp)), "reused": True}
-        reference = _ref_arrays(reference)
-
+    reference, ref_info = _still_reference(name, scene, default_maps, base, o, reference, log)
     converged_s = common.all_bands(unfiltered(base), samples=o.converged_samples)
     renderer.render(camera, converged_s, size)
-    converged = renderer.read_maps(converged_s)
-
-    runs: list[dict] = []
-
-    def record(kind: str, s: SSOSettings, maps, **extra) -> dict:
-        run = {
-            "kind": kind,
-            **extra,
-            **common.describe(s),
-            "temporal": s.temporal,
-            "metrics": _metrics(maps, reference),
-            "distance_to_converged": _distance(maps, converged),
-        }
-        runs.append(run)
-        return run
-
-    configs: list[tuple[SSOSettings, dict]] = []
-    configs.append((base, record("default", base, default_maps)))
+    view = _Still(renderer, camera, size, reference, renderer.read_maps(converged_s))
+    runs = view.runs
+    configs: list[tuple[SSOSettings, dict]] = [(base, view.record("default", base, default_maps))]
     for m in o.multipliers:
         s = unfiltered(base, m)
-        renderer.render(camera, s, size)
-        configs.append((s, record("unfiltered", s, renderer.read_maps(s), multiplier=m)))
-
-    # Flicker first: the filtered single frames with the advancing pattern are also what the
-    # accumulation should converge to (their mean: the filter's weights do not depend on the
-    # values, so filtering and averaging commute up to the filter's range clamp).
+        view.draw(s)
+        configs.append((s, view.record("unfiltered", s, renderer.read_maps(s), multiplier=m)))
+    # Flicker first: the filtered single frames' mean is what accumulation should reach.
     flicker = name in o.flicker_scenes
     out_flicker, single_mean = None, None
     if flicker:
-        single_unf = single_advancing(common.all_bands(base, filter_radius=0))
-        single_fil = single_advancing(base)
-        f = o.flicker_frames
-        d_unf, _ = _run_flicker(renderer, camera, single_unf, size, f, mask)
-        d_fil, mean = _run_flicker(renderer, camera, single_fil, size, f, mask)
-        single_mean = {"mask": mask, "obscurance": mean[:, :, 3], "obscurance_rgb": mean[:, :, :3]}
-        out_flicker = {
-            "frames": f,
-            "single_unfiltered": _flicker(d_unf, cap),
-            "single_filtered": _flicker(d_fil, cap),
-            "single_filtered_mean": {
-                "metrics": _metrics(single_mean, reference),
-                "distance_to_converged": _distance(_Obscurance(single_mean), converged),
-            },
-        }
-
-    # Accumulation: one sequence, read back after N frames; on a flicker scene it runs on to
-    # the flicker count and every frame's combined map is read for the frame-to-frame change.
+        out_flicker, single_mean = _single_flicker(view, base, cap, o, mask)
     temporal = base.replace(temporal=True).validate()
     ns = accumulation_ns(cap)
     length = max(*ns, o.flicker_frames if flicker else 0)
-    renderer.reset_history()
-    previous, diffs, identical = None, [], None
-    timed_temporal = None
-    for i in range(1, length + 1):
-        keep = i in ns
-        renderer.render(camera, temporal, size, keep_bands=keep)
-        if flicker:
-            now = read_texture(renderer.combiner.output)[:, :, 3]
-            if previous is not None:
-                diffs.append(float(np.abs(now - previous)[mask].mean()))
-            previous = now
-        if keep:
-            maps = renderer.read_maps(temporal)
-            run = record("temporal", temporal, maps, frames=i, history=renderer.frame + 1)
-            if single_mean is not None:
-                # Against its intended limit: the mean of the single frames (signed: + brighter).
-                both = maps.mask & mask
-                diff = (maps.obscurance - single_mean["obscurance"])[both]
-                run["vs_single_mean"] = {
-                    "mae": float(np.abs(diff).mean()),
-                    "bias": float(diff.mean()),
-                }
-            if i == 1:  # frame 0 of an accumulation should be the still image, bit for bit
-                identical = bool(np.array_equal(maps.obscurance_rgb, default_maps.obscurance_rgb))
-            if i == cap:
-                timed_temporal = run
+    diffs, identical, timed_temporal = _accumulate(
+        view, temporal, ns, length, flicker, default_maps, single_mean, cap
+    )
     out = {
         "scene": name,
         "triangles": scene.triangle_count,
@@ -335,8 +361,7 @@ def static_scene(renderer: Renderer, name: str, o: Options, reference, log) -> d
             f"[temporal {name}] flicker {fl['single_unfiltered']['mean']:.4f} (unfiltered) / "
             f"{fl['single_filtered']['mean']:.4f} (filtered) -> {fl['accumulated']['mean']:.4f}"
         )
-
-    # Timing, interleaved (quality.time_configs): the unfiltered frames at each m, the default,
+    # Timing, interleaved (common.time_configs): the unfiltered frames at each m, the default,
     # the accumulating frame and, on the cost scenes, the other patterns.
     configs.append((temporal, timed_temporal))
     if name in o.cost_scenes:
