@@ -417,39 +417,32 @@ def _ghost_stats(values: dict[str, np.ndarray]) -> dict:
     return out
 
 
-def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
-    """Part 3: ``name`` (SCENE or SCENE:FLAG) as ``obscurances animate SCENE [--FLAG]`` renders
-    it, temporal on from t = 0."""
-    t0 = time.perf_counter()
-    size = o.size
+def _animation_named(name: str, size: tuple[int, int]):
+    """``name`` (SCENE or SCENE:FLAG) as ``obscurances animate SCENE [--FLAG]`` builds it."""
     w, h = size
     scene_name, *flags = name.split(":")
     argv = ["animate", scene_name, "--size", f"{w}x{h}", *(f"--{f}" for f in flags)]
-    args = build_parser().parse_args(argv)
-    anim = animation_from_args(args)
-    base = common.paper_centre().validate()
-    cap = int(base.temporal_frames)
-    temporal = base.replace(temporal=True).validate()
-    count = max(1, round(anim.period * o.fps))
-    measured = sorted(
-        {min(count - 1, (2 * k + 1) * count // (2 * o.anim_frames)) for k in range(o.anim_frames)}
-    )
-    windows = tuple(sorted({*GHOST_WINDOWS, cap}))
+    return animation_from_args(build_parser().parse_args(argv))
 
-    # Ghosting needs pixel-to-pixel correspondence between frames: a still camera.
+
+def _still_parts(renderer: Renderer, anim, base: SSOSettings, size):
+    """Where the parts that never move show (positions, mask) and the position tolerance, for
+    ghosting, which needs pixel-to-pixel correspondence between frames: None unless the
+    camera is still and something moves."""
     static_scene = _static_parts_scene(anim) if anim.motions else None
-    ghost = isinstance(anim.camera_path, Still) and static_scene is not None
-    if ghost:
-        renderer.set_scene(static_scene)
-        renderer.render(anim.camera_at(0.0, size), base, size)
-        still = renderer.read_maps(base)
-        static_pos, static_mask = still.position, still.mask
-        tol = 1e-4 * anim.diagonal
+    if not (isinstance(anim.camera_path, Still) and static_scene is not None):
+        return None
+    renderer.set_scene(static_scene)
+    renderer.render(anim.camera_at(0.0, size), base, size)
+    still = renderer.read_maps(base)
+    return still.position, still.mask, 1e-4 * anim.diagonal
 
-    log(
-        f"[animation {name}] {count} frames at {o.fps:g} fps, {type(anim.camera_path).__name__} "
-        f"camera, measuring frames {measured} ..."
-    )
+
+def _play(renderer, anim, temporal, measured, o: Options, still, windows, cap):
+    """The animation with temporal on from t = 0 up to the last measured frame: its maps at
+    the measured frames and, with ``still``, the pixel sets ghosting is read on (uncovered
+    within each window, and the control)."""
+    size = o.size
     history: collections.deque = collections.deque(maxlen=max(windows))
     on_maps, sets = {}, {}
     for i in range(measured[-1] + 1):
@@ -457,7 +450,8 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
         renderer.set_scene(anim.scene_at(t))
         keep = i in measured
         renderer.render(anim.camera_at(t, size), temporal, size, keep_bands=keep)
-        if ghost:
+        if still is not None:
+            static_pos, static_mask, tol = still
             pos = read_texture(renderer.gbuffer.position)
             shows_static = (
                 static_mask
@@ -466,7 +460,7 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
             )
         if keep:
             on_maps[i] = renderer.read_maps(temporal)
-            if ghost:
+            if still is not None:
                 past = list(history)
                 sets[i] = {
                     f"uncovered_{wnd}": shows_static
@@ -477,57 +471,94 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
                 # The control: static pixels that showed the static part in every frame of
                 # the last temporal_frames (nothing crossed them within the history).
                 sets[i]["control"] = shows_static & np.all(past[-cap:], axis=0)
-        if ghost:
+        if still is not None:
             history.append(shows_static)
+    return on_maps, sets
 
-    frames, pooled = [], collections.defaultdict(lambda: collections.defaultdict(list))
+
+def _ghost_frame(off, on, ref: dict, sets: dict, pooled) -> dict:
+    """Per pixel set, the darkness of temporal on against off and against the reference (the
+    values also pooled over the frames into ``pooled``)."""
+    both = off.mask & on.mask & ref["mask"]
+    out = {}
+    for key, sel in sets.items():
+        sel = sel & both
+        values = {
+            "off_minus_on": (off.obscurance - on.obscurance)[sel],
+            "ref_minus_on": (ref["obscurance"] - on.obscurance)[sel],
+            "ref_minus_off": (ref["obscurance"] - off.obscurance)[sel],
+        }
+        out[key] = _ghost_stats(values)
+        for k, v in values.items():
+            pooled[key][k].append(v)
+    return out
+
+
+def _animated_frame(renderer, anim, i: int, on, base, o: Options, traced_for: dict):
+    """Frame ``i``: temporal on (``on``), off and unfiltered against the reference traced for
+    that frame's scene and camera. There-and-back motions and the dolly repeat their poses (t
+    and period - t), where only the history differs: the same G-buffer traces to the same
+    reference (fixed seed), so ``traced_for`` keeps them by G-buffer."""
+    t = i / o.fps
+    scene = anim.scene_at(t)
+    camera = anim.camera_at(t, o.size)
+    renderer.set_scene(scene)
+    renderer.render(camera, base, o.size)
+    off = renderer.read_maps(base)
     unf = unfiltered(base)
-    # There-and-back motions and the dolly repeat their poses (t and period - t), where only
-    # the history differs: the same G-buffer traces to the same reference (fixed seed).
+    renderer.render(camera, unf, o.size)
+    single = renderer.read_maps(unf)
+    key = off.position.tobytes() + off.view.tobytes()
+    if key not in traced_for:
+        traced = trace_reference(scene, off, base, spp=o.spp, seed=1, threads=o.threads)
+        traced_for[key] = _ref_arrays(traced)
+    ref = traced_for[key]
+    frame = {
+        "index": i,
+        "t": t,
+        "history_frames": i + 1,
+        "metrics": {
+            "unfiltered": _metrics(single, ref),
+            "default": _metrics(off, ref),
+            "temporal": _metrics(on, ref),
+        },
+    }
+    return frame, off, ref
+
+
+def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
+    """Part 3: ``name`` (SCENE or SCENE:FLAG) as ``obscurances animate SCENE [--FLAG]`` renders
+    it, temporal on from t = 0."""
+    t0 = time.perf_counter()
+    size = o.size
+    anim = _animation_named(name, size)
+    base = common.paper_centre().validate()
+    cap = int(base.temporal_frames)
+    temporal = base.replace(temporal=True).validate()
+    count = max(1, round(anim.period * o.fps))
+    measured = sorted(
+        {min(count - 1, (2 * k + 1) * count // (2 * o.anim_frames)) for k in range(o.anim_frames)}
+    )
+    windows = tuple(sorted({*GHOST_WINDOWS, cap}))
+    still = _still_parts(renderer, anim, base, size)
+    ghost = still is not None
+    log(
+        f"[animation {name}] {count} frames at {o.fps:g} fps, {type(anim.camera_path).__name__} "
+        f"camera, measuring frames {measured} ..."
+    )
+    on_maps, sets = _play(renderer, anim, temporal, measured, o, still, windows, cap)
+    frames, pooled = [], collections.defaultdict(lambda: collections.defaultdict(list))
     traced_for: dict[bytes, dict] = {}
     for i in measured:
-        t = i / o.fps
-        scene = anim.scene_at(t)
-        camera = anim.camera_at(t, size)
-        renderer.set_scene(scene)
-        renderer.render(camera, base, size)
-        off = renderer.read_maps(base)
-        renderer.render(camera, unf, size)
-        single = renderer.read_maps(unf)
-        key = off.position.tobytes() + off.view.tobytes()
-        if key not in traced_for:
-            traced = trace_reference(scene, off, base, spp=o.spp, seed=1, threads=o.threads)
-            traced_for[key] = _ref_arrays(traced)
-        ref = traced_for[key]
-        on = on_maps[i]
-        frame = {
-            "index": i,
-            "t": t,
-            "history_frames": i + 1,
-            "metrics": {
-                "unfiltered": _metrics(single, ref),
-                "default": _metrics(off, ref),
-                "temporal": _metrics(on, ref),
-            },
-        }
+        frame, off, ref = _animated_frame(renderer, anim, i, on_maps[i], base, o, traced_for)
         if ghost:
-            both = off.mask & on.mask & ref["mask"]
-            frame["ghost"] = {}
-            for key, sel in sets[i].items():
-                sel = sel & both
-                values = {
-                    "off_minus_on": (off.obscurance - on.obscurance)[sel],
-                    "ref_minus_on": (ref["obscurance"] - on.obscurance)[sel],
-                    "ref_minus_off": (ref["obscurance"] - off.obscurance)[sel],
-                }
-                frame["ghost"][key] = _ghost_stats(values)
-                for k, v in values.items():
-                    pooled[key][k].append(v)
+            frame["ghost"] = _ghost_frame(off, on_maps[i], ref, sets[i], pooled)
         frames.append(frame)
         mo = frame["metrics"]["default"]["obscurance"]
         mt = frame["metrics"]["temporal"]["obscurance"]
         log(
-            f"[animation {name}] t = {t:.2f} s: MAE off {mo['mae']:.4f}, on {mt['mae']:.4f}"
+            f"[animation {name}] t = {frame['t']:.2f} s: MAE off {mo['mae']:.4f}, on "
+            f"{mt['mae']:.4f}"
             + (
                 f"; {frame['ghost'][f'uncovered_{windows[1]}']['pixels']} pixels uncovered in "
                 f"the last {windows[1]} frames"
@@ -535,7 +566,7 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
                 else ""
             )
         )
-    out = {
+    return {
         "animation": name,
         "period": anim.period,
         "fps": o.fps,
@@ -553,7 +584,6 @@ def animation(renderer: Renderer, name: str, o: Options, log) -> dict:
         else None,
         "seconds": time.perf_counter() - t0,
     }
-    return out
 
 
 def run(renderer: Renderer, args, log=print, references: dict | None = None) -> dict:
