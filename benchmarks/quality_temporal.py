@@ -1037,54 +1037,59 @@ def _animation_part(result, cap) -> list[str]:
         rows,
         "lll" + "r" * 5,
     )
-    ghosts = [a for a in anims if a.get("ghost")]
-    if ghosts:
-        lines += [
-            "",
-            "Ghosting at disocclusions (still camera): the pixels that show a static part now but "
-            "showed a moving one in at least one of the last w frames, pooled over the measured "
-            "frames; *excess darkness* = temporal off − temporal on (positive: the accumulated "
-            "frame is darker, as a ghost of the moving part's occlusion would make it), and "
-            "each against the reference (reference − frame; positive: darker than the truth). "
-            "*Control*: static pixels that nothing crossed during the last "
-            f"{cap} frames. The off frame is a single frame, so its per-pixel noise enters the "
-            "maximum and the 95th percentile; the mean is what a ghost would shift.",
-            "",
-        ]
-        rows = []
-        for a in ghosts:
-            keys = [f"uncovered_{w}" for w in a["ghost_windows"]] + ["control"]
-            for key in keys:
-                g = a["ghost"].get(key)
-                if not g or not g.get("pixels"):
-                    continue
-                label = "control" if key == "control" else f"uncovered, last {key.split('_')[1]}"
-                rows.append(
-                    [
-                        a["animation"],
-                        label,
-                        f"{g['pixels']:,}",
-                        fmt(g["off_minus_on_mean"]),
-                        fmt(g["off_minus_on_p95"]),
-                        fmt(g["off_minus_on_max"]),
-                        fmt(g["ref_minus_off_mean"]),
-                        fmt(g["ref_minus_on_mean"]),
-                    ]
-                )
-        lines += md_table(
-            [
-                "animation",
-                "pixel set",
-                "pixels",
-                "excess darkness: mean",
-                "95th pct",
-                "max",
-                "reference − off: mean",
-                "reference − on: mean",
-            ],
-            rows,
-            "ll" + "r" * 6,
-        )
+    return lines + _ghost_lines([a for a in anims if a.get("ghost")], cap)
+
+
+def _ghost_lines(ghosts: list[dict], cap: int) -> list[str]:
+    """The ghosting table of the animations with a still camera (none: no lines)."""
+    if not ghosts:
+        return []
+    lines = [
+        "",
+        "Ghosting at disocclusions (still camera): the pixels that show a static part now but "
+        "showed a moving one in at least one of the last w frames, pooled over the measured "
+        "frames; *excess darkness* = temporal off − temporal on (positive: the accumulated "
+        "frame is darker, as a ghost of the moving part's occlusion would make it), and "
+        "each against the reference (reference − frame; positive: darker than the truth). "
+        "*Control*: static pixels that nothing crossed during the last "
+        f"{cap} frames. The off frame is a single frame, so its per-pixel noise enters the "
+        "maximum and the 95th percentile; the mean is what a ghost would shift.",
+        "",
+    ]
+    rows = []
+    for a in ghosts:
+        keys = [f"uncovered_{w}" for w in a["ghost_windows"]] + ["control"]
+        for key in keys:
+            g = a["ghost"].get(key)
+            if not g or not g.get("pixels"):
+                continue
+            label = "control" if key == "control" else f"uncovered, last {key.split('_')[1]}"
+            rows.append(
+                [
+                    a["animation"],
+                    label,
+                    f"{g['pixels']:,}",
+                    fmt(g["off_minus_on_mean"]),
+                    fmt(g["off_minus_on_p95"]),
+                    fmt(g["off_minus_on_max"]),
+                    fmt(g["ref_minus_off_mean"]),
+                    fmt(g["ref_minus_on_mean"]),
+                ]
+            )
+    lines += md_table(
+        [
+            "animation",
+            "pixel set",
+            "pixels",
+            "excess darkness: mean",
+            "95th pct",
+            "max",
+            "reference − off: mean",
+            "reference − on: mean",
+        ],
+        rows,
+        "ll" + "r" * 6,
+    )
     return lines
 
 
