@@ -101,6 +101,9 @@ try:
     if what == "render":
         from obscurances.output import write_outputs
         write_outputs(m, out)
+    elif what == "reference":
+        from obscurances.trace import Reference, write_reference
+        write_reference(Reference(m, 4, 0, False, 0, 1.0, 0.0, 1), out)
     else:
         from obscurances.compare import write_figures
         a = m.arrays()
@@ -111,10 +114,10 @@ except ObscuranceError as exc:
 """
 
 
-@pytest.mark.parametrize("what", ["render", "compare"])
+@pytest.mark.parametrize("what", ["render", "reference", "compare"])
 def test_full_disk_leaves_out_as_it_was(tmp_path, what):
-    """render and compare --out on a full disk (a child under RLIMIT_FSIZE): one line, and
-    --out byte for byte as it was (before, compare left a truncated PNG)."""
+    """render, reference and compare --out on a full disk (a child under RLIMIT_FSIZE): one
+    line, and --out byte for byte as it was (before, compare left a truncated PNG)."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
