@@ -49,11 +49,10 @@ class Mutation:
     tests: tuple[str, ...] = ()  # test files expected to catch it (run first)
 
 
-S, R, OUT = (
-    "src/obscurances/settings.py",
-    "src/obscurances/reference.py",
-    "src/obscurances/output.py",
-)
+SC = "src/obscurances/settings/constants.py"
+SP = "src/obscurances/settings/patterns.py"
+SO = "src/obscurances/settings/options.py"
+R, OUT = "src/obscurances/reference.py", "src/obscurances/output.py"
 SH = "src/obscurances/shaders/"
 EFFECTS = "tests/test_effects.py"
 TRANSFER = "tests/test_transfer_quadrature.py"
@@ -65,37 +64,37 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "composite-ignores-direct",
         "--direct has no effect (the default intensity always)",
-        ((S, "np.array([settings.direct] * 3", "np.array([SSOSettings.direct] * 3"),),
+        ((SC, "np.array([settings.direct] * 3", "np.array([SSOSettings.direct] * 3"),),
         (EFFECTS,),
     ),
     Mutation(
         "composite-ignores-ambient",
         "--ambient has no effect",
-        ((S, "np.float32) * settings.ambient", "np.float32) * SSOSettings.ambient"),),
+        ((SC, "np.float32) * settings.ambient", "np.float32) * SSOSettings.ambient"),),
         (EFFECTS,),
     ),
     Mutation(
         "composite-ignores-ambient-color",
         "--ambient-color has no effect (white ambient light)",
-        ((S, "np.asarray(settings.ambient_color, np.float32)", "np.ones(3, np.float32)"),),
+        ((SC, "np.asarray(settings.ambient_color, np.float32)", "np.ones(3, np.float32)"),),
         (EFFECTS,),
     ),
     Mutation(
         "composite-ignores-light-dir",
         "--light-dir has no effect",
-        ((S, "np.asarray(settings.light_dir, np.float64)", "np.asarray(SSOSettings.light_dir)"),),
+        ((SC, "np.asarray(settings.light_dir, np.float64)", "np.asarray(SSOSettings.light_dir)"),),
         (EFFECTS,),
     ),
     Mutation(
         "light-dir-not-normalised",
         "a --light-dir that is not unit scales the direct light by its length",
-        ((S, "d = d / np.linalg.norm(d)", "d = d / 1.0"),),
+        ((SC, "d = d / np.linalg.norm(d)", "d = d / 1.0"),),
         (EFFECTS,),
     ),
     Mutation(
         "composite-ignores-background",
         "--background has no effect",
-        ((S, "[*settings.background, 1.0]", "[*SSOSettings.background, 1.0]"),),
+        ((SC, "[*settings.background, 1.0]", "[*SSOSettings.background, 1.0]"),),
         (EFFECTS,),
     ),
     Mutation(
@@ -201,7 +200,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "limit-angle-ignored",
         "--BAND-angle has no effect: every sample above the tangent plane counts (settings)",
-        ((S, "cos_limit=math.cos(math.radians(b.angle)),", "cos_limit=0.0,"),),
+        ((SC, "cos_limit=math.cos(math.radians(b.angle)),", "cos_limit=0.0,"),),
         (TRANSFER,),
     ),
     Mutation(
@@ -279,13 +278,13 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "bias-not-scaled",
         "--bias is used in world units instead of a fraction of d_max",
-        ((S, "bias=float(settings.bias) * d_max,", "bias=float(settings.bias),"),),
+        ((SC, "bias=float(settings.bias) * d_max,", "bias=float(settings.bias),"),),
         (CONSTANTS,),
     ),
     Mutation(
         "normalize-bleeding-ignored",
         "--normalize-bleeding has no effect (the occluder's raw colour always)",
-        ((S, "if settings.normalize_bleeding and mean_albedo is not None:", "if False:"),),
+        ((SC, "if settings.normalize_bleeding and mean_albedo is not None:", "if False:"),),
         (CONSTANTS,),
     ),
     Mutation(
@@ -293,7 +292,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "--BAND-dmax-abs has no effect",
         (
             (
-                S,
+                SO,
                 "float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax)",
                 "float(self.dmax)",
             ),
@@ -351,7 +350,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "--BAND-weight has no effect on --combine mean",
         (
             (
-                S,
+                SC,
                 "w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]",
                 "w = [1.0 if settings.band(b).enabled else 0.0 for b in BANDS]",
             ),
@@ -363,7 +362,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "--seed has no effect on the tile pattern",
         (
             (
-                S,
+                SP,
                 "default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])",
                 "default_rng([0, BANDS.index(band), 2])",
             ),
@@ -373,7 +372,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "temporal-frames-ignored",
         "--temporal-frames has no effect (a history of 16 frames always)",
-        ((S, "frames=int(settings.temporal_frames),", "frames=16,"),),
+        ((SC, "frames=int(settings.temporal_frames),", "frames=16,"),),
         (CONSTANTS,),
     ),
 )

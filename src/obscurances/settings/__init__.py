@@ -1,0 +1,112 @@
+"""Settings in physical units, and the packed GPU constants derived from them.
+
+Two types joined by pure functions (the split XeGTAO makes between ``GTAOSettings`` and
+``GTAOConstants``):
+
+* :class:`SSOSettings` / :class:`BandSettings` are frozen dataclasses in the units a user thinks
+  in (degrees, fractions of the scene's bounding-box diagonal, pixels). Each field carries its
+  documented range in ``metadata``; the CLI flags, their ``--help`` text and the validation are all
+  generated from it.
+* :class:`BandConstants`, :class:`FilterConstants`, :class:`TemporalConstants`,
+  :class:`CombineConstants`, :class:`CompositeConstants` are what the shaders read from a std140
+  uniform block. The GLSL declaration of each block is generated from the same field list
+  (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same objects, so no number
+  lives in both Python and GLSL.
+
+Switches and counts (transfer function, estimator, combination mode, sample pattern, sample
+count, filter radius, history length, motion vectors on or off) are GLSL ``#define`` s,
+produced by :func:`band_defines` and friends from the enums and constants below.
+
+The package, by concern (each module imports only those above it):
+
+* :mod:`.fields` - The settings' vocabulary.
+* :mod:`.tuned` - Tuned constants of the passes, each with its reason and source.
+* :mod:`.patterns` - The sample patterns' mathematics.
+* :mod:`.options` - The user's settings.
+* :mod:`.uniforms` - GPU constants.
+* :mod:`.constants` - Pure functions from settings to GPU constants and shader #defines.
+"""
+
+from __future__ import annotations
+
+from .constants import (  # noqa: F401
+    band_constants,
+    band_defines,
+    combine_constants,
+    combine_defines,
+    composite_constants,
+    enum_defines,
+    filter_constants,
+    filter_defines,
+    horizon_defines,
+    pattern_defines,
+    temporal_constants,
+    temporal_defines,
+    voxel_constants,
+    voxel_defines,
+    voxel_grid,
+)
+from .fields import (  # noqa: F401
+    BANDS,
+    Combine,
+    Estimator,
+    LowSource,
+    Pattern,
+    Transfer,
+    _check_ranges,
+    _choice,
+    _knob,
+    _range_text,
+    flag_name,
+)
+from .options import (  # noqa: F401
+    _INTEGER_FIELDS,
+    DEFAULT_HIGH,
+    DEFAULT_LOW,
+    DEFAULT_MID,
+    FILTER_MAX_RADIUS,
+    PAPER_BANDS,
+    PRESETS,
+    BandSettings,
+    SSOSettings,
+    _default_band,
+    _paper,
+)
+from .patterns import (  # noqa: F401
+    GOLDEN_FRACTION,
+    IGN_SCALE,
+    IGN_X,
+    IGN_Y,
+    PCG_INCREMENT,
+    PCG_MULTIPLIER,
+    ROTATION_TILE,
+    filter_plateau,
+    frame_angle,
+    ign_fixed_point,
+    pattern_key,
+    pcg2d,
+    rotation_tile,
+    sample_kernel,
+)
+from .tuned import (  # noqa: F401
+    FILTER_NORMAL_SQUARINGS,
+    FILTER_RIDGE,
+    FILTER_TAU,
+    MIN_MEAN_ALBEDO,
+    SURFACE_DEPTH_RATIO,
+    TEMPORAL_CLAMP_RADIUS,
+    TEMPORAL_COVERAGE,
+    TEMPORAL_NORMAL_SQUARINGS,
+    TEMPORAL_TAU,
+    UPSAMPLE_TAU,
+)
+from .uniforms import (  # noqa: F401
+    _STD140,
+    BandConstants,
+    CombineConstants,
+    CompositeConstants,
+    FilterConstants,
+    TemporalConstants,
+    UniformBlock,
+    VoxelConstants,
+)
