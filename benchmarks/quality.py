@@ -65,6 +65,10 @@ follows the filter's issue 6 section.
 Writes ``<out>/quality.md`` (tables, plots, a gallery), ``<out>/bench/quality.json`` (every raw
 number) and the images ``<out>/img/quality_*.png``; ``--report-only`` rewrites the report and
 plots from the JSON. Nothing in the report is typed by hand.
+
+This script measures; ``quality_record.py`` reads the record, ``quality_report.py`` writes the
+report (one function per section) with ``quality_choice.py``'s "Choosing the defaults", and
+``common.py`` holds what the quality benchmarks share (scenes, settings helpers, timing, tables).
 """
 
 from __future__ import annotations
