@@ -357,7 +357,10 @@ def _unprivileged(code: str) -> subprocess.CompletedProcess:
     """Run ``code`` (after ``import obscurances``) without the right to enter 0700 folders of
     others: as root, the child drops to the user 'nobody' once Python has started."""
     drop = "import os; os.setgid(65534); os.setuid(65534)\n" if os.geteuid() == 0 else ""
-    full = "import obscurances.loaders, obscurances.output\n" + drop + textwrap.dedent(code)
+    # Python's own files may lie where 'nobody' cannot read them: import what runs first.
+    imports = "obscurances.loaders, obscurances.output, obscurances.compare, obscurances.video"
+    imports += ", obscurances.renderer, obscurances.animation, obscurances.cli"
+    full = f"import {imports}\nobscurances.cli.build_parser()\n" + drop + textwrap.dedent(code)
     return subprocess.run([sys.executable, "-c", full], capture_output=True, text=True, timeout=60)
 
 
@@ -440,3 +443,23 @@ def test_reliability_doc_lists_every_case():
     cells = {c.id: "| " + c.given.replace("|", "\\|").replace("`", "'") + " |" for c in CASES}
     missing = [name for name, cell in cells.items() if cell not in doc]
     assert not missing, f"rerun benchmarks/reliability_doc.py: {missing} are not in the doc"
+
+
+def test_unreachable_compare_and_animate_paths_are_one_line(tmp_path):
+    """compare A.npz B.npz and animate --out under a folder the user may not enter: one line
+    each (Path.is_file and is_dir raised PermissionError)."""
+    locked = _locked_folder(tmp_path)
+    try:
+        out = _unprivileged(f"""
+            from obscurances.cli import main
+            a, b = {str(locked / "a.npz")!r}, {str(locked / "b.npz")!r}
+            print("compare", main(["compare", a, b]))
+            print("animate", main(["animate", "slide", "--out", {str(locked / "a.gif")!r},
+                                   "--frames", "1", "--size", "8x8"]))
+        """)
+    finally:
+        locked.chmod(0o755)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "compare 2" in out.stdout and "animate 2" in out.stdout
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 2 and all("cannot reach" in line for line in lines), lines

@@ -47,6 +47,15 @@ def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
     :class:`~obscurances.trace.Reference`)."""
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
+        try:
+            os.stat(path)
+        except FileNotFoundError:
+            pass
+        except OSError as exc:  # EACCES on a folder above it: Path.is_file would raise it
+            raise ObscuranceError(
+                f"cannot reach {label} file '{path}' ({exc.strerror or exc})",
+                "check the permissions of the file and of the folders above it",
+            ) from None
         if not path.is_file():
             what = (
                 "is a folder"

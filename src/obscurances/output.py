@@ -192,6 +192,19 @@ def check_out(out: str | os.PathLike, names: Iterable[str] = ()) -> Path:
     return out
 
 
+def check_reachable(path: str | os.PathLike) -> Path:
+    """``path`` if it can be looked at (it need not exist); one line when a folder on the way
+    cannot be entered (EACCES), where ``Path.exists`` and ``is_dir`` would raise."""
+    path = Path(path)
+    try:
+        os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        pass
+    except OSError as exc:
+        raise _cannot(path, exc) from None
+    return path
+
+
 def _nearest_existing(path: Path) -> Path:
     try:
         while not path.exists() and path != path.parent:

@@ -90,10 +90,12 @@ def animation_from_args(args: argparse.Namespace) -> Animation:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..output import check_reachable
     from ..renderer import Renderer
     from ..video import check_timing, parse_target, require_ffmpeg, write_animation
 
     check_timing(args.frames, args.fps, args.start)
+    check_reachable(args.out)
     ext = os.path.splitext(os.fspath(args.out).rstrip("/" + os.sep))[1].lower()
     if ext in (".mp4", ".gif") and os.path.isdir(args.out):  # not a frames folder by accident
         raise ObscuranceError(
