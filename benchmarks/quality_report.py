@@ -9,7 +9,7 @@ import math
 import statistics
 from pathlib import Path
 
-import quality_temporal
+import quality_temporal_report
 from common import (
     FILTER_MIN_GAIN,
     MULTIRES_MAX_LOSS,
@@ -781,7 +781,7 @@ def scene_sections(result: dict) -> list[str]:
 def temporal_section(result: dict) -> list[str]:
     if "temporal" not in result:
         return []
-    return [*quality_temporal.section(result["temporal"]), ""]
+    return [*quality_temporal_report.section(result["temporal"]), ""]
 
 
 ESTIMATORS_BEGIN, ESTIMATORS_END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
