@@ -440,35 +440,88 @@ def _angle_set_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], 
     return lines, angle_choice
 
 
+def _seed_mean(E: str, b: str, n: int):
+    """``pick(rec)``: the runs of band ``b`` at ``n`` samples (the samples study around the
+    ``E`` centre) averaged over the seeds (errors), with the centre seed's times."""
+
+    def pick(rec):
+        runs = [r for _, r in find(rec, "samples", center=E, band=b, value=n)]
+        if not runs:
+            return None
+        timed = next((r for r in runs if "frame_ms" in r), runs[0])
+        mean = {
+            m: {k: statistics.mean(r["metrics"][m][k] for r in runs) for k in ("mae", "ssim")}
+            for m in METRIC_MAPS
+        }
+        return {**timed, "metrics": mean}
+
+    return pick
+
+
+def _band_count(recs: list[dict], E: str, b: str, cur_n: int, counts, tol_set: float) -> int:
+    """Band ``b``'s sample count chosen: the best count better beyond the noise, else the
+    cheapest within ``tol_set`` of the current MAE and SSIM_TOL of its SSIM, else the current."""
+    current = _seed_mean(E, b, cur_n)
+    better = None
+    for n in counts:
+        if n == cur_n:
+            continue
+        v = versus(recs, E, _seed_mean(E, b, n), current)
+        if _better(v) and (better is None or v["ratio"] < better[1]):
+            better = (n, v["ratio"])
+    if better is not None:
+        return better[0]
+    cheaper = []
+    for n in counts:
+        if n >= cur_n:
+            continue
+        v = versus(recs, E, _seed_mean(E, b, n), current)
+        if (
+            v["ratio"] is not None
+            and v["ratio"] - 1.0 <= tol_set
+            and (v["dssim"] or 0.0) >= -SSIM_TOL
+        ):
+            cheaper.append(n)
+    return min(cheaper) if cheaper else cur_n
+
+
+def _band_count_rows(recs: list[dict], E: str, b: str, cur_n: int, counts, chosen: int) -> list:
+    """Band ``b``'s rows of the samples table: each count against the current one."""
+    current = _seed_mean(E, b, cur_n)
+    rows = []
+    for n in counts:
+        pick = _seed_mean(E, b, n)
+        v = versus(recs, E, pick, current)
+        ms = [
+            pass_cost(pick(rec), b) + pass_cost(pick(rec), f"{b}_filter")
+            for rec in recs
+            if pick(rec) is not None and "pass_ms" in pick(rec)
+        ]
+        label = f"{n}" + (" (current)" if n == cur_n else "")
+        if n == chosen:
+            label = f"**{label}**"
+        cells = ["–", "–", "–"] if n == cur_n else _vs_cells(v)[:3]
+        rows.append([b, label, *cells, fmt(statistics.median(ms), 2) if ms else "–"])
+    return rows
+
+
 def _samples_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dict[str, int]]:
-    """Each band's sample count alone (the samples study): the lines, the counts chosen."""
+    """Each band's sample count alone (the samples study): the lines, the counts chosen. Also
+    judged on the combined map: with the paper's estimator the count moves the value as well as
+    the noise (fewer samples can bring a band closer to its traced band while the frame moves
+    away), so a band's own error would mislead here as well."""
     d = meta["defaults"]
-    counts_chosen: dict[str, int] = {}
-    lines: list[str] = []
-    # Samples, one band at a time (the samples study): also judged on the combined map. With
-    # the paper's estimator the count moves the value as well as the noise (fewer samples can
-    # bring a band closer to its traced band while the frame moves away), so a band's own
-    # error would mislead here as well.
     tol_set, n_seeds = seed_mean_noise(recs, E)
-
-    def seed_mean(b: str, n: int):
-        """``pick(rec)``: the runs of ``b`` at ``n`` samples averaged over the seeds (errors),
-        with the centre seed's times."""
-
-        def pick(rec):
-            runs = [r for _, r in find(rec, "samples", center=E, band=b, value=n)]
-            if not runs:
-                return None
-            timed = next((r for r in runs if "frame_ms" in r), runs[0])
-            mean = {
-                m: {k: statistics.mean(r["metrics"][m][k] for r in runs) for k in ("mae", "ssim")}
-                for m in METRIC_MAPS
-            }
-            return {**timed, "metrics": mean}
-
-        return pick
-
-    lines += [
+    counts_chosen: dict[str, int] = {}
+    rows = []
+    for b in BANDS:
+        cur_n = int(d["bands"][b]["samples"])
+        counts = sorted(
+            {t["value"] for rec in recs for t, _ in find(rec, "samples", center=E, band=b)}
+        )
+        counts_chosen[b] = _band_count(recs, E, b, cur_n, counts, tol_set)
+        rows += _band_count_rows(recs, E, b, cur_n, counts, counts_chosen[b])
+    lines = [
         "Samples, one band at a time (the others at their defaults), on the combined map, each "
         f"count's error the mean over {n_seeds} seeds of the pattern: a count replaces the "
         "current one when it is better on the geometric mean and beyond the seed spread on more "
@@ -479,53 +532,6 @@ def _samples_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], di
         "cheaper only where its loss cannot be told from the choice of seed. *ms*: the band's "
         "pass + filter, fastest frame, median over the scenes.",
         "",
-    ]
-    rows = []
-    for b in BANDS:
-        cur_n = int(d["bands"][b]["samples"])
-        counts = sorted(
-            {t["value"] for rec in recs for t, _ in find(rec, "samples", center=E, band=b)}
-        )
-        chosen = cur_n
-        better = None
-        current = seed_mean(b, cur_n)
-        for n in counts:
-            if n == cur_n:
-                continue
-            v = versus(recs, E, seed_mean(b, n), current)
-            if _better(v) and (better is None or v["ratio"] < better[1]):
-                better = (n, v["ratio"])
-        if better is not None:
-            chosen = better[0]
-        else:
-            cheaper = []
-            for n in counts:
-                if n >= cur_n:
-                    continue
-                v = versus(recs, E, seed_mean(b, n), current)
-                if (
-                    v["ratio"] is not None
-                    and v["ratio"] - 1.0 <= tol_set
-                    and (v["dssim"] or 0.0) >= -SSIM_TOL
-                ):
-                    cheaper.append(n)
-            if cheaper:
-                chosen = min(cheaper)
-        counts_chosen[b] = chosen
-        for n in counts:
-            pick = seed_mean(b, n)
-            v = versus(recs, E, pick, current)
-            ms = [
-                pass_cost(pick(rec), b) + pass_cost(pick(rec), f"{b}_filter")
-                for rec in recs
-                if pick(rec) is not None and "pass_ms" in pick(rec)
-            ]
-            label = f"{n}" + (" (current)" if n == cur_n else "")
-            if n == chosen:
-                label = f"**{label}**"
-            cells = ["–", "–", "–"] if n == cur_n else _vs_cells(v)[:3]
-            rows.append([b, label, *cells, fmt(statistics.median(ms), 2) if ms else "–"])
-    lines += [
         *md_table(
             ["band", "samples", "combined MAE vs current", "better / worse", "SSIM change", "ms"],
             rows,
@@ -533,7 +539,6 @@ def _samples_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], di
         ),
         "",
     ]
-
     return lines, counts_chosen
 
 
