@@ -348,6 +348,42 @@ def _band_angle_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     return lines
 
 
+def _pick_set(E: str, angles):
+    """``pick(rec)``: the angleset run of ``angles`` around the ``E`` centre."""
+    return lambda rec: one(rec, "angleset", center=E, angles=list(angles))
+
+
+def _scored_angle_sets(recs: list[dict], E: str, sets, cur_angles: list[float]) -> list[tuple]:
+    """Every other angle set as (MAE ratio to the current, angles, :func:`versus`), lowest
+    first."""
+    scored = []
+    for a in sets:
+        if list(a) == cur_angles:
+            continue
+        v = versus(recs, E, _pick_set(E, a))
+        if v["n"]:
+            scored.append((v["ratio"], a, v))
+    scored.sort(key=lambda x: x[0])
+    return scored
+
+
+def _angle_set_rows(recs: list[dict], E: str, scored: list[tuple], chosen) -> list[list[str]]:
+    """The angle-set table's rows: combined, colour-bleeding and band MAE against the current."""
+    rows = []
+    for _ratio, a, v in scored:
+        vc = versus(recs, E, _pick_set(E, a), map_name="obscurance_rgb")
+        vb = {b: versus(recs, E, _pick_set(E, a), map_name=b) for b in BANDS}
+        rows.append(
+            [
+                "/".join(f"{x:g}°" for x in a) + (" **(chosen)**" if list(a) == chosen else ""),
+                *_vs_cells(v)[:3],
+                pct(vc["ratio"] - 1.0),
+                ", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
+            ]
+        )
+    return rows
+
+
 def _angle_set_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], list[float]]:
     """The three limit angles together (the angleset study): the lines, the angles chosen."""
     d = meta["defaults"]
@@ -358,37 +394,14 @@ def _angle_set_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], 
     sets = sorted({tuple(t["angles"]) for rec in recs for t, _ in find(rec, "angleset", center=E)})
     angle_choice = cur_angles
     if sets:
-
-        def pick_set(a):
-            return lambda rec: one(rec, "angleset", center=E, angles=list(a))
-
-        scored = []
-        for a in sets:
-            if list(a) == cur_angles:
-                continue
-            v = versus(recs, E, pick_set(a))
-            if v["n"]:
-                scored.append((v["ratio"], a, v))
-        scored.sort(key=lambda x: x[0])
+        scored = _scored_angle_sets(recs, E, sets, cur_angles)
         best = scored[0] if scored else None
         if best is not None and _better(best[2]):
             angle_choice = list(best[1])
         spreads = [
             (seed_spread(rec, E) or 0.0) / metric(one(rec, "centre", center=E)) for rec in recs
         ]
-        rows = []
-        for _ratio, a, v in scored[:ANGLE_SET_ROWS]:
-            vc = versus(recs, E, pick_set(a), map_name="obscurance_rgb")
-            vb = {b: versus(recs, E, pick_set(a), map_name=b) for b in BANDS}
-            rows.append(
-                [
-                    "/".join(f"{x:g}°" for x in a)
-                    + (" **(chosen)**" if list(a) == angle_choice else ""),
-                    *_vs_cells(v)[:3],
-                    pct(vc["ratio"] - 1.0),
-                    ", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
-                ]
-            )
+        rows = _angle_set_rows(recs, E, scored[:ANGLE_SET_ROWS], angle_choice)
         worst = scored[-1] if scored else None
         lines += [
             "Then the three angles together: every combination of "
