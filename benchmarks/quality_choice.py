@@ -604,13 +604,36 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     return lines
 
 
+def _band_filter(recs: list[dict], E: str, b: str, comb: str, cur: int) -> tuple:
+    """Band ``b`` filtered against unfiltered over the scenes (:func:`band_equal_time`): the
+    radius tried, the MAE ratios at the same samples and within the same cost, the scenes
+    better / worse beyond the seed spread, the scenes measured and the filter's relative cost."""
+    same_r, eq_r, wins, losses, n = [], [], 0, 0, 0
+    radius = cur
+    costs = []
+    for rec in recs:
+        bt = band_equal_time(rec, E, b, comb)
+        if bt is None:
+            continue
+        n += 1
+        f_mae = metric(bt["filtered"], "mae", b)
+        radius = bt["filtered"]["bands"][b]["filter_radius"]
+        if bt["same"] is not None:
+            same_r.append(f_mae / metric(bt["same"], "mae", b))
+        eq_r.append(f_mae / bt["mae_budget"])
+        spread = seed_spread(rec, E, "mae", b) or 0.0
+        wins += f_mae < bt["mae_budget"] - spread
+        losses += f_mae > bt["mae_budget"] + spread
+        costs.append(bt["cost"] / bt["cost_unfiltered"] - 1.0)
+    return radius, same_r, eq_r, wins, losses, n, costs
+
+
 def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dict[str, int]]:
     """Each band filtered against unfiltered within its cost: the lines, the radii chosen."""
     d = meta["defaults"]
     comb_d = d["combine"]
     radii: dict[str, int] = {}
     lines: list[str] = []
-    # 5. Filter per band.
     lines += [
         f"### Filter per band (centre `{E}`)",
         "",
@@ -628,23 +651,7 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
     rows, options = [], []
     for b in BANDS:
         cur = d["bands"][b]["filter_radius"]
-        same_r, eq_r, wins, losses, n = [], [], 0, 0, 0
-        radius = cur
-        costs = []
-        for rec in recs:
-            bt = band_equal_time(rec, E, b, comb_d)
-            if bt is None:
-                continue
-            n += 1
-            f_mae = metric(bt["filtered"], "mae", b)
-            radius = bt["filtered"]["bands"][b]["filter_radius"]
-            if bt["same"] is not None:
-                same_r.append(f_mae / metric(bt["same"], "mae", b))
-            eq_r.append(f_mae / bt["mae_budget"])
-            spread = seed_spread(rec, E, "mae", b) or 0.0
-            wins += f_mae < bt["mae_budget"] - spread
-            losses += f_mae > bt["mae_budget"] + spread
-            costs.append(bt["cost"] / bt["cost_unfiltered"] - 1.0)
+        radius, same_r, eq_r, wins, losses, n, costs = _band_filter(recs, E, b, comb_d, cur)
         if cur > 0:  # on unless the unfiltered band is better within its cost
             on = not (n > 0 and 2 * losses > n and (geomean(eq_r) or 1.0) > 1.0)
         else:  # an option only: it adds a filter's cost to the frame
