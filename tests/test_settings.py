@@ -122,3 +122,21 @@ def test_angle_of_ninety_degrees_is_allowed():
 def test_unknown_choice_is_a_settings_error():
     with pytest.raises(SettingsError, match="use one of sqrt, linear, exp, ao"):
         SSOSettings(transfer="cubic")
+
+
+def test_settings_errors_carry_their_key_and_each_front_end_words_it(tmp_path):
+    from obscurances.errors import SettingsError
+    from obscurances.settings_io import load_settings
+    from obscurances.viewer.panel import panel_label
+
+    with pytest.raises(SettingsError) as e:
+        SSOSettings().replace_band("low", dmax=-1.0).validate()
+    err = e.value
+    assert err.key == "low.dmax"
+    assert str(err).startswith("--low-dmax = -1 is outside")  # the command line's flag
+    assert str(err.worded(lambda k: k)).startswith("low.dmax = -1")  # a settings file's key
+    assert str(err.worded(panel_label)).startswith("low band: dmax = -1")  # the viewer's label
+    f = tmp_path / "bad.toml"
+    f.write_text("seed = -3\n")
+    with pytest.raises(SettingsError, match=r"'.*bad.toml': seed -3 is not a whole number"):
+        load_settings(f)

@@ -648,12 +648,16 @@ def test_animate_moves_the_sphere_and_p_pauses(display, tmp_path, renderer):
         replay(tmp_path, events),
     )
     a2, a45 = png(tmp_path / "a2.png"), png(tmp_path / "a45.png")
-    assert mean_diff(a2, a45) > 3.0, "the sphere did not move"
+    # The sphere moved: a share of the image changed clearly (a mean difference over the whole
+    # image sat within 10 % of its threshold and moved with unrelated settings).
+    changed = (np.abs(a2.astype(int) - a45.astype(int)).max(axis=2) > 24).mean()
+    assert changed > 0.01, f"the sphere did not move ({changed:.2%} of the pixels changed)"
     np.testing.assert_array_equal(png(tmp_path / "a47.png"), png(tmp_path / "a50.png"))
     base = load_scene("default")
-    moved = Animation(base).scene_at(45 / 30)
-    expected = images(offscreen(renderer, moved, frame_camera(base, (W, H))))["final"]
-    assert_matches("viewer_animated", a45, expected)
+    for k, shot in ((2, a2), (45, a45)):
+        moved = Animation(base).scene_at(k / 30)
+        expected = images(offscreen(renderer, moved, frame_camera(base, (W, H))))["final"]
+        assert_matches(f"viewer_animated_{k}", shot, expected)
 
 
 def test_fly_with_right_button_and_w(display, tmp_path):

@@ -57,7 +57,36 @@ class ModelError(ObscuranceError):
 
 
 class SettingsError(ObscuranceError):
-    """A setting outside its documented range."""
+    """A setting outside its documented range.
+
+    ``key`` names the setting to blame where there is one (``"low.dmax"``, ``"bleeding"``, the
+    TOML key); the problem and the fix then hold ``{setting}`` where its name goes. The message
+    names the command-line flag (``--low-dmax``); each other front end words it in its own
+    vocabulary with :meth:`worded` (a settings file its keys, the viewer its labels).
+    """
+
+    def __init__(self, problem: str, fix: str | None = None, key: str | None = None):
+        self.key = key
+        self.template = (problem, fix)
+        super().__init__(*self._fill(flag_of))
+
+    def _fill(self, name) -> tuple[str, str | None]:
+        problem, fix = self.template
+        if self.key is None:
+            return problem, fix
+        n = name(self.key)
+        return problem.replace("{setting}", n), fix.replace("{setting}", n) if fix else fix
+
+    def worded(self, name) -> SettingsError:
+        """This error with the setting named by ``name(key)`` (e.g. ``lambda k: k``)."""
+        if self.key is None:
+            return self
+        return SettingsError(*self._fill(name))
+
+
+def flag_of(key: str) -> str:
+    """The command-line flag of a settings key: ``flag_of("low.dmax") == "--low-dmax"``."""
+    return "--" + key.replace(".", "-").replace("_", "-")
 
 
 class GLUnavailableError(ObscuranceError):

@@ -27,7 +27,6 @@ import enum
 import json
 import math
 import os
-import re
 from pathlib import Path
 from typing import Any
 
@@ -247,14 +246,5 @@ def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> S
     except SettingsError as exc:
         if str(p) in exc.problem:
             raise
-        raise SettingsError(f"settings file '{p}': {_file_keys(exc.problem)}", exc.fix) from None
-
-
-def _file_keys(text: str) -> str:
-    """Validation messages name CLI flags; in a file the keys are ``low.angle``, ``bleeding``."""
-    text = re.sub(
-        r"--(low|mid|high)-([a-z][a-z-]*)",
-        lambda m: f"{m.group(1)}.{m.group(2).replace('-', '_')}",
-        text,
-    )
-    return re.sub(r"--([a-z][a-z-]*)", lambda m: m.group(1).replace("-", "_"), text)
+        exc = exc.worded(lambda key: key)  # in a file the setting is its key: low.angle
+        raise SettingsError(f"settings file '{p}': {exc.problem}", exc.fix) from None

@@ -58,6 +58,7 @@ from .fields import (  # noqa: F401
     _knob,
     _range_text,
     flag_name,
+    setting_key,
 )
 from .options import (  # noqa: F401
     _INTEGER_FIELDS,

@@ -119,9 +119,16 @@ def _check_ranges(obj: Any, prefix: str) -> None:
         if bad:
             unit = f" {meta['unit']}" if meta["unit"] else ""
             raise SettingsError(
-                f"{flag_name(prefix, f.name)} = {value:g} is outside {_range_text(meta)}{unit}",
+                f"{{setting}} = {value:g} is outside {_range_text(meta)}{unit}",
                 f"give a value in that range ({meta['help'].rstrip('.')})",
+                key=setting_key(prefix, f.name),
             )
+
+
+def setting_key(prefix: str, name: str) -> str:
+    """The settings key of a field (its TOML name): ``setting_key('low', 'dmax') == 'low.dmax'``;
+    :class:`~obscurances.errors.SettingsError` carries it, each front end words it."""
+    return f"{prefix}.{name}" if prefix else name
 
 
 def flag_name(prefix: str, name: str) -> str:

@@ -23,7 +23,7 @@ from .fields import (
     _check_ranges,
     _choice,
     _knob,
-    flag_name,
+    setting_key,
 )
 
 # Largest filter half-width (band pixels): 2 x 16 + 1 taps per axis is already far beyond what
@@ -113,7 +113,7 @@ class BandSettings:
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
                 raise SettingsError(
-                    f"{flag_name(band, name)} must be an integer", "give a whole number"
+                    "{setting} must be an integer", "give a whole number", setting_key(band, name)
                 )
         _check_ranges(self, band)
         return self
@@ -375,26 +375,32 @@ class SSOSettings:
             self.band(name).validate(name)
         n = self.temporal_frames
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
-            raise SettingsError("--temporal-frames must be an integer", "give a whole number")
+            raise SettingsError(
+                "{setting} must be an integer", "give a whole number", "temporal_frames"
+            )
         v = self.voxel_resolution
         if not isinstance(v, (int, np.integer)) or isinstance(v, bool):
-            raise SettingsError("--voxel-resolution must be an integer", "give a whole number")
+            raise SettingsError(
+                "{setting} must be an integer", "give a whole number", "voxel_resolution"
+            )
         s = self.seed  # the patterns use 32 bits of it: a larger seed would wrap silently
         if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or not 0 <= s < 2**32:
             raise SettingsError(
-                f"--seed {s!r:.40} is not a whole number in [0, 2^32)", "give e.g. --seed 7"
+                f"{{setting}} {s!r:.40} is not a whole number in [0, 2^32)",
+                "give e.g. {setting} 7",
+                "seed",
             )
         _check_ranges(self, "")
         for name in ("ambient_color", "background"):
             c = np.asarray(getattr(self, name))
             if c.shape != (3,) or not np.isfinite(c).all() or (c < 0).any():
                 raise SettingsError(
-                    f"{flag_name('', name)} must be three finite values >= 0", "give it as R,G,B"
+                    "{setting} must be three finite values >= 0", "give it as R,G,B", name
                 )
         d = np.asarray(self.light_dir)
         if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
             raise SettingsError(
-                "--light-dir must be a non-zero finite 3-vector", "give it as X,Y,Z"
+                "{setting} must be a non-zero finite 3-vector", "give it as X,Y,Z", "light_dir"
             )
         if not any(self.band(b).enabled for b in BANDS):
             raise SettingsError("every band is disabled", "enable at least one of low, mid, high")

@@ -26,7 +26,7 @@ from ..settings import SSOSettings
 from .capture import save_png, write_f12
 from .controls import Controls, ViewCamera
 from .modes import ViewPass, check_mode, view_mode
-from .panel import Panel
+from .panel import Panel, panel_label
 from .reference import ReferenceMaps, reference_stats
 from .replay import Replay, short
 
@@ -329,7 +329,7 @@ class Viewer:
         try:
             self.settings = settings.validate()
         except SettingsError as exc:
-            self.fail(str(exc), "settings")
+            self.fail(str(exc.worded(panel_label)), "settings")
             return False
         if self.error_source == "settings":
             self.error = ""

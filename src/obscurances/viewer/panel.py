@@ -24,6 +24,13 @@ _LINEAR_KNOBS = {"angle", "bleeding", "bias"}
 LABEL_WIDTH = 104
 
 
+def panel_label(key: str) -> str:
+    """A setting as the panel names it: ``"low.dmax"`` -> ``"low band: dmax"``."""
+    band, _, name = key.rpartition(".")
+    label = name.replace("_", " ")
+    return f"{band} band: {label}" if band else label
+
+
 def panel_width(window_width: int) -> int:
     """The settings panel's first width: 30 % of the window between 250 and 380 pixels (at
     800x600 it took 380, nearly half the window), never wider than the window."""
@@ -261,7 +268,7 @@ class Panel:
             if imgui.button(f"preset {name}"):
                 self.app.settings = SSOSettings.preset(name)
                 self.app.note(f"settings of preset '{name}' (--preset {name})", 2.0)
-            imgui.set_item_tooltip(f"flag: --preset {name}; TOML: preset = \"{name}\"")
+            imgui.set_item_tooltip(f'flag: --preset {name}; TOML: preset = "{name}"')
 
     def _reference(self) -> None:
         imgui = self.imgui
