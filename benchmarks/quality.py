@@ -204,7 +204,11 @@ def parse_args(argv=None) -> argparse.Namespace:
         action="store_true",
         help="rewrite the report from <out>/bench/quality.json",
     )
-    a = p.parse_args(argv)
+    return _with_defaults(p.parse_args(argv))
+
+
+def _with_defaults(a: argparse.Namespace) -> argparse.Namespace:
+    """The flags left out set to the full run's defaults, or to ``--quick``'s."""
     quick = {"size": (200, 150), "spp": 64, "samples": (4, 16, 64), "rounds": 1, "frames": 1}
     full = {"size": (400, 300), "spp": 256, "samples": SAMPLES, "rounds": 3, "frames": 2}
     for key, value in (quick if a.quick else full).items():
