@@ -296,6 +296,22 @@ def compute_obscurances(
                 f"{missing} is missing",
                 "pass position, normal, albedo and projection, or depth= and projection",
             )
+    position, normal, albedo, projection, mask = _checked_gbuffer(
+        position, normal, albedo, projection, mask
+    )
+    h, w = mask.shape
+    diagonal = _checked_diagonal(diagonal, position, mask)
+    safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
+    with _renderer(renderer) as r:
+        check_memory((w, h), is_software(r.ctx))
+        r.scene = None
+        r.render_gbuffer_arrays(safe, normal, albedo, mask, projection, settings, diagonal)
+        return r.read_maps(settings.resolved(diagonal))
+
+
+def _checked_gbuffer(position, normal, albedo, projection, mask) -> tuple:
+    """compute_obscurances' arrays, converted and checked (shapes, finite surface values,
+    coordinates the shaders can square, non-zero normals), each with a SettingsError."""
     position = _array(position, "position", 3)
     h, w = position.shape[:2]
     normal, albedo = _array(normal, "normal", 3), _array(albedo, "albedo", 3)
@@ -338,9 +354,13 @@ def compute_obscurances(
         raise SettingsError(
             "normal has zero vectors on surface pixels", "pass unit normals facing the camera"
         )
-    safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
+    return position, normal, albedo, projection, mask
+
+
+def _checked_diagonal(diagonal: object, position: np.ndarray, mask: np.ndarray) -> float:
+    """The scene scale: given, or the diagonal of the visible points' bounding box."""
     if diagonal is None:
-        pts = safe[mask]
+        pts = position[mask]
         diagonal = float(np.linalg.norm(pts.max(0) - pts.min(0))) or 1.0
     diagonal = _real(diagonal, "diagonal")
     if not (math.isfinite(diagonal) and diagonal > 0):
@@ -348,11 +368,7 @@ def compute_obscurances(
             f"diagonal = {diagonal!r} must be a finite length > 0 (the scene's scale)",
             "pass the scene's bounding-box diagonal in world units, or leave it out",
         )
-    with _renderer(renderer) as r:
-        check_memory((w, h), is_software(r.ctx))
-        r.scene = None
-        r.render_gbuffer_arrays(safe, normal, albedo, mask, projection, settings, diagonal)
-        return r.read_maps(settings.resolved(diagonal))
+    return diagonal
 
 
 def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
