@@ -90,6 +90,8 @@ def animation_from_args(args: argparse.Namespace) -> Animation:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..api import check_memory
+    from ..gl import is_software
     from ..output import check_reachable
     from ..renderer import Renderer
     from ..video import check_timing, parse_target, require_ffmpeg, write_animation
@@ -109,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     animation = animation_from_args(args)
     renderer = Renderer()
     renderer.check_size(args.size)
+    check_memory(args.size, is_software(renderer.ctx))
     started = time.perf_counter()
     count = args.frames if args.frames is not None else max(1, round(animation.period * args.fps))
     path = write_animation(
