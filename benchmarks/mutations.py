@@ -52,7 +52,13 @@ class Mutation:
 SC = "src/obscurances/settings/constants.py"
 SP = "src/obscurances/settings/patterns.py"
 SO = "src/obscurances/settings/options.py"
-R, OUT = "src/obscurances/reference.py", "src/obscurances/output.py"
+R_COMBINE = "src/obscurances/reference/combine.py"
+R_COMPOSITE = "src/obscurances/reference/composite.py"
+R_HORIZON = "src/obscurances/reference/horizon.py"
+R_OBSCURANCE = "src/obscurances/reference/obscurance.py"
+R_OCCLUDER = "src/obscurances/reference/occluder.py"
+R_TRANSFER = "src/obscurances/reference/transfer.py"
+OUT = "src/obscurances/output.py"
 SH = "src/obscurances/shaders/"
 EFFECTS = "tests/test_effects.py"
 TRANSFER = "tests/test_transfer_quadrature.py"
@@ -106,8 +112,8 @@ MUTATIONS: tuple[Mutation, ...] = (
                 "max(dot(n, light_dir.xyz), 0.0)",
                 "abs(dot(n, light_dir.xyz))",
             ),
-            (R, "ndl = np.maximum(", "ndl = np.abs("),
-            (R, ".sum(-1, keepdims=True), 0)", ".sum(-1, keepdims=True))"),
+            (R_COMPOSITE, "ndl = np.maximum(", "ndl = np.abs("),
+            (R_COMPOSITE, ".sum(-1, keepdims=True), 0)", ".sum(-1, keepdims=True))"),
         ),
         (EFFECTS,),
     ),
@@ -159,7 +165,7 @@ MUTATIONS: tuple[Mutation, ...] = (
                 "return 1.0 - exp(-x);",
             ),
             (
-                R,
+                R_TRANSFER,
                 "return ((1.0 - np.exp(-x)) / (1.0 - np.exp(F32(-1.0)))).astype(F32)",
                 "return (1.0 - np.exp(-x)).astype(F32)",
             ),
@@ -172,7 +178,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         (
             (SH + "transfer.glsl", "return sqrt(x);", "return x;"),
             (
-                R,
+                R_TRANSFER,
                 "if kind == Transfer.SQRT:\n        return np.sqrt(x)",
                 "if kind == Transfer.SQRT:\n        return x",
             ),
@@ -189,7 +195,7 @@ MUTATIONS: tuple[Mutation, ...] = (
                 "SSO_TRANSFER_LINEAR\n    return sqrt(x);",
             ),
             (
-                R,
+                R_TRANSFER,
                 "if kind == Transfer.LINEAR:\n        return x",
                 "if kind == Transfer.LINEAR:\n        return np.sqrt(x)",
             ),
@@ -208,7 +214,11 @@ MUTATIONS: tuple[Mutation, ...] = (
         "the limit-angle test dropped from the acceptance (shader and twin)",
         (
             (SH + "obscurance.frag", "h > d * cos_limit && h > bias", "h > bias"),
-            (R, "(hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))", "(hgt > F32(c.bias))"),
+            (
+                R_OBSCURANCE,
+                "(hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))",
+                "(hgt > F32(c.bias))",
+            ),
         ),
         (TRANSFER,),
     ),
@@ -217,7 +227,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "the paper's estimator divides by every sample, not the accepted ones (shader and twin)",
         (
             (SH + "obscurance.frag", "? sum / accepted :", "? sum / float(SSO_SAMPLES) :"),
-            (R, "total / np.maximum(accepted, 1)[:, None]", "total / F32(c.samples)"),
+            (R_OBSCURANCE, "total / np.maximum(accepted, 1)[:, None]", "total / F32(c.samples)"),
         ),
         (TRANSFER,),
     ),
@@ -231,7 +241,7 @@ MUTATIONS: tuple[Mutation, ...] = (
                 "sum / float(SSO_SAMPLES)",
             ),
             (
-                R,
+                R_OBSCURANCE,
                 "(total + (c.samples - accepted)[:, None]) / F32(c.samples)",
                 "total / F32(c.samples)",
             ),
@@ -244,7 +254,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         (
             (SH + "occluder.glsl", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
             (
-                R,
+                R_OCCLUDER,
                 "(F32(1.0 - bleeding) + col * F32(bleeding))",
                 "(F32(bleeding) + col * F32(1.0 - bleeding))",
             ),
@@ -257,7 +267,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "the horizon estimator closes the sectors of hits beyond d_max (shader and twin)",
         (
             (SH + "horizon.frag", "* vec4(c, 1.0) : vec4(1.0);", "* vec4(c, 1.0) : vec4(0.0);"),
-            (R, "np.c_[col, np.ones_like(rho)], 1", "np.c_[col, np.ones_like(rho)], 0"),
+            (R_HORIZON, "np.c_[col, np.ones_like(rho)], 1", "np.c_[col, np.ones_like(rho)], 0"),
         ),
         (TRANSFER,),
     ),
@@ -267,7 +277,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         (
             (SH + "horizon.frag", "sso_transfer(dist / d_max)", "sso_transfer(0.0)"),
             (
-                R,
+                R_HORIZON,
                 "rho = transfer(np.where(dist < d_max, dist / d_max, 0), c.transfer)",
                 "rho = transfer(np.zeros_like(dist), c.transfer)",
             ),
@@ -341,7 +351,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "--combine min multiplies the bands (shader and twin)",
         (
             (SH + "combine.frag", "o = min(o, b[i]);", "o *= b[i];"),
-            (R, "out = np.minimum(out, b)", "out = out * b"),
+            (R_COMBINE, "out = np.minimum(out, b)", "out = out * b"),
         ),
         (EFFECTS,),
     ),

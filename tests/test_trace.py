@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from obscurances import builtin, reference, render_scene
+from obscurances import builtin, render_scene
 from obscurances.cli import reference as reference_command
 from obscurances.compare import compare_maps
 from obscurances.errors import ObscuranceError, SettingsError
@@ -286,12 +286,30 @@ def test_deterministic_and_independent_of_threads():
     assert not np.array_equal(a.bands["low"], c.bands["low"])
 
 
-def test_sample_texture_matches_the_reference_sampler():
+def _bilinear_by_hand(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """GL's bilinear lookup, written out independently: the whole image decoded from sRGB first,
+    row 0 at the top is v = 1, repeat wrap, texel centres at +0.5."""
+    from obscurances.color import srgb_to_linear
+
+    lin = srgb_to_linear(texture[::-1, :, :3] / 255.0)
+    th, tw = lin.shape[:2]
+    x, y = uv[:, 0] * tw - 0.5, uv[:, 1] * th - 0.5
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+
+    def at(yy, xx):
+        return lin[yy % th, xx % tw]
+
+    top = at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx
+    return top * (1 - fy) + (at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx) * fy
+
+
+def test_sample_texture_is_gls_bilinear_lookup():
     rng = np.random.default_rng(0)
     tex = rng.integers(0, 256, (5, 7, 4), dtype=np.uint8)
     uv = rng.uniform(-1.5, 2.5, (500, 2))
     np.testing.assert_allclose(
-        sample_texture(tex, uv), reference._sample_bilinear(tex, uv), rtol=1e-5, atol=1e-6
+        sample_texture(tex, uv), _bilinear_by_hand(tex, uv), rtol=1e-5, atol=1e-6
     )
 
 
@@ -313,7 +331,7 @@ def test_hit_colour_is_base_times_vertex_colour_times_texture():
         expected = (
             part.base_color
             * (w[i] @ colors[f])
-            * reference._sample_bilinear(tex, (w[i] @ uvs[f])[None])[0]
+            * _bilinear_by_hand(tex, (w[i] @ uvs[f])[None])[0]
         )
         np.testing.assert_allclose(got[i], expected, rtol=1e-5)
     np.testing.assert_allclose(got[3:], [[0.2, 0.3, 0.4]] * 2)

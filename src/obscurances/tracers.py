@@ -209,11 +209,12 @@ def _interp(values: np.ndarray, faces: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def sample_texture(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Linear RGB of an sRGB (H, W, 4) uint8 texture at GL uvs, as ``reference._sample_bilinear``.
+    """Linear RGB of an sRGB (H, W, 4) uint8 texture at GL uvs: the one texture sampler (the
+    tracer's hit colours and the G-buffer twin, ``reference.gbuffer``).
 
-    Same conventions (row 0 at the top is v = 1, repeat wrap, texel centres at +0.5, decode before
-    filtering), but it decodes only the four taps through a lookup table instead of the whole
-    image, so it costs nothing per call for large textures.
+    GL's conventions: row 0 at the top is v = 1, repeat wrap, texel centres at +0.5, decode
+    before filtering; only the four taps are decoded (a lookup table), so it costs nothing per
+    call for large textures.
     """
     th, tw = texture.shape[:2]
     uv = np.nan_to_num(np.asarray(uv, np.float64), nan=0.0, posinf=0.0, neginf=0.0)

@@ -1,0 +1,107 @@
+"""``voxelize.vert`` / ``.geom`` / ``.frag``: the scene's voxel grid."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene import Scene
+from ..settings import (
+    VoxelConstants,
+)
+from ._common import F32
+
+
+def _triangle_box_overlap(v: np.ndarray) -> np.ndarray:
+    """(P,) bool: triangles (P, 3, 3), relative to their cell's centre, touch the cell
+    [-1/2, 1/2]³ (closed). The separating-axis test of Akenine-Möller, "Fast 3D Triangle-Box
+    Overlap Testing" (JGT 2001): the box's 3 axes, the triangle's normal, and the 9 cross
+    products of its edges with the axes; ``voxelize.frag``'s ``sso_overlap`` is its twin."""
+    h = F32(0.5)
+    out = np.ones(len(v), bool)
+    for axis in range(3):  # the box's faces
+        out &= (v[:, :, axis].min(axis=1) <= h) & (v[:, :, axis].max(axis=1) >= -h)
+    edges = (v[:, 1] - v[:, 0], v[:, 2] - v[:, 1], v[:, 0] - v[:, 2])
+    normal = np.cross(edges[0], edges[1])
+    r = h * np.abs(normal).sum(axis=1)
+    out &= np.abs((normal * v[:, 0]).sum(axis=1)) <= r  # the triangle's plane
+    unit = np.eye(3, dtype=F32)
+    for e in edges:
+        for axis in range(3):
+            a = np.cross(e, unit[axis])
+            p = (v * a[:, None, :]).sum(axis=2)
+            r = h * np.abs(a).sum(axis=1)
+            out &= (p.min(axis=1) <= r) & (p.max(axis=1) >= -r)
+    return out
+
+
+def scene_triangles(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every triangle of ``scene`` in world units, (T, 3, 3) float32, with each one's least and
+    largest linear albedo per channel, (T, 3) each: base colour × vertex colours (a textured
+    part's texture can bring any value in [0, base colour])."""
+    tris, lows, highs = [], [], []
+    for part in scene.parts:
+        t = np.asarray(part.positions, F32)[part.faces]
+        base = np.asarray(part.base_color, F32)
+        if part.colors is not None:
+            c = np.asarray(part.colors, F32)[part.faces] * base
+            lo, hi = c.min(axis=1), c.max(axis=1)
+        else:
+            lo = hi = np.broadcast_to(base, (len(t), 3))
+        if part.texture is not None and part.uvs is not None:
+            lo = np.zeros_like(lo)
+        tris.append(t)
+        lows.append(lo)
+        highs.append(hi)
+    return np.concatenate(tris), np.concatenate(lows), np.concatenate(highs)
+
+
+def voxelize(
+    triangles: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    v: VoxelConstants,
+    chunk: int = 1 << 20,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The voxel grid of ``triangles`` (T, 3, 3) world units, as ``voxelize.*`` makes it.
+
+    A cell is occupied when a triangle touches it (closed cell, :func:`_triangle_box_overlap`):
+    the exact conservative voxelisation, which the GPU reaches by rasterising each triangle,
+    widened by half a cell, on its dominant axis's plane, then testing the cells of each column
+    that the triangle's plane crosses. Returns ``occupied`` (nx, ny, nz) bool and, per cell, the
+    least and largest albedo (nx, ny, nz, 3) of the triangles touching it: the GPU keeps the
+    colour of whichever wrote last, a value between the two.
+    """
+    dims = np.asarray(v.shape)
+    g = (np.asarray(triangles, np.float64) - v.origin[:3]) / v.cell_size
+    g = g.astype(F32)
+    area = np.cross(g[:, 1] - g[:, 0], g[:, 2] - g[:, 0])
+    keep = (area != 0).any(axis=1)  # degenerate triangles make no fragment on the GPU
+    g, low, high = g[keep], np.asarray(low, F32)[keep], np.asarray(high, F32)[keep]
+    first = np.clip(np.floor(g.min(axis=1)).astype(np.int64), 0, dims - 1)
+    last = np.clip(np.floor(g.max(axis=1)).astype(np.int64), 0, dims - 1)
+    span = last - first + 1
+    counts = span.prod(axis=1)
+    occupied = np.zeros(tuple(dims), bool)
+    lo_col = np.full((*dims, 3), np.inf, F32)
+    hi_col = np.full((*dims, 3), -np.inf, F32)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    t0 = 0
+    while t0 < len(g):  # candidate (triangle, cell) pairs, about `chunk` at a time
+        t1 = int(np.searchsorted(starts, starts[t0] + chunk, side="right"))
+        t1 = max(t1 - 1, t0 + 1)
+        tri = np.repeat(np.arange(t0, t1), counts[t0:t1])
+        local = np.arange(len(tri)) - np.repeat(starts[t0:t1] - starts[t0], counts[t0:t1])
+        s = span[tri]
+        cell = first[tri] + np.stack(
+            [local % s[:, 0], (local // s[:, 0]) % s[:, 1], local // (s[:, 0] * s[:, 1])], axis=1
+        )
+        rel = g[tri] - (cell.astype(F32) + F32(0.5))[:, None, :]
+        hit = _triangle_box_overlap(rel)
+        c, tri = cell[hit], tri[hit]
+        idx = (c[:, 0], c[:, 1], c[:, 2])
+        occupied[idx] = True
+        for ch in range(3):
+            np.minimum.at(lo_col[..., ch], idx, low[tri, ch])
+            np.maximum.at(hi_col[..., ch], idx, high[tri, ch])
+        t0 = t1
+    return occupied, lo_col, hi_col
