@@ -25,7 +25,7 @@
 #include "albedo.glsl"
 #include "normal.glsl"
 
-// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes/base.py).
 // Eight, the most GL 4.5 guarantees a fragment shader.
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)

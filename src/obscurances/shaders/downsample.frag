@@ -23,7 +23,7 @@
 #define SSO_SCALE 2
 #endif
 
-// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes/base.py).
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;
 #ifndef SSO_MOTION

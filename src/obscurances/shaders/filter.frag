@@ -58,7 +58,7 @@
 #include "filter_constants"
 #include "normal.glsl"
 
-// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes/base.py).
 layout(rgba32f) readonly uniform image2D u_band;
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)

@@ -35,7 +35,7 @@
 #include "normal.glsl"
 #include "occluder.glsl"
 
-// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes.py).
+// Read-only images, not samplers: the same texels, far cheaper reads on llvmpipe (passes/base.py).
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 

@@ -37,7 +37,7 @@
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
 // An image, not a sampler: on llvmpipe an imageLoad costs far less than a texelFetch (as the
-// 2-D inputs, passes.py); its unit is fixed here (passes.VOXEL_IMAGE_UNIT, after the two 2-D
+// 2-D inputs, passes/base.py); its unit is fixed here (passes.VOXEL_IMAGE_UNIT, after the two 2-D
 // images), since moderngl sets no image3D uniform.
 layout(rgba8, binding = SSO_VOXEL_UNIT) readonly uniform image3D u_voxels;
 

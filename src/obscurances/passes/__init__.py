@@ -1,0 +1,79 @@
+"""GPU passes: one class per shader file, each with a NumPy twin in :mod:`obscurances.reference`.
+
+=======================  ===================  ============================
+class                    fragment shader      reference function
+=======================  ===================  ============================
+:class:`GBufferPass`     ``gbuffer.frag``     :func:`reference.gbuffer`
+:class:`DownsamplePass`  ``downsample.frag``  :func:`reference.downsample`
+:class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
+:class:`HorizonPass`     ``horizon.frag``     :func:`reference.horizon`
+:class:`TemporalPass`    ``temporal.frag``    :func:`reference.temporal`
+:class:`FilterPass`      ``filter.frag``      :func:`reference.filter`
+:class:`CombinePass`     ``combine.frag``     :func:`reference.combine`, then
+                         (``composite.glsl``) :func:`reference.composite`
+=======================  ===================  ============================
+
+Every pass owns its output textures and framebuffer, reads exact texels of its inputs (no
+filtering: each output pixel reads exact G-buffer texels) and takes its
+constants as :class:`~obscurances.settings.UniformBlock` s (one, or a tuple of them bound to
+consecutive binding points). Textures are in GL orientation
+(row 0 at the bottom); :func:`read_texture` returns images top row first.
+
+Inputs are read-only images (``layout(rgba32f) readonly uniform image2D``, ``imageLoad``) where a
+shader declares them so, samplers (``texelFetch``) otherwise; :meth:`_FullscreenPass._draw` binds
+each by its declared type. The values are the same bits; the cost is not: on llvmpipe an
+``imageLoad`` costs much less than a ``texelFetch`` of the same texel (measured; why, in llvmpipe's
+generated code, was not investigated), and the image passes are bound by their reads. Measured on
+Crytek Sponza at 800x600 (in-process interleaved A/B, medians of 16 frames, two runs on a loaded
+2-core machine): high band 88 -> 51 and 96 -> 75 ms, mid 16.4 -> 12.8 and 17.3 -> 14.5, low 6.1 ->
+4.8 and 6.4 -> 4.8, the filters 24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63, the
+downsampling 14.5 -> 11.9, the temporal passes (``--temporal``) a quarter less; every map bit for
+bit the same, still and temporal. A shader keeps at most 8 images (the least GL 4.5 guarantees a
+fragment shader); the combination reads exactly 8.
+
+The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w the albedo's code,
+``albedo.glsl``, 0 on background) and ``normal`` (RG16F, octahedral, ``normal.glsl``).
+:func:`read_gbuffer` unpacks it.
+"""
+
+from __future__ import annotations
+
+from .base import (  # noqa: F401
+    GL_IMAGE_2D,
+    GL_SRGB8_ALPHA8,
+    MOTION_DTYPE,
+    NORMAL_DTYPE,
+    OBSCURANCE_DTYPE,
+    POSITION_DTYPE,
+    Constants,
+    _blocks,
+    _FullscreenPass,
+    read_texture,
+    write_texture,
+)
+from .combine import (  # noqa: F401
+    CombinePass,
+)
+from .downsample import (  # noqa: F401
+    DownsamplePass,
+    read_gbuffer,
+)
+from .filter import (  # noqa: F401
+    FilterPass,
+)
+from .gbuffer import (  # noqa: F401
+    GBufferPass,
+    _GpuPart,
+    _same_array,
+    _same_mesh,
+)
+from .horizon import HorizonPass  # noqa: F401
+from .obscurance import ObscurancePass  # noqa: F401
+from .temporal import (  # noqa: F401
+    TemporalPass,
+)
+from .voxels import (  # noqa: F401
+    VOXEL_IMAGE_UNIT,
+    VoxelizePass,
+    VoxelObscurancePass,
+)
