@@ -20,8 +20,6 @@ change starts afresh. :class:`Maps` is what one frame reads back, in the layout 
 from __future__ import annotations
 
 import functools
-import time
-from dataclasses import dataclass, field, fields
 
 import moderngl
 import numpy as np
@@ -29,6 +27,7 @@ import numpy as np
 from .camera import Camera, focal_px
 from .errors import SettingsError
 from .gl import ProgramCache, create_context, make_current
+from .maps import Maps
 from .passes import (
     CombinePass,
     DownsamplePass,
@@ -58,6 +57,7 @@ from .settings import (
     temporal_constants,
     voxel_constants,
 )
+from .timing import PassClock, check_frames
 
 PASS_NAMES: tuple[str, ...] = (
     "gbuffer",
@@ -73,55 +73,6 @@ PASS_NAMES: tuple[str, ...] = (
     "high_filter",
     "combine",  # with the composite (phase 4), drawn by the same pass
 )
-
-
-@dataclass(eq=False)
-class Maps:
-    """One frame's maps, top row first, in the layout of ``maps.npz``.
-
-    position : (H, W, 3) float32 camera-space position (x right, y up, −z forward), 0 on background.
-    normal : (H, W, 3) float32 unit camera-space normal facing the camera, 0 on background.
-    albedo : (H, W, 3) float32 linear diffuse colour, 0 on background.
-    mask : (H, W) bool, True where a surface is.
-    low, mid, high : (H, W) float32 scalar obscurance per band (after its filter, upsampled to
-        full size), 1 = fully open.
-    low_rgb, mid_rgb, high_rgb : (H, W, 3) float32 per-band obscurance with colour bleeding.
-    obscurance : (H, W) float32 combined scalar obscurance, 1 = fully open.
-    obscurance_rgb : (H, W, 3) float32 combined obscurance with colour bleeding.
-    final : (H, W, 3) float32 linear RGB lit image.
-    view, projection : (4, 4) float32 camera matrices (OpenGL conventions, column vectors).
-    settings : JSON string of every setting used, reaches in world units.
-    """
-
-    position: np.ndarray
-    normal: np.ndarray
-    albedo: np.ndarray
-    mask: np.ndarray
-    low: np.ndarray
-    mid: np.ndarray
-    high: np.ndarray
-    low_rgb: np.ndarray
-    mid_rgb: np.ndarray
-    high_rgb: np.ndarray
-    obscurance: np.ndarray
-    obscurance_rgb: np.ndarray
-    final: np.ndarray
-    view: np.ndarray
-    projection: np.ndarray
-    settings: str
-    timings_ms: dict[str, float] = field(default_factory=dict)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The arrays of ``maps.npz`` (``settings`` as a 0-d unicode array)."""
-        out = {}
-        for f in fields(self):
-            if f.name == "timings_ms":
-                continue
-            v = getattr(self, f.name)
-            out[f.name] = (
-                np.asarray(v) if f.name in ("settings", "mask") else np.asarray(v, np.float32)
-            )
-        return out
 
 
 def _current(method):
@@ -227,7 +178,7 @@ class Renderer:
             raise RuntimeError("Renderer.render needs a scene: call set_scene first")
         size = self.check_size(size)
         settings.validate()
-        clock = _PassClock(self.ctx, timing, timer, self._queries)
+        clock = PassClock(self.ctx, timing, timer, self._queries)
 
         # Phase 1: G-buffer (with motion vectors from the previous frame's camera and part
         # positions when accumulating over time a scene whose parts move: an animation's next
@@ -286,8 +237,7 @@ class Renderer:
         with ``settings.temporal`` they accumulate, a still view converging to ``frames`` times
         the samples (up to ``temporal_frames``). ``timing`` and ``keep_bands`` apply to the last
         frame, whose composite texture is returned."""
-        if frames < 1:
-            raise SettingsError(f"--frames {frames} must be at least 1", "give a positive count")
+        check_frames(frames)
         for i in range(frames):
             last = i == frames - 1
             out = self.render(camera, settings, size, timing and last, keep_bands and last)
@@ -314,7 +264,7 @@ class Renderer:
             )
         h, w = mask.shape
         self.check_size((w, h))
-        clock = _PassClock(self.ctx, timing)
+        clock = PassClock(self.ctx, timing)
         self.gbuffer.upload(position, normal, albedo, mask)
         self.view = np.eye(4)
         self.projection = np.asarray(projection, np.float64)
@@ -332,87 +282,27 @@ class Renderer:
         diagonal: float,
         focal: float,
         mean_albedo: np.ndarray,
-        clock: _PassClock,
+        clock: PassClock,
         keep_bands: bool = True,
         temporal: tuple[np.ndarray, np.ndarray, bool, bool] | None = None,
     ) -> None:
         """Phases 1b to 4 on the G-buffer. ``temporal``: (previous view, previous projection,
         restart, moving: the G-buffer has motion vectors) when accumulating over time, None for
         a frame of its own."""
-        size = self.gbuffer.size
-        motion = temporal is not None and temporal[3]
         # Phase 1b: the G-buffer at each smaller size an enabled band asks for.
-        sources: dict[str, GBufferPass | DownsamplePass] = {}
-        for b in BANDS:
-            k = settings.band(b).resolution if settings.band(b).enabled else 1
-            if k == 1:
-                sources[b] = self.gbuffer
-                continue
-            if k not in self.levels:
-                self.levels[k] = DownsamplePass(self.ctx, self.programs, k)
-            if self.levels[k] not in sources.values():  # once per frame per size
-                self.levels[k].render(self.gbuffer, motion)
-            sources[b] = self.levels[k]
+        sources = self._levels(settings, temporal is not None and temporal[3])
         clock.lap("downsample")
-
-        # Phase 2: obscurances, one pass per band at its source's size. A disabled band is a
-        # full-size texture of ones, so that the combination reads three inputs regardless.
-        outputs = {}
-        self.constants = {}
-        family = "horizon" if settings.estimator == Estimator.HORIZON else "sampled"
-        self.bands = dict(self._band_passes[family])
-        for b in BANDS:
-            src = sources[b]
-            k = 1 if src is self.gbuffer else src.scale
-            c = band_constants(
-                settings, b, diagonal, focal / k, src.size[1], mean_albedo, self.frame
-            )
-            self.constants[b] = c
-            if b == "low" and settings.low.enabled and settings.low_source == LowSource.VOXELS:
-                outputs[b] = self._voxel_low(settings, src, c, clock)
-            elif settings.band(b).enabled:
-                outputs[b] = self.bands[b].render(src, c)
-            else:
-                self.bands[b].clear(size)
-                outputs[b] = self.bands[b].output
-            clock.lap(b)
-
+        # Phase 2: obscurances, one pass per band at its source's size.
+        outputs = self._bands(settings, sources, diagonal, focal, mean_albedo, clock)
         # Phase 2b: with temporal accumulation, each enabled band blended with its history,
         # before the filter: the history holds the raw band, whose per-frame range the
         # neighbourhood clamp needs, and the filter then fits its lines to the converged signal.
         self.temporal_constants = {}
         if temporal is not None:
-            previous_view, previous_projection, restart, moving = temporal
-            # Current camera space to the previous one, for the history's normals.
-            rotation = previous_view[:3, :3] @ self.view[:3, :3].T
-            # Still scene: current camera space to the previous clip space, for the motion.
-            camera = {}
-            if not moving:
-                back = previous_projection @ previous_view @ np.linalg.inv(self.view)
-                camera = {"reproject": back, "projection": self.projection}
-        for b in BANDS:
-            if temporal is not None and settings.band(b).enabled:
-                src = sources[b]
-                k = 1 if src is self.gbuffer else src.scale
-                tc = temporal_constants(
-                    settings, size, k, focal, previous_projection, rotation, **camera
-                )
-                self.temporal_constants[b] = tc
-                outputs[b] = self.temporals[b].render(src, outputs[b], tc, restart)
-                clock.lap(f"{b}_temporal")
-
+            self._accumulate_bands(settings, sources, outputs, focal, temporal, clock)
         # Phase 2c: each enabled band filtered at its own size, where its radius is not 0.
-        self.filter_constants = {}
-        for b in BANDS:
-            src = sources[b]
-            k = 1 if src is self.gbuffer else src.scale
-            fc = filter_constants(settings, b, focal / k)
-            self.filter_constants[b] = fc
-            if settings.band(b).enabled and fc.radius > 0:
-                outputs[b] = self.filters[b].render(src, outputs[b], fc)
-                clock.lap(f"{b}_filter")  # only passes that ran are timed
+        self._filter_bands(settings, sources, outputs, focal, clock)
         self.band_maps = dict(outputs)
-
         # Phases 3 and 4: combination, with the upsampling of the bands below full size, and
         # the composite, in one pass.
         self.combiner.render(
@@ -425,6 +315,85 @@ class Renderer:
         )
         self._bands_kept = keep_bands
         clock.lap("combine")
+
+    def _source_scale(self, source: GBufferPass | DownsamplePass) -> int:
+        return 1 if source is self.gbuffer else source.scale
+
+    def _levels(self, settings: SSOSettings, motion: bool) -> dict:
+        """Phase 1b: per band, the G-buffer or the downsampled level it is computed on."""
+        sources: dict[str, GBufferPass | DownsamplePass] = {}
+        for b in BANDS:
+            k = settings.band(b).resolution if settings.band(b).enabled else 1
+            if k == 1:
+                sources[b] = self.gbuffer
+                continue
+            if k not in self.levels:
+                self.levels[k] = DownsamplePass(self.ctx, self.programs, k)
+            if self.levels[k] not in sources.values():  # once per frame per size
+                self.levels[k].render(self.gbuffer, motion)
+            sources[b] = self.levels[k]
+        return sources
+
+    def _bands(self, settings, sources, diagonal, focal, mean_albedo, clock) -> dict:
+        """Phase 2: each band's texture. A disabled band is a full-size texture of ones, so
+        that the combination reads three inputs regardless."""
+        outputs = {}
+        self.constants = {}
+        family = "horizon" if settings.estimator == Estimator.HORIZON else "sampled"
+        self.bands = dict(self._band_passes[family])
+        for b in BANDS:
+            src = sources[b]
+            k = self._source_scale(src)
+            c = band_constants(
+                settings, b, diagonal, focal / k, src.size[1], mean_albedo, self.frame
+            )
+            self.constants[b] = c
+            if b == "low" and settings.low.enabled and settings.low_source == LowSource.VOXELS:
+                outputs[b] = self._voxel_low(settings, src, c, clock)
+            elif settings.band(b).enabled:
+                outputs[b] = self.bands[b].render(src, c)
+            else:
+                self.bands[b].clear(self.gbuffer.size)
+                outputs[b] = self.bands[b].output
+            clock.lap(b)
+        return outputs
+
+    def _accumulate_bands(self, settings, sources, outputs, focal, temporal, clock) -> None:
+        """Phase 2b: each enabled band blended with its reprojected history (in ``outputs``)."""
+        previous_view, previous_projection, restart, moving = temporal
+        # Current camera space to the previous one, for the history's normals.
+        rotation = previous_view[:3, :3] @ self.view[:3, :3].T
+        # Still scene: current camera space to the previous clip space, for the motion.
+        camera = {}
+        if not moving:
+            back = previous_projection @ previous_view @ np.linalg.inv(self.view)
+            camera = {"reproject": back, "projection": self.projection}
+        for b in BANDS:
+            if settings.band(b).enabled:
+                src = sources[b]
+                tc = temporal_constants(
+                    settings,
+                    self.gbuffer.size,
+                    self._source_scale(src),
+                    focal,
+                    previous_projection,
+                    rotation,
+                    **camera,
+                )
+                self.temporal_constants[b] = tc
+                outputs[b] = self.temporals[b].render(src, outputs[b], tc, restart)
+                clock.lap(f"{b}_temporal")
+
+    def _filter_bands(self, settings, sources, outputs, focal, clock) -> None:
+        """Phase 2c: each enabled band filtered at its own size (in ``outputs``)."""
+        self.filter_constants = {}
+        for b in BANDS:
+            src = sources[b]
+            fc = filter_constants(settings, b, focal / self._source_scale(src))
+            self.filter_constants[b] = fc
+            if settings.band(b).enabled and fc.radius > 0:
+                outputs[b] = self.filters[b].render(src, outputs[b], fc)
+                clock.lap(f"{b}_filter")  # only passes that ran are timed
 
     def _voxel_low(self, settings, source, constants, clock) -> moderngl.Texture:
         """The low band from the voxel grid: the scene voxelised as it is this frame, then
@@ -490,17 +459,6 @@ class Renderer:
         ]
 
     @_current
-    def reload_shaders(self) -> None:
-        """Recompile every shader from disk on the next frame (the viewer's F5).
-
-        Set :data:`obscurances.gl.SHADER_DIR_ENV` to read them from a folder instead of the
-        installed package.
-        """
-        for p in self._image_pass_objects():
-            p.forget_programs()
-        self.gbuffer.forget_programs()
-        self.programs.clear()
-
     @_current
     def release(self) -> None:
         """Free every GL object this renderer made."""
@@ -508,67 +466,3 @@ class Renderer:
         for p in self._image_pass_objects():
             p.release_all()
         self.programs.clear()
-
-
-TIMERS = ("wall", "gpu")
-
-
-class _PassClock:
-    """Milliseconds per pass; free when timing is off. ``timer`` "wall": wall clock, each pass
-    closed by ``ctx.finish()`` (llvmpipe rasterises at the flush, so its GL timer queries do not
-    measure the draws); "gpu": GL timer queries (``GL_TIME_ELAPSED``) around each pass, no
-    finish between them, the GPU's own time, what a GPU driver should be measured by."""
-
-    def __init__(
-        self,
-        ctx: moderngl.Context,
-        enabled: bool,
-        timer: str = "wall",
-        pool: list[moderngl.Query] | None = None,
-    ):
-        if timer not in TIMERS:
-            raise SettingsError(
-                f"timer '{timer}' is not one of {', '.join(TIMERS)}",
-                "use 'wall' on a software rasteriser, 'gpu' on a GPU",
-            )
-        self.ctx, self.enabled, self.laps = ctx, enabled, {}
-        self.gpu = enabled and timer == "gpu"
-        # moderngl cannot delete a query object: the renderer keeps one pool and reuses it.
-        self._pool = pool if pool is not None else []
-        self._done: list[tuple[str, moderngl.Query]] = []
-        self._open: moderngl.Query | None = None
-        if self.gpu:
-            self._begin()
-        elif enabled:
-            ctx.finish()
-        self.t = time.perf_counter()
-
-    def _begin(self) -> None:
-        n = len(self._done)
-        if n == len(self._pool):
-            self._pool.append(self.ctx.query(time=True))
-        self._open = self._pool[n]
-        self._open.__enter__()  # glBeginQuery; ended by the next lap
-
-    def lap(self, name: str) -> None:
-        if not self.enabled:
-            return
-        if self.gpu:
-            self._open.__exit__(None, None, None)
-            self._done.append((name, self._open))
-            self._begin()
-            return
-        self.ctx.finish()
-        now = time.perf_counter()
-        self.laps[name] = (now - self.t) * 1e3
-        self.t = now
-
-    def close(self) -> dict[str, float]:
-        """The laps (waiting for the GPU's query results)."""
-        if self.gpu and self._open is not None:
-            self._open.__exit__(None, None, None)  # the query begun after the last lap
-            self._open = None
-            for name, query in self._done:
-                self.laps[name] = query.elapsed / 1e6
-            self._done = []
-        return self.laps

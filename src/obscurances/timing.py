@@ -13,7 +13,12 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from .errors import SettingsError
+
+if TYPE_CHECKING:
+    import moderngl
 
 TIMERS = ("auto", "wall", "gpu")
 
@@ -23,8 +28,6 @@ def check_frames(frames: int | None, most: int | None = None, flag: str = "--fra
     own default. Raises :class:`~obscurances.errors.SettingsError` naming ``flag``."""
     if frames is None or (frames >= 1 and (most is None or frames <= most)):
         return
-    from .errors import SettingsError
-
     if most is None:
         raise SettingsError(f"{flag} {frames} must be at least 1", "give a positive count")
     raise SettingsError(f"{flag} {frames} is outside 1..{most}", "give a positive frame count")
@@ -150,3 +153,68 @@ def interleaved_laps(
                 renderer.render(camera, settings, size, timing=True, keep_bands=False)
                 laps.append(dict(renderer.timings_ms))
     return out
+
+
+# Per-pass laps of a frame (Renderer.render(timing=True)): the same core for every pass.
+PASS_TIMERS = ("wall", "gpu")  # how PassClock measures ("auto" is the CLI's choice)
+
+
+class PassClock:
+    """Milliseconds per pass; free when timing is off. ``timer`` "wall": wall clock, each pass
+    closed by ``ctx.finish()`` (llvmpipe rasterises at the flush, so its GL timer queries do not
+    measure the draws); "gpu": GL timer queries (``GL_TIME_ELAPSED``) around each pass, no
+    finish between them, the GPU's own time, what a GPU driver should be measured by."""
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        enabled: bool,
+        timer: str = "wall",
+        pool: list[moderngl.Query] | None = None,
+    ):
+        if timer not in PASS_TIMERS:
+            raise SettingsError(
+                f"timer '{timer}' is not one of {', '.join(PASS_TIMERS)}",
+                "use 'wall' on a software rasteriser, 'gpu' on a GPU",
+            )
+        self.ctx, self.enabled, self.laps = ctx, enabled, {}
+        self.gpu = enabled and timer == "gpu"
+        # moderngl cannot delete a query object: the renderer keeps one pool and reuses it.
+        self._pool = pool if pool is not None else []
+        self._done: list[tuple[str, moderngl.Query]] = []
+        self._open: moderngl.Query | None = None
+        if self.gpu:
+            self._begin()
+        elif enabled:
+            ctx.finish()
+        self.t = time.perf_counter()
+
+    def _begin(self) -> None:
+        n = len(self._done)
+        if n == len(self._pool):
+            self._pool.append(self.ctx.query(time=True))
+        self._open = self._pool[n]
+        self._open.__enter__()  # glBeginQuery; ended by the next lap
+
+    def lap(self, name: str) -> None:
+        if not self.enabled:
+            return
+        if self.gpu:
+            self._open.__exit__(None, None, None)
+            self._done.append((name, self._open))
+            self._begin()
+            return
+        self.ctx.finish()
+        now = time.perf_counter()
+        self.laps[name] = (now - self.t) * 1e3
+        self.t = now
+
+    def close(self) -> dict[str, float]:
+        """The laps (waiting for the GPU's query results)."""
+        if self.gpu and self._open is not None:
+            self._open.__exit__(None, None, None)  # the query begun after the last lap
+            self._open = None
+            for name, query in self._done:
+                self.laps[name] = query.elapsed / 1e6
+            self._done = []
+        return self.laps

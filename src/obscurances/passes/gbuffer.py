@@ -301,12 +301,6 @@ class GBufferPass:
         safe = np.where(cover, normal, np.float32([0, 0, 1]))  # background: any unit vector
         write_texture(self.normal, np.where(cover, reference.encode_normal(safe), 0.0))
 
-    def forget_programs(self) -> None:
-        """Drop the parts' vertex arrays (bound to programs about to be released); the next
-        :meth:`set_scene` uploads the scene again."""
-        self._release_parts()
-        self._scene = None
-
     def _release_parts(self) -> None:
         for gpu in self._parts:
             for vao in gpu.vaos.values():

@@ -48,6 +48,8 @@ def decode_normal(code: np.ndarray) -> np.ndarray:
     return (v / np.linalg.norm(v, axis=-1, keepdims=True)).astype(F32)
 
 
+# Over 80 lines on purpose: a twin follows its shader's main() step by step, in one piece,
+# so that the two read side by side (reference/__init__.py).
 def gbuffer(
     scene: Scene,
     camera: Camera,

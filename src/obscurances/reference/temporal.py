@@ -29,6 +29,8 @@ def camera_motion(position: np.ndarray, mask: np.ndarray, c: TemporalConstants) 
     return np.where(ahead[..., None], m, F32(0)).astype(F32)
 
 
+# Over 80 lines on purpose: a twin follows its shader's main() step by step, in one piece,
+# so that the two read side by side (reference/__init__.py).
 def temporal(
     band: np.ndarray,
     position: np.ndarray,

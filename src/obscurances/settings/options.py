@@ -342,12 +342,6 @@ class SSOSettings:
         object.__setattr__(self, "low_source", _choice(LowSource, self.low_source))
         for name in ("ambient_color", "light_dir", "background"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
-        n = self.temporal_frames  # generated CLI flags parse numbers as floats: 16.0 is 16
-        if isinstance(n, float) and n.is_integer():
-            object.__setattr__(self, "temporal_frames", int(n))
-        v = self.voxel_resolution
-        if isinstance(v, float) and v.is_integer():
-            object.__setattr__(self, "voxel_resolution", int(v))
 
     def band(self, name: str) -> BandSettings:
         return getattr(self, name)
