@@ -34,6 +34,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         with contextlib.suppress(ValueError):  # from now on the process only ends
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+        # CPython notes an interrupt that ends a string exec (dataclasses and namedtuple build
+        # their methods so, at import: run_eval_code_obj) and, under `python -m`, has the
+        # process kill itself by SIGINT at exit though the interrupt was handled; a string exec
+        # that ends normally clears the note (Modules/main.c, Py_RunMain).
+        exec("pass", {})
         print("obscurances: interrupted", file=sys.stderr)
         return 130
 
