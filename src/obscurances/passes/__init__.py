@@ -38,6 +38,7 @@ The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w 
 
 from __future__ import annotations
 
+from .band import BandPass  # noqa: F401
 from .base import (  # noqa: F401
     GL_IMAGE_2D,
     GL_SRGB8_ALPHA8,

@@ -8,9 +8,7 @@ import moderngl
 import numpy as np
 
 from ..gl import ProgramCache
-from ..settings import (
-    UniformBlock,
-)
+from ..settings import UniformBlock
 
 # Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
 # centimetres that high-frequency relief lives in at fp16. Normals are unit-range and fp16 is

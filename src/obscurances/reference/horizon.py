@@ -7,7 +7,7 @@ import numpy as np
 from ..settings import (
     BandConstants,
 )
-from ._common import F32, _atan2, _dot, _normalize
+from ._common import F32, _atan2, _dot, _normalize, band_pixels, screen_radius
 from .occluder import occluder_colour
 from .pattern import pattern
 from .transfer import transfer
@@ -78,20 +78,11 @@ def horizon(
     unit normals and linear albedo, top row first; (H, W) bool coverage; the band's constants.
     Returns (H, W, 4) float32, rgb = obscurance with colour bleeding, a = scalar, 1 = open.
     """
-    pos = np.flipud(np.asarray(position, F32))
-    nrm = np.flipud(np.asarray(normal, F32))
-    alb = np.flipud(np.asarray(albedo, F32))
-    cover = np.flipud(np.asarray(mask, bool))
+    pos, alb, cover, px, py, p, n = band_pixels(position, normal, albedo, mask)
     h, w = cover.shape
     out = np.ones((h, w, 4), F32)
-    py, px = np.nonzero(cover)
-    p, n = pos[py, px], nrm[py, px]
     view = _normalize(-p)
-    radius = np.clip(
-        F32(c.radius_scale) * F32(c.d_max) * F32(c.focal_px) / (-p[:, 2]),
-        F32(c.min_radius_px),
-        F32(c.max_radius_px),
-    ).astype(F32)
+    radius = screen_radius(p, c)
     pat = pattern(px, py, c)
     turn = (_atan2(pat[:, 1], pat[:, 0]) * F32(0.5 / 3.14159265) + F32(0.5)).astype(F32)
     pi, d_max = F32(3.14159265), F32(c.d_max)

@@ -10,7 +10,7 @@ from ..settings import (
     Estimator,
     Pattern,
 )
-from ._common import F32
+from ._common import F32, band_pixels, screen_radius
 from .occluder import occluder_colour
 from .pattern import pattern
 from .transfer import transfer
@@ -30,22 +30,10 @@ def obscurance(
     -------
     (H, W, 4) float32: rgb = obscurance with colour bleeding, a = scalar obscurance, 1 = open.
     """
-    # GL orientation: row index = gl_FragCoord.y.
-    pos = np.flipud(np.asarray(position, F32))
-    nrm = np.flipud(np.asarray(normal, F32))
-    alb = np.flipud(np.asarray(albedo, F32))
-    cover = np.flipud(np.asarray(mask, bool))
+    pos, alb, cover, px, py, p, n = band_pixels(position, normal, albedo, mask)
     h, w = cover.shape
     out = np.ones((h, w, 4), F32)
-    py, px = np.nonzero(cover)
-    p = pos[py, px]
-    n = nrm[py, px]
-
-    radius = np.clip(
-        F32(c.radius_scale) * F32(c.d_max) * F32(c.focal_px) / (-p[:, 2]),
-        F32(c.min_radius_px),
-        F32(c.max_radius_px),
-    ).astype(F32)
+    radius = screen_radius(p, c)
     pat = pattern(px, py, c)
     rot = pat[:, :2]
 
