@@ -1142,6 +1142,56 @@ CODE_CHOICES = (
         "project's 2-vCPU machine (embreex releases the GIL while tracing).",
     ),
     (
+        "A still scene's motion from the camera",
+        "`renderer.Renderer.render`, `temporal.frag` `SSO_CAMERA_MOTION` (5b89bc2, 2026-12-14): "
+        "Crytek Sponza 800x600, llvmpipe, `bench --temporal`: median frame 194 -> 173 ms "
+        "without the motion target and the second transform per vertex.",
+    ),
+    (
+        "Albedo in the position's w",
+        "`albedo.glsl`, `passes/base.py` (f6a2587, 2026-12-14): Crytek Sponza 800x600 on "
+        "llvmpipe, median frame of three alternated runs 165 -> 148 ms; the high band 31 -> 26 ms "
+        "without the albedo read.",
+    ),
+    (
+        "Octahedral normals in RG16F",
+        "`normal.glsl` (8af5e0a, 2026-12-14): Crytek Sponza 800x600, llvmpipe, G-buffer alone, "
+        "medians of 12 draws: RGBA16F 56.3 ms, RG16F octahedral 50.4 ms.",
+    ),
+    (
+        "Bands in fp32",
+        "`passes/base.py` OBSCURANCE_DTYPE (2026-12-14): with the bands in RGBA16F the frame got "
+        "slower (Sponza 800x600 162 -> 166 ms, default scene 65 -> 71 ms; combination +14 %, "
+        "filters up to +15 %; separate processes alternated, 6 rounds); the combined map changed "
+        "by 3e-4 to 6e-4.",
+    ),
+    (
+        "Read-only images instead of samplers",
+        "`passes/` (2026-12-14): Crytek Sponza 800x600, in-process interleaved A/B, medians of 16 "
+        "frames, two runs on a loaded 2-core machine: high band 88 -> 51 and 96 -> 75 ms, mid "
+        "16.4 -> 12.8 and 17.3 -> 14.5, low 6.1 -> 4.8 and 6.4 -> 4.8, the filters 24 -> 15 and "
+        "26 -> 19, the combination 52 -> 38 and 79 -> 63, the downsampling 14.5 -> 11.9, the "
+        "temporal passes a quarter less; every map bit for bit the same. The voxel low band's "
+        "grid (`passes/voxels.py`, 3b5b9e1, 2026-12-17): default scene 400x300, grid 128, "
+        "medians of 5 frames: the trace 188 ms through a sampler3D, 26 ms through the image.",
+    ),
+    (
+        "Selects instead of continue",
+        "`obscurance.frag` and the other image passes' loops (0f1ca60, 2026-12-14): mid band "
+        "5.7 -> 4.0 ms on Crytek Sponza 800x600; llvmpipe runs every lane of a loop body.",
+    ),
+    (
+        "The composite drawn by the combination",
+        "`composite.glsl` (2026-12-13): Crytek Sponza 800x600, interleaved A/B: combination + "
+        "composite 54.7 -> 52.2 ms on a quiet machine, 83-103 -> 72-83 ms under load, against the "
+        "old pass's 12-19 ms; the second render target (RGBA32F) costs 6-10 ms itself.",
+    ),
+    (
+        "A part of one colour takes its albedo code from a uniform",
+        "`gbuffer.frag` (4a74720, 2026-12-14): per fragment the encoding cost 3 of the 53 ms the "
+        "G-buffer takes on Crytek Sponza at 800x600 (llvmpipe).",
+    ),
+    (
         "Scene bounds and mean albedo cached",
         "`Scene._cached` (bb41d90, 2026-12-14): a scan of Sponza's vertices for the bounds and "
         "mean albedo, which the renderer asks for every frame, cost 16 ms.",

@@ -184,8 +184,8 @@ class Renderer:
         # positions when accumulating over time a scene whose parts move: an animation's next
         # frame and those after it). A still scene's motion is the camera's alone, which the
         # temporal pass makes from the two cameras' matrices: no motion target, and no second
-        # transform per vertex (Crytek Sponza 800x600, llvmpipe, bench --temporal: median frame
-        # 194 -> 173 ms; docs/algorithm.md, "A still scene needs no motion target").
+        # transform per vertex (docs/algorithm.md, "A still scene needs no motion target";
+        # measured: docs/performance.md, "Measurements behind choices in the code").
         temporal = settings.temporal
         gb = self.gbuffer
         gb.resize(size)

@@ -101,7 +101,7 @@ OFFSET_DIAGONAL = 1e-4
 OFFSET_RELATIVE = 1e-5
 
 _SORT_BINS = 6  # direction cells per axis for ray ordering within a chunk
-_STREAM = 0x7ACE  # separates the tracer's random streams from the SSO kernels' (settings/patterns.py)
+_STREAM = 0x7ACE  # apart from the SSO kernels' random streams (settings/patterns.py)
 
 
 # ----------------------------------------------------------------------------------------------

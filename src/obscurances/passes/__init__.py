@@ -22,14 +22,10 @@ consecutive binding points). Textures are in GL orientation
 Inputs are read-only images (``layout(rgba32f) readonly uniform image2D``, ``imageLoad``) where a
 shader declares them so, samplers (``texelFetch``) otherwise; :meth:`_FullscreenPass._draw` binds
 each by its declared type. The values are the same bits; the cost is not: on llvmpipe an
-``imageLoad`` costs much less than a ``texelFetch`` of the same texel (measured; why, in llvmpipe's
-generated code, was not investigated), and the image passes are bound by their reads. Measured on
-Crytek Sponza at 800x600 (in-process interleaved A/B, medians of 16 frames, two runs on a loaded
-2-core machine): high band 88 -> 51 and 96 -> 75 ms, mid 16.4 -> 12.8 and 17.3 -> 14.5, low 6.1 ->
-4.8 and 6.4 -> 4.8, the filters 24 -> 15 and 26 -> 19, the combination 52 -> 38 and 79 -> 63, the
-downsampling 14.5 -> 11.9, the temporal passes (``--temporal``) a quarter less; every map bit for
-bit the same, still and temporal. A shader keeps at most 8 images (the least GL 4.5 guarantees a
-fragment shader); the combination reads exactly 8.
+``imageLoad`` costs much less than a ``texelFetch`` of the same texel (why, in llvmpipe's
+generated code, was not investigated), and the image passes are bound by their reads (measured:
+docs/performance.md, "Measurements behind choices in the code"). A shader keeps at most 8
+images (the least GL 4.5 guarantees a fragment shader); the combination reads exactly 8.
 
 The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w the albedo's code,
 ``albedo.glsl``, 0 on background) and ``normal`` (RG16F, octahedral, ``normal.glsl``).

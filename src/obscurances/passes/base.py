@@ -15,14 +15,12 @@ from ..settings import UniformBlock
 # enough (the acceptance bias, settings.SSOSettings.bias, absorbs its 5e-4 rounding), two
 # channels of it octahedrally encoded (normal.glsl: one render target half as wide). The albedo
 # rides in the position's w, 8 bits a channel (albedo.glsl: one read per sample brings position
-# and colour; Crytek Sponza 800x600 on llvmpipe, median frame 165 -> 148 ms, docs/algorithm.md).
+# and colour). Measured: docs/performance.md, "Measurements behind choices in the code".
 POSITION_DTYPE = "f4"
 NORMAL_DTYPE = "f2"
-# Bands stay fp32 although fp16 would do for values in [0, 1] (mean change of the combined map
-# 3e-4 to 6e-4): measured on llvmpipe with the bands in RGBA16F, the frame got slower, not
-# faster (Sponza 800x600 162 -> 166 ms, default scene 65 -> 71 ms; combination +14 %, filters up
-# to +15 %; separate processes alternated, 6 rounds): its half-float reads and writes cost more
-# than the bytes they save.
+# Bands stay fp32 although fp16 would do for values in [0, 1]: on llvmpipe half-float reads and
+# writes cost more than the bytes they save (measured: docs/performance.md, "Measurements behind
+# choices in the code").
 OBSCURANCE_DTYPE = "f4"
 # Motion vectors in pixels need fp32: fp16 keeps 11 bits, a quarter of a pixel at 500 pixels.
 MOTION_DTYPE = "f4"

@@ -144,9 +144,9 @@ class VoxelizePass:
 
 
 # The grid's image unit in voxel_obscurance.frag (its layout binding): after u_position and
-# u_normal, which _FullscreenPass._draw binds to units 0 and 1. Measured on llvmpipe (default
-# scene, 400x300, grid 128, medians of 5 frames, one process each, one after the other, on a
-# shared machine): the trace 188 ms through a sampler3D, 26 ms through the image; the same map.
+# u_normal, which _FullscreenPass._draw binds to units 0 and 1. An image, not a sampler3D: far
+# cheaper reads on llvmpipe, the same map (docs/performance.md, "Measurements behind choices in
+# the code").
 VOXEL_IMAGE_UNIT = 2
 
 

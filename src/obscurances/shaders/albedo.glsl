@@ -11,7 +11,7 @@
 // Written by gbuffer.frag, copied by downsample.frag, read by obscurance.frag (each accepted
 // occluder) and combine.frag (the composite); view.frag shows it.
 // Why: with a texture of its own the albedo cost one more read per accepted sample and one more
-// render target (Crytek Sponza, 800x600, llvmpipe: high band 31 -> 26 ms without the read).
+// render target (measured: docs/performance.md, "Measurements behind choices in the code").
 // The NumPy twins are obscurances.reference.encode_albedo and reference.decode_albedo.
 #ifndef SSO_ALBEDO_GLSL
 #define SSO_ALBEDO_GLSL

@@ -1,9 +1,7 @@
 // Composite: the lit image of one covered pixel. Included by combine.frag, which draws it as it
 // combines the bands: a full-screen pass of its own read the normal, albedo and combined map
-// again. Measured on llvmpipe (Crytek Sponza, 800x600, interleaved A/B): combination +
-// composite 54.7 -> 52.2 ms on a quiet machine, 83-103 -> 72-83 ms under load; less than the
-// old pass's 12-19 ms, since the second render target (RGBA32F) the combination now writes
-// costs 6-10 ms itself (docs/algorithm.md, section 6).
+// again (docs/algorithm.md, section 6; measured: docs/performance.md, "Measurements behind
+// choices in the code").
 // Reads:  the pixel's unit normal, linear albedo and combined obscurance with bleeding; the
 //         CompositeConstants block.
 // Returns: linear RGB, albedo * (ambient * obscurance_rgb + direct * max(n.l, 0)).

@@ -32,8 +32,8 @@
 uniform vec3 u_base_color;
 #else
 // A part of one colour: its code, encoded once per draw (GBufferPass, with
-// reference.encode_albedo, the twin of sso_encode_albedo). Per fragment it cost 3 of the 53 ms
-// this pass takes on Crytek Sponza at 800x600 (llvmpipe).
+// reference.encode_albedo, the twin of sso_encode_albedo): per fragment it cost time
+// (docs/performance.md, "Measurements behind choices in the code").
 uniform float u_albedo_code;
 #endif
 #if SSO_TEXTURED

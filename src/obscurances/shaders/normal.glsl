@@ -6,9 +6,8 @@
 // (settings.SSOSettings.bias) absorbs it.
 // Written by gbuffer.frag, copied by downsample.frag, read by obscurance.frag, filter.frag,
 // temporal.frag and combine.frag; view.frag shows it.
-// Why: the third component and the unused fourth cost a render target twice the width. Measured
-// on Crytek Sponza at 800x600 (llvmpipe, G-buffer alone, medians of 12 draws): RGBA16F 56.3 ms,
-// RG16F octahedral 50.4 ms.
+// Why: the third component and the unused fourth cost a render target twice the width
+// (measured: docs/performance.md, "Measurements behind choices in the code").
 // The NumPy twins are obscurances.reference.encode_normal and reference.decode_normal.
 #ifndef SSO_NORMAL_GLSL
 #define SSO_NORMAL_GLSL

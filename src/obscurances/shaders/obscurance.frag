@@ -79,7 +79,7 @@ void main() {
         // Accepted: on screen, a surface (not background), inside d_max, inside the limit angle
         // and above P's tangent plane by the bias. A select, not `continue`: llvmpipe runs every
         // lane of a loop body whatever the branches, and its masks for each `continue` cost more
-        // than the few operations they skip (mid band 5.7 -> 4.0 ms on Crytek Sponza 800x600).
+        // than the few operations they skip (docs/performance.md, "Measurements behind ...").
         bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size));
         bool ok = inside && s.w != 0.0 && d < d_max && h > d * cos_limit && h > bias;
         float rho = sso_transfer(d / d_max);
