@@ -131,48 +131,6 @@ def outliers(o: np.ndarray, mask: np.ndarray, step: float = 0.1) -> float:
     return float(off[inner].mean()) if inner.any() else 0.0
 
 
-HALO_BINS = (0, 1, 2, 3, 4, 6, 8, 12, 16, 24)  # pixels from the nearest depth edge
-
-
-def depth_edges(position: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Pixels beside a silhouette: a 4-neighbour whose depth differs by more than the
-    height-field reference's ratio (trace.HEIGHTFIELD_DEPTH_RATIO), or background."""
-    from obscurances.settings import SURFACE_DEPTH_RATIO
-
-    z = np.where(mask, -position[..., 2], np.inf)
-    edge = np.zeros(mask.shape, bool)
-    for axis in (0, 1):
-        a, b = np.moveaxis(z, axis, 0)[:-1], np.moveaxis(z, axis, 0)[1:]
-        jump = np.maximum(a, b) > SURFACE_DEPTH_RATIO * np.minimum(a, b)
-        e = np.moveaxis(edge, axis, 0)
-        e[:-1] |= jump
-        e[1:] |= jump
-    return edge & mask
-
-
-def halo(maps: dict, ref: dict, mask: np.ndarray) -> dict:
-    """MAE of the combined map against ``ref`` by distance from the nearest depth edge, and
-    the halo's width: the nearest distance from which on the error stays within 1.25 x that
-    of the pixels farther than the last bin."""
-    from scipy.ndimage import distance_transform_edt
-
-    dist = distance_transform_edt(~depth_edges(maps["position"], mask))
-    err = np.abs(maps["obscurance"] - ref["obscurance"])
-    far = mask & (dist >= HALO_BINS[-1])
-    floor = float(err[far].mean()) if far.any() else float(err[mask].mean())
-    by_bin = []
-    for lo, hi in zip(HALO_BINS, (*HALO_BINS[1:], np.inf), strict=True):
-        sel = mask & (dist >= lo) & (dist < hi)
-        by_bin.append(float(err[sel].mean()) if sel.any() else None)
-    width = HALO_BINS[-1]
-    for i in range(len(HALO_BINS) - 1, -1, -1):
-        if by_bin[i] is None or by_bin[i] <= 1.25 * floor:
-            width = HALO_BINS[i]
-        else:
-            break
-    return {"bins": list(HALO_BINS), "mae": by_bin, "floor": floor, "width_px": width}
-
-
 def measure(maps: dict, refs: dict) -> dict:
     mask = refs["scene"]["mask"].astype(bool)
     out: dict = {}
@@ -183,7 +141,6 @@ def measure(maps: dict, refs: dict) -> dict:
             out[kind][m] = {k: mm[k] for k in ("mae", "ssim", "bias")}
     out["tile_peak"] = tile_peak(maps["obscurance"], mask)
     out["outliers"] = outliers(maps["obscurance"], mask)
-    out["halo"] = halo(maps, refs["heightfield"], mask)
     return out
 
 
@@ -302,10 +259,7 @@ def report(result: dict) -> list[str]:
         "every other configuration on the same machine; *cost* is the ratio to the f9b8da4 "
         "default on the same scene. *tile peak*: power at the 4x4 tile's frequency over the "
         "median power at that radius (about 1: no period); *dots*: fraction of covered pixels "
-        "more than 0.1 from the median of their 8 neighbours; *halo*: distance from the nearest "
-        "depth edge within which the combined map's error against the height field exceeds "
-        "1.25 x its error far from edges (the low band's upsampling footprint is 2 texels of 4 "
-        "pixels: 8 pixels).",
+        "more than 0.1 from the median of their 8 neighbours.",
         "",
         "### The bars of issue 11 on every scene (the default against the f9b8da4 default)",
         "",
@@ -343,14 +297,14 @@ def report(result: dict) -> list[str]:
     lines += ["", "### Every configuration, per scene", ""]
     head = (
         "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
-        "| combined scene (SSIM) | bias scene | tile peak | dots | halo |"
+        "| combined scene (SSIM) | bias scene | tile peak | dots |"
     )
     for scene, rec in result["scenes"].items():
         lines += [
             f"**{scene}** (MAE; hf = against the height field)",
             "",
             head,
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for k in names:
             c = rec["configs"][k]
@@ -362,7 +316,7 @@ def report(result: dict) -> list[str]:
                 f" | {_f(hf['obscurance']['mae'])} ({_f(hf['obscurance']['ssim'], 2)})"
                 f" | {_f(sc['obscurance']['mae'])} ({_f(sc['obscurance']['ssim'], 2)})"
                 f" | {sc['obscurance']['bias']:+.3f} | {c['tile_peak']:.1f}"
-                f" | {100 * c['outliers']:.2f} % | {c['halo']['width_px']} px |"
+                f" | {100 * c['outliers']:.2f} % |"
             )
         hfo = rec["heightfield_vs_scene"]
         lines += [

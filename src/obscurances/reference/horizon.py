@@ -97,19 +97,21 @@ def horizon(
         plane_normal = np.cross(side_axis, view).astype(F32)
         np_ = n - plane_normal * _dot(n, plane_normal)[:, None]
         np_len = np.sqrt(_dot(np_, np_))
-        gamma = _atan2(_dot(np_, side_axis), _dot(np_, view))
-        sin_gamma, cos_gamma = np.sin(gamma).astype(F32), np.cos(gamma).astype(F32)
+        nx, ny = _dot(np_, view), _dot(np_, side_axis)
+        gamma = _atan2(ny, nx)
+        inv_len = (F32(1.0) / np.maximum(np_len, F32(1e-6))).astype(F32)
+        sin_gamma, cos_gamma = (ny * inv_len).astype(F32), (nx * inv_len).astype(F32)
         lo, hi = gamma - F32(0.5) * pi, gamma + F32(0.5) * pi
-        g_lo = F32(0.25) * (F32(2.0) * lo * sin_gamma - np.cos(F32(2.0) * lo - gamma))
+        g_lo = F32(0.25) * (F32(2.0) * lo * sin_gamma + cos_gamma)
         g_0 = F32(-0.25) * cos_gamma
         whole = cos_gamma + gamma * sin_gamma
         inv_whole = (F32(1.0) / np.maximum(whole, F32(1e-6))).astype(F32)
         sl = (gamma, sin_gamma, cos_gamma, g_lo, g_0, inv_whole, lo, hi)
-        alpha = np.arccos(np.clip(F32(c.cos_limit) / np.maximum(np_len, F32(1e-6)), -1, 1)).astype(
-            F32
-        )
-        open_lo = _share_below(gamma - alpha, *sl)
-        open_hi = _share_below(gamma + alpha, *sl)
+        open_lo, open_hi = np.zeros_like(gamma), np.ones_like(gamma)
+        if c.cos_limit > 1e-6:  # the limit cone: |theta - gamma| <= alpha in the slice
+            alpha = np.arccos(np.clip(F32(c.cos_limit) * inv_len, -1, 1)).astype(F32)
+            open_lo = _share_below(gamma - alpha, *sl)
+            open_hi = _share_below(gamma + alpha, *sl)
         u = pat[:, 2] + F32(k) * _GOLDEN
         jitter = (u - np.floor(u)).astype(F32)
         z = jitter + turn

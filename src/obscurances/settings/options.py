@@ -133,8 +133,9 @@ _INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.ty
 # The defaults are the horizon estimator's, chosen by docs/quality.md ("Estimators against both
 # references"): no limit cone (90 degrees: the estimand is W(P) over the whole hemisphere), the
 # slices and steps that the report measured within the frame cost (the f9b8da4 default's x 1.5:
-# the high band, at full size, takes one slice and its filter at radius 1; the low band, at 1/16
-# of the pixels, affords 8 steps a side), each band at the resolution its
+# the high band, at full size, takes one slice of 3 steps a side and its filter at radius 1, the
+# mid band one slice of 6; the low band, at 1/16 of the pixels, affords 2 of 8), each band at
+# the resolution its
 # frequency needs (XeGTAO, Filament and HBAO run AO at half resolution; MSSAO computes coarse
 # scales on coarse buffers), upsampled depth- and normal-aware, and filtered where its noise
 # shows (the filter cancels a per-pixel pattern from radius 2 on, settings.filter_plateau).
@@ -155,8 +156,8 @@ DEFAULT_MID = BandSettings(
     radius=1.0,
     max_radius=0.2,
     samples=8,
-    slices=2,
-    steps=4,
+    slices=1,
+    steps=6,
     resolution=2,
     filter_radius=2,
 )
@@ -167,7 +168,7 @@ DEFAULT_HIGH = BandSettings(
     max_radius=0.1,
     samples=12,
     slices=1,
-    steps=4,
+    steps=3,
     resolution=1,
     filter_radius=1,
 )

@@ -128,20 +128,24 @@ void main() {
         vec3 np = n - plane_normal * dot(n, plane_normal);
         float np_len = length(np);
         Slice s;
-        s.gamma = atan(dot(np, side_axis), dot(np, view));
-        s.sin_gamma = sin(s.gamma);
-        s.cos_gamma = cos(s.gamma);
-        float cos_gamma = s.cos_gamma;
+        float nx = dot(np, view), ny = dot(np, side_axis);
+        s.gamma = atan(ny, nx);
+        float inv_len = 1.0 / max(np_len, 1e-6);
+        s.sin_gamma = ny * inv_len;  // no trigonometry: n_p's own components
+        s.cos_gamma = nx * inv_len;
         s.lo = s.gamma - 0.5 * SSO_PI;
         s.hi = s.gamma + 0.5 * SSO_PI;
-        s.g_lo = 0.25 * (2.0 * s.lo * s.sin_gamma - cos(2.0 * s.lo - s.gamma));
-        s.g_0 = -0.25 * cos_gamma;
-        float whole = cos_gamma + s.gamma * s.sin_gamma;
+        s.g_lo = 0.25 * (2.0 * s.lo * s.sin_gamma + s.cos_gamma);  // cos(2 lo - gamma) = -cos gamma
+        s.g_0 = -0.25 * s.cos_gamma;
+        float whole = s.cos_gamma + s.gamma * s.sin_gamma;
         s.inv_whole = 1.0 / max(whole, 1e-6);
-        // The limit cone meets the slice in |theta - gamma| <= alpha.
-        float alpha = acos(clamp(cos_limit / max(np_len, 1e-6), -1.0, 1.0));
-        float open_lo = sso_share_below(s, s.gamma - alpha);
-        float open_hi = sso_share_below(s, s.gamma + alpha);
+        // The limit cone meets the slice in |theta - gamma| <= alpha; none below 90 degrees.
+        float open_lo = 0.0, open_hi = 1.0;
+        if (cos_limit > 1e-6) {  // uniform: the whole draw takes one side
+            float alpha = acos(clamp(cos_limit * inv_len, -1.0, 1.0));
+            open_lo = sso_share_below(s, s.gamma - alpha);
+            open_hi = sso_share_below(s, s.gamma + alpha);
+        }
         float jitter = fract(pattern.z + float(k) * SSO_GOLDEN);
         float zeta = fract(jitter + turn);
 
