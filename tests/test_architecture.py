@@ -19,9 +19,7 @@ BENCHMARKS = ROOT / "benchmarks"
 # Known loops and shell imports in files their owners are changing now; each entry says who
 # removes it. Delete an entry when it is gone (the tests say so).
 KNOWN_LOOPS: dict[frozenset[str], str] = {}
-KNOWN_ARGPARSE = {
-    "obscurances.compare": "issue 14: add_compare_parser, run_compare go to obscurances.cli",
-}
+KNOWN_ARGPARSE = {}
 
 
 def _module_name(path: Path, root: Path) -> str:

@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from obscurances.cli.compare import add_parser as add_compare_parser
+from obscurances.cli.compare import run as run_compare
 from obscurances.compare import (
     MAP_NAMES,
-    add_compare_parser,
     compare_maps,
     load_maps,
-    run_compare,
     ssim_masked,
     write_figures,
 )

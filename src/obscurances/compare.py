@@ -21,14 +21,12 @@ pixels outside the mask are drawn in a pale blue-grey (:data:`BACKGROUND`).
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
 import math
 import os
-import sys
 import zipfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -267,24 +265,6 @@ def _coolwarm():
     return colormaps["coolwarm"].with_extremes(bad=BACKGROUND)
 
 
-# ----------------------------------------------------------------------------------------------
-def add_compare_parser(subparsers) -> argparse.ArgumentParser:
-    """The ``compare`` subcommand: ``obscurances compare A.npz B.npz [--out DIR]``."""
-    p = subparsers.add_parser(
-        "compare",
-        help="error metrics (MAE, RMSE, PSNR, SSIM, bias) of two maps.npz / reference.npz",
-        description="Compare the maps of A against B over the pixels covered in both: a table "
-        "per map on a terminal, JSON otherwise (or with --json); with --out also write A | B | "
-        "error figures. Every error is A - B: bias = mean(A - B) is positive where A is "
-        "brighter (more open, less occluded) than B.",
-    )
-    p.add_argument("a", metavar="A.npz", help="first frame, e.g. an SSO render's maps.npz")
-    p.add_argument("b", metavar="B.npz", help="second frame, e.g. reference.npz")
-    p.add_argument("--out", metavar="DIR", default=None, help="write <map>_compare.png here")
-    p.add_argument("--json", action="store_true", help="print JSON on a terminal too")
-    return p
-
-
 def format_table(metrics: dict) -> str:
     """The metrics as an aligned text table, one row per map (bias = mean(A - B))."""
     cols = ("mae", "rmse", "psnr", "ssim", "bias")
@@ -305,28 +285,3 @@ def format_table(metrics: dict) -> str:
     pixels = next(iter(metrics.values()), {}).get("pixels")
     lines.append(f"over {pixels:,} pixels covered in both; bias > 0: A brighter than B")
     return "\n".join(lines)
-
-
-def run_compare(args: argparse.Namespace, echo: Callable[[str], None] = print) -> int:
-    a = load_maps(args.a, "A")
-    b = load_maps(args.b, "B")
-    metrics = compare_maps(a, b)
-    extra = {"a": str(args.a), "b": str(args.b)}
-    for label, src in (("a_spp", a), ("b_spp", b)):
-        if "spp" in src:
-            extra[label] = int(np.asarray(src["spp"]))
-    if args.out:
-        paths = write_figures(a, b, args.out, labels=(Path(args.a).stem, Path(args.b).stem))
-        extra["figures"] = [str(p) for p in paths]
-    if getattr(args, "json", False) or not _isatty(sys.stdout):
-        echo(to_json(metrics, **extra))
-    else:
-        echo(format_table(metrics) + "".join(f"\nfigure: {p}" for p in extra.get("figures", [])))
-    return 0
-
-
-def _isatty(stream: Any) -> bool:
-    try:
-        return bool(stream.isatty())
-    except (AttributeError, ValueError):
-        return False
