@@ -152,7 +152,8 @@ def test_hemisphere_counts_open_samples_as_one(renderer):
 
 
 def _horizon(transfer: str) -> SSOSettings:
-    return _settings(transfer, "horizon", angle=90.0)
+    # 2 slices x 4 steps, whatever the defaults: the shares below are those of this sampling.
+    return _settings(transfer, "horizon", angle=90.0).replace_band("high", slices=2, steps=4)
 
 
 def _dome(x: float) -> dict:
