@@ -497,7 +497,9 @@ def test_one_or_two_ray_workers_give_the_bytes_of_one_process(ray_session, tmp_p
         for workers in (1, 2):
             summary = run_dataset(manifest, tmp_path / f"ray{workers}", workers=workers, echo=quiet)
             assert (summary.engine, summary.workers, summary.written) == ("ray", workers, 12)
-            assert len(summary.rays_per_second) == workers
+            # Which actors get chunks is Ray's scheduling: on a fast run one may take them all
+            # (CI saw it once); the bytes must not depend on it.
+            assert 1 <= len(summary.rays_per_second) <= workers
             assert digests(tmp_path / f"ray{workers}") == digests(tmp_path / "process")
 
 
