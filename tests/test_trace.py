@@ -329,9 +329,7 @@ def test_hit_colour_is_base_times_vertex_colour_times_texture():
     for i in range(3):
         f = faces[prim[i]]
         expected = (
-            part.base_color
-            * (w[i] @ colors[f])
-            * _bilinear_by_hand(tex, (w[i] @ uvs[f])[None])[0]
+            part.base_color * (w[i] @ colors[f]) * _bilinear_by_hand(tex, (w[i] @ uvs[f])[None])[0]
         )
         np.testing.assert_allclose(got[i], expected, rtol=1e-5)
     np.testing.assert_allclose(got[3:], [[0.2, 0.3, 0.4]] * 2)
