@@ -8,8 +8,8 @@ The settings come from ``benchmarks/bitident/settings.toml`` (``SSOSettings()`` 
 baseline was recorded at, f9b8da4, written by ``--freeze``), so a later change of the defaults
 does not count as a difference; the ``settings`` array (their JSON) is compared on the frozen
 keys only, since settings added later appear in it with their defaults. To record against an
-older commit: ``git worktree add /tmp/base REV`` and run ``--record`` with
-``PYTHONPATH=/tmp/base/src`` (the renders run in subprocesses that inherit it).
+older commit: ``git worktree add ../base REV`` and run ``--record`` with
+``PYTHONPATH=../base/src`` (the renders run in subprocesses that inherit it).
 
 Besides ``render`` of every scene: one ``render --frames 3`` (temporal
 accumulation), one ``reference`` (16 rays per pixel) and one ``animate`` into PNG frames, whose

@@ -1,7 +1,7 @@
 """Bounds of what more information could give a screen-space method (issue 12, item 1).
 
     python benchmarks/bounds.py [--scenes default,cornell,sponza] [--size 200x150] [--spp 128]
-                                [--cache /tmp/obscurances-bounds] [--report-only]
+                                [--cache DIR] [--report-only]
 
 For every scene of the quality report (benchmarks/common.py: its scenes, cameras and settings,
 ``common.paper_centre()``) the SSO G-buffer is rendered once and its covered pixels are traced
@@ -44,6 +44,7 @@ import hashlib
 import json
 import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -86,7 +87,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--guards", type=common.floats, default=GUARDS)
     p.add_argument("--separations", type=common.floats, default=SEPARATIONS)
     p.add_argument("--voxels", type=common.ints, default=VOXELS)
-    p.add_argument("--cache", type=Path, default=Path("/tmp/obscurances-bounds"))
+    p.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "obscurances-bounds")
     p.add_argument("--out", type=Path, default=ROOT / "docs")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from JSON")
     a = p.parse_args(argv)

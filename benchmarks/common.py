@@ -12,6 +12,7 @@ import argparse
 import datetime
 import math
 import statistics
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,6 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # ---------------------------------------------------------------------------------- scenes
 BUILTIN = ("default", "wall", "city", "cornell")
+# Traced references, kept between runs of estimators.py and voxels.py (keyed by their inputs).
+REFERENCE_CACHE = Path(tempfile.gettempdir()) / "obscurances-references"
 # Model scenes: (path under the models folder, camera or None for auto-framing). The closed
 # interiors get a camera inside (auto-framing would see the roof): Sponza's is the README's.
 MODELS: dict[str, tuple[str, Camera | None]] = {

@@ -33,7 +33,7 @@ from obscurances.settings import BANDS
 from obscurances.trace import trace_reference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import BUILTIN, MODELS, load
+from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = (*BANDS, "obscurance", "obscurance_rgb")
@@ -378,8 +378,8 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="400x300")
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--scenes", default=",".join((*BUILTIN, *MODELS)))
-    ap.add_argument("--models", type=Path, default=ROOT.parent / "shared" / "models")
-    ap.add_argument("--cache", type=Path, default=Path("/tmp/obscurances-references"))
+    ap.add_argument("--models", type=Path, default=MODELS_DIR)  # $OBSCURANCES_MODELS
+    ap.add_argument("--cache", type=Path, default=REFERENCE_CACHE)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "estimators.json")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "quality.md")

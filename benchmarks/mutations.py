@@ -499,6 +499,7 @@ def run_one(mutation: Mutation, commit: str, goldens: bool, timeout: float) -> d
         verdict, caught_by = "survived", ""
         for args in rounds:
             code, output = _pytest(folder, env, args, timeout)
+            output = output.replace(f"{folder}/", "")  # paths relative to the copy, as in the repo
             if code in (1, 2):
                 verdict, caught_by = "caught", _first_failure(output)
                 result["saw"] = _assertion(output)

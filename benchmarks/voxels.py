@@ -23,7 +23,7 @@ from pathlib import Path
 
 from _provenance import MODELS as MODELS_DIR
 from _provenance import machine
-from common import found_scenes, load
+from common import REFERENCE_CACHE, found_scenes, load
 from estimators import frame_times, measure, references
 
 from obscurances import Renderer, SSOSettings
@@ -199,7 +199,7 @@ def main(argv=None) -> int:
     ap.add_argument("--resolutions", default="64,128,256")
     ap.add_argument("--scenes", default=None, help="default: the nine found under --models")
     ap.add_argument("--models", type=Path, default=MODELS_DIR)
-    ap.add_argument("--cache", type=Path, default=Path("/tmp/obscurances-references"))
+    ap.add_argument("--cache", type=Path, default=REFERENCE_CACHE)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "voxels.json")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "voxels.md")
