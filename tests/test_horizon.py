@@ -81,8 +81,7 @@ def test_horizon_converges_to_the_heightfield_reference(renderer, scene_name):
     hf = trace_reference(scene, maps, settings, spp=256, heightfield=True).maps
     for b in BANDS:
         err = float(np.abs(getattr(maps, b) - getattr(hf, b))[maps.mask].mean())
-        # 0.02: issue 11's bound; measured 0.004-0.014 here (the reference's own noise at 256
-        # rays is about 0.003 on these maps).
+        # 0.02: issue 11's bound for many slices and steps.
         assert err < 0.02, f"{scene_name} {b}: MAE {err:.4f} against the height field"
     # and more slices and steps bring it closer than the real-time default does
     cheap = _all_bands(settings, slices=1, steps=2)
@@ -139,7 +138,7 @@ def test_floor_beside_an_infinite_wall_matches_the_closed_form(renderer):
     )
     got = float(maps.mid[line].mean())
     # 0.01: the height field of 192^2 pixels cuts the crease by a pixel footprint, and 16
-    # slices x 32 sectors quantise the angles (measured 0.80-0.81).
+    # slices x 32 sectors quantise the angles.
     assert abs(got - 0.8045) < 0.01, got
 
 

@@ -459,7 +459,6 @@ class Renderer:
         ]
 
     @_current
-    @_current
     def release(self) -> None:
         """Free every GL object this renderer made."""
         self.gbuffer.release()
