@@ -19,7 +19,7 @@ Channel naming assumed (Blender's multi-layer EXR: ``<view layer>.<pass>.<channe
 * ``ViewLayer.Position.X/Y/Z``: world-space positions (used when there is no Depth pass; needs
   ``--view``);
 * ``ViewLayer.Normal.X/Y/Z``: world-space normals (used with ``--view``; without it, or without
-  the pass, flat normals are rebuilt from the depth, :mod:`obscurances.depth`);
+  the pass, flat normals are rebuilt from the depth, :mod:`obscurances.gbuffer_from_depth`);
 * ``ViewLayer.DiffCol.R/G/B``: linear diffuse colour (albedo); mid grey without it.
 
 The camera: ``--lens-mm`` and ``--sensor-mm`` (Blender's focal length and sensor width, default
@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from obscurances import SSOSettings, compute_obscurances
-from obscurances.depth import DEFAULT_ALBEDO, flat_normals, positions_from_depth
+from obscurances.gbuffer_from_depth import DEFAULT_ALBEDO, flat_normals, positions_from_depth
 from obscurances.output import write_outputs
 
 PASSES = {"Depth": "Z", "Position": "XYZ", "Normal": "XYZ", "DiffCol": "RGB"}

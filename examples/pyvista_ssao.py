@@ -1,7 +1,7 @@
 """Light a PyVista off-screen screenshot with Screen Space Obscurances from its depth buffer.
 
 PyVista (VTK) draws the scene; we read back its colour image, its depth buffer and its camera's
-projection matrix, rebuild a G-buffer from the depth (:mod:`obscurances.depth`) and multiply the
+projection matrix, rebuild a G-buffer from the depth (:mod:`obscurances.gbuffer_from_depth`) and multiply the
 screenshot by the obscurance with colour bleeding. Needs ``pip install pyvista``; it runs
 headless (VTK's wheels fall back to EGL or OSMesa when there is no display)::
 
@@ -22,7 +22,7 @@ from PIL import Image
 
 from obscurances import SSOSettings, compute_obscurances
 from obscurances.color import srgb_to_linear, to_srgb8
-from obscurances.depth import gbuffer_from_depth
+from obscurances.gbuffer_from_depth import gbuffer_from_depth
 
 
 def build_plotter(size: tuple[int, int]):

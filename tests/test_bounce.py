@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from obscurances import SSOSettings, reference, render_scene
+from obscurances import SSOSettings, render_scene, twins
 from obscurances.bounce import bounce_points, default_dmax, final_error, trace_bounce
 from obscurances.builtin import make
 from obscurances.errors import SettingsError
@@ -87,7 +87,7 @@ def test_trace_bounce_on_a_frame(_renderer, ctx):
     assert inside.min() < 0.9 and inside.max() <= 1.0
     # the red and green walls tint what faces them: some pixels are redder, some greener
     assert (inside[:, 0] - inside[:, 1]).max() > 0.05 and (inside[:, 1] - inside[:, 0]).max() > 0.05
-    expected = reference.composite(
+    expected = twins.composite(
         maps.normal, maps.albedo, maps.mask, b.irradiance,
         composite_constants(settings.resolved(scene.diagonal)),
     )  # fmt: skip

@@ -1,7 +1,7 @@
 """Each lighting and combination setting changes the frame as its formula says (issue 14, item 12).
 
 ``--direct``, ``--ambient``, ``--ambient-color``, ``--light-dir`` and ``--background`` against
-``reference.composite`` fed constants that this file computes from the settings itself (not
+``twins.composite`` fed constants that this file computes from the settings itself (not
 ``settings.composite_constants``, the code under test); the twins of the composite and of the
 occluder colour against their formulas written out here; ``--bleeding``; and each ``--combine``
 mode against its formula on the bands the combination read (``Maps.low/mid/high``).
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from obscurances import SSOSettings, reference, render_scene
+from obscurances import SSOSettings, render_scene, twins
 from obscurances.builtin import make
 from obscurances.camera import auto_camera
 from obscurances.settings import CompositeConstants
@@ -57,7 +57,7 @@ def _render(renderer, scene, settings):
 
 
 def _expected(maps, settings):
-    return reference.composite(
+    return twins.composite(
         maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb, _composite_constants(settings)
     )
 
@@ -88,7 +88,7 @@ def test_composite_twin_follows_its_formula():
         light_dir=np.float32([*light, 0]),
         background=np.float32([0.1, 0.2, 0.3, 1]),
     )
-    got = reference.composite(normal, albedo, mask, obscurance, c)
+    got = twins.composite(normal, albedo, mask, obscurance, c)
     ambient_only = albedo[0, 0] * (c.ambient[:3] * obscurance[0, 0])
     np.testing.assert_allclose(got[0, 0], albedo[0, 0] * 2.0 + ambient_only, rtol=1e-6)
     np.testing.assert_allclose(got[0, 1], ambient_only, err_msg="lit from behind")
@@ -103,7 +103,7 @@ def test_occluder_colour_twin_follows_its_formula():
         col = albedo * scale
         col = col / np.maximum(1.0, col.max(-1, keepdims=True))
         expected = (1.0 - bleeding) * 1.0 + bleeding * col
-        got = reference.occluder_colour(albedo, scale, bleeding)
+        got = twins.occluder_colour(albedo, scale, bleeding)
         np.testing.assert_allclose(got, expected, atol=1e-6, err_msg=f"bleeding {bleeding}")
 
 

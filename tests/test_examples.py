@@ -60,7 +60,7 @@ import json, sys
 import numpy as np
 sys.path.insert(0, sys.argv[1])
 import pyvista_ssao as ex
-from obscurances.depth import gbuffer_from_depth
+from obscurances.gbuffer_from_depth import gbuffer_from_depth
 
 _, depth, proj, view = ex.capture((200, 150))
 g = gbuffer_from_depth(depth, proj, kind="linear")

@@ -1,7 +1,7 @@
-"""The per-band edge-aware filter (filter.frag, FilterPass, reference.filter).
+"""The per-band edge-aware filter (filter.frag, FilterPass, twins.filter).
 
 * GPU against reference: the filtered band of every band, read back, against
-  :func:`obscurances.reference.filter` of the unfiltered band read back from the same frame, with
+  :func:`obscurances.twins.filter` of the unfiltered band read back from the same frame, with
   the same constants. The two sum the same taps in the same order; tolerance 1e-5 on every pixel
   (measured: under 6e-7, fp32 rounding of the weights).
 * On a plane the filter's weights are min(R + 1 − |o|, a) per axis, a box as wide as the tile
@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from obscurances import Camera, SSOSettings, reference
+from obscurances import Camera, SSOSettings, twins
 from obscurances.builtin import make
 from obscurances.camera import auto_camera
 from obscurances.cli import build_parser, settings_from_args
@@ -60,7 +60,7 @@ def test_filter_matches_reference(renderer, pattern):
         gpu = read_texture(renderer.band_maps[b])
         c = renderer.filter_constants[b]
         assert c.radius == settings.band(b).filter_radius > 0
-        ref = reference.filter(raw, g["position"], g["normal"], g["mask"], c)
+        ref = twins.filter(raw, g["position"], g["normal"], g["mask"], c)
         assert np.abs(gpu - raw)[g["mask"]].max() > 0.05, f"the {b} filter changed nothing"
         assert np.array_equal(gpu[~g["mask"]], raw[~g["mask"]])  # background passes through
         assert_images_close(f"filter_{b}_{pattern}", gpu, ref, ATOL)
@@ -115,8 +115,8 @@ def test_trapezoid_cancels_the_rotation_tile_on_a_plane(radius, removed):
     noisy = smooth + np.tile(tile, (h // 4, w // 4))
     c = FilterConstants(focal_px=100.0, tau=1.0, radius=radius)
     band = lambda v: np.dstack([v, v, v, v])  # noqa: E731
-    out = reference.filter(band(noisy), position, normal, mask, c)[..., 3]
-    base = reference.filter(band(smooth), position, normal, mask, c)[..., 3]
+    out = twins.filter(band(noisy), position, normal, mask, c)[..., 3]
+    base = twins.filter(band(smooth), position, normal, mask, c)[..., 3]
     inner = (slice(radius, h - radius), slice(radius, w - radius))
     residual = out[inner] - base[inner]
     spread = residual.max() - residual.min()  # 0 when the tile became a constant
@@ -182,7 +182,7 @@ def test_filter_does_not_mix_across_the_silhouette_but_smooths_the_object(render
         assert (raw[near & _dilate(wall, 2)] < 0.95).any(), b
         np.testing.assert_allclose(filtered[ring], raw[ring], atol=1e-6, err_msg=b)
         blind = dataclasses.replace(renderer.filter_constants[b], tau=1e9, normal_squarings=0)
-        blurred = reference.filter(
+        blurred = twins.filter(
             read_texture(renderer.bands[b].output), g["position"], g["normal"], g["mask"], blind
         )[..., 3]
         assert np.abs(blurred - raw)[ring].max() > 3e-3, f"{b}: the scene cannot show a leak"

@@ -96,7 +96,7 @@ def _band_passes() -> list[type]:
     """The passes that draw one band from its BandConstants (one per estimator family)."""
     found = []
     for cls in vars(passes).values():
-        if isinstance(cls, type) and issubclass(cls, passes._FullscreenPass) and cls.FRAGMENT:
+        if isinstance(cls, type) and issubclass(cls, passes.FullscreenPass) and cls.FRAGMENT:
             hint = getattr(getattr(cls, "render", None), "__annotations__", {}).get("constants")
             if hint in ("BandConstants", BandConstants):
                 found.append(cls)

@@ -1,4 +1,4 @@
-"""The horizon estimator (``horizon.frag``, ``reference.horizon``): GPU against its NumPy twin,
+"""The horizon estimator (``horizon.frag``, ``twins.horizon``): GPU against its NumPy twin,
 convergence to the height-field reference, and analytic cases.
 
 The convergence bound (MAE 0.02 per band against ``reference --heightfield``) and the closed
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from obscurances import reference
+from obscurances import twins
 from obscurances.api import compute_obscurances
 from obscurances.builtin import make
 from obscurances.camera import Camera, auto_camera
@@ -53,7 +53,7 @@ def test_horizon_bands_match_reference(renderer, default_scene, name, settings):
     settings = settings.validate()
     maps, _ = _render(renderer, default_scene, settings)
     for b, (g, gpu) in _sources(renderer, maps, settings, raw=True).items():
-        ref = reference.horizon(
+        ref = twins.horizon(
             g["position"], g["normal"], g["albedo"], g["mask"], renderer.constants[b]
         )
         assert (gpu[g["mask"]] < 0.999).any(), f"{b} band sees no occlusion at all"

@@ -1,4 +1,4 @@
-"""GPU passes against their NumPy reference (obscurances.reference) on small images.
+"""GPU passes against their NumPy reference (obscurances.twins) on small images.
 
 The reference reads the same G-buffer (read back from the GPU) and the same constants objects,
 so the two agree to float rounding: tolerance 1e-4 per channel, with at most 0.5 % of pixels
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from obscurances import Camera, SSOSettings, reference
+from obscurances import Camera, SSOSettings, codecs, twins
 from obscurances.builtin import make
 from obscurances.camera import auto_camera
 from obscurances.passes import read_gbuffer, read_texture
@@ -84,7 +84,7 @@ def _check_bands(renderer, scene, settings, name):
     maps, _ = _render(renderer, scene, settings)
     assert maps.mask.mean() > 0.3
     for b, (g, gpu) in _sources(renderer, maps, settings, raw=True).items():
-        ref = reference.obscurance(
+        ref = twins.obscurance(
             g["position"], g["normal"], g["albedo"], g["mask"], renderer.constants[b]
         )
         assert (gpu[g["mask"]] < 0.999).any(), f"{b} band sees no occlusion at all"
@@ -95,7 +95,7 @@ def _check_bands(renderer, scene, settings, name):
 def test_downsample_matches_reference(renderer, default_scene, k):
     settings = SSOSettings().replace_band("low", resolution=k).replace_band("mid", resolution=1)
     maps, _ = _render(renderer, default_scene, settings, size=(97, 71))  # not multiples of k
-    ref = reference.downsample(maps.position, maps.normal, maps.albedo, maps.mask, k)
+    ref = twins.downsample(maps.position, maps.normal, maps.albedo, maps.mask, k)
     level = read_gbuffer(renderer.levels[k])
     assert level["mask"].shape == ref["mask"].shape == (-(-71 // k), -(-97 // k))
     assert np.array_equal(level["mask"], ref["mask"])
@@ -110,7 +110,7 @@ def test_combine_and_composite_match_reference(renderer, default_scene, combine)
     maps, _ = _render(renderer, default_scene, settings)
     sources = _sources(renderer, maps, settings)
     focal = maps.projection[1, 1] * SIZE[1] / 2
-    comb, full = reference.combine(
+    comb, full = twins.combine(
         {b: v[1] for b, v in sources.items()},
         combine_constants(settings, focal),
         {b: v[0] for b, v in sources.items()},
@@ -123,7 +123,7 @@ def test_combine_and_composite_match_reference(renderer, default_scene, combine)
     assert_images_close(f"combine_{combine}", gpu, comb, 1e-4, FRACTION)
     for b in BANDS:
         assert_images_close(f"upsampled_{b}_{combine}", _band(maps, b), full[b], 1e-4, FRACTION)
-    final = reference.composite(
+    final = twins.composite(
         maps.normal, maps.albedo, maps.mask, maps.obscurance_rgb, composite_constants(settings)
     )
     assert_images_close(f"composite_{combine}", maps.final, final, 1e-5)
@@ -142,7 +142,7 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
     scene = make(name)
     settings = SSOSettings(smooth_normals=smooth)
     maps, camera = _render(renderer, scene, settings)
-    ref = reference.gbuffer(scene, camera, SIZE, smooth_normals=smooth)
+    ref = twins.gbuffer(scene, camera, SIZE, smooth_normals=smooth)
     agree = ref["mask"] == maps.mask
     assert agree.mean() > 0.99, f"coverage agrees on only {agree.mean():.2%} of pixels"
     both = ref["mask"] & maps.mask
@@ -161,15 +161,15 @@ def test_gbuffer_matches_reference_rasteriser(renderer, name, smooth):
 def test_albedo_code_keeps_8_bits_and_marks_surfaces():
     codes = np.arange(256, dtype=np.float32) / 255
     grey = np.repeat((codes * codes)[:, None], 3, axis=1)  # every decodable level, per channel
-    assert np.array_equal(reference.decode_albedo(reference.encode_albedo(grey)), grey)
+    assert np.array_equal(codecs.decode_albedo(codecs.encode_albedo(grey)), grey)
     rng = np.random.default_rng(0)
     albedo = rng.random((1000, 3), np.float32)
-    code = reference.encode_albedo(albedo)
+    code = codecs.encode_albedo(albedo)
     assert code.min() >= 1.0 and np.array_equal(code, np.round(code))  # w > 0: a surface
     step = 2 * np.sqrt(albedo) / 255 + 1 / 255**2  # one code step at a, and the lowest step
-    assert np.all(np.abs(reference.decode_albedo(code) - albedo) <= step / 2 + 1e-7)
+    assert np.all(np.abs(codecs.decode_albedo(code) - albedo) <= step / 2 + 1e-7)
     outside = np.array([[-0.5, 1.5, 2.0]], np.float32)
-    assert np.array_equal(reference.decode_albedo(reference.encode_albedo(outside)), [[0, 1, 1]])
+    assert np.array_equal(codecs.decode_albedo(codecs.encode_albedo(outside)), [[0, 1, 1]])
 
 
 def test_octahedral_normal_code_round_trips_at_fp16():
@@ -177,9 +177,9 @@ def test_octahedral_normal_code_round_trips_at_fp16():
     n = rng.normal(size=(5000, 3)).astype(np.float32)
     n = np.concatenate([n, np.eye(3, dtype=np.float32), -np.eye(3, dtype=np.float32)])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    exact = reference.decode_normal(reference.encode_normal(n))
+    exact = codecs.decode_normal(codecs.encode_normal(n))
     assert np.abs(exact - n).max() < 1e-6
-    stored = reference.decode_normal(reference.encode_normal(n).astype(np.float16))
+    stored = codecs.decode_normal(codecs.encode_normal(n).astype(np.float16))
     assert np.abs(stored - n).max() < 1e-3  # what the RG16F target keeps
     assert np.array_equal(stored[-6:], n[-6:])  # the axes are exact
 
@@ -197,9 +197,9 @@ def test_gbuffer_upload_and_read_back_are_the_codes(renderer):
     g = read_gbuffer(renderer.gbuffer)
     assert np.array_equal(g["mask"], mask)
     assert np.array_equal(g["position"], position)
-    stored_albedo = reference.decode_albedo(reference.encode_albedo(albedo))
+    stored_albedo = codecs.decode_albedo(codecs.encode_albedo(albedo))
     assert np.array_equal(g["albedo"][mask], stored_albedo[mask])
-    stored_normal = reference.decode_normal(reference.encode_normal(normal).astype(np.float16))
+    stored_normal = codecs.decode_normal(codecs.encode_normal(normal).astype(np.float16))
     assert np.abs(g["normal"][mask] - stored_normal[mask]).max() < 1e-6
     assert not g["albedo"][~mask].any() and not g["normal"][~mask].any()
 
@@ -209,7 +209,7 @@ def test_back_face_culling_matches_reference_rasteriser(renderer, name):
     scene = make(name)
     settings = SSOSettings(cull_back_faces=True)
     maps, camera = _render(renderer, scene, settings)
-    ref = reference.gbuffer(scene, camera, SIZE, cull_back_faces=True)
+    ref = twins.gbuffer(scene, camera, SIZE, cull_back_faces=True)
     agree = ref["mask"] == maps.mask
     assert agree.mean() > 0.99, f"coverage agrees on only {agree.mean():.2%} of pixels"
     both = ref["mask"] & maps.mask
@@ -252,7 +252,7 @@ def test_gbuffer_textures_and_vertex_colours(renderer):
     scene = Scene([part], "textured").validate()
     camera = Camera((0, 0, 3), (0, 0, 0), fov=40)
     maps, camera = _render(renderer, scene, SSOSettings(), camera)
-    ref = reference.gbuffer(scene, camera, SIZE)
+    ref = twins.gbuffer(scene, camera, SIZE)
     both = ref["mask"] & maps.mask
     # Bilinear at level 0 vs the GPU's trilinear: the quad is magnified, so both read level 0.
     assert_images_close("gbuffer_textured", maps.albedo, ref["albedo"], 2e-2, 0.02, both)

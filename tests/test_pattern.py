@@ -1,4 +1,4 @@
-"""Per-pixel sample patterns (settings.Pattern, shaders/pattern.glsl, reference.pattern).
+"""Per-pixel sample patterns (settings.Pattern, shaders/pattern.glsl, twins.pattern).
 
 The patterns are studied on the reference's 256 x 256 images of the rotation, as the unit
 complex number z = e^{iθ} per pixel (so that angles near 0 and 2π count as close), and of the
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from obscurances import SSOSettings, reference
+from obscurances import SSOSettings, twins
 from obscurances.settings import band_constants, pattern_key, pcg2d
 
 N = 256
@@ -29,7 +29,7 @@ N = 256
 def _pattern(name: str, seed: int = 0, band: str = "low") -> np.ndarray:
     c = band_constants(SSOSettings(pattern=name, seed=seed), band, 10.0, 300.0, 200)
     py, px = np.mgrid[0:N, 0:N]
-    return reference.pattern(px, py, c)
+    return twins.pattern(px, py, c)
 
 
 def _rotation(p: np.ndarray) -> np.ndarray:
@@ -81,7 +81,7 @@ def test_pcg2d_matches_the_published_reference_values():
 def test_ign_fixed_point_matches_the_float_formula():
     py, px = np.mgrid[0:64, 0:64]
     exact = np.mod(52.9829189 * np.mod(0.06711056 * px + 0.00583715 * py, 1.0), 1.0)
-    fixed = reference.ign(px.astype(np.uint32), py.astype(np.uint32)) / 2.0**32
+    fixed = twins.ign(px.astype(np.uint32), py.astype(np.uint32)) / 2.0**32
     err = np.abs(fixed - exact)
     assert np.minimum(err, 1 - err).max() < 1e-6
 

@@ -1,11 +1,11 @@
 """Temporal accumulation (``--temporal``): motion vectors, the temporal pass and what it buys.
 
 * GPU against reference: the G-buffer's motion vectors (a moving box and a moving camera)
-  against :func:`reference.gbuffer` with ``previous``; the downsampled ones against
-  :func:`reference.downsample`; every band's temporal pass against :func:`reference.temporal`
+  against :func:`twins.gbuffer` with ``previous``; the downsampled ones against
+  :func:`twins.downsample`; every band's temporal pass against :func:`twins.temporal`
   on the inputs read back from the same frame (tolerance 1e-4; measured: 2e-7). A still
   scene's motion made from the cameras (no motion target) against the motion target and
-  :func:`reference.gbuffer`'s, and the bands accumulated either way.
+  :func:`twins.gbuffer`'s, and the bands accumulated either way.
 * Off is off: with ``temporal`` off nothing changes between frames, and the first frame of an
   accumulation is the still image, bit for bit; any setting change starts afresh.
 * Flicker: a still view over 30 frames at 96 x 72 (filters off): the mean absolute
@@ -25,7 +25,7 @@ import copy
 import numpy as np
 import pytest
 
-from obscurances import Camera, Renderer, SSOSettings, reference
+from obscurances import Camera, Renderer, SSOSettings, codecs, twins
 from obscurances.animation import Animation
 from obscurances.api import frame_camera
 from obscurances.errors import SettingsError
@@ -74,7 +74,7 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
         renderer.render(_close(slide, dx), settings, SIZE)
     assert renderer.frame == 2
     maps = renderer.read_maps(settings)
-    ref = reference.gbuffer(
+    ref = twins.gbuffer(
         slide.scene_at(times[-1]),
         _close(slide, shifts[-1]),
         SIZE,
@@ -87,7 +87,7 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
     assert_images_close("motion", motion, ref["motion"], 1e-3, 0.01, both)
     for k in {settings.band(b).resolution for b in BANDS} - {1}:
         level = renderer.levels[k]
-        down = reference.downsample(
+        down = twins.downsample(
             maps.position, maps.normal, maps.albedo, maps.mask, k, motion=motion
         )
         assert_images_close(f"motion_level_{k}", read_texture(level.motion), down["motion"], 1e-5)
@@ -95,7 +95,7 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
         src, temporal = _level(renderer, settings, b), renderer.temporals[b]
         pos = read_texture(src.position)
         history = [read_texture(t) for t in temporal.history]
-        expected = reference.temporal(
+        expected = twins.temporal(
             read_texture(renderer.bands[b].output),
             pos[..., :3],
             read_gbuffer(src)["normal"],
@@ -103,7 +103,7 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
             pos[..., 3] > 0,
             history[0],
             history[1],
-            reference.decode_normal(history[2]),
+            codecs.decode_normal(history[2]),
             renderer.temporal_constants[b],
         )
         assert history[1][..., 3].max() == pytest.approx(2.0, abs=0.05)  # two frames behind
@@ -113,7 +113,7 @@ def test_motion_vectors_and_temporal_pass_match_reference(renderer, slide):
             out = read_texture(gpu)
             if name == "normal":  # the G-buffer's octahedral code; background: length 0
                 covered = read_texture(temporal.outputs[1])[..., 3:] > 0
-                out = np.where(covered, reference.decode_normal(out), 0.0)
+                out = np.where(covered, codecs.decode_normal(out), 0.0)
             assert_images_close(f"temporal_{b}_{name}", out, ref_out, 1e-4, 0.005)
 
 
@@ -143,8 +143,8 @@ def test_still_scene_takes_its_motion_from_the_camera(renderer, slide):
         else:  # the twin of the camera path against the motion target
             motion = read_texture(renderer.gbuffer.motion)
             maps = renderer.read_maps(settings)
-            made = reference.camera_motion(maps.position, maps.mask, tc)
-            ref = reference.gbuffer(still, cams[-1], SIZE, previous=(still, cams[-2]))["motion"]
+            made = twins.camera_motion(maps.position, maps.mask, tc)
+            ref = twins.gbuffer(still, cams[-1], SIZE, previous=(still, cams[-2]))["motion"]
             both = maps.mask & (ref[..., 3] > 0)
             assert np.abs(motion[both, :2]).max() > 1.0  # the camera really moved
             assert_images_close("camera_motion_vs_target", made, motion, 2e-3, 0.001, both)
@@ -295,7 +295,7 @@ def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
             without_box = history[1].copy()
             without_box[~still_before, 3] = 0.0
             raw = read_texture(renderer.bands[b].output)
-            expected = reference.temporal(
+            expected = twins.temporal(
                 raw,
                 now[..., :3],
                 read_gbuffer(src)["normal"],
@@ -303,7 +303,7 @@ def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
                 now[..., 3] > 0,
                 history[0],
                 without_box,
-                reference.decode_normal(history[2]),
+                codecs.decode_normal(history[2]),
                 renderer.temporal_constants[b],
             )
             if not uncovered.any():

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from obscurances import SSOSettings, compute_obscurances, reference
+from obscurances import SSOSettings, compute_obscurances, twins
 from obscurances.settings import Transfer
 
 N = 81  # image side; P is the centre pixel
@@ -108,7 +108,7 @@ def _at_p(renderer, gbuffer: dict, settings: SSOSettings) -> float:
 def test_twin_transfer_is_its_definition(name):
     x = np.linspace(0.0, 0.999, 101, dtype=np.float32)
     expected = np.array([DEFINITIONS[name](float(v)) for v in x])
-    np.testing.assert_allclose(reference.transfer(x, Transfer[name.upper()]), expected, atol=2e-6)
+    np.testing.assert_allclose(twins.transfer(x, Transfer[name.upper()]), expected, atol=2e-6)
 
 
 @pytest.mark.parametrize("alpha", [0.35, 0.85])

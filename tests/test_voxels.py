@@ -1,6 +1,6 @@
 """The low band from a voxel grid (``--low-source voxels``; docs/algorithm.md, section 3.3):
-``voxelize.*`` against ``reference.voxelize``, ``voxel_obscurance.frag`` against
-``reference.voxel_obscurance``, and what one layer of depth cannot see, against the scene
+``voxelize.*`` against ``twins.voxelize``, ``voxel_obscurance.frag`` against
+``twins.voxel_obscurance``, and what one layer of depth cannot see, against the scene
 reference (``trace.trace_reference``): a ceiling above the view, a thin pillar in front of a
 corner, a moving part's occlusion in the same frame.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from obscurances import reference
+from obscurances import twins
 from obscurances.animation import Animation
 from obscurances.builtin import make
 from obscurances.camera import Camera, auto_camera
@@ -71,8 +71,8 @@ def test_voxelize_matches_reference(renderer, name, resolution):
     _frame(renderer, scene, _voxels(voxel_resolution=resolution))
     gpu = renderer.voxelizer.read()
     grid = renderer.voxel_constants
-    tris, low, high = reference.scene_triangles(scene)
-    occupied, lo, hi = reference.voxelize(tris, low, high, grid)
+    tris, low, high = twins.scene_triangles(scene)
+    occupied, lo, hi = twins.voxelize(tris, low, high, grid)
     assert grid.shape == tuple(voxel_grid(scene.bounds, resolution)[2])
     assert occupied.any() and not occupied.all()
     mine = gpu[..., 3] > 0.5
@@ -109,7 +109,7 @@ def test_voxel_low_band_matches_reference(renderer, name, settings):
     g = read_gbuffer(renderer.levels[k]) if k > 1 else vars(maps)
     gpu = read_texture(renderer.bands["low"].output)
     voxels = renderer.voxelizer.read()
-    ref = reference.voxel_obscurance(
+    ref = twins.voxel_obscurance(
         g["position"],
         g["normal"],
         g["mask"],
@@ -217,9 +217,7 @@ def test_a_moving_part_moves_its_occlusion_in_the_same_frame(renderer):
         renderer.render(camera, settings, SIZE)
         maps.append(renderer.read_maps(settings))
         gpu = renderer.voxelizer.read()[..., 3] > 0.5
-        occupied, _, _ = reference.voxelize(
-            *reference.scene_triangles(scene), renderer.voxel_constants
-        )
+        occupied, _, _ = twins.voxelize(*twins.scene_triangles(scene), renderer.voxel_constants)
         assert (gpu != occupied).sum() <= 0.002 * occupied.sum()
         grids.append(gpu)
     assert (grids[0] != grids[1]).sum() > 20, "the grid did not follow the box"

@@ -21,7 +21,7 @@ _EXPORTS = {
     "render_scene": "api",
     "Camera": "camera",
     "ObscuranceError": "errors",
-    "Maps": "renderer",
+    "Maps": "maps",
     "Renderer": "renderer",
     "MeshPart": "scene",
     "Scene": "scene",
@@ -54,7 +54,8 @@ if TYPE_CHECKING:
     from .api import compute_obscurances, frame_camera, render_scene
     from .camera import Camera
     from .errors import ObscuranceError
-    from .renderer import Maps, Renderer
+    from .maps import Maps
+    from .renderer import Renderer
     from .scene import MeshPart, Scene
     from .settings import BandSettings, Combine, Estimator, Pattern, SSOSettings, Transfer
 

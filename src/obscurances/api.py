@@ -29,7 +29,8 @@ import numpy as np
 from .camera import Camera, auto_camera
 from .errors import SettingsError
 from .gl import is_software
-from .renderer import Maps, Renderer
+from .maps import Maps
+from .renderer import Renderer
 from .scene import Scene
 from .settings import SSOSettings
 
@@ -263,8 +264,8 @@ def compute_obscurances(
         normals give the paper's result; smooth ones make curved surfaces occlude themselves.
     albedo : (H, W, 3) float linear diffuse colour in [0, 1] (clamped there). Like a drawn
         G-buffer's, it is kept at 8 bits a channel (square-root encoded,
-        :func:`obscurances.reference.encode_albedo`) and the normal in two fp16 channels
-        (octahedral, :func:`obscurances.reference.encode_normal`).
+        :func:`obscurances.codecs.encode_albedo`) and the normal in two fp16 channels
+        (octahedral, :func:`obscurances.codecs.encode_normal`).
     projection : (4, 4) OpenGL projection matrix of the camera; only its [1, 1] entry (the
         vertical focal scale) is used, to turn reaches into pixels.
     settings : an SSOSettings, a dict or a frame's ``Maps.settings`` (as for
@@ -276,7 +277,7 @@ def compute_obscurances(
     depth : instead of ``position``, another renderer's (H, W) depth buffer, top row first:
         positions are rebuilt through ``projection`` (all of it is used then), ``normal``
         defaults to flat normals from their screen-space differences, ``albedo`` to mid grey,
-        ``mask`` to the covered pixels (:func:`obscurances.depth.gbuffer_from_depth`).
+        ``mask`` to the covered pixels (:func:`obscurances.gbuffer_from_depth.gbuffer_from_depth`).
     depth_kind : ``"window"`` (a GL depth buffer in [0, 1], background 1) or ``"linear"``
         (view depth −z, background not finite or ≤ 0).
 
@@ -372,8 +373,9 @@ def _checked_diagonal(diagonal: object, position: np.ndarray, mask: np.ndarray) 
 
 
 def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
-    """compute_obscurances(depth=...): the G-buffer rebuilt by :mod:`obscurances.depth`."""
-    from .depth import gbuffer_from_depth
+    """compute_obscurances(depth=...): the G-buffer of
+    :mod:`obscurances.gbuffer_from_depth`."""
+    from .gbuffer_from_depth import gbuffer_from_depth
 
     if position is not None:
         raise SettingsError("both position and depth were given", "pass one of them")

@@ -17,7 +17,7 @@ taken as lit by the open ambient light (one bounce: its own occlusion is not fol
 no distance falloff (no ρ) and no normalisation by the scene's mean albedo. ``d_max`` is one
 reach, by default the largest of the enabled bands' (the low band's, 0.25 of the diagonal).
 
-The final image is :func:`obscurances.reference.composite` with B in place of
+The final image is :func:`obscurances.twins.composite` with B in place of
 ``obscurance_rgb``: albedo(P) × (ambient × B + direct × max(n·l, 0)), the same lighting as the
 SSO frame's, so :func:`final_error` compares like with like.
 
@@ -31,12 +31,12 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import reference as ref
+from . import twins
 from .errors import SettingsError
+from .maps import Maps
 from .scene import Scene
 from .settings import BANDS, SSOSettings, composite_constants
 from .trace import (
@@ -48,9 +48,6 @@ from .trace import (
     default_offsets,
     gbuffer_points,
 )
-
-if TYPE_CHECKING:
-    from .renderer import Maps
 
 _STREAM = 0xB0CE  # the bounce rays' random stream, apart from the obscurance tracer's 0x7ACE
 
@@ -161,7 +158,7 @@ def trace_bounce(
     irr = np.ones((h * w, 3), np.float32)
     irr[flat] = b
     irr = irr.reshape(h, w, 3)
-    final = ref.composite(maps.normal, maps.albedo, mask, irr, composite_constants(settings))
+    final = twins.composite(maps.normal, maps.albedo, mask, irr, composite_constants(settings))
     return Bounce(irr, final, mask, dmax, check_spp(spp), int(seed), int(p_world.shape[0] * spp))
 
 

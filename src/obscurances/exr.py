@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ObscuranceError
-from .renderer import Maps
+from .maps import Maps
 
 #: Layer -> (channel names, dtype). Order: the table in the module docstring.
 LAYERS: dict[str, tuple[tuple[str, ...], type]] = {

@@ -32,7 +32,7 @@ from PIL import Image, ImageDraw, ImageFont
 from .color import to_srgb8
 from .errors import ObscuranceError, display
 from .exr import write_exr
-from .renderer import Maps
+from .maps import Maps
 
 try:
     import fcntl

@@ -31,7 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
-from .settings import BANDS, BandSettings, SSOSettings, _range_text
+from .settings import BANDS, BandSettings, SSOSettings
+from .settings.fields import _range_text
 
 try:  # Python >= 3.11
     import tomllib

@@ -7,7 +7,7 @@ world space by the inverse of ``maps.view``, and n is the G-buffer's **flat** no
 normal, turned toward the camera) mapped the same way. From ``P + ε n`` we trace ``spp``
 cosine-weighted directions ω over the hemisphere of n and take the nearest hit distance d(ω).
 Per band b, with its reach ``d_max`` (``settings.resolved(diagonal).band(b).dmax_abs``) and the
-transfer function ρ (:func:`obscurances.reference.transfer`):
+transfer function ρ (:func:`obscurances.twins.transfer`):
 
 * scalar band map      W_b = mean over rays of  [d < d_max ? ρ(d / d_max) : 1];
 * colour band map      C_b = mean over rays of  [d < d_max ? ρ(d / d_max) · c(R(Q)) : 1],
@@ -17,7 +17,7 @@ interpolated at the hit's barycentrics × texture sampled bilinearly at the inte
 0, decoded from sRGB before filtering: the G-buffer's albedo rule) times the band constants'
 ``albedo_scale`` (1 / the scene's mean albedo when ``settings.normalize_bleeding``, else 1; taken
 from :func:`obscurances.settings.band_constants` with ``scene.mean_albedo``, so the rule cannot
-drift from the shader's), and c is :func:`obscurances.reference.occluder_colour` (scaled to at
+drift from the shader's), and c is :func:`obscurances.twins.occluder_colour` (scaled to at
 most 1 per channel, then mixed toward white by 1 − β, β = ``settings.bleeding``): the same
 per-occluder contribution as ``obscurance.frag``. An open direction contributes white; the
 composite multiplies the ambient light in afterwards, so C_b never exceeds 1. Under
@@ -32,9 +32,9 @@ bias, the bands' ``resolution``) play no part: the reference is the hemisphere i
 approximate, at every pixel.
 
 "True" combined map: the three traced band maps combined with the same mode and weights as the
-SSO pass (``settings.combine``, :func:`obscurances.reference.combine`), so that a comparison
+SSO pass (``settings.combine``, :func:`obscurances.twins.combine`), so that a comparison
 measures the screen-space estimator and not the choice of combination. ``final`` is
-:func:`obscurances.reference.composite` of the traced ``obscurance_rgb`` on the SSO G-buffer.
+:func:`obscurances.twins.composite` of the traced ``obscurance_rgb`` on the SSO G-buffer.
 
 Self-hits: the origin is moved along n by ε = 1e-4 × scene diagonal + 1e-5 × max(‖P‖∞, ‖P_cam‖)
 (the second term is about 80 float32 ulps of the coordinates, covering G-buffer interpolation
@@ -73,12 +73,12 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import reference as ref
+from . import twins
 from .errors import SettingsError
+from .maps import Maps
 from .progress import progress_bar
 from .scene import Scene
 from .settings import BANDS, SSOSettings, band_constants, combine_constants, composite_constants
@@ -89,9 +89,6 @@ from .tracers import (  # noqa: F401  (HEIGHTFIELD_DEPTH_RATIO, sample_texture: 
     heightfield_faces,
     sample_texture,
 )
-
-if TYPE_CHECKING:  # the renderer (moderngl) is imported only when a reference is made
-    from .renderer import Maps
 
 #: Covered pixels per work unit (and per random stream): fixed, so results do not depend on threads.
 CHUNK_PIXELS = 256
@@ -229,7 +226,7 @@ def trace_points(
         hit = prim >= 0
         # Colours of every ray (misses read triangle 0 and are masked out: cheaper than gathers).
         r = tracer.colors(np.where(hit, prim, 0), u, v)
-        mixcol = np.where(hit[:, None], ref.occluder_colour(r, albedo_scale, bleed), 1.0)
+        mixcol = np.where(hit[:, None], twins.occluder_colour(r, albedo_scale, bleed), 1.0)
         mixcol = mixcol.astype(np.float32, copy=False).reshape(m, spp, 3)
         scalar, rgb = _band_means(dist.reshape(m, spp), mixcol, dmax, transfer, spp)
         for j, b in enumerate(dmax):
@@ -278,7 +275,7 @@ def _band_means(
     for j, reach in enumerate(dmax.values()):
         inside = dist < reach
         x = np.where(inside, dist / np.float32(reach), 0.0)
-        rho[:, j] = np.where(inside, ref.transfer(x, transfer), 0.0)
+        rho[:, j] = np.where(inside, twins.transfer(x, transfer), 0.0)
         open_count[:, j] = spp - inside.sum(axis=1)
     scalar = (rho.sum(axis=2, dtype=np.float64) + open_count) / spp
     rgb = (np.matmul(rho, mixcol) + open_count[:, :, None]) / spp
@@ -373,8 +370,6 @@ def _heightfield_tracer(scene: Scene, maps: Maps) -> HeightfieldTracer:
 def _traced_maps(maps: Maps, traced: PointObscurances, flat: np.ndarray, settings) -> Maps:
     """:class:`Maps` in the SSO layout: the G-buffer of ``maps`` and the traced bands at its
     covered pixels ``flat``, combined and composited as the SSO frame is."""
-    from .renderer import Maps
-
     mask = np.asarray(maps.mask, bool)
     h, w = mask.shape
     band4 = {}
@@ -385,7 +380,7 @@ def _traced_maps(maps: Maps, traced: PointObscurances, flat: np.ndarray, setting
         band4[b] = img.reshape(h, w, 4)
     comb = combine_bands(band4, settings)
     comb = np.where(mask[:, :, None], comb, np.float32(1.0)).astype(np.float32)
-    final = ref.composite(
+    final = twins.composite(
         maps.normal, maps.albedo, mask, comb[:, :, :3], composite_constants(settings)
     )
     return Maps(
@@ -474,7 +469,7 @@ def combine_bands(band4: dict[str, np.ndarray], settings: SSOSettings) -> np.nda
     c = combine_constants(settings)
     if hasattr(c, "scales"):
         c = dataclasses.replace(c, scales=np.ones_like(c.scales))
-    out = ref.combine(band4, c)
+    out = twins.combine(band4, c)
     return out[0] if isinstance(out, tuple) else out
 
 

@@ -16,7 +16,8 @@ from ..camera import Camera, check_fov
 from ..errors import EXIT_USER_ERROR
 from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..scene import Scene
-from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, _range_text
+from ..settings import BANDS, PRESETS, BandSettings, SSOSettings
+from ..settings.fields import _range_text
 
 DEFAULT_SCENE = "default"
 

@@ -1,16 +1,16 @@
-"""GPU passes: one class per shader file, each with a NumPy twin in :mod:`obscurances.reference`.
+"""GPU passes: one class per shader file, each with a NumPy twin in :mod:`obscurances.twins`.
 
 =======================  ===================  ============================
-class                    fragment shader      reference function
+class                    fragment shader      twin function
 =======================  ===================  ============================
-:class:`GBufferPass`     ``gbuffer.frag``     :func:`reference.gbuffer`
-:class:`DownsamplePass`  ``downsample.frag``  :func:`reference.downsample`
-:class:`ObscurancePass`  ``obscurance.frag``  :func:`reference.obscurance`
-:class:`HorizonPass`     ``horizon.frag``     :func:`reference.horizon`
-:class:`TemporalPass`    ``temporal.frag``    :func:`reference.temporal`
-:class:`FilterPass`      ``filter.frag``      :func:`reference.filter`
-:class:`CombinePass`     ``combine.frag``     :func:`reference.combine`, then
-                         (``composite.glsl``) :func:`reference.composite`
+:class:`GBufferPass`     ``gbuffer.frag``     :func:`twins.gbuffer`
+:class:`DownsamplePass`  ``downsample.frag``  :func:`twins.downsample`
+:class:`ObscurancePass`  ``obscurance.frag``  :func:`twins.obscurance`
+:class:`HorizonPass`     ``horizon.frag``     :func:`twins.horizon`
+:class:`TemporalPass`    ``temporal.frag``    :func:`twins.temporal`
+:class:`FilterPass`      ``filter.frag``      :func:`twins.filter`
+:class:`CombinePass`     ``combine.frag``     :func:`twins.combine`, then
+                         (``composite.glsl``) :func:`twins.composite`
 =======================  ===================  ============================
 
 Every pass owns its output textures and framebuffer, reads exact texels of its inputs (no
@@ -20,7 +20,7 @@ consecutive binding points). Textures are in GL orientation
 (row 0 at the bottom); :func:`read_texture` returns images top row first.
 
 Inputs are read-only images (``layout(rgba32f) readonly uniform image2D``, ``imageLoad``) where a
-shader declares them so, samplers (``texelFetch``) otherwise; :meth:`_FullscreenPass._draw` binds
+shader declares them so, samplers (``texelFetch``) otherwise; :meth:`FullscreenPass._draw` binds
 each by its declared type. The values are the same bits; the cost is not: on llvmpipe an
 ``imageLoad`` costs much less than a ``texelFetch`` of the same texel (why, in llvmpipe's
 generated code, was not investigated), and the image passes are bound by their reads (measured:
@@ -34,8 +34,8 @@ The G-buffer is two textures: ``position`` (RGBA32F: camera-space xyz, and in w 
 
 from __future__ import annotations
 
-from .band import BandPass  # noqa: F401
-from .base import (  # noqa: F401
+from .band import BandPass
+from .base import (
     GL_IMAGE_2D,
     GL_SRGB8_ALPHA8,
     MOTION_DTYPE,
@@ -43,34 +43,41 @@ from .base import (  # noqa: F401
     OBSCURANCE_DTYPE,
     POSITION_DTYPE,
     Constants,
-    _blocks,
-    _FullscreenPass,
+    FullscreenPass,
     read_texture,
     write_texture,
 )
-from .combine import (  # noqa: F401
-    CombinePass,
-)
-from .downsample import (  # noqa: F401
-    DownsamplePass,
-    read_gbuffer,
-)
-from .filter import (  # noqa: F401
-    FilterPass,
-)
-from .gbuffer import (  # noqa: F401
-    GBufferPass,
-    _GpuPart,
-    _same_array,
-    _same_mesh,
-)
-from .horizon import HorizonPass  # noqa: F401
-from .obscurance import ObscurancePass  # noqa: F401
-from .temporal import (  # noqa: F401
-    TemporalPass,
-)
-from .voxels import (  # noqa: F401
-    VOXEL_IMAGE_UNIT,
-    VoxelizePass,
-    VoxelObscurancePass,
-)
+from .combine import CombinePass
+from .downsample import DownsamplePass, read_gbuffer
+from .filter import FilterPass
+from .gbuffer import GBufferPass
+from .horizon import HorizonPass
+from .obscurance import ObscurancePass
+from .temporal import TemporalPass
+from .voxel_obscurance import VOXEL_IMAGE_UNIT, VoxelObscurancePass
+from .voxelize import VoxelizePass
+
+__all__ = [
+    "GL_IMAGE_2D",
+    "GL_SRGB8_ALPHA8",
+    "MOTION_DTYPE",
+    "NORMAL_DTYPE",
+    "OBSCURANCE_DTYPE",
+    "POSITION_DTYPE",
+    "VOXEL_IMAGE_UNIT",
+    "BandPass",
+    "CombinePass",
+    "Constants",
+    "DownsamplePass",
+    "FilterPass",
+    "FullscreenPass",
+    "GBufferPass",
+    "HorizonPass",
+    "ObscurancePass",
+    "TemporalPass",
+    "VoxelObscurancePass",
+    "VoxelizePass",
+    "read_gbuffer",
+    "read_texture",
+    "write_texture",
+]

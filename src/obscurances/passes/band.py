@@ -5,12 +5,12 @@ from __future__ import annotations
 import moderngl
 
 from ..settings import BandConstants
-from .base import _FullscreenPass
+from .base import FullscreenPass
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
 
-class BandPass(_FullscreenPass):
+class BandPass(FullscreenPass):
     """Phase 2: one frequency band from a G-buffer level and its :class:`BandConstants`;
     a subclass names its shader (``FRAGMENT``) and the function of its #defines (``DEFINES``).
 

@@ -52,7 +52,7 @@ def _blocks(constants: Constants) -> tuple[UniformBlock, ...]:
     return constants if isinstance(constants, tuple) else (constants,)
 
 
-class _FullscreenPass:
+class FullscreenPass:
     """A fragment pass drawn as one full-screen triangle into its output textures.
 
     ``OUTPUTS`` lists (components, dtype) per render target; :attr:`outputs` holds them and

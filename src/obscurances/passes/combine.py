@@ -1,5 +1,5 @@
 """Phases 3 and 4: the bands upsampled and combined, and the composite (``combine.frag``;
-``reference.combine``, ``reference.composite``).
+``twins.combine``, ``twins.composite``).
 """
 
 from __future__ import annotations
@@ -12,17 +12,17 @@ from ..settings import (
     CompositeConstants,
     combine_defines,
 )
-from .base import OBSCURANCE_DTYPE, _FullscreenPass
+from .base import OBSCURANCE_DTYPE, FullscreenPass
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
 
-class CombinePass(_FullscreenPass):
+class CombinePass(FullscreenPass):
     """Phases 3 and 4: the bands, upsampled to full size where needed, into one obscurance map,
     and the lit image from it.
 
-    ``combine.frag`` (which includes ``composite.glsl``), twin of ``reference.combine`` followed
-    by ``reference.composite``. Outputs: the combined map (:attr:`output`), the lit image
+    ``combine.frag`` (which includes ``composite.glsl``), twin of ``twins.combine`` followed
+    by ``twins.composite``. Outputs: the combined map (:attr:`output`), the lit image
     (:attr:`final`, linear RGB), then the low, mid and high bands at full size (:attr:`bands`).
     One pass for both phases: the composite needs only the pixel's normal, albedo and combined
     obscurance, and a pass of its own cost a full-screen draw that read four textures again

@@ -1,5 +1,5 @@
 """Phase 1b: the G-buffer at the smaller sizes the bands ask for (``downsample.frag``;
-``reference.downsample``), and the read-back of any G-buffer level.
+``twins.downsample``), and the read-back of any G-buffer level.
 """
 
 from __future__ import annotations
@@ -7,9 +7,9 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from .. import reference
+from .. import codecs
 from ..gl import ProgramCache
-from .base import MOTION_DTYPE, NORMAL_DTYPE, POSITION_DTYPE, _FullscreenPass, read_texture
+from .base import MOTION_DTYPE, NORMAL_DTYPE, POSITION_DTYPE, FullscreenPass, read_texture
 from .gbuffer import GBufferPass
 
 
@@ -19,8 +19,8 @@ def read_gbuffer(source: GBufferPass | DownsamplePass) -> dict[str, np.ndarray]:
     pos = read_texture(source.position)
     mask = pos[:, :, 3] > 0.0
     cover = mask[:, :, None]
-    normal = reference.decode_normal(read_texture(source.normal))
-    albedo = reference.decode_albedo(pos[:, :, 3])
+    normal = codecs.decode_normal(read_texture(source.normal))
+    albedo = codecs.decode_albedo(pos[:, :, 3])
     return {
         "position": np.where(cover, pos[:, :, :3], 0.0).astype(np.float32),
         "normal": np.where(cover, normal, 0.0).astype(np.float32),
@@ -29,9 +29,9 @@ def read_gbuffer(source: GBufferPass | DownsamplePass) -> dict[str, np.ndarray]:
     }
 
 
-class DownsamplePass(_FullscreenPass):
+class DownsamplePass(FullscreenPass):
     """Phase 1b: the G-buffer at 1/k size for the bands below full resolution
-    (``downsample.frag``, ``reference.downsample``).
+    (``downsample.frag``, ``twins.downsample``).
 
     Outputs ``position`` (w: albedo code) and ``normal`` in the G-buffer's formats; each texel
     is the covered texel of its k x k block nearest to the camera. With ``motion`` (temporal

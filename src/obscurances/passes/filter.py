@@ -1,4 +1,4 @@
-"""Phase 2c: the band's depth- and normal-aware filter (``filter.frag``; ``reference.filter``)."""
+"""Phase 2c: the band's depth- and normal-aware filter (``filter.frag``; ``twins.filter``)."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ from ..settings import (
     FilterConstants,
     filter_defines,
 )
-from .base import OBSCURANCE_DTYPE, _FullscreenPass
+from .base import OBSCURANCE_DTYPE, FullscreenPass
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
 
-class FilterPass(_FullscreenPass):
+class FilterPass(FullscreenPass):
     """Phase 2b: one band smoothed depth- and normal-aware at its own size (``filter.frag``,
-    ``reference.filter``).
+    ``twins.filter``).
 
     Separable: ``filter.frag`` is drawn along x into an intermediate texture, then along y into
     :attr:`output` (RGBA32F, the band's layout).

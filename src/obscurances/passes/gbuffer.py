@@ -1,4 +1,4 @@
-"""Phase 1: the G-buffer (``gbuffer.vert``, ``gbuffer.frag``; ``reference.gbuffer``)."""
+"""Phase 1: the G-buffer (``gbuffer.vert``, ``gbuffer.frag``; ``twins.gbuffer``)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from .. import reference
+from .. import codecs
 from ..gl import ProgramCache
 from ..scene import MeshPart, Scene
 from .base import GL_SRGB8_ALPHA8, MOTION_DTYPE, NORMAL_DTYPE, POSITION_DTYPE, write_texture
@@ -216,7 +216,7 @@ class GBufferPass:
             texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             texture.repeat_x = texture.repeat_y = True
         base = tuple(float(c) for c in part.base_color)
-        code = float(reference.encode_albedo(np.asarray(base, np.float32)))
+        code = float(codecs.encode_albedo(np.asarray(base, np.float32)))
         return _GpuPart(part, program, positions, normals, attributes, index, texture, base, code)
 
     def _vao(self, gpu: _GpuPart) -> moderngl.VertexArray:
@@ -296,10 +296,10 @@ class GBufferPass:
         h, w = mask.shape
         self.resize((w, h))
         cover = mask.astype(np.float32)[:, :, None]
-        code = np.where(mask, reference.encode_albedo(albedo), 0.0)[:, :, None]
+        code = np.where(mask, codecs.encode_albedo(albedo), 0.0)[:, :, None]
         write_texture(self.position, np.concatenate([position * cover, code], axis=2))
         safe = np.where(cover, normal, np.float32([0, 0, 1]))  # background: any unit vector
-        write_texture(self.normal, np.where(cover, reference.encode_normal(safe), 0.0))
+        write_texture(self.normal, np.where(cover, codecs.encode_normal(safe), 0.0))
 
     def _release_parts(self) -> None:
         for gpu in self._parts:

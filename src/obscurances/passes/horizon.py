@@ -1,5 +1,5 @@
 """Phase 2, estimator ``horizon``: one band by slices of the depth buffer with sector
-bitmasks (``horizon.frag``; ``reference.horizon``)."""
+bitmasks (``horizon.frag``; ``twins.horizon``)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from .band import BandPass
 
 class HorizonPass(BandPass):
     """Phase 2, estimator ``horizon``: one band by slices of the depth buffer with sector
-    bitmasks (``horizon.frag``, ``reference.horizon``). Output as :class:`ObscurancePass`."""
+    bitmasks (``horizon.frag``, ``twins.horizon``). Output as :class:`ObscurancePass`."""
 
     FRAGMENT = "horizon.frag"
     DEFINES = staticmethod(horizon_defines)

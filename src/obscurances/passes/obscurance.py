@@ -1,5 +1,5 @@
 """Phase 2: one frequency band by the paper's image-space samples (``obscurance.frag``;
-``reference.obscurance``)."""
+``twins.obscurance``)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from .band import BandPass
 
 class ObscurancePass(BandPass):
     """Phase 2: one frequency band of obscurances, estimators ``paper`` and ``hemisphere``
-    (``obscurance.frag``, ``reference.obscurance``)."""
+    (``obscurance.frag``, ``twins.obscurance``)."""
 
     FRAGMENT = "obscurance.frag"
     DEFINES = staticmethod(band_defines)

@@ -1,4 +1,4 @@
-"""Phase 2b: temporal accumulation (``temporal.frag``; ``reference.temporal``)."""
+"""Phase 2b: temporal accumulation (``temporal.frag``; ``twins.temporal``)."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ from ..settings import (
     TemporalConstants,
     temporal_defines,
 )
-from .base import NORMAL_DTYPE, OBSCURANCE_DTYPE, POSITION_DTYPE, _FullscreenPass
+from .base import NORMAL_DTYPE, OBSCURANCE_DTYPE, POSITION_DTYPE, FullscreenPass
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
 
-class TemporalPass(_FullscreenPass):
+class TemporalPass(FullscreenPass):
     """Phase 2b: one band blended with its history reprojected from the previous frame, at the
-    band's own size (``temporal.frag``, ``reference.temporal``).
+    band's own size (``temporal.frag``, ``twins.temporal``).
 
     Outputs, in two sets that swap every frame (this frame's are the next one's history):
     ``output`` RGBA32F, the accumulated band (its layout); ``outputs[1]`` RGBA32F, xyz = the

@@ -29,7 +29,7 @@ The package, by concern (each module imports only those above it):
 
 from __future__ import annotations
 
-from .constants import (  # noqa: F401
+from .constants import (
     band_constants,
     band_defines,
     combine_constants,
@@ -46,22 +46,8 @@ from .constants import (  # noqa: F401
     voxel_defines,
     voxel_grid,
 )
-from .fields import (  # noqa: F401
-    BANDS,
-    Combine,
-    Estimator,
-    LowSource,
-    Pattern,
-    Transfer,
-    _check_ranges,
-    _choice,
-    _knob,
-    _range_text,
-    flag_name,
-    setting_key,
-)
-from .options import (  # noqa: F401
-    _INTEGER_FIELDS,
+from .fields import BANDS, Combine, Estimator, LowSource, Pattern, Transfer, flag_name, setting_key
+from .options import (
     DEFAULT_HIGH,
     DEFAULT_LOW,
     DEFAULT_MID,
@@ -70,10 +56,8 @@ from .options import (  # noqa: F401
     PRESETS,
     BandSettings,
     SSOSettings,
-    _default_band,
-    _paper,
 )
-from .patterns import (  # noqa: F401
+from .patterns import (
     GOLDEN_FRACTION,
     IGN_SCALE,
     IGN_X,
@@ -89,7 +73,7 @@ from .patterns import (  # noqa: F401
     rotation_tile,
     sample_kernel,
 )
-from .tuned import (  # noqa: F401
+from .tuned import (
     FILTER_NORMAL_SQUARINGS,
     FILTER_RIDGE,
     FILTER_TAU,
@@ -101,8 +85,7 @@ from .tuned import (  # noqa: F401
     TEMPORAL_TAU,
     UPSAMPLE_TAU,
 )
-from .uniforms import (  # noqa: F401
-    _STD140,
+from .uniforms import (
     BandConstants,
     CombineConstants,
     CompositeConstants,
@@ -111,3 +94,68 @@ from .uniforms import (  # noqa: F401
     UniformBlock,
     VoxelConstants,
 )
+
+__all__ = [
+    "BANDS",
+    "DEFAULT_HIGH",
+    "DEFAULT_LOW",
+    "DEFAULT_MID",
+    "FILTER_MAX_RADIUS",
+    "FILTER_NORMAL_SQUARINGS",
+    "FILTER_RIDGE",
+    "FILTER_TAU",
+    "GOLDEN_FRACTION",
+    "IGN_SCALE",
+    "IGN_X",
+    "IGN_Y",
+    "MIN_MEAN_ALBEDO",
+    "PAPER_BANDS",
+    "PCG_INCREMENT",
+    "PCG_MULTIPLIER",
+    "PRESETS",
+    "ROTATION_TILE",
+    "SURFACE_DEPTH_RATIO",
+    "TEMPORAL_CLAMP_RADIUS",
+    "TEMPORAL_COVERAGE",
+    "TEMPORAL_NORMAL_SQUARINGS",
+    "TEMPORAL_TAU",
+    "UPSAMPLE_TAU",
+    "BandConstants",
+    "BandSettings",
+    "Combine",
+    "CombineConstants",
+    "CompositeConstants",
+    "Estimator",
+    "FilterConstants",
+    "LowSource",
+    "Pattern",
+    "SSOSettings",
+    "TemporalConstants",
+    "Transfer",
+    "UniformBlock",
+    "VoxelConstants",
+    "band_constants",
+    "band_defines",
+    "combine_constants",
+    "combine_defines",
+    "composite_constants",
+    "enum_defines",
+    "filter_constants",
+    "filter_defines",
+    "filter_plateau",
+    "flag_name",
+    "frame_angle",
+    "horizon_defines",
+    "ign_fixed_point",
+    "pattern_defines",
+    "pattern_key",
+    "pcg2d",
+    "rotation_tile",
+    "sample_kernel",
+    "setting_key",
+    "temporal_constants",
+    "temporal_defines",
+    "voxel_constants",
+    "voxel_defines",
+    "voxel_grid",
+]

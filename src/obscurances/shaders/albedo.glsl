@@ -12,7 +12,7 @@
 // occluder) and combine.frag (the composite); view.frag shows it.
 // Why: with a texture of its own the albedo cost one more read per accepted sample and one more
 // render target (measured: docs/performance.md, "Measurements behind choices in the code").
-// The NumPy twins are obscurances.reference.encode_albedo and reference.decode_albedo.
+// The NumPy twins are obscurances.codecs.encode_albedo and codecs.decode_albedo.
 #ifndef SSO_ALBEDO_GLSL
 #define SSO_ALBEDO_GLSL
 

@@ -14,7 +14,7 @@
 // around a crease (a texel on the other face lies off P's plane by its distance to the crease).
 // The plane weight is Tukey's biweight, not exp: on llvmpipe exp and pow made this pass twice
 // as slow, and a normal weight on top cost a third more for what the plane distance rejects.
-// The NumPy twins are obscurances.reference.combine and, for output 1, reference.composite.
+// The NumPy twins are obscurances.twins.combine and, for output 1, reference.composite.
 
 #ifndef SSO_WRITE_BANDS
 #define SSO_WRITE_BANDS 1

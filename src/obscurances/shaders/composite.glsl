@@ -7,7 +7,7 @@
 // Returns: linear RGB, albedo * (ambient * obscurance_rgb + direct * max(n.l, 0)).
 // Follows: the obscurance illumination model (Zhukov, Iones, Kronin 1998; Iones et al. 2003):
 // obscurances replace the constant ambient term; the direct light is a plain unshadowed
-// directional light. The NumPy twin is obscurances.reference.composite.
+// directional light. The NumPy twin is obscurances.twins.composite.
 #ifndef SSO_COMPOSITE_GLSL
 #define SSO_COMPOSITE_GLSL
 

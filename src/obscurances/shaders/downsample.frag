@@ -17,7 +17,7 @@
 // Why a real texel and not an average: an average of positions or normals across a depth edge
 // is a point on no surface, and the band pass would find occluders that do not exist. Taking
 // the nearest keeps thin foreground detail, which the depth-aware upsampling then assigns back.
-// The NumPy twin is obscurances.reference.downsample.
+// The NumPy twin is obscurances.twins.downsample.
 
 #ifndef SSO_SCALE
 #define SSO_SCALE 2

@@ -40,7 +40,7 @@
 // two draws (llvmpipe runs work groups as coroutines around each barrier). The separable form
 // can leak only along an L-shaped path of two same-surface steps, which on piecewise-planar
 // geometry stays on the surface.
-// The NumPy twin is obscurances.reference.filter; keep the two in step.
+// The NumPy twin is obscurances.twins.filter; keep the two in step.
 
 #ifndef SSO_FILTER_RADIUS
 #define SSO_FILTER_RADIUS 3

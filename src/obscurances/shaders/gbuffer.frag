@@ -32,7 +32,7 @@
 uniform vec3 u_base_color;
 #else
 // A part of one colour: its code, encoded once per draw (GBufferPass, with
-// reference.encode_albedo, the twin of sso_encode_albedo): per fragment it cost time
+// codecs.encode_albedo, the twin of sso_encode_albedo): per fragment it cost time
 // (docs/performance.md, "Measurements behind choices in the code").
 uniform float u_albedo_code;
 #endif

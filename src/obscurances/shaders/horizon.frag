@@ -25,7 +25,7 @@
 //                weighs 1 - rho(d / d_max) c, with d the segment's mean distance from P; the
 //                rest of the slice is open (weighs 0). Hits beyond d_max close sectors as open.
 //   limit angle- directions farther than the limit angle from n count as open (90: none).
-// The NumPy twin is obscurances.reference.horizon; keep the two in step.
+// The NumPy twin is obscurances.twins.horizon; keep the two in step.
 
 #ifndef SSO_SLICES
 #define SSO_SLICES 2

@@ -8,7 +8,7 @@
 // temporal.frag and combine.frag; view.frag shows it.
 // Why: the third component and the unused fourth cost a render target twice the width
 // (measured: docs/performance.md, "Measurements behind choices in the code").
-// The NumPy twins are obscurances.reference.encode_normal and reference.decode_normal.
+// The NumPy twins are obscurances.codecs.encode_normal and codecs.decode_normal.
 #ifndef SSO_NORMAL_GLSL
 #define SSO_NORMAL_GLSL
 

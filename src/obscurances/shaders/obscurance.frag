@@ -19,7 +19,7 @@
 //                more light than an open direction;
 //   final      - SSO_ESTIMATOR_PAPER: sum / accepted count (1 where none is accepted);
 //                SSO_ESTIMATOR_HEMISPHERE: open samples count as rho = 1, sum / all samples.
-// The NumPy twin is obscurances.reference.obscurance; keep the two in step.
+// The NumPy twin is obscurances.twins.obscurance; keep the two in step.
 
 #ifndef SSO_SAMPLES
 #define SSO_SAMPLES 8

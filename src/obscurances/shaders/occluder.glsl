@@ -3,7 +3,7 @@
 // Colour-bleeding obscurances (Mendez, Sbert, Cata 2003): the occluder's diffuse colour stands
 // for the light it reflects; scaled down to at most 1 per channel (hue kept), so an occluder
 // never sends more light than an open direction, and mixed toward white by 1 - bleeding.
-// The NumPy twin is obscurances.reference.occluder_colour.
+// The NumPy twin is obscurances.twins.occluder_colour.
 #ifndef SSO_OCCLUDER_GLSL
 #define SSO_OCCLUDER_GLSL
 

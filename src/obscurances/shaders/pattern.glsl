@@ -13,7 +13,7 @@
 //           gives every 3x3 neighbourhood well-spread values, in 0.32 fixed point so that the GPU
 //           and the NumPy twin agree bit for bit (see settings.IGN_X).
 // Angles and offsets take the top 24 bits of a 32-bit value: exact in a float, on both sides.
-// The NumPy twin is obscurances.reference.pattern.
+// The NumPy twin is obscurances.twins.pattern.
 #ifndef SSO_PATTERN_GLSL
 #define SSO_PATTERN_GLSL
 

@@ -38,7 +38,7 @@
 //     history (a coarse texel beside a crease), one that barely touches it (the wall beside the
 //     silhouette of an object that moved off it) or only half agrees (a normal turned by 30
 //     degrees) counts as proportionally shorter, and the present weighs more.
-// The NumPy twin is obscurances.reference.temporal; keep the two in step.
+// The NumPy twin is obscurances.twins.temporal; keep the two in step.
 
 #ifndef SSO_TEMPORAL_FRAMES
 #define SSO_TEMPORAL_FRAMES 16
@@ -108,7 +108,7 @@ void main() {
     // A still scene: P moved only by the camera's motion, so its motion vector is P projected by
     // the previous camera less P projected by this one (in this level's texels, as the motion
     // target and downsample.frag give it), with no motion target and no second transform per
-    // vertex in the G-buffer pass. The NumPy twin is obscurances.reference.camera_motion.
+    // vertex in the G-buffer pass. The NumPy twin is obscurances.twins.camera_motion.
     vec4 hp4 = vec4(p, 1.0);
     vec4 c_prev = vec4(dot(reproject[0], hp4), dot(reproject[1], hp4), dot(reproject[2], hp4),
                        dot(reproject[3], hp4));

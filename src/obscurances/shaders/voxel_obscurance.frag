@@ -18,7 +18,7 @@
 //                grid up to d_max: the first occupied cell gives rho(d / d_max) times its colour
 //                (occluder.glsl), d from P to where the ray enters the cell plus half a cell;
 //                none gives 1.
-// The NumPy twin is obscurances.reference.voxel_obscurance; keep the two in step.
+// The NumPy twin is obscurances.twins.voxel_obscurance; keep the two in step.
 
 #ifndef SSO_VOXEL_STEPS
 #define SSO_VOXEL_STEPS 64

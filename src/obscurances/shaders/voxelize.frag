@@ -7,7 +7,7 @@
 //         RGB), vertex colours, u_texture (sRGB, decoded by the sampler) as gbuffer.frag.
 // Writes: u_voxels (RGBA8): rgb = sqrt of the linear albedo (a gamma-2 code, as albedo.glsl),
 //         a = 1 where occupied. Cells several triangles touch keep whichever wrote last.
-// The NumPy twin is obscurances.reference.voxelize.
+// The NumPy twin is obscurances.twins.voxelize.
 
 #ifndef SSO_VERTEX_COLORS
 #define SSO_VERTEX_COLORS 0

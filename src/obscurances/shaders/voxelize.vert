@@ -1,7 +1,7 @@
 // Voxelisation, vertex stage: a vertex of the scene into grid units (cells from the grid's
 // lowest corner). Reads: in_position (world), optional in_color, in_uv; the VoxelConstants
 // block (obscurances.settings). Writes: the vertex in grid units (and its colour, uv) for
-// voxelize.geom. The NumPy twin of the three stages is obscurances.reference.voxelize.
+// voxelize.geom. The NumPy twin of the three stages is obscurances.twins.voxelize.
 
 #ifndef SSO_VERTEX_COLORS
 #define SSO_VERTEX_COLORS 0

@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ObscuranceError
-from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, _range_text, flag_name
+from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, flag_name
+from ..settings.fields import _range_text
 from ..settings_io import load_settings, save_settings
 from .controls import ViewCamera
 from .modes import VIEW_MODES

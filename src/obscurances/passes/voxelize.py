@@ -1,6 +1,5 @@
-"""The low band beyond one layer: the scene's voxel grid and its traced band (``voxelize.*``,
-``voxel_obscurance.frag``; ``reference.voxelize``, ``reference.voxel_obscurance``).
-"""
+"""Phase 2, ``--low-source voxels``: the scene's voxel grid (``voxelize.vert``, ``.geom``,
+``.frag``; ``twins.voxelize``)."""
 
 from __future__ import annotations
 
@@ -9,18 +8,14 @@ import numpy as np
 
 from ..gl import ProgramCache, shader_source
 from ..settings import (
-    BandConstants,
     VoxelConstants,
-    voxel_defines,
 )
-from .base import _FullscreenPass
-from .downsample import DownsamplePass
 from .gbuffer import GBufferPass, _GpuPart
 
 
 class VoxelizePass:
     """The scene's voxel grid, made every frame from the G-buffer pass's vertex buffers
-    (``voxelize.vert``, ``voxelize.geom``, ``voxelize.frag``; twin ``reference.voxelize``).
+    (``voxelize.vert``, ``voxelize.geom``, ``voxelize.frag``; twin ``twins.voxelize``).
 
     :attr:`voxels` is an RGBA8 3-D texture of ``VoxelConstants.dims`` cells: rgb = √albedo,
     a = 1 where a triangle touches the cell. Each frame clears it (a copy from a zeroed buffer,
@@ -141,39 +136,3 @@ class VoxelizePass:
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
-
-
-# The grid's image unit in voxel_obscurance.frag (its layout binding): after u_position and
-# u_normal, which _FullscreenPass._draw binds to units 0 and 1. An image, not a sampler3D: far
-# cheaper reads on llvmpipe, the same map (docs/performance.md, "Measurements behind choices in
-# the code").
-VOXEL_IMAGE_UNIT = 2
-
-
-class VoxelObscurancePass(_FullscreenPass):
-    """Phase 2, ``--low-source voxels``: the low band traced through the voxel grid
-    (``voxel_obscurance.frag``, ``reference.voxel_obscurance``). Output as
-    :class:`ObscurancePass`, so the temporal pass, the filter and the combination take it as
-    they take the screen-space band."""
-
-    FRAGMENT = "voxel_obscurance.frag"
-
-    def render(
-        self,
-        gbuffer: GBufferPass | DownsamplePass,
-        constants: BandConstants,
-        voxels: moderngl.Texture3D | None = None,
-        grid: VoxelConstants | None = None,
-    ) -> moderngl.Texture:
-        """The low band on ``gbuffer`` through ``voxels`` (:attr:`VoxelizePass.voxels`, made
-        with ``grid``; without a grid, one cell: what a shader check builds)."""
-        self.resize(gbuffer.size)
-        if grid is None:
-            grid = VoxelConstants(np.eye(3, 4, dtype=np.float32), np.zeros(4), np.ones(4), 1.0)
-        blocks = (constants, grid)
-        defines = {**voxel_defines(constants, grid), "SSO_VOXEL_UNIT": VOXEL_IMAGE_UNIT}
-        program = self._program(blocks, defines)
-        if voxels is not None:
-            voxels.bind_to_image(VOXEL_IMAGE_UNIT, read=True, write=False)
-        textures = {"u_position": gbuffer.position, "u_normal": gbuffer.normal}
-        return self._draw(program, blocks, textures)

@@ -22,68 +22,39 @@ One module per shader stem, as the passes (:mod:`obscurances.passes`): :mod:`.gb
 
 from __future__ import annotations
 
-from ._common import (  # noqa: F401
-    F32,
-    _atan2,
-    _dot,
-    _normalize,
-)
-from .combine import (  # noqa: F401
-    combine,
-    upsample,
-)
-from .composite import (  # noqa: F401
-    composite,
-)
-from .downsample import (  # noqa: F401
-    downsample,
-)
-from .filter import (  # noqa: F401
-    filter,
-)
-from .gbuffer import (  # noqa: F401
-    decode_albedo,
-    decode_normal,
-    encode_albedo,
-    encode_normal,
-    gbuffer,
-)
-from .horizon import (  # noqa: F401
-    _GOLDEN,
-    SECTORS,
-    _acos,
-    _bit_count,
-    _sectors,
-    _share_at,
-    _share_below,
-    _share_of,
-    horizon,
-)
-from .obscurance import (  # noqa: F401
-    obscurance,
-)
-from .occluder import (  # noqa: F401
-    occluder_colour,
-)
-from .pattern import (  # noqa: F401
-    _unit,
-    ign,
-    pattern,
-)
-from .temporal import (  # noqa: F401
-    camera_motion,
-    temporal,
-)
-from .transfer import (  # noqa: F401
-    transfer,
-)
-from .voxel_obscurance import (  # noqa: F401
-    _basis,
-    _march,
-    voxel_obscurance,
-)
-from .voxelize import (  # noqa: F401
-    _triangle_box_overlap,
-    scene_triangles,
-    voxelize,
-)
+from ._common import F32
+from .combine import combine, upsample
+from .composite import composite
+from .downsample import downsample
+from .filter import filter
+from .gbuffer import gbuffer
+from .horizon import SECTORS, horizon
+from .obscurance import obscurance
+from .occluder import occluder_colour
+from .pattern import ign, pattern
+from .temporal import camera_motion, temporal
+from .transfer import transfer
+from .voxel_obscurance import voxel_obscurance
+from .voxelize import scene_triangles, voxelize
+
+__all__ = [
+    "F32",
+    "SECTORS",
+    "camera_motion",
+    "combine",
+    "composite",
+    "downsample",
+    "filter",
+    "gbuffer",
+    "horizon",
+    "ign",
+    "obscurance",
+    "occluder_colour",
+    "pattern",
+    "scene_triangles",
+    "temporal",
+    "transfer",
+    "upsample",
+    "voxel_obscurance",
+    "voxelize",
+]

@@ -30,7 +30,7 @@ def camera_motion(position: np.ndarray, mask: np.ndarray, c: TemporalConstants) 
 
 
 # Over 80 lines on purpose: a twin follows its shader's main() step by step, in one piece,
-# so that the two read side by side (reference/__init__.py).
+# so that the two read side by side (twins/__init__.py).
 def temporal(
     band: np.ndarray,
     position: np.ndarray,

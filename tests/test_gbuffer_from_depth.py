@@ -20,8 +20,8 @@ import pytest
 
 from obscurances import render_scene
 from obscurances.camera import Camera
-from obscurances.depth import flat_normals, gbuffer_from_depth, positions_from_depth
 from obscurances.errors import SettingsError
+from obscurances.gbuffer_from_depth import flat_normals, gbuffer_from_depth, positions_from_depth
 
 SCENES = ["cornell", "default", "wall", "city", "crease"]
 SIZE = (160, 120)

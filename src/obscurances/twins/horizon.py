@@ -68,7 +68,7 @@ def _bit_count(bits: np.ndarray) -> np.ndarray:
 
 
 # Over 80 lines on purpose: a twin follows its shader's main() step by step, in one piece,
-# so that the two read side by side (reference/__init__.py).
+# so that the two read side by side (twins/__init__.py).
 def horizon(
     position: np.ndarray, normal: np.ndarray, albedo: np.ndarray, mask: np.ndarray, c: BandConstants
 ) -> np.ndarray:
