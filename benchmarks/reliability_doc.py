@@ -18,16 +18,26 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# The items of each issue the cases belong to (Case.issue, Case.item).
 ITEMS = {
-    2: "interrupts",
-    3: "concurrent writers",
-    4: "folders named like outputs",
-    5: "all-or-nothing writers",
-    6: "tracebacks for a user's mistake",
-    7: "texture memory",
-    8: "silently wrong results",
-    9: "the Python API's arguments",
-    10: "one line, and the right one",
+    14: {
+        2: "interrupts",
+        3: "concurrent writers",
+        4: "folders named like outputs",
+        5: "all-or-nothing writers",
+        6: "tracebacks for a user's mistake",
+        7: "texture memory",
+        8: "silently wrong results",
+        9: "the Python API's arguments",
+        10: "one line, and the right one",
+    },
+    23: {
+        1: "wrong, with exit 0",
+        2: "tracebacks left",
+        3: "memory and bounds",
+        4: "signals, staging folders, misleading messages",
+        5: "the first hour",
+    },
 }
 
 
@@ -67,19 +77,18 @@ def build() -> str:
         "`tests/test_reliability.py` (each message below is what the code printed when the",
         "document was written; the test checks every case on every run). On the command line",
         "each message follows `obscurances: error: ` on one stderr line and the exit status is 2;",
-        "from Python it is an `ObscuranceError` (`SettingsError`, `ModelError`). Issue 14 lists",
-        "the failures these cases reproduced first.",
+        "from Python it is an `ObscuranceError` (`SettingsError`, `ModelError`). Issues 14 and 23",
+        "list the failures these cases reproduced first (the first column: issue.item).",
         "",
-        "| issue 14 item | input | message |",
+        "| issue item | input | message |",
         "|---|---|---|",
     ]
     for case in module.CASES:
         with tempfile.TemporaryDirectory() as tmp:
             message = module.run_case(case, Path(tmp))
         message = message.replace(tmp, "<tmp>")
-        lines.append(
-            f"| {case.item} ({ITEMS[case.item]}) | {_cell(case.given)} | {_cell(message)} |"
-        )
+        item = f"{case.issue}.{case.item} ({ITEMS[case.issue][case.item]})"
+        lines.append(f"| {item} | {_cell(case.given)} | {_cell(message)} |")
     lines += [
         "",
         "## Checked with real processes",

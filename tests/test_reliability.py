@@ -9,6 +9,8 @@ interrupts, concurrent writers and memory limits run as real subprocesses furthe
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import struct
@@ -33,13 +35,17 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @dataclass(frozen=True)
 class Case:
-    """One bad input: ``run(tmp)`` must raise an ObscuranceError whose text holds ``expect``."""
+    """One bad input: ``run(tmp)`` must raise an ObscuranceError whose text holds ``expect``.
+
+    ``issue`` and ``item`` name the defect it reproduced first (the doc's first column: the
+    item titles are ``benchmarks/reliability_doc.py``'s ``ITEMS``)."""
 
     id: str
-    item: int  # the item of issue 14 it belongs to
+    item: int  # the item of the issue it belongs to
     given: str  # what the user gave, as the doc shows it
     run: Callable[[Path], object]
     expect: str
+    issue: int = 14  # the issue that filed it (14, 23)
 
 
 # ---------------------------------------------------------------------------------- inputs
@@ -142,6 +148,46 @@ def _truncated_npz(tmp: Path) -> Path:
 def _npy(tmp: Path) -> Path:
     np.save(tmp / "maps.npy", np.zeros((8, 8)))
     return tmp / "maps.npy"
+
+
+def _tree(root: Path) -> dict[str, bytes | None]:
+    """Every path under ``root`` with its bytes (None for a folder or a link): what a failed
+    command must leave as it was."""
+    found: dict[str, bytes | None] = {}
+    for path in sorted(root.rglob("*")):
+        plain = path.is_file() and not path.is_symlink()
+        found[str(path.relative_to(root))] = path.read_bytes() if plain else None
+    return found
+
+
+def _cli(*argv: str, setup: Callable[[Path], object] | None = None) -> Callable[[Path], object]:
+    """Run ``obscurances ARGV`` in-process (``{tmp}`` in an argument is the case's folder), after
+    ``setup(tmp)``. Its error comes out as the ObscuranceError the CLI prints after
+    'obscurances: error: ' (a usage error of argparse as one too); the case fails if the command
+    succeeds or changes any file under the folder (``--out`` exactly as it was)."""
+    from obscurances.cli.main import COMMANDS, build_parser
+
+    def run(tmp: Path):
+        if setup is not None:
+            setup(tmp)
+        before = _tree(tmp)
+        words = [a.replace("{tmp}", str(tmp)) for a in argv]
+        try:
+            with contextlib.redirect_stderr(io.StringIO()) as usage:
+                args = build_parser().parse_args(words)
+        except SystemExit as exc:
+            text = usage.getvalue().strip().removeprefix("obscurances: error: ")
+            raise ObscuranceError(text or f"exit {exc.code}") from None
+        try:
+            status = COMMANDS[args.command].run(args)
+        except ObscuranceError:
+            changed = sorted(set(before.items()) ^ set(_tree(tmp).items()))
+            assert not changed, f"a failed command changed {changed}"
+            raise
+        assert status != 0, "the command succeeded"
+        return status
+
+    return run
 
 
 TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
