@@ -9,33 +9,30 @@ other (quality.py alone imports quality_temporal.py, for its section). The scrip
 from __future__ import annotations
 
 import argparse
-import datetime
-import math
-import statistics
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from _provenance import MODELS as MODELS_DIR
+from toolkit import CAMERAS, ROOT, View, interleaved
+from toolkit import MODELS as MODELS_DIR
 
-from obscurances import Camera, Renderer, SSOSettings
+from obscurances import Renderer, SSOSettings
 from obscurances.api import frame_camera
 from obscurances.loaders import load_scene
 from obscurances.settings import BANDS
-from obscurances.timing import interleaved_laps
 
-ROOT = Path(__file__).resolve().parents[1]
+__all__ = ["MODELS_DIR", "ROOT"]  # and the names below; the report machinery is in toolkit.py
 
 # ---------------------------------------------------------------------------------- scenes
 BUILTIN = ("default", "wall", "city", "cornell")
 # Traced references, kept between runs of estimators.py and voxels.py (keyed by their inputs).
 REFERENCE_CACHE = Path(tempfile.gettempdir()) / "obscurances-references"
-# Model scenes: (path under the models folder, camera or None for auto-framing). The closed
-# interiors get a camera inside (auto-framing would see the roof): Sponza's is the README's.
-MODELS: dict[str, tuple[str, Camera | None]] = {
-    "sponza": ("crytek-sponza/sponza.glb", Camera((1150, 180, -60), (-800, 420, 60), fov=60)),
-    "sibenik": ("sibenik/sibenik.glb", Camera((-18, -10, 0), (10, -9, 0), fov=60)),
-    "breakfast-room": ("breakfast-room/breakfast-room.glb", Camera((0, 2, 9), (0, 1.5, 0), fov=60)),
+# Model scenes: (path under the models folder, camera of toolkit.CAMERAS or None for
+# auto-framing).
+MODELS: dict[str, tuple[str, View | None]] = {
+    "sponza": ("crytek-sponza/sponza.glb", CAMERAS["sponza"]),
+    "sibenik": ("sibenik/sibenik.glb", CAMERAS["sibenik"]),
+    "breakfast-room": ("breakfast-room/breakfast-room.glb", CAMERAS["breakfast-room"]),
     "cornell-box": ("cornell-box/CornellBox-Original.obj", None),
     "bunny": ("stanford-bunny/bun_zipper.ply", None),
 }
@@ -56,10 +53,11 @@ def load(name: str, models: Path, size: tuple[int, int]):
                 f"model '{name}' not found at {path} (see --models or $OBSCURANCES_MODELS)"
             )
         scene = load_scene(str(path))
+        if camera is not None:
+            return scene, camera.camera(scene.bounds)
     else:
-        scene, camera = load_scene(name), None
-    camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
-    return scene, camera
+        scene = load_scene(name)
+    return scene, frame_camera(scene, size).with_clip_planes(scene.bounds)
 
 
 # ---------------------------------------------------------------------------------- arguments
@@ -140,75 +138,15 @@ BAND_PASSES = (*BANDS, *(f"{b}_filter" for b in BANDS))
 def time_configs(
     renderer: Renderer, camera, size: tuple[int, int], runs: Sequence[tuple], rounds, frames
 ) -> None:
-    """Time each ``(settings, run record)`` of ``runs`` interleaved
-    (:func:`obscurances.timing.interleaved_laps`) and write into each record its medians over
-    all rounds: ``frame_ms`` (the passes' sum), ``band_ms`` (the band and filter passes, the part
-    the knobs change), ``pass_ms``, the ``*_min`` twins (the fastest frame's: on a shared machine
-    other load only adds time) and ``frame_ms_all``."""
-    laps = interleaved_laps(renderer, camera, [s for s, _ in runs], size, rounds, frames)
-    for (_, r), frames_laps in zip(runs, laps, strict=True):
-        totals = [sum(t.values()) for t in frames_laps]
-        bands = [sum(t.get(k, 0.0) for k in BAND_PASSES) for t in frames_laps]
-        passes: dict[str, list[float]] = {}
-        for t in frames_laps:
-            for k, v in t.items():
-                passes.setdefault(k, []).append(v)
-        r["frame_ms"] = statistics.median(totals)
-        r["band_ms"] = statistics.median(bands)
-        r["band_ms_min"] = min(bands)
-        r["frame_ms_min"] = min(totals)
-        r["pass_ms_min"] = {k: min(v) for k, v in passes.items()}
-        r["frame_ms_all"] = totals
-        r["pass_ms"] = {k: statistics.median(v) for k, v in passes.items()}
-
-
-# ---------------------------------------------------------------------------------- report
-_LOG: Path | None = None
-
-
-def log_to(path: Path | None) -> None:
-    """Also append :func:`log`'s lines to ``path`` (None: the terminal only)."""
-    global _LOG
-    _LOG = path
-
-
-def log(text: str) -> None:
-    """A progress line with the time of day, on stdout (and the :func:`log_to` file)."""
-    stamp = datetime.datetime.now().strftime("%H:%M:%S")
-    print(f"{stamp} {text}", flush=True)
-    if _LOG is not None:
-        with _LOG.open("a") as f:
-            f.write(f"{stamp} {text}\n")
-
-
-def fmt(x, digits=4) -> str:
-    """A number with ``digits`` decimals, "–" for a missing one."""
-    return "–" if x is None else f"{x:.{digits}f}"
-
-
-def pct(x) -> str:
-    """A ratio less one as a signed percentage, "–" for a missing one."""
-    return "–" if x is None else f"{x * 100:+.1f} %"
+    """Time each ``(settings, run record)`` of ``runs`` interleaved (:func:`toolkit.interleaved`)
+    and write its timings into each record, with ``band_ms`` (and ``band_ms_min``): the band and
+    filter passes' sum, the part the knobs change."""
+    configs = [s for s, _ in runs]
+    timed = interleaved(renderer, camera, configs, size, rounds, frames, {"band_ms": BAND_PASSES})
+    for (_, r), t in zip(runs, timed, strict=True):
+        r.update(t)
 
 
 def ms_text(run) -> str:
     """A run's median frame time, "–" for an untimed one."""
     return "–" if run is None or "frame_ms" not in run else f"{run['frame_ms']:.1f}"
-
-
-def geomean(xs) -> float | None:
-    """The geometric mean of the positive numbers of ``xs`` (None where there are none)."""
-    xs = [x for x in xs if x is not None and x > 0]
-    return math.exp(sum(math.log(x) for x in xs) / len(xs)) if xs else None
-
-
-def md_table(header: list[str], rows: list[list[str]], align: str | None = None) -> list[str]:
-    """A Markdown table; ``align`` one letter per column, "l" or "r" (default: the first left,
-    the others right)."""
-    align = align or "l" + "r" * (len(header) - 1)
-    sep = ["---:" if a == "r" else "---" for a in align]
-    return [
-        "| " + " | ".join(header) + " |",
-        "| " + " | ".join(sep) + " |",
-        *("| " + " | ".join(r) + " |" for r in rows),
-    ]

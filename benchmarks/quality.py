@@ -91,18 +91,17 @@ from pathlib import Path
 import common
 import numpy as np
 import quality_temporal
-from _provenance import git_state, loadavg
 from common import (
     CONVERGED_SAMPLES,
     ROOT,
     all_bands,
     describe,
     load,
-    log,
     paper_centre,
 )
 from quality_record import FILTER_TRY, METRIC_MAPS
 from quality_report import shrink_png, write_report
+from toolkit import git_state, loadavg, log, log_to
 
 from obscurances import Renderer, SSOSettings
 from obscurances.compare import compare_maps, to_json, write_figures
@@ -628,7 +627,7 @@ def _significant(obj, digits: int = JSON_DIGITS):
 def main(argv=None) -> int:
     args = parse_args(argv)
     out: Path = args.out
-    common.log_to(args.log)
+    log_to(args.log)
     json_path = out / JSON_NAME
     if args.report_only:
         result = json.loads(json_path.read_text())

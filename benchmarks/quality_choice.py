@@ -7,12 +7,6 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
-from common import (
-    fmt,
-    geomean,
-    md_table,
-    pct,
-)
 from quality_record import (
     FILTER_TRY,
     METRIC_MAPS,
@@ -24,6 +18,7 @@ from quality_record import (
     seed_mean_noise,
     seed_spread,
 )
+from toolkit import fmt, geomean, md_table, pct
 
 from obscurances.settings import BANDS
 

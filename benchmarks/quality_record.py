@@ -8,9 +8,7 @@ import math
 import statistics
 
 import numpy as np
-from common import (
-    geomean,
-)
+from toolkit import geomean
 
 METRIC_MAPS = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 FILTER_TRY = 2  # filter radius tried on a band whose default is off (2 cancels the 4x4 tile)

@@ -10,15 +10,7 @@ import statistics
 from pathlib import Path
 
 import quality_temporal_report
-from common import (
-    FILTER_MIN_GAIN,
-    MULTIRES_MAX_LOSS,
-    fmt,
-    geomean,
-    md_table,
-    ms_text,
-    pct,
-)
+from common import FILTER_MIN_GAIN, MULTIRES_MAX_LOSS, ms_text
 from quality_choice import choice_section, versus
 from quality_record import (
     METRIC_MAPS,
@@ -31,6 +23,7 @@ from quality_record import (
     pass_cost,
     seed_spread,
 )
+from toolkit import fmt, geomean, md_table, pct
 
 from obscurances.settings import BANDS
 

@@ -51,8 +51,8 @@ from pathlib import Path
 
 import common
 import numpy as np
-from _provenance import git_state
 from quality_temporal_report import GHOST_WINDOWS, section
+from toolkit import git_state, log
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
@@ -671,7 +671,7 @@ def main(argv=None) -> int:
         result = json.loads((args.out / JSON_FILE).read_text())
     else:
         renderer = Renderer()
-        result = run(renderer, args, log=common.log)
+        result = run(renderer, args, log=log)
         result["meta"].update(
             command=" ".join(["python benchmarks/quality_temporal.py", *(argv or sys.argv[1:])]),
             date=datetime.datetime.now().isoformat(timespec="minutes"),
@@ -686,7 +686,7 @@ def main(argv=None) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / MD_FILE).write_text(text)
-        common.log(f"quality_temporal: wrote {args.out / MD_FILE} and {args.out / JSON_FILE}")
+        log(f"quality_temporal: wrote {args.out / MD_FILE} and {args.out / JSON_FILE}")
     return 0
 
 

@@ -8,7 +8,7 @@ import statistics
 
 import common
 import numpy as np
-from common import fmt, md_table, pct
+from toolkit import fmt, md_table, pct
 
 from obscurances.settings import BANDS, Pattern
 
