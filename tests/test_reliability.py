@@ -190,6 +190,49 @@ def _cli(*argv: str, setup: Callable[[Path], object] | None = None) -> Callable[
     return run
 
 
+def _process(
+    *argv: str,
+    setup: Callable[[Path], object] | None = None,
+    file_limit: int | None = None,
+    timeout: float = 240,
+) -> Callable[[Path], object]:
+    """Run ``obscurances ARGV`` as a real process in the case's folder (``{tmp}`` in an argument
+    is that folder), after ``setup(tmp)``, under a file-size limit of ``file_limit`` bytes when
+    given (a full disk: writes fail with EFBIG where ENOSPC would, and an ffmpeg child is
+    stopped there). Its one stderr line comes out as the ObscuranceError it printed; the case
+    fails unless the exit status is 2, stderr is that one line and no file under the folder
+    changed."""
+
+    def limit() -> None:
+        if file_limit is not None:
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_FSIZE, (file_limit, resource.RLIM_INFINITY))
+
+    def run(tmp: Path):
+        if setup is not None:
+            setup(tmp)
+        before = _tree(tmp)
+        words = [a.replace("{tmp}", str(tmp)) for a in argv]
+        out = subprocess.run(
+            [sys.executable, "-m", "obscurances", *words],
+            cwd=tmp, capture_output=True, text=True, timeout=timeout, preexec_fn=limit,
+        )  # fmt: skip
+        lines = out.stderr.strip().splitlines()
+        assert out.returncode == 2, (out.returncode, out.stdout[-500:], out.stderr[-2000:])
+        assert len(lines) == 1 and lines[0].startswith("obscurances: error: "), lines[-20:]
+        changed = sorted(set(before.items()) ^ set(_tree(tmp).items()))
+        assert not changed, f"a failed command changed {[name for name, _ in changed]}"
+        raise ObscuranceError(lines[0].removeprefix("obscurances: error: "))
+
+    return run
+
+
+def _earlier_video(tmp: Path) -> None:
+    (tmp / "out").mkdir()
+    (tmp / "out" / "anim.mp4").write_bytes(b"an earlier run's video")
+
+
 TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
 CASES: list[Case] = [
     # item 6: tracebacks for a user's mistake
@@ -272,6 +315,11 @@ CASES: list[Case] = [
          _settings_file('"a\\nb\\nc" = 1\n'), "unknown setting"),
     Case("toml-huge-string", 10, "settings file with a 1 MB string value",
          _settings_file('transfer = "' + "x" * 1_000_000 + '"\n'), "..."),
+    # issue 23, item 1: wrong, with exit 0
+    Case("animate-mp4-full-disk", 1, "animate --out anim.mp4 on a full disk",
+         _process("animate", "slide", "--out", "out/anim.mp4", "--size", "320x240",
+                  "--frames", "60", setup=_earlier_video, file_limit=20_000),
+         "the video was left incomplete", issue=23),
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
 ]  # fmt: skip

@@ -195,15 +195,21 @@ class _Mp4Writer(_FileWriter):
                 pixelformat="yuv420p",
                 quality=8,  # imageio's 0-10 scale; 8 keeps the obscurance gradients unbanded
                 macro_block_size=1,  # the size is made even above; no resizing
-                ffmpeg_log_level="error",
+                ffmpeg_log_level="quiet",  # its failures are ours to report, in one line
             )
-        self.writer.append_data(frame)
+        try:
+            self.writer.append_data(frame)
+        except OSError:  # imageio's text quotes the whole ffmpeg command: say what happened
+            raise OSError(0, f"the encoder stopped; {_free_text(self.tmp)}") from None
         self.count += 1
 
     def _finish(self) -> None:
         if self.writer is not None:
             self.writer.close()
             self.writer = None
+            # imageio-ffmpeg never reads ffmpeg's exit status: a trailer (the moov index) that
+            # could not be written, on a full disk, left a file no player opens (issue 23).
+            check_mp4(self.partial)
 
     def _close_quietly(self) -> None:
         try:
@@ -270,6 +276,39 @@ class _PngWriter(_Writer):
                 except OSError:
                     pass
             raise
+
+
+def _free_text(folder: Path) -> str:
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return "its disk cannot be read"
+    return "no space left on device" if free < (1 << 20) else f"{free >> 20} MiB free on its disk"
+
+
+def check_mp4(path: Path) -> None:
+    """Raise OSError unless ``path`` is whole MP4 boxes (ISO/IEC 14496-12, 4.2: a 32-bit size,
+    or 1 and a 64-bit size after the type; 0 runs to the end) tiling the file, with its 'moov'
+    index and its 'mdat' data: what ffmpeg writes last is the index, so a file cut on a full
+    disk lacks it or ends inside a box."""
+    size, offset, kinds = path.stat().st_size, 0, set()
+    with open(path, "rb") as f:
+        while offset < size:
+            f.seek(offset)
+            head = f.read(16)
+            if len(head) < 8:
+                break
+            length, kind = int.from_bytes(head[:4], "big"), head[4:8]
+            if length == 1 and len(head) == 16:
+                length = int.from_bytes(head[8:16], "big")
+            elif length == 0:
+                length = size - offset
+            if length < 8 or offset + length > size:
+                break
+            kinds.add(kind)
+            offset += length
+    if offset != size or not {b"moov", b"mdat"} <= kinds:
+        raise OSError(0, f"the video was left incomplete; {_free_text(path.parent)}")
 
 
 def require_ffmpeg():
