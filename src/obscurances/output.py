@@ -27,12 +27,19 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image
 
-from .color import to_srgb8
 from .errors import ObscuranceError, display
 from .exr import write_exr
-from .maps import Maps
+
+# The pictures of a frame are drawn in maps.py, below this module, so that a Maps shows itself
+# in a notebook with them (Maps._repr_png_); output.py writes them, and keeps their names for
+# the callers that import them from here (redundant aliases: re-exports).
+from .maps import MAP_BACKGROUND8 as MAP_BACKGROUND8
+from .maps import Maps, figure3, images
+from .maps import factor8 as factor8
+from .maps import map8 as map8
+from .maps import panel as panel
 
 try:
     import fcntl
@@ -40,81 +47,6 @@ except ImportError:  # pragma: no cover - Windows: writers on one folder do not 
     fcntl = None  # type: ignore[assignment]
 
 PNG_NAMES = ("final", "obscurance", "low", "mid", "high", "bleeding", "panel")
-
-
-#: RGB of the background of the map PNGs and of the viewer's map modes: a colour that no grey
-#: map has (the bleeding map only by chance), the comparison figures' (compare.BACKGROUND).
-MAP_BACKGROUND8 = (204, 217, 237)
-
-
-def factor8(x: np.ndarray) -> np.ndarray:
-    """A [0, 1] factor map to uint8 without gamma."""
-    return np.round(np.clip(x, 0.0, 1.0) * 255.0).astype(np.uint8)
-
-
-def map8(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """A factor map (H, W) or (H, W, 3) to (H, W, 3) uint8, :data:`MAP_BACKGROUND8` outside
-    ``mask``."""
-    img = factor8(x)
-    if img.ndim == 2:
-        img = np.repeat(img[:, :, None], 3, axis=2)
-    bg = np.array(MAP_BACKGROUND8, np.uint8)
-    return np.where(np.asarray(mask, bool)[:, :, None], img, bg)
-
-
-def images(maps: Maps) -> dict[str, np.ndarray]:
-    """The uint8 images of a frame, keyed by file stem (without the panel)."""
-    return {
-        "final": to_srgb8(maps.final),
-        "obscurance": map8(maps.obscurance, maps.mask),
-        "low": map8(maps.low, maps.mask),
-        "mid": map8(maps.mid, maps.mask),
-        "high": map8(maps.high, maps.mask),
-        "bleeding": map8(maps.obscurance_rgb, maps.mask),
-    }
-
-
-def _font(size: int) -> ImageFont.ImageFont:
-    try:
-        return ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1 has one fixed-size bitmap font
-        return ImageFont.load_default()
-
-
-def panel(
-    tiles: list[tuple[str, np.ndarray]], columns: int = 3, max_width: int = 1800
-) -> np.ndarray:
-    """Labelled tiles in a grid (the paper's Figure 3 layout), as an (H, W, 3) uint8 image."""
-    h, w = tiles[0][1].shape[:2]
-    scale = min(1.0, max_width / (columns * w))
-    tw, th = max(1, round(w * scale)), max(1, round(h * scale))
-    label_h = max(14, th // 12)
-    rows = (len(tiles) + columns - 1) // columns
-    canvas = Image.new("RGB", (columns * tw, rows * (th + label_h)), (255, 255, 255))
-    draw = ImageDraw.Draw(canvas)
-    font = _font(int(label_h * 0.75))
-    for i, (label, img) in enumerate(tiles):
-        rgb = img if img.ndim == 3 else np.repeat(img[:, :, None], 3, axis=2)
-        tile = Image.fromarray(rgb).resize((tw, th), Image.Resampling.LANCZOS)
-        x, y = (i % columns) * tw, (i // columns) * (th + label_h)
-        canvas.paste(tile, (x, y + label_h))
-        draw.text((x + 4, y + label_h * 0.1), label, fill=(0, 0, 0), font=font)
-    return np.asarray(canvas)
-
-
-def figure3(maps: Maps) -> np.ndarray:
-    """low | mid | high on top, combined | with bleeding | final below."""
-    im = images(maps)
-    return panel(
-        [
-            ("low frequency", im["low"]),
-            ("mid frequency", im["mid"]),
-            ("high frequency", im["high"]),
-            ("combined obscurance", im["obscurance"]),
-            ("with colour bleeding", im["bleeding"]),
-            ("final", im["final"]),
-        ]
-    )
 
 
 def _missing_dirs(path: Path) -> list[Path]:
