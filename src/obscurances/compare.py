@@ -16,12 +16,14 @@ RGB map counts each channel of each pixel once:
 
 :func:`write_figures` draws, per map, A | B | signed error A − B (``coolwarm``, symmetric limits
 ±max |A − B| over the mask, colour bar), titled with the MAE. RGB errors are the channel mean;
-pixels outside the mask are drawn in a pale blue-grey (:data:`BACKGROUND`).
+pixels outside the mask are drawn in a pale blue-grey (:data:`BACKGROUND`). :func:`compare`
+gives the metrics and the same figures as a :class:`Comparison`, which a notebook displays.
 """
 
 from __future__ import annotations
 
 import functools
+import io
 import json
 import math
 import os
@@ -31,9 +33,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image
 
 from .errors import ObscuranceError, SettingsError
 from .extras import require
+from .maps import Picture
 
 MAP_NAMES: tuple[str, ...] = ("low", "mid", "high", "obscurance", "obscurance_rgb")
 SSIM_WINDOW = 7
@@ -173,11 +177,11 @@ def map_metrics(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> dict[str, flo
 def compare_maps(a: Any, b: Any, names: Sequence[str] = MAP_NAMES) -> dict[str, dict]:
     """Per map name: ``{"mae", "rmse", "psnr", "ssim", "bias"}`` of A against B (A − B), plus
     ``"pixels"`` (the common mask's size). A and B: paths, NpzFiles, dicts or Maps."""
-    a, b, mask = _pair(a, b, names)
-    out: dict[str, dict] = {}
-    for name in names:
-        out[name] = {**map_metrics(a[name], b[name], mask), "pixels": int(mask.sum())}
-    return out
+    return _metrics(*_pair(a, b, names), names)
+
+
+def _metrics(a: Mapping, b: Mapping, mask: np.ndarray, names: Sequence[str]) -> dict[str, dict]:
+    return {n: {**map_metrics(a[n], b[n], mask), "pixels": int(mask.sum())} for n in names}
 
 
 def _json_safe(value: Any) -> Any:
@@ -205,43 +209,88 @@ def write_figures(
     labels: tuple[str, str] = ("A", "B"),
 ) -> list[Path]:
     """One PNG per map, ``<out_dir>/<name>_compare.png``: A | B | signed error A − B."""
-    require("matplotlib", "reference", "the comparison figures")
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+    require("matplotlib", "reference", "the comparison figures")  # before any work
     from .output import write_files
 
     a, b, mask = _pair(a, b, names)
-    h, w = mask.shape
 
     def figure(name: str, path: Path) -> None:
-        ia = _on_background(np.clip(np.asarray(a[name], np.float64), 0, 1), mask)
-        ib = _on_background(np.clip(np.asarray(b[name], np.float64), 0, 1), mask)
-        diff = np.asarray(a[name], np.float64) - np.asarray(b[name], np.float64)
-        if diff.ndim == 3:
-            diff = diff.mean(axis=2)
-        diff = np.where(mask, diff, np.nan)
-        mae = float(np.mean(np.abs(np.asarray(a[name], np.float64) - b[name])[mask]))
-        lim = max(float(np.nanmax(np.abs(diff))), 1e-6)
-        fig = Figure(figsize=(3 * 4.0, 4.0 * h / w + 0.8), dpi=100, layout="constrained")
-        FigureCanvasAgg(fig)
-        axes = fig.subplots(1, 3)
-        gray = {"cmap": _gray(), "vmin": 0.0, "vmax": 1.0} if ia.ndim == 2 else {}
-        axes[0].imshow(ia, **gray)
-        axes[0].set_title(f"{labels[0]}: {name}")
-        axes[1].imshow(ib, **gray)
-        axes[1].set_title(f"{labels[1]}: {name}")
-        im = axes[2].imshow(diff, cmap=_coolwarm(), vmin=-lim, vmax=lim)
-        axes[2].set_title(f"{labels[0]} − {labels[1]}\nMAE {mae:.4f}")
-        fig.colorbar(im, ax=axes[2], shrink=0.8)
-        for ax in axes:
-            ax.set_xticks([])
-            ax.set_yticks([])
-        fig.savefig(path, format="png")
+        _figure(a, b, mask, name, labels).savefig(path, format="png")
 
     # All or nothing, through the package's one writer: a full disk leaves no truncated PNG.
     writers = {f"{name}_compare.png": functools.partial(figure, name) for name in names}
     return write_files(out_dir, writers)
+
+
+def _figure(a: Mapping, b: Mapping, mask: np.ndarray, name: str, labels: tuple[str, str]):
+    """The matplotlib Figure of map ``name``: A | B | signed error A − B with its colour bar,
+    titled with the MAE (the figure :func:`write_figures` writes and :class:`Comparison` shows)."""
+    require("matplotlib", "reference", "the comparison figures")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    h, w = mask.shape
+    ia = _on_background(np.clip(np.asarray(a[name], np.float64), 0, 1), mask)
+    ib = _on_background(np.clip(np.asarray(b[name], np.float64), 0, 1), mask)
+    diff = np.asarray(a[name], np.float64) - np.asarray(b[name], np.float64)
+    if diff.ndim == 3:
+        diff = diff.mean(axis=2)
+    diff = np.where(mask, diff, np.nan)
+    mae = float(np.mean(np.abs(np.asarray(a[name], np.float64) - b[name])[mask]))
+    lim = max(float(np.nanmax(np.abs(diff))), 1e-6)
+    fig = Figure(figsize=(3 * 4.0, 4.0 * h / w + 0.8), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 3)
+    gray = {"cmap": _gray(), "vmin": 0.0, "vmax": 1.0} if ia.ndim == 2 else {}
+    axes[0].imshow(ia, **gray)
+    axes[0].set_title(f"{labels[0]}: {name}")
+    axes[1].imshow(ib, **gray)
+    axes[1].set_title(f"{labels[1]}: {name}")
+    im = axes[2].imshow(diff, cmap=_coolwarm(), vmin=-lim, vmax=lim)
+    axes[2].set_title(f"{labels[0]} − {labels[1]}\nMAE {mae:.4f}")
+    fig.colorbar(im, ax=axes[2], shrink=0.8)
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    return fig
+
+
+class Comparison:
+    """A against B, for a notebook: :attr:`metrics` as :func:`compare_maps` gives them, and
+    the A | B | error figure of :func:`write_figures`, which the comparison displays as PNG
+    (IPython's ``_repr_png_``: the ``shown`` map's figure; :meth:`show` gives another map's).
+    ``str()`` is :func:`format_table`. Made by :func:`compare`."""
+
+    def __init__(self, a: Any, b: Any, names: Sequence[str], labels: tuple[str, str]):
+        self.names, self.labels = tuple(names), labels
+        self._a, self._b, self._mask = _pair(a, b, self.names)
+        self.metrics = _metrics(self._a, self._b, self._mask, self.names)
+        self.shown = "obscurance" if "obscurance" in self.names else self.names[0]
+
+    def show(self, name: str | None = None) -> Picture:
+        """The figure of map ``name`` (default :attr:`shown`) as a picture (PNG in a cell)."""
+        name = self.shown if name is None else name
+        if name not in self.names:
+            raise SettingsError(
+                f"map '{name}' was not compared", f"use one of {', '.join(self.names)}"
+            )
+        buf = io.BytesIO()
+        _figure(self._a, self._b, self._mask, name, self.labels).savefig(buf, format="png")
+        return Picture(np.asarray(Image.open(buf).convert("RGB")))
+
+    def _repr_png_(self) -> bytes:
+        return self.show()._repr_png_()
+
+    def __str__(self) -> str:
+        return format_table(self.metrics)
+
+
+def compare(
+    a: Any, b: Any, names: Sequence[str] = MAP_NAMES, labels: tuple[str, str] = ("A", "B")
+) -> Comparison:
+    """A :class:`Comparison` of A against B (paths, NpzFiles, dicts, :class:`Maps` or a
+    :class:`~obscurances.trace.Reference`): its metrics, and its figure in a notebook."""
+    return Comparison(a, b, names, labels)
 
 
 BACKGROUND = (0.80, 0.85, 0.93)  # figure colour of pixels outside the mask (an open map is white)
