@@ -44,6 +44,7 @@ import time
 from pathlib import Path
 
 from _provenance import MODELS, git_state, loadavg, machine, shown, shown_command
+from floors import depth_only_draw
 from gpu_targets import TARGET_FPS as GPU_TARGET_FPS
 
 from obscurances.timing import medians, summary, wall_ms, warm_up
@@ -273,52 +274,6 @@ def run_bench(model: Path, frames: int) -> dict:
 
 
 FLOOR_CASE = "sponza@800x600"
-_FLOOR_VS = """#version 450 core
-uniform mat4 u_view;
-uniform mat4 u_projection;
-in vec3 in_position;
-void main() { gl_Position = u_projection * (u_view * vec4(in_position, 1.0)); }
-"""
-_FLOOR_FS = "#version 450 core\nvoid main() {}\n"
-
-
-def depth_only_draw(renderer, camera, size):
-    """A callable timing one draw of the renderer's scene (as its G-buffer pass uploaded it)
-    into a depth buffer alone: no colour target, an empty fragment shader. The least any
-    rasterisation of this scene at this size costs on this GL, whatever is drawn into it."""
-    import moderngl
-    import numpy as np
-
-    ctx = renderer.ctx
-    program = ctx.program(vertex_shader=_FLOOR_VS, fragment_shader=_FLOOR_FS)
-    aspect = size[0] / size[1]
-    for name, m in (("u_view", camera.view()), ("u_projection", camera.projection(aspect))):
-        program[name].write(np.ascontiguousarray(np.asarray(m).T, np.float32).tobytes())
-    vaos = [
-        ctx.vertex_array(
-            program,
-            [(part.positions[0], "3f", "in_position")],
-            index_buffer=part.index,
-            index_element_size=4,
-        )
-        for part in renderer.gbuffer._parts
-    ]
-    fbo = ctx.framebuffer(depth_attachment=ctx.depth_renderbuffer(tuple(size)))
-
-    def draw() -> None:
-        fbo.use()
-        fbo.clear(depth=1.0)
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
-        for vao in vaos:
-            vao.render(moderngl.TRIANGLES)
-        ctx.finish()
-
-    def timed() -> float:
-        ctx.finish()
-        return wall_ms(draw)
-
-    return timed
 
 
 def fit_line(xs, ys) -> tuple[float, float]:

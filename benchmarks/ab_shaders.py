@@ -1,0 +1,199 @@
+"""A shader change against the one before it, interleaved in one process (issue 21, step 2).
+
+    python benchmarks/ab_shaders.py --base REV --name NAME [--model PATH] [--size 800x600]
+        [--rounds 8] [--frames 2] [--warmup 1] [--json docs/bench/ab/NAME.json]
+
+Two renderers on one scene and camera (Crytek Sponza, the README's interior camera, default
+settings): A compiles every shader as commit ``REV`` has it (``git archive``, through
+``$OBSCURANCES_SHADER_DIR`` while its programs compile), B as the working tree has it. Per round,
+each takes one untimed frame and then ``--frames`` frames with a finish after every pass
+(``Renderer.render(timing=True)``), A first in even rounds and B first in odd ones; medians per
+pass over all rounds. Then both render one frame with every map read back, and every map's
+largest difference between A and B is recorded (0 everywhere: the change is bit for bit).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import datetime
+import io
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+from _provenance import MODELS, git_state, loadavg, machine, shown
+from floors import camera_for
+
+from obscurances.timing import warm_up
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
+OUT = ROOT / "docs" / "bench" / "ab"
+SHADERS = "src/obscurances/shaders"
+
+
+def extract_shaders(rev: str, folder: Path) -> Path:
+    """The shaders folder of commit ``rev``, written under ``folder``."""
+    tar = subprocess.run(
+        ["git", "archive", rev, SHADERS], cwd=ROOT, capture_output=True, check=True
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+        t.extractall(folder, filter="data")
+    return folder / SHADERS
+
+
+@contextlib.contextmanager
+def shader_dir(folder: Path | None):
+    from obscurances.gl import SHADER_DIR_ENV
+
+    old = os.environ.get(SHADER_DIR_ENV)
+    if folder is not None:
+        os.environ[SHADER_DIR_ENV] = str(folder)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(SHADER_DIR_ENV, None)
+        else:
+            os.environ[SHADER_DIR_ENV] = old
+
+
+def renderer_with_shaders(folder: Path | None, scene):
+    """A Renderer whose programs compile from ``folder`` (None: the package's shaders)."""
+    from obscurances import Renderer
+    from obscurances.gl import ProgramCache
+
+    class Programs(ProgramCache):
+        def get(self, *args, **kwargs):
+            with shader_dir(folder):
+                return super().get(*args, **kwargs)
+
+    r = Renderer()
+    programs = Programs(r.ctx)
+    for p in [r.gbuffer, *r._image_pass_objects()]:
+        p.programs = programs
+    r.programs = programs
+    r.set_scene(scene)
+    return r
+
+
+def map_differences(a, b, camera, settings, size) -> dict[str, float]:
+    import numpy as np
+
+    maps = []
+    for r in (a, b):
+        r.render(camera, settings, size, keep_bands=True)
+        maps.append(r.read_maps(settings))
+    out = {}
+    for name in ("low", "mid", "high", "obscurance", "obscurance_rgb", "final"):
+        x, y = (np.asarray(getattr(m, name), np.float64) for m in maps)
+        out[name] = float(np.abs(x - y).max())
+    return out
+
+
+def run(args) -> dict:
+    from obscurances import SSOSettings
+    from obscurances.loaders import load_scene
+
+    settings = SSOSettings().validate()
+    scene = load_scene(str(args.model))
+    camera = camera_for("interior", scene, args.size)
+    tmp = tempfile.TemporaryDirectory()
+    base = extract_shaders(args.base, Path(tmp.name))
+    variant = Path(args.variant) if args.variant else None
+    renderers = {
+        "A": renderer_with_shaders(base, scene),
+        "B": renderer_with_shaders(variant, scene),
+    }
+
+    def frame(r):
+        r.render(camera, settings, args.size, timing=True, keep_bands=False)
+        return dict(r.timings_ms)
+
+    for r in renderers.values():
+        warm_up(lambda r=r: frame(r), args.warmup)
+    laps: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
+    t0 = time.perf_counter()
+    for i in range(args.rounds):
+        for key in ("A", "B") if i % 2 == 0 else ("B", "A"):
+            frame(renderers[key])
+            for _ in range(args.frames):
+                for name, ms in frame(renderers[key]).items():
+                    laps[key].setdefault(name, []).append(ms)
+    wall = round(time.perf_counter() - t0, 1)
+    med = {k: {n: round(statistics.median(v), 3) for n, v in d.items()} for k, d in laps.items()}
+    for k in med:
+        med[k]["frame"] = round(sum(med[k].values()), 3)
+    diff = map_differences(renderers["A"], renderers["B"], camera, settings, args.size)
+    for r in renderers.values():
+        r.release()
+    tmp.cleanup()
+    return {
+        "what": "A: shaders at --base, B: the working tree's; medians of Renderer.render("
+        "timing=True) laps interleaved per round; frame = the sum of the medians",
+        "name": args.name,
+        "command": " ".join(["python", *[shown(a) if "/" in a else a for a in sys.argv]]),
+        "started": datetime.datetime.now().isoformat(timespec="seconds"),
+        "base": args.base,
+        "variant": "working tree" if args.variant is None else "a trial folder",
+        "machine": {**machine(), "loadavg_end": loadavg()},
+        "git": git_state(),
+        "model": shown(args.model),
+        "size": list(args.size),
+        "rounds": args.rounds,
+        "frames_per_round": args.frames,
+        "wall_s": wall,
+        "median_ms": med,
+        "ratio_b_over_a": {
+            n: round(med["B"][n] / med["A"][n], 3) for n in med["A"] if n in med["B"]
+        },
+        "max_abs_difference": diff,
+        "bit_identical": all(v == 0.0 for v in diff.values()),
+        "laps": laps,
+    }
+
+
+def _size(text: str) -> tuple[int, int]:
+    w, h = (int(p) for p in text.lower().split("x"))
+    return w, h
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--base", required=True, help="the commit whose shaders are A")
+    p.add_argument("--name", required=True, help="what the change is (the JSON's file name)")
+    p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
+    p.add_argument("--size", type=_size, default=(800, 600))
+    p.add_argument("--rounds", type=int, default=8)
+    p.add_argument("--frames", type=int, default=2)
+    p.add_argument("--warmup", type=float, default=1.0)
+    p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--variant", help="B's shaders from this folder (a trial), not the tree's")
+    args = p.parse_args(argv)
+    if not args.model.exists():
+        print(f"ab_shaders: no model at {shown(args.model)}: give --model PATH", file=sys.stderr)
+        return 2
+    result = run(args)
+    out = args.json or OUT / f"{args.name}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    a, b = result["median_ms"]["A"], result["median_ms"]["B"]
+    for n in a:
+        print(
+            f"  {n:12s} A {a[n]:7.1f}  B {b.get(n, float('nan')):7.1f}  "
+            f"B/A {result['ratio_b_over_a'].get(n, 0):.3f}"
+        )
+    print(f"bit-identical: {result['bit_identical']}  {result['max_abs_difference']}")
+    print(f"ab_shaders: wrote {shown(out)} in {result['wall_s']} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
