@@ -50,7 +50,7 @@ from pathlib import Path
 
 import common
 import numpy as np
-from _provenance import git_state, loadavg
+from toolkit import ROOT, git_state, loadavg, md_table
 
 from obscurances import Camera, Renderer
 from obscurances.compare import map_metrics, to_json
@@ -67,7 +67,6 @@ from obscurances.trace import (
 )
 from obscurances.tracers import SceneTracer, _EmbreeMesh, _Tracer
 
-ROOT = Path(__file__).resolve().parents[1]
 GUARDS = (0.1, 0.25, 0.5, 1.0)  # per side, fraction of the view's width and height
 SEPARATIONS = (0.005, 0.02, 0.05)  # second layer's minimum separation, fraction of the diagonal
 VOXELS = (64, 128, 256)  # cells along the bounding box's longest side
@@ -157,13 +156,14 @@ class View:
 # Sources
 # ----------------------------------------------------------------------------------------------
 def source_scene(view: View) -> tuple[dict, dict]:
+    a = view.args
     ref = trace_reference(
         view.scene,
         view.gmaps,
         view.settings,
-        view.args.spp,
+        a.spp,
         1,
-        threads=view.args.threads,
+        threads=a.threads,
         scene_tracer=view.scene_tracer,
     )
     size = {"triangles": ref.triangles, "mesh_bytes": mesh_bytes(view.scene_tracer)}
@@ -171,14 +171,9 @@ def source_scene(view: View) -> tuple[dict, dict]:
 
 
 def source_heightfield(view: View) -> tuple[dict, dict]:
+    a = view.args
     hf = trace_reference(
-        view.scene,
-        view.gmaps,
-        view.settings,
-        view.args.spp,
-        1,
-        heightfield=True,
-        threads=view.args.threads,
+        view.scene, view.gmaps, view.settings, a.spp, 1, heightfield=True, threads=a.threads
     )
     w, h = view.args.size
     info = {"triangles": hf.triangles, "gpu_bytes": 4 * w * h}
@@ -206,16 +201,16 @@ def source_guard(view: View, fraction: float) -> tuple[dict, dict]:
     wide, size, _ = guard_camera(view.camera, view.args.size, fraction)
     view.renderer.render(wide, view.settings, size)
     tracer = _heightfield_tracer(view.scene, view.renderer.read_maps(view.settings))
+    return _traced(view, tracer, start, gpu_bytes=4 * size[0] * size[1], pixels=list(size))
+
+
+def _traced(view: View, tracer, start: float, extra_offset: float = 0.0, **info):
+    """A made source's maps traced, and its record: size, ``info``, the seconds since ``start``
+    it took to make and the seconds to trace."""
     prepare = time.perf_counter() - start
-    maps, seconds = view.trace(tracer)
-    info = {"triangles": tracer.triangle_count, "mesh_bytes": mesh_bytes(tracer)}
-    return maps, {
-        **info,
-        "gpu_bytes": 4 * size[0] * size[1],
-        "pixels": list(size),
-        "prepare_s": prepare,
-        "trace_s": seconds,
-    }
+    maps, seconds = view.trace(tracer, extra_offset)
+    size = {"triangles": tracer.triangle_count, "mesh_bytes": mesh_bytes(tracer)}
+    return maps, {**size, **info, "prepare_s": prepare, "trace_s": seconds}
 
 
 def second_layer(view: View, separation: float):
@@ -263,16 +258,9 @@ def source_layers(view: View, fraction: float) -> tuple[dict, dict]:
         view.scene.mean_albedo,
         vertex_rgb=rgb,
     )
-    prepare = time.perf_counter() - start
-    maps, seconds = view.trace(tracer)
-    info = {"triangles": tracer.triangle_count, "mesh_bytes": mesh_bytes(tracer)}
-    return maps, {
-        **info,
-        "gpu_bytes": 2 * 4 * mask.size,
-        "second_layer": float(mask2.mean()),
-        "prepare_s": prepare,
-        "trace_s": seconds,
-    }
+    return _traced(
+        view, tracer, start, gpu_bytes=2 * 4 * mask.size, second_layer=float(mask2.mean())
+    )
 
 
 def voxelize(tracer: SceneTracer, bounds: np.ndarray, n: int, chunk: int = 1 << 22):
@@ -357,18 +345,12 @@ def source_voxels(view: View, n: int) -> tuple[dict, dict]:
     dims, cell, key, colour = voxelize(view.scene_tracer, bounds, n)
     vertices, faces, rgb = box_mesh(dims, key, bounds[0], cell, colour)
     tracer = MeshTracer(vertices, faces, view.scene.diagonal, view.scene.mean_albedo, face_rgb=rgb)
-    prepare = time.perf_counter() - start
-    maps, seconds = view.trace(tracer, extra_offset=math.sqrt(3.0) * cell)
-    info = {"triangles": tracer.triangle_count, "mesh_bytes": mesh_bytes(tracer)}
-    return maps, {
-        **info,
+    grid = {
         "voxels": int(key.size),
         "grid": [int(d) for d in dims],
         "gpu_bytes": int(np.prod(dims)),
-        "cell": cell,
-        "prepare_s": prepare,
-        "trace_s": seconds,
     }
+    return _traced(view, tracer, start, math.sqrt(3.0) * cell, **grid, cell=cell)
 
 
 def sources(args) -> list[tuple[str, object]]:
@@ -545,34 +527,32 @@ def summary_lines(result: dict) -> list[str]:
     scenes = result["scenes"]
     names = [s["scene"] for s in scenes]
     labels = [r["source"] for r in scenes[0]["sources"] if r["source"] != "scene"]
-    lines = ["### Combined MAE / SSIM against the scene reference", ""]
-    lines += [
-        "| source | " + " | ".join(names) + " | gap closed |",
-        "|---" * (len(names) + 2) + "|",
+
+    def cell(m: dict) -> str:
+        return f"{_f(m['mae'])} / {_f(m['ssim'], 2)}"
+
+    rows = [
+        [label, *(cell(_row(s, label)["metrics"]["obscurance"]) for s in scenes), gap]
+        for label, gap in ((lb, _pct(_closed(scenes, lb))) for lb in labels)
     ]
-    for label in labels:
-        cells = [
-            f"{_f(m['mae'])} / {_f(m['ssim'], 2)}"
-            for m in (_row(s, label)["metrics"]["obscurance"] for s in scenes)
-        ]
-        lines.append(f"| {label} | " + " | ".join(cells) + f" | {_pct(_closed(scenes, label))} |")
+    lines = ["### Combined MAE / SSIM against the scene reference", ""]
+    lines += md_table(["source", *names, "gap closed"], rows, "l" * (len(names) + 2))
     lines += ["", "### Share of the height field's MAE each source removes, per band", ""]
     lines += ["Pooled over the scenes: 1 − Σ MAE / Σ MAE of the height field.", ""]
-    lines += ["| source | low | mid | high | combined |", "|---|---|---|---|---|"]
-    for label in labels:
-        cells = [_pct(_closed(scenes, label, b)) for b in METRICS]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    rows = [[label, *(_pct(_closed(scenes, label, b)) for b in METRICS)] for label in labels]
+    lines += md_table("source | low | mid | high | combined", rows, "lllll")
     lines += ["", "### Hybrids: bands from different sources, recombined (no new rays)", ""]
     lines += ["Combined MAE / SSIM against the scene reference.", ""]
-    lines += ["| low | mid | high | " + " | ".join(names) + " |", "|---" * (len(names) + 3) + "|"]
-    for k, h in enumerate(scenes[0]["hybrids"]):
-        cells = [s["hybrids"][k]["metrics"]["obscurance"] for s in scenes]
-        lines.append(
-            f"| {h['low']} | {h['mid']} | {h['high']} | "
-            + " | ".join(f"{_f(c['mae'])} / {_f(c['ssim'], 2)}" for c in cells)
-            + " |"
-        )
-    return lines
+    rows = [
+        [
+            h["low"],
+            h["mid"],
+            h["high"],
+            *(cell(s["hybrids"][k]["metrics"]["obscurance"]) for s in scenes),
+        ]
+        for k, h in enumerate(scenes[0]["hybrids"])
+    ]
+    return lines + md_table(["low", "mid", "high", *names], rows, "l" * (len(names) + 3))
 
 
 def verdict_lines(result: dict) -> list[str]:
@@ -601,18 +581,14 @@ def verdict_lines(result: dict) -> list[str]:
     return out
 
 
+SCENE_HEADER = (
+    "source | low MAE | mid MAE | high MAE | MAE | SSIM | bias | low SSIM | triangles | voxels | "
+    "GPU bytes | make s | trace s"
+)
+
+
 def scene_lines(scene: dict) -> list[str]:
-    lines = [
-        f"### {scene['scene']}",
-        "",
-        f"{scene['triangles']:,} triangles, coverage {100 * scene['coverage']:.0f} %, "
-        f"reference occlusion (mean 1 − W) low {_f(scene['occlusion']['low'])}, combined "
-        f"{_f(scene['occlusion']['obscurance'])}.",
-        "",
-        "| source | low MAE | mid MAE | high MAE | MAE | SSIM | bias | low SSIM | "
-        "triangles | voxels | GPU bytes | make s | trace s |",
-        "|---" * 13 + "|",
-    ]
+    rows = []
     for r in scene["sources"]:
         m = r["metrics"]
         if r["source"] == "scene":
@@ -628,8 +604,17 @@ def scene_lines(scene: dict) -> list[str]:
             _f(r["prepare_s"], 1),
             _f(r["trace_s"], 1),
         ]
-        lines.append(f"| {r['source']} | " + " | ".join(cells) + " |")
-    return [*lines, ""]
+        rows.append([r["source"], *cells])
+    return [
+        f"### {scene['scene']}",
+        "",
+        f"{scene['triangles']:,} triangles, coverage {100 * scene['coverage']:.0f} %, "
+        f"reference occlusion (mean 1 − W) low {_f(scene['occlusion']['low'])}, combined "
+        f"{_f(scene['occlusion']['obscurance'])}.",
+        "",
+        *md_table(SCENE_HEADER, rows, "l" * 13),
+        "",
+    ]
 
 
 def _provenance_line(result: dict) -> str:

@@ -25,7 +25,6 @@ mutation survived or no longer applies (issue 14, item 12).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import shutil
@@ -36,7 +35,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from _provenance import ROOT, git_state, machine
+from toolkit import BENCH, ROOT, git_state, provenance, write_json
 
 Edit = tuple[str, str, str]  # file (repository path), exact old text (once), new text
 
@@ -52,13 +51,13 @@ class Mutation:
 SC = "src/obscurances/settings/constants.py"
 SP = "src/obscurances/settings/patterns.py"
 SO = "src/obscurances/settings/options.py"
-R_COMBINE = "src/obscurances/reference/combine.py"
-R_COMPOSITE = "src/obscurances/reference/composite.py"
-R_HORIZON = "src/obscurances/reference/horizon.py"
-R_OBSCURANCE = "src/obscurances/reference/obscurance.py"
-R_OCCLUDER = "src/obscurances/reference/occluder.py"
-R_TRANSFER = "src/obscurances/reference/transfer.py"
-OUT = "src/obscurances/output.py"
+R_COMBINE = "src/obscurances/twins/combine.py"
+R_COMPOSITE = "src/obscurances/twins/composite.py"
+R_HORIZON = "src/obscurances/twins/horizon.py"
+R_OBSCURANCE = "src/obscurances/twins/obscurance.py"
+R_OCCLUDER = "src/obscurances/twins/occluder.py"
+R_TRANSFER = "src/obscurances/twins/transfer.py"
+PICTURES = "src/obscurances/maps.py"  # the PNGs that output.write_files writes
 SH = "src/obscurances/shaders/"
 EFFECTS = "tests/test_effects.py"
 TRANSFER = "tests/test_transfer_quadrature.py"
@@ -121,25 +120,25 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "low-png-from-mid",
         "low.png shows the mid band",
-        ((OUT, '"low": map8(maps.low,', '"low": map8(maps.mid,'),),
+        ((PICTURES, '"low": map8(maps.low,', '"low": map8(maps.mid,'),),
         (OUTPUTS,),
     ),
     Mutation(
         "mid-png-from-low",
         "mid.png shows the low band",
-        ((OUT, '"mid": map8(maps.mid,', '"mid": map8(maps.low,'),),
+        ((PICTURES, '"mid": map8(maps.mid,', '"mid": map8(maps.low,'),),
         (OUTPUTS,),
     ),
     Mutation(
         "high-png-from-mid",
         "high.png shows the mid band",
-        ((OUT, '"high": map8(maps.high,', '"high": map8(maps.mid,'),),
+        ((PICTURES, '"high": map8(maps.high,', '"high": map8(maps.mid,'),),
         (OUTPUTS,),
     ),
     Mutation(
         "final-png-not-srgb",
         "final.png holds linear values (too dark on screen)",
-        ((OUT, '"final": to_srgb8(maps.final)', '"final": factor8(maps.final)'),),
+        ((PICTURES, '"final": to_srgb8(maps.final)', '"final": factor8(maps.final)'),),
         (OUTPUTS,),
     ),
     Mutation(
@@ -147,7 +146,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "bleeding.png shows the scalar map, without colour",
         (
             (
-                OUT,
+                PICTURES,
                 '"bleeding": map8(maps.obscurance_rgb,',
                 '"bleeding": map8(maps.obscurance,',
             ),
@@ -392,12 +391,6 @@ class MutationError(Exception):
     pass
 
 
-def head_commit() -> str:
-    """HEAD when the run starts: every copy is made from it, though others commit meanwhile."""
-    run = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
-    return run.stdout.strip()
-
-
 def _copy_head(folder: Path, commit: str) -> None:
     archive = subprocess.run(["git", "archive", commit], cwd=ROOT, capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
@@ -547,7 +540,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--with-goldens", action="store_true", help="let tests/test_golden.py catch too")
     p.add_argument("--timeout", type=float, default=1200.0, help="seconds for one pytest run")
-    p.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "mutations.json")
+    p.add_argument("--json", type=Path, default=BENCH / "mutations.json")
     args = p.parse_args(argv)
     if args.list:
         for m in MUTATIONS:
@@ -556,13 +549,10 @@ def main(argv: list[str] | None = None) -> int:
     names = {m.name for m in MUTATIONS}
     unknown = sorted(set(args.only) - names)
     if unknown:
-        print(
-            f"mutations: unknown mutation {', '.join(unknown)}: --list shows the names",
-            file=sys.stderr,
-        )
+        print(f"mutations: unknown {', '.join(unknown)}: --list shows the names", file=sys.stderr)
         return 2
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
-    commit = head_commit()
+    commit = git_state()["head"]  # every copy is made from it, though others commit meanwhile
     if args.check:
         return _check_all(chosen, commit)
     started = time.monotonic()
@@ -580,19 +570,16 @@ def main(argv: list[str] | None = None) -> int:
         v: sum(r["verdict"] == v for r in results)
         for v in ("caught", "survived", "no longer applies", "error")
     }
-    report = {
-        "what": "deliberate bugs, each in a copy of HEAD, the test suite run on each",
-        "commit": commit,
-        "goldens": args.with_goldens,
-        "baseline": baseline,
-        "counts": counts,
-        "wall_s": round(time.monotonic() - started, 1),
-        "git": git_state(),
-        "machine": machine(),
-        "mutations": results,
-    }
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    report = provenance(
+        what="deliberate bugs, each in a copy of HEAD, the test suite run on each",
+        commit=commit,
+        goldens=args.with_goldens,
+        baseline=baseline,
+        counts=counts,
+        wall_s=round(time.monotonic() - started, 1),
+        mutations=results,
+    )
+    write_json(args.json, report)
     print(
         f"mutations: {counts['caught']} caught, {len(results) - counts['caught']} not "
         f"(survived, no longer applying or errors); wrote {args.json}"

@@ -325,16 +325,10 @@ def _band_angle_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
             rows.append([b, f"{a:g}°", *_vs_cells(vb)[:3], *_vs_cells(vo)[:3]])
     lines += [
         *md_table(
-            [
-                "band",
-                "angle",
-                "band MAE vs current",
-                "better / worse",
-                "band SSIM change",
-                "combined MAE vs current",
-                "better / worse",
-                "combined SSIM change",
-            ],
+            (
+                "band | angle | band MAE vs current | better / worse | band SSIM change"
+                " | combined MAE vs current | better / worse | combined SSIM change"
+            ),
             rows,
             "ll" + "r" * 6,
         ),
@@ -417,14 +411,10 @@ def _angle_set_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], 
             f"{statistics.median(spreads):.1%} of the combined MAE):",
             "",
             *md_table(
-                [
-                    "low / mid / high",
-                    "combined MAE vs current",
-                    "better / worse",
-                    "SSIM change",
-                    "rgb MAE vs current",
-                    "band MAE vs current",
-                ],
+                (
+                    "low / mid / high | combined MAE vs current | better / worse | SSIM change"
+                    " | rgb MAE vs current | band MAE vs current"
+                ),
                 rows,
                 "l" + "r" * 5,
             ),
@@ -673,16 +663,11 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
         )
     lines += [
         *md_table(
-            [
-                "band",
-                "current radius",
-                "radius tried",
-                "band MAE vs unfiltered, same samples",
-                "vs best unfiltered within its cost",
-                "better / worse",
-                "band cost of the filter",
-                "chosen radius",
-            ],
+            (
+                "band | current radius | radius tried | band MAE vs unfiltered, same samples"
+                " | vs best unfiltered within its cost | better / worse | band cost of the filter"
+                " | chosen radius"
+            ),
             rows,
         ),
         "",

@@ -203,19 +203,10 @@ def summary_section(result: dict) -> list[str]:
             ]
         )
     lines += md_table(
-        [
-            "scene",
-            "MAE",
-            "RMSE",
-            "SSIM",
-            "bias",
-            "rgb MAE",
-            "rgb SSIM",
-            "ms",
-            "seed spread",
-            "ref. noise",
-            "height field MAE",
-        ],
+        (
+            "scene | MAE | RMSE | SSIM | bias | rgb MAE | rgb SSIM | ms | seed spread"
+            " | ref. noise | height field MAE"
+        ),
         rows,
     )
     return lines
@@ -266,16 +257,7 @@ def alternatives_section(result: dict) -> list[str]:
             "the alternative's value (its change) or alternative / current:",
             "",
             *md_table(
-                [
-                    "scene",
-                    "MAE",
-                    "rgb MAE",
-                    "SSIM",
-                    "rgb SSIM",
-                    "bias",
-                    "band MAE change",
-                    "ms",
-                ],
+                "scene | MAE | rgb MAE | SSIM | rgb SSIM | bias | band MAE change | ms",
                 rows,
             ),
         ]
@@ -334,6 +316,12 @@ def _multires_row(rec: dict, multi: dict, full: dict, on: dict | None) -> list[s
     ]
 
 
+MULTIRES_HEADER = (
+    "scene | full size MAE | ms | multi-res MAE | ms | loss | ≤ 10 % | band MAE loss of the "
+    "smaller bands | SSIM multi / full | filtered defaults MAE | vs full"
+)
+
+
 def multires_section(result: dict) -> list[str]:
     """The band resolutions: the multi-resolution defaults against every band at full size."""
     lines = [
@@ -358,22 +346,7 @@ def multires_section(result: dict) -> list[str]:
             + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
             + f": the target holds on {held} of {n} scenes.",
             "",
-            *md_table(
-                [
-                    "scene",
-                    "full size MAE",
-                    "ms",
-                    "multi-res MAE",
-                    "ms",
-                    "loss",
-                    "≤ 10 %",
-                    "band MAE loss of the smaller bands",
-                    "SSIM multi / full",
-                    "filtered defaults MAE",
-                    "vs full",
-                ],
-                rows,
-            ),
+            *md_table(MULTIRES_HEADER, rows),
         ]
     return lines
 
@@ -422,20 +395,13 @@ def _converged_shares(result: dict, est: str) -> tuple[list[float], list[float]]
     return share, cut
 
 
-FILTER_HEADER = [
-    "scene",
-    "filtered MAE",
-    "SSIM",
-    "band ms (fastest frame)",
-    "unfiltered, same samples: MAE / SSIM",
-    "equal-time m",
-    "unfiltered, equal time: MAE / SSIM",
-    "MAE change",
-    "best unfiltered within the time: m: MAE / SSIM",
-    "MAE change",
-    "aim met",
-    "distance to converged, filtered / unfiltered",
-]
+FILTER_HEADER = (
+    "scene | filtered MAE | SSIM | band ms (fastest frame)"
+    " | unfiltered, same samples: MAE / SSIM | equal-time m"
+    " | unfiltered, equal time: MAE / SSIM | MAE change"
+    " | best unfiltered within the time: m: MAE / SSIM | MAE change | aim met"
+    " | distance to converged, filtered / unfiltered"
+)
 
 
 def filter_section(result: dict) -> list[str]:
@@ -745,20 +711,10 @@ def scene_sections(result: dict) -> list[str]:
         lines += [
             "",
             *md_table(
-                [
-                    "estimator",
-                    "combine",
-                    "samples",
-                    "ms",
-                    "MAE",
-                    "RMSE",
-                    "SSIM",
-                    "bias",
-                    "low MAE / bias",
-                    "mid MAE / bias",
-                    "high MAE / bias",
-                    "rgb MAE / SSIM",
-                ],
+                (
+                    "estimator | combine | samples | ms | MAE | RMSE | SSIM | bias | low MAE / bias"
+                    " | mid MAE / bias | high MAE / bias | rgb MAE / SSIM"
+                ),
                 rows,
                 "lll" + "r" * 9,
             ),

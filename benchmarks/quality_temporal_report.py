@@ -366,16 +366,10 @@ def _flicker_part(result, recs, cap) -> list[str]:
         f"frames after the {cap}th, when the history is full.",
         "",
         *md_table(
-            [
-                "scene",
-                "single, unfiltered",
-                "single, filtered",
-                "accumulated",
-                "ratio to unfiltered",
-                "aim met",
-                "ratio to filtered",
-                "ratio to unfiltered after the cap",
-            ],
+            (
+                "scene | single, unfiltered | single, filtered | accumulated | ratio to unfiltered"
+                " | aim met | ratio to filtered | ratio to unfiltered after the cap"
+            ),
             rows,
         ),
     ]
@@ -419,16 +413,10 @@ def _animation_part(result, cap) -> list[str]:
                 ]
             )
     lines += md_table(
-        [
-            "animation",
-            "camera, moving",
-            "t s (frames so far)",
-            "unfiltered",
-            "temporal off (default)",
-            "temporal on",
-            "MAE change, on vs off",
-            "SSIM change",
-        ],
+        (
+            "animation | camera, moving | t s (frames so far) | unfiltered"
+            " | temporal off (default) | temporal on | MAE change, on vs off | SSIM change"
+        ),
         rows,
         "lll" + "r" * 5,
     )
@@ -472,16 +460,10 @@ def _ghost_lines(ghosts: list[dict], cap: int) -> list[str]:
                 ]
             )
     lines += md_table(
-        [
-            "animation",
-            "pixel set",
-            "pixels",
-            "excess darkness: mean",
-            "95th pct",
-            "max",
-            "reference − off: mean",
-            "reference − on: mean",
-        ],
+        (
+            "animation | pixel set | pixels | excess darkness: mean | 95th pct | max"
+            " | reference − off: mean | reference − on: mean"
+        ),
         rows,
         "ll" + "r" * 6,
     )

@@ -214,9 +214,13 @@ def geomean(xs) -> float | None:
     return math.exp(sum(math.log(x) for x in xs) / len(xs)) if xs else None
 
 
-def md_table(header: Sequence, rows: Sequence[Sequence], align: str | None = None) -> list[str]:
-    """A Markdown table's lines; cells are ``str()``-ed. ``align`` one letter per column, "l"
-    or "r" (default: the first left, the others right)."""
+def md_table(
+    header: str | Sequence, rows: Sequence[Sequence], align: str | None = None
+) -> list[str]:
+    """A Markdown table's lines. ``header``: the column titles, or one string of them joined by
+    " | "; cells are ``str()``-ed. ``align`` one letter per column, "l" or "r" (default: the
+    first left, the others right)."""
+    header = header.split(" | ") if isinstance(header, str) else header
     align = align or "l" + "r" * (len(header) - 1)
     sep = ["---:" if a == "r" else "---" for a in align]
     return [
