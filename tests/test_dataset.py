@@ -9,6 +9,7 @@ in). Samples are small (64x48, 8 rays per pixel) so the whole file runs in about
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import signal
@@ -66,8 +67,8 @@ def write_manifest(folder: Path, text: str, name: str = "m.toml") -> Path:
     return path
 
 
-def digests(folder: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(folder.glob("*.npz"))}
+def digests(folder: Path, pattern: str = "*.npz") -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.glob(pattern))}
 
 
 def rows(folder: Path) -> list[dict]:
@@ -404,6 +405,151 @@ def test_one_run_at_a_time_into_a_folder(tmp_path):
 
 
 # ----------------------------------------------------------------------------------------------
+# WebDataset shards
+# ----------------------------------------------------------------------------------------------
+#: Reads shards as a user without obscurances would: the webdataset package, then Ray Data;
+#: prints {key: {array: sha256 of its bytes}} from each (obscurances is made unimportable).
+FOREIGN_READER = """
+import hashlib, json, sys
+sys.modules["obscurances"] = None
+import numpy as np
+shards = sys.argv[1:]
+
+def digest(a):
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() + str(a.dtype)
+
+import webdataset as wds
+seen = {}
+for s in wds.WebDataset(shards, shardshuffle=False).decode():
+    seen[s["__key__"]] = {k[:-4]: digest(v) for k, v in s.items() if k.endswith(".npy")}
+    assert s["json"]["key"] == s["__key__"]
+out = {"webdataset": seen}
+import logging, ray
+ray.init(address="local", num_cpus=1, include_dashboard=False, logging_level=logging.ERROR)
+rows = ray.data.read_webdataset(shards, suffixes=lambda s: s.endswith(".npy")).take_all()
+ray.shutdown()
+out["ray"] = {r["__key__"]: {k[:-4]: digest(np.asarray(r[k])) for k in r if k.endswith(".npy")}
+              for r in rows}
+print(json.dumps(out))
+"""
+
+
+def array_digests(sample: dict) -> dict[str, str]:
+    import hashlib
+
+    return {
+        n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() + str(a.dtype)
+        for n, a in sample.items()
+        if n != "meta"
+    }
+
+
+@pytest.fixture(scope="module")
+def shard_run(tmp_path_factory, small_run):
+    """SMALL in one process as WebDataset shards of 5 samples (5, 5 and 2)."""
+    manifest, _, _ = small_run
+    out = tmp_path_factory.mktemp("shards") / "out"
+    summary = run_dataset(
+        manifest,
+        out,
+        engine="process",
+        workers=1,
+        echo=quiet,
+        format="webdataset",
+        shard_samples=5,
+    )
+    return out, summary
+
+
+def test_shards_hold_the_arrays_of_the_npz_samples_in_manifest_order(small_run, shard_run):
+    _, npz, _ = small_run
+    out, summary = shard_run
+    assert (summary.written, summary.shards, summary.held) == (12, 3, [])
+    assert "3 shards written" in summary.line()
+    index = rows(out)
+    assert [r["key"] for r in index] == [r["key"] for r in rows(npz)]
+    shards = list(dict.fromkeys(r["file"] for r in index))
+    assert [sum(r["file"] == s for r in index) for s in shards] == [5, 5, 2]
+    assert sorted(p.name for p in out.iterdir()) == sorted([".lock", "index.jsonl", *shards])
+    import tarfile
+
+    with tarfile.open(out / shards[0]) as tar:
+        names = tar.getnames()
+        assert {m.mtime for m in tar.getmembers()} == {0}
+    first = index[0]["key"]
+    assert names[: 1 + len(ARRAY_NAMES)] == [
+        f"{first}.json",
+        *(f"{first}.{n}.npy" for n in ARRAY_NAMES),
+    ]
+    read_back = SampleFolder(out, meta=True)
+    assert len(read_back) == 12
+    for sample, row in zip(read_back, rows(npz), strict=True):
+        assert sample["meta"]["key"] == row["key"] and sample["meta"]["format"] == "webdataset"
+        with np.load(npz / row["file"]) as z:
+            assert list(sample) == [*z.files, "meta"]
+            for n in z.files:
+                np.testing.assert_array_equal(sample[n], z[n])
+    assert set(SampleFolder(out, names=["mask", "ref_low"])[7]) == {"mask", "ref_low"}
+
+
+def test_shards_are_read_by_webdataset_and_ray_data_without_obscurances(shard_run):
+    pytest.importorskip("webdataset", reason="webdataset is not installed (the dataset extra)")
+    pytest.importorskip("ray.data", reason="Ray Data is not installed (the dataset extra)")
+    out, _ = shard_run
+    shards = sorted(str(p) for p in out.glob("shard-*.tar"))
+    result = subprocess.run(
+        [sys.executable, "-c", FOREIGN_READER, *shards],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    seen = json.loads(result.stdout.strip().splitlines()[-1])
+    ours = {s["meta"]["key"]: array_digests(s) for s in SampleFolder(out, meta=True)}
+    assert seen["webdataset"] == ours
+    assert seen["ray"] == ours
+
+
+def test_a_shard_waits_for_a_failed_sample_and_the_rest_are_written(tmp_path):
+    manifest = write_manifest(
+        tmp_path,
+        """
+        spp = 4
+        sizes = ["64x48"]
+        holds = ["gbuffer"]
+        [[models]]
+        builtin = "plane"
+        [[models]]
+        path = "gone.ply"
+        [[views]]
+        kind = "orbit"
+        count = 2
+        """,
+    )
+    out = tmp_path / "out"
+    summary = run_dataset(
+        manifest, out, engine="process", echo=quiet, format="webdataset", shard_samples=2
+    )
+    assert (summary.written, summary.failed, summary.shards) == (2, 2, 1)
+    index = rows(out)
+    assert summary.held == [index[2]["file"]] and "1 held back" in summary.line()
+    assert len(list(out.glob("*.tar"))) == 1 and not list((out / ".staging").iterdir())
+    assert len(SampleFolder(out)) == 2
+
+
+def test_a_killed_shard_run_resumes_to_the_bytes_of_a_clean_run(tmp_path):
+    with unless_sources_change():
+        clean = tmp_path / "clean"
+        manifest = write_manifest(tmp_path, RESUME)
+        run_dataset(
+            manifest, clean, engine="process", echo=quiet, format="webdataset", shard_samples=5
+        )
+        killed_and_rerun(tmp_path, layout=("webdataset", 5))
+        assert digests(tmp_path / "out", "*.tar") == digests(clean, "*.tar")
+        assert len(digests(clean, "*.tar")) == 5
+
+
+# ----------------------------------------------------------------------------------------------
 # Killed mid-run: a real subprocess, SIGKILL
 # ----------------------------------------------------------------------------------------------
 RESUME = """
@@ -427,42 +573,79 @@ def test_a_killed_run_keeps_whole_samples_and_the_rerun_writes_only_the_missing(
         killed_and_rerun(tmp_path)
 
 
-def killed_and_rerun(tmp_path: Path) -> None:
+def killed_and_rerun(tmp_path: Path, layout: tuple[str, int] = ("npz", 64)) -> None:
+    """RESUME in a subprocess, SIGKILLed after its third sample; then the rerun. ``layout``:
+    the format and the samples per shard."""
     manifest = write_manifest(tmp_path, RESUME)
     out = tmp_path / "out"
     code = (
         "from obscurances.dataset import run_dataset; "
-        f"run_dataset({str(manifest)!r}, {str(out)!r}, engine='process', workers=1)"
+        f"run_dataset({str(manifest)!r}, {str(out)!r}, engine='process', workers=1, "
+        f"format={layout[0]!r}, shard_samples={layout[1]})"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while len(list(out.glob("*.npz"))) < 3 and proc.poll() is None:
+        while len(made_files(out)) < 3 and proc.poll() is None:
             assert time.monotonic() < deadline, "no sample written in 120 s"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run ended before it was killed"
-    done = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.npz")}
-    assert 3 <= len(done) < 24
-    for name in done:  # whole files only: each opens and its zip checks out
-        with zipfile.ZipFile(out / name) as z:
-            assert z.testzip() is None
-        with np.load(out / name) as z:
-            assert z["ref_obscurance"].shape == (72, 96)
-    appended = [r["file"] for r in rows_tolerant(out) if r["status"] == "ok"]
-    assert set(appended) <= set(done) and len(appended) >= len(done) - 1
+    files = made_files(out)
+    done = {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in files}
+    keys = made_keys(files)  # whole files only: each opens and holds whole arrays
+    assert 3 <= len(keys) < 24
+    appended = [r["key"] for r in rows_tolerant(out) if r["status"] == "ok"]
+    assert set(appended) <= set(keys) and len(appended) >= len(keys) - 1
 
-    summary = run_dataset(manifest, out, engine="process", workers=1, echo=quiet)
-    assert summary.skipped == len(done)
-    assert summary.written == 24 - len(done) and summary.failed == 0
-    after = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.npz")}
-    assert len(after) == 24
-    assert {n: after[n] for n in done} == done  # the finished samples were not rewritten
-    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+    summary = run_dataset(
+        manifest,
+        out,
+        engine="process",
+        workers=1,
+        echo=quiet,
+        format=layout[0],
+        shard_samples=layout[1],
+    )
+    assert summary.skipped == len(keys)
+    assert summary.written == 24 - len(keys) and summary.failed == 0
+    assert len(made_keys(made_files(out))) == 24
+    kept = {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in done if p.exists()}
+    assert kept == {p: done[p] for p in done if p.suffix == ".tar" or p.parent == out}
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
+    assert not (out / ".staging").exists() or not any((out / ".staging").iterdir())
     index = rows(out)
     assert len(index) == 24 and {r["status"] for r in index} == {"ok", "skipped"}
+
+
+def made_files(out: Path) -> list[Path]:
+    """The sample files and shards of a folder, staged samples included."""
+    return [*out.glob("*.npz"), *out.glob(".staging/*.npz"), *out.glob("shard-*.tar")]
+
+
+def made_keys(files: list[Path]) -> set[str]:
+    """The keys of the samples in ``files``, each checked whole (a zip that tests clean, a tar
+    whose every array loads)."""
+    import tarfile
+
+    keys = set()
+    for path in files:
+        if path.suffix == ".npz":
+            with zipfile.ZipFile(path) as z:
+                assert z.testzip() is None
+            with np.load(path) as z:
+                assert z["ref_obscurance"].shape == (72, 96)
+            keys.add(path.stem)
+        else:
+            with tarfile.open(path) as tar:
+                for m in tar.getmembers():
+                    if m.name.endswith(".ref_obscurance.npy"):
+                        a = np.load(io.BytesIO(tar.extractfile(m).read()))
+                        assert a.shape == (72, 96)
+                        keys.add(m.name.split(".")[0])
+    return keys
 
 
 def rows_tolerant(folder: Path) -> list[dict]:
@@ -501,6 +684,22 @@ def test_one_or_two_ray_workers_give_the_bytes_of_one_process(ray_session, tmp_p
             # (CI saw it once); the bytes must not depend on it.
             assert 1 <= len(summary.rays_per_second) <= workers
             assert digests(tmp_path / f"ray{workers}") == digests(tmp_path / "process")
+
+
+def test_two_ray_workers_give_the_shards_of_one_process(ray_session, small_run, shard_run):
+    manifest, _, _ = small_run
+    out, _ = shard_run
+    with unless_sources_change():
+        summary = run_dataset(
+            manifest,
+            out.parent / "ray2",
+            workers=2,
+            echo=quiet,
+            format="webdataset",
+            shard_samples=5,
+        )
+        assert (summary.engine, summary.written, summary.shards) == ("ray", 12, 3)
+        assert digests(out.parent / "ray2", "*.tar") == digests(out, "*.tar")
 
 
 def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path):

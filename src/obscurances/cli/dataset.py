@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import argparse
 
+from ..dataset.layouts import LAYOUTS
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "dataset",
         help="render and trace every sample of a manifest into a folder (on Ray when installed)",
         description="Make every sample a MANIFEST.toml names (models x frames x views x sizes x "
-        "settings) that DIR does not hold yet: one <key>.npz a sample and index.jsonl. Runs on "
+        "settings) that DIR does not hold yet: one <key>.npz a sample (or WebDataset tar "
+        "shards) and index.jsonl. Runs on "
         "Ray when it is installed (pip install 'obscurances[dataset]'), else in this process. "
         "docs/dataset.md describes the manifest and the samples.",
     )
@@ -32,6 +35,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="a running Ray cluster ('auto' finds the local one); default a local Ray instance",
     )
     p.add_argument(
+        "--format",
+        choices=list(LAYOUTS),
+        default="npz",
+        help="npz: one <key>.npz a sample (default); webdataset: tar shards of --shard-samples "
+        "samples, each array a <key>.<name>.npy member (webdataset, ray.data.read_webdataset)",
+    )
+    p.add_argument(
+        "--shard-samples",
+        type=int,
+        default=64,
+        metavar="N",
+        help="samples per WebDataset shard (default 64; consecutive samples of the manifest)",
+    )
+    p.add_argument(
         "--no-ray",
         action="store_true",
         help="run in this process even when Ray is installed",
@@ -47,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         address=args.address,
         engine="process" if args.no_ray else "auto",
+        format=args.format,
+        shard_samples=args.shard_samples,
     )
     print(summary.line())
     for model, reason in summary.failures.items():

@@ -1,7 +1,8 @@
 """Reading a dataset folder back: samples as dicts of NumPy arrays.
 
 :func:`read` yields every sample the index lists as written (``ok`` or ``skipped``), in index
-order. :class:`SampleFolder` is the same as a sequence (``len`` and indexing), which is what a
+order, from ``.npz`` files or WebDataset shards alike (a sample still staged for a shard is not
+read). :class:`SampleFolder` is the same as a sequence (``len`` and indexing), which is what a
 PyTorch ``DataLoader`` takes as a map-style dataset; torch itself is not needed here
 (docs/dataset.md has the example).
 """
@@ -12,10 +13,9 @@ import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import ObscuranceError
-from .store import INDEX, read_index, sample_path
+from .layouts import LAYOUTS
+from .store import INDEX, read_index
 
 
 class SampleFolder:
@@ -34,7 +34,7 @@ class SampleFolder:
         self.rows = [
             r
             for r in latest.values()
-            if r.get("status") in ("ok", "skipped") and sample_path(self.folder, r["key"]).exists()
+            if r.get("status") in ("ok", "skipped") and _layout(r).in_place(self.folder, r)
         ]
         self.names = None if names is None else list(names)
         self.meta = meta
@@ -44,15 +44,7 @@ class SampleFolder:
 
     def __getitem__(self, i: int) -> dict:
         row = self.rows[i]
-        with np.load(sample_path(self.folder, row["key"])) as z:
-            names = z.files if self.names is None else self.names
-            missing = [n for n in names if n not in z.files]
-            if missing:
-                raise ObscuranceError(
-                    f"sample {row['key']} has no array {', '.join(missing)}",
-                    f"ask for some of {', '.join(z.files)} (the manifest's holds)",
-                )
-            out: dict = {n: z[n] for n in names}
+        out: dict = _layout(row).load(self.folder, row, self.names)
         if self.meta:
             out["meta"] = row
         return out
@@ -67,3 +59,8 @@ def read(
 ) -> Iterator[dict]:
     """Yield the samples of a dataset folder as dicts of float32 arrays (see SampleFolder)."""
     yield from SampleFolder(folder, names, meta)
+
+
+def _layout(row: dict):
+    """The layout of a row (rows written before the WebDataset layout have no ``format``)."""
+    return LAYOUTS[row.get("format", "npz")]

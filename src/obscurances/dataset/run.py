@@ -26,6 +26,7 @@ from pathlib import Path
 from ..errors import ObscuranceError
 from ..progress import progress_bar
 from .keys import code_version
+from .layouts import LAYOUTS
 from .manifest import Manifest, load_manifest
 from .plan import Planned, chunks, plan_samples
 from .store import (
@@ -33,8 +34,6 @@ from .store import (
     prepare_folder,
     read_index,
     rewrite_index,
-    sample_path,
-    write_atomic,
 )
 from .worker import SampleWorker
 
@@ -55,6 +54,8 @@ class Summary:
     seconds: float = 0.0
     rays_per_second: dict[str, float] = field(default_factory=dict)
     failures: dict[str, str] = field(default_factory=dict)  # model -> first reason
+    shards: int = 0  # shards written by this run (webdataset)
+    held: list[str] = field(default_factory=list)  # shards waiting on a failed sample
 
     @property
     def samples_per_minute(self) -> float:
@@ -62,11 +63,14 @@ class Summary:
 
     def line(self) -> str:
         rates = ", ".join(f"{r / 1e6:.2f}" for r in self.rays_per_second.values()) or "-"
+        shards = f"; {self.shards} shards written" if self.shards else ""
+        if self.held:
+            shards += f", {len(self.held)} held back by failed samples (a rerun retries them)"
         return (
             f"{self.written} written, {self.failed} failed, {self.skipped} skipped of "
             f"{self.total} samples in {self.seconds:.1f} s ({self.samples_per_minute:.1f} per "
             f"minute, {self.engine}, {self.workers} worker{'s' * (self.workers != 1)}; M rays/s "
-            f"per worker: {rates}) -> {self.out}/"
+            f"per worker: {rates}{shards}) -> {self.out}/"
         )
 
 
@@ -79,18 +83,26 @@ def run_dataset(
     engine: str = "auto",
     threads: int | None = None,
     echo: Callable[[str], None] | None = None,
+    format: str = "npz",
+    shard_samples: int = 64,
 ) -> Summary:
     """Make every sample of ``manifest`` not yet in ``out``; see docs/dataset.md.
 
     workers : Ray actors (default: this machine's CPUs, or the cluster's with ``address``); in
         one process, the tracing threads. threads : tracing threads per Ray worker (default 1).
     engine : "auto" (Ray when importable), "ray" or "process". echo : one-line notices
-        (default: stderr).
+        (default: stderr). format : "npz" (a file a sample) or "webdataset" (tar shards of
+        ``shard_samples`` samples); see :mod:`obscurances.dataset.layouts`.
     """
     echo = echo or (lambda text: print(text, file=sys.stderr))
     if engine not in ENGINES:
         raise ObscuranceError(f"engine '{engine}' is not one of {', '.join(ENGINES)}", None)
-    for name, value in (("workers", workers), ("threads", threads)):
+    if format not in LAYOUTS:
+        raise ObscuranceError(
+            f"--format {format} is not one of {', '.join(LAYOUTS)}", "give one of those"
+        )
+    counts = (("workers", workers), ("threads", threads), ("shard-samples", shard_samples))
+    for name, value in counts:
         bad = isinstance(value, bool) or not isinstance(value, int) or value < 1
         if value is not None and bad:
             raise ObscuranceError(f"--{name} {value} must be at least 1", "give a positive count")
@@ -98,14 +110,17 @@ def run_dataset(
     ray = _import_ray(engine, address)  # before --out is touched: a mistake leaves it as it was
     folder, lock = prepare_folder(out)
     try:
-        return _run(m, folder, ray, workers, address, progress, engine, threads, echo)
+        layout = LAYOUTS[format](folder, plan_samples(m), shard_samples)
+        return _run(m, layout, ray, workers, address, progress, engine, threads, echo)
     finally:
         lock.close()
 
 
-def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> Summary:
-    plan = plan_samples(m)
-    todo, rows, others = _resume(plan, folder)
+def _run(m, layout, ray, workers, address, progress, engine, threads, echo) -> Summary:
+    folder, plan = layout.folder, layout.plan
+    for p in plan:
+        p.row.update(layout.row_fields(p))
+    todo, rows, others = _resume(plan, layout)
     if ray is None and engine == "auto":
         echo(
             "obscurances dataset: Ray is not installed (pip install 'obscurances[dataset]'); "
@@ -115,7 +130,7 @@ def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> S
     n = workers or (None if ray is not None else os.cpu_count() or 1)
     summary = Summary(folder, kind, n or 0, len(plan), skipped=len(plan) - len(todo))
     bar = progress_bar(len(todo), "samples", "sample", enabled=progress)
-    sink = _Sink(folder, rows, summary, bar)
+    sink = _Sink(layout, rows, summary, bar)
     start = time.perf_counter()
     try:
         groups = chunks(todo, m.chunk)
@@ -130,15 +145,18 @@ def _run(m, folder, ray, workers, address, progress, engine, threads, echo) -> S
     finally:
         summary.seconds = time.perf_counter() - start
         sink.close()
+        summary.held = layout.finish()
+        summary.shards = layout.shards_written
         rewrite_index(folder, [rows[p.key] for p in plan if p.key in rows] + others)
     summary.rays_per_second = sink.rates()
     return summary
 
 
-def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str, dict], list]:
-    """Samples whose file is missing; the rows of those already written (status skipped,
-    keeping what the earlier run recorded of them); and the rows of written samples that are
-    not this manifest's (another manifest run into the same folder), which the index keeps."""
+def _resume(plan: list[Planned], layout) -> tuple[list[Planned], dict[str, dict], list]:
+    """Samples not made yet; the rows of those already made (status skipped, keeping what the
+    earlier run recorded of them); and the rows of written samples that are not this manifest's
+    (another manifest run into the same folder), which the index keeps."""
+    folder = layout.folder
     previous = {r["key"]: r for r in read_index(folder)}
     planned = {p.key for p in plan}
     others = [
@@ -146,14 +164,14 @@ def _resume(plan: list[Planned], folder: Path) -> tuple[list[Planned], dict[str,
         for k, r in previous.items()
         if k not in planned
         and r.get("status") in ("ok", "skipped")
-        and sample_path(folder, k).exists()
+        and LAYOUTS[r.get("format", "npz")].in_place(folder, r)
     ]
     todo, rows = [], {}
     for p in plan:
-        if sample_path(folder, p.key).exists():
+        if layout.made(p.key):
             prev = previous.get(p.key)
             row = dict(prev) if prev and prev.get("status") in ("ok", "skipped") else dict(p.row)
-            row.update(status="skipped", reason="already written")
+            row.update(status="skipped", reason="already written", **layout.row_fields(p))
             rows[p.key] = row
         else:
             todo.append(p)
@@ -179,9 +197,9 @@ def _import_ray(engine: str, address: str | None):
 class _Sink:
     """Where results go: the sample file, the index row, the bar and the counts (thread-safe)."""
 
-    def __init__(self, folder: Path, rows: dict, summary: Summary, bar):
-        self.folder, self.rows, self.summary, self.bar = folder, rows, summary, bar
-        self.index = IndexAppender(folder)
+    def __init__(self, layout, rows: dict, summary: Summary, bar):
+        self.layout, self.rows, self.summary, self.bar = layout, rows, summary, bar
+        self.index = IndexAppender(layout.folder)
         self.lock = threading.Lock()
         self.traced: dict[str, list[float]] = {}  # worker -> [rays, seconds]
         self.closed = False
@@ -191,7 +209,7 @@ class _Sink:
             if self.closed:  # an interrupted run: a Ray thread finishing after the end
                 return
             if data is not None:
-                write_atomic(sample_path(self.folder, planned.key), data)
+                self.layout.put(planned, data)
                 self.summary.written += 1
                 t = self.traced.setdefault(fields["worker"], [0.0, 0.0])
                 t[0] += fields.get("rays", 0)

@@ -11,10 +11,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import json
 import os
 import re
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
@@ -27,7 +30,10 @@ except ImportError:  # pragma: no cover - Windows: no lock
 
 INDEX = "index.jsonl"
 LOCK = ".lock"
-_TEMP = re.compile(r"^\.[0-9a-f]{32}\.npz\..*\.tmp$|^\.index\.jsonl\..*\.tmp$")
+STAGING = ".staging"  # samples of a shard not yet written whole (layouts.WebDataset)
+_TEMP = re.compile(
+    r"^\.[0-9a-f]{32}\.npz\..*\.tmp$|^\.index\.jsonl\..*\.tmp$|^\.shard-[0-9a-f]{16}\.tar\..*\.tmp$"
+)
 
 
 def prepare_folder(out: str | os.PathLike) -> tuple[Path, IO]:
@@ -52,9 +58,10 @@ def prepare_folder(out: str | os.PathLike) -> tuple[Path, IO]:
                 f"another 'obscurances dataset' run is writing into '{out}'",
                 "wait for it to end, or give another --out",
             ) from None
-    for p in out.iterdir():
-        if _TEMP.match(p.name):
-            p.unlink(missing_ok=True)
+    for folder in (out, out / STAGING):
+        for p in folder.iterdir() if folder.is_dir() else ():
+            if _TEMP.match(p.name):
+                p.unlink(missing_ok=True)
     return out, lock
 
 
@@ -62,18 +69,37 @@ def sample_path(out: Path, key: str) -> Path:
     return out / f"{key}.npz"
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """``data`` into ``path``: temp file in the same folder, fsync, ``os.replace``."""
+@functools.lru_cache(maxsize=1)
+def file_mode() -> int:
+    """The mode ``open()`` gives a new file (0o666 less the umask), which ``mkstemp``'s 0o600
+    would not: a sample is as readable as render's outputs (issue 23)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+@contextlib.contextmanager
+def atomic_file(path: Path) -> Iterator[IO[bytes]]:
+    """A binary file that becomes ``path`` whole when the block ends (temp file in the same
+    folder, fsync, ``os.replace``) or not at all (the temp file is removed on any error)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            if hasattr(os, "fchmod"):  # POSIX
+                os.fchmod(f.fileno(), file_mode())
+            yield f
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """``data`` into ``path``: temp file in the same folder, fsync, ``os.replace``."""
+    with atomic_file(path) as f:
+        f.write(data)
 
 
 def read_index(out: Path) -> list[dict]:
