@@ -85,6 +85,34 @@ def add_models_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("--models", type=Path, default=MODELS_DIR, help="shared models folder")
 
 
+# What the full run and ``--quick`` give the flags :func:`add_run_arguments` adds, when left out.
+FULL = {"size": (400, 300), "spp": 256, "rounds": 3, "frames": 2}
+QUICK = {"size": (200, 150), "spp": 64, "rounds": 1, "frames": 1}
+
+
+def add_run_arguments(p: argparse.ArgumentParser, scenes: str) -> None:
+    """The flags quality.py and quality_temporal.py share: the scenes (``scenes`` their help),
+    size, models, reference rays, timing rounds and frames, tracing threads and ``--quick``."""
+    p.add_argument("--size", type=size, default=None, help="WxH; default 400x300 (quick 200x150)")
+    p.add_argument("--scenes", type=words, default=None, help=scenes)
+    add_models_argument(p)
+    p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
+    p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
+    p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
+    p.add_argument("--threads", type=int, default=2, help="tracing threads; default 2")
+
+
+def run_defaults(a: argparse.Namespace, full: dict, quick: dict) -> argparse.Namespace:
+    """The flags left out set to the full run's defaults (:data:`FULL` and ``full``) or, with
+    ``--quick``, to its (:data:`QUICK` and ``quick``); the scenes: all found."""
+    for key, value in ({**QUICK, **quick} if a.quick else {**FULL, **full}).items():
+        if getattr(a, key) is None:
+            setattr(a, key, value)
+    if a.scenes is None:
+        a.scenes = found_scenes(a.models)
+    return a
+
+
 # ---------------------------------------------------------------------------------- settings
 CONVERGED_SAMPLES = 256
 # Targets the report checks (the project's issues 4 and 6).

@@ -100,8 +100,8 @@ from common import (
     paper_centre,
 )
 from quality_record import FILTER_TRY, METRIC_MAPS
-from quality_report import shrink_png, write_report
-from toolkit import git_state, loadavg, log, log_to
+from quality_report import write_report
+from toolkit import git_state, loadavg, log, log_to, palette_png
 
 from obscurances import Renderer, SSOSettings
 from obscurances.compare import compare_maps, to_json, write_figures
@@ -134,40 +134,18 @@ REFERENCES: dict[str, dict] = {}
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument(
-        "--size", type=common.size, default=None, help="WxH; default 400x300 (quick 200x150)"
-    )
-    p.add_argument(
-        "--scenes", type=common.words, default=None, help="comma list; default all found"
-    )
-    p.add_argument(
-        "--sweep-scenes",
-        type=common.words,
-        default=None,
-        help="scenes that also get the one-factor sweeps; default all of --scenes",
-    )
-    common.add_models_argument(p)
-    p.add_argument("--estimators", type=common.words, default=ESTIMATORS, help="grid estimators")
-    p.add_argument("--combines", type=common.words, default=COMBINES, help="grid combination modes")
-    p.add_argument("--samples", type=common.ints, default=None, help="grid; default 4,8,16,32,64")
-    p.add_argument(
-        "--sweep-estimators",
-        type=common.words,
-        default=ESTIMATORS,
-        help="the sweeps' centres: the defaults with each of these estimators",
-    )
-    p.add_argument(
-        "--angles", type=common.floats, default=ANGLES, help="limit angles (deg) per band"
-    )
-    p.add_argument("--patterns", type=common.words, default=PATTERNS)
-    p.add_argument("--filter-multipliers", type=common.floats, default=FILTER_MULTIPLIERS)
-    p.add_argument("--seeds", type=common.ints, default=SEEDS, help="extra seeds of the centre")
-    p.add_argument(
-        "--sample-try",
-        type=common.ints,
-        default=SAMPLE_TRY,
-        help="one band's samples at a time (the others at their defaults)",
-    )
+    words, ints, floats = common.words, common.ints, common.floats
+    common.add_run_arguments(p, "comma list; default all found")
+    p.add_argument("--sweep-scenes", type=words, help="scenes with sweeps; default all --scenes")
+    p.add_argument("--estimators", type=words, default=ESTIMATORS, help="grid estimators")
+    p.add_argument("--combines", type=words, default=COMBINES, help="grid combination modes")
+    p.add_argument("--samples", type=ints, default=None, help="grid; default 4,8,16,32,64")
+    p.add_argument("--sweep-estimators", type=words, default=ESTIMATORS, help="sweeps' centres")
+    p.add_argument("--angles", type=floats, default=ANGLES, help="limit angles (deg) per band")
+    p.add_argument("--patterns", type=words, default=PATTERNS)
+    p.add_argument("--filter-multipliers", type=floats, default=FILTER_MULTIPLIERS)
+    p.add_argument("--seeds", type=ints, default=SEEDS, help="extra seeds of the centre")
+    p.add_argument("--sample-try", type=ints, default=SAMPLE_TRY, help="one band's samples")
     p.add_argument("--no-angle-sets", action="store_true", help="skip the joint limit-angle grid")
     p.add_argument("--converged-samples", type=int, default=CONVERGED_SAMPLES)
     p.add_argument(
@@ -179,44 +157,20 @@ def parse_args(argv=None) -> argparse.Namespace:
         "the defaults in the summary, e.g. 'previous:mid.angle=65,mid.samples=12,high.angle=80' "
         "(repeatable; BAND.FIELD or FIELD = value)",
     )
-    p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
-    p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
-    p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
-    p.add_argument("--threads", type=int, default=2, help="tracing threads; default 2")
     p.add_argument("--no-heightfield", action="store_true", help="skip the height-field trace")
     p.add_argument("--no-noise", action="store_true", help="skip the reference-noise trace")
     p.add_argument(
         "--quick",
         action="store_true",
-        help="small check: 200x150, spp 64, samples 4,16,64, 1 round of 1 frame, and the "
-        "temporal measurements' quick set (explicit flags win)",
+        help="small check: 200x150, spp 64, samples "
+        "4,16,64, 1 round of 1 frame, temporal's quick set (explicit flags win)",
     )
-    p.add_argument(
-        "--no-temporal",
-        action="store_true",
-        help="skip the temporal measurements (benchmarks/quality_temporal.py)",
-    )
+    p.add_argument("--no-temporal", action="store_true", help="skip quality_temporal.py's part")
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="report folder; default docs/")
     p.add_argument("--log", type=Path, default=None, help="also append progress to this file")
-    p.add_argument(
-        "--report-only",
-        action="store_true",
-        help="rewrite the report from <out>/bench/quality.json",
-    )
-    return _with_defaults(p.parse_args(argv))
-
-
-def _with_defaults(a: argparse.Namespace) -> argparse.Namespace:
-    """The flags left out set to the full run's defaults, or to ``--quick``'s."""
-    quick = {"size": (200, 150), "spp": 64, "samples": (4, 16, 64), "rounds": 1, "frames": 1}
-    full = {"size": (400, 300), "spp": 256, "samples": SAMPLES, "rounds": 3, "frames": 2}
-    for key, value in (quick if a.quick else full).items():
-        if getattr(a, key) is None:
-            setattr(a, key, value)
-    if a.scenes is None:
-        a.scenes = common.found_scenes(a.models)
-    if a.sweep_scenes is None:
-        a.sweep_scenes = a.scenes
+    p.add_argument("--report-only", action="store_true", help="rewrite from the JSON record")
+    a = common.run_defaults(p.parse_args(argv), {"samples": SAMPLES}, {"samples": (4, 16, 64)})
+    a.sweep_scenes = a.scenes if a.sweep_scenes is None else a.sweep_scenes
     return a
 
 
@@ -494,7 +448,7 @@ def _gallery(name: str, maps, ref: dict, args, img_dir: Path) -> list[str]:
         ):
             dst = img_dir / f"quality_{name}_{p.stem.replace('_compare', '')}.png"
             shutil.move(str(p), dst)
-            shrink_png(dst)
+            palette_png(dst)
             paths.append(str(dst.relative_to(args.out)))
     return paths
 

@@ -4,7 +4,6 @@ record: one function per section, each of its own data.
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 from pathlib import Path
@@ -23,33 +22,15 @@ from quality_record import (
     pass_cost,
     seed_spread,
 )
-from toolkit import fmt, geomean, md_table, pct
+from toolkit import figure, fmt, geomean, md_table, pct, read_section, save_figure, write_json
 
 from obscurances.settings import BANDS
 
 SUMMARY_NAME = Path("bench") / "quality_verdicts.json"  # what docs/performance.md quotes
 
 
-def shrink_png(path: Path) -> None:
-    """Rewrite a figure as a 256-colour palette PNG (a third of the bytes; figures only)."""
-    from PIL import Image
-
-    with Image.open(path) as img:
-        small = img.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT)
-    small.save(path, optimize=True)
-
-
-def _figure(w, h):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(w, h), dpi=90, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def plot_scene(record: dict, img_dir: Path) -> Path:
-    fig = _figure(11, 4)
+    fig = figure(11, 4)
     ax_n, ax_t = fig.subplots(1, 2)
     styles = {"product": "-", "min": "--", "mean": ":"}
     colors = {"paper": "tab:blue", "hemisphere": "tab:orange"}
@@ -77,10 +58,7 @@ def plot_scene(record: dict, img_dir: Path) -> Path:
     ax_n.set_title(f"{record['scene']}: error vs samples")
     ax_t.set_title(f"{record['scene']}: error vs time")
     ax_t.legend(fontsize=8)
-    path = img_dir / f"quality_{record['scene']}_error.png"
-    fig.savefig(path)
-    shrink_png(path)
-    return path
+    return save_figure(fig, img_dir / f"quality_{record['scene']}_error.png")
 
 
 def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
@@ -89,7 +67,7 @@ def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
     recs = [r for r in result["scenes"] if r.get("sweeps")]
     if not recs:
         return None
-    fig = _figure(15, 3.8)
+    fig = figure(15, 3.8)
     axes = fig.subplots(1, 4)
     cmap = __import__("matplotlib").colormaps["tab10"]
     dflt = result["meta"]["defaults"]["bands"]
@@ -132,10 +110,7 @@ def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
     axes[3].set_ylabel("combined MAE / filtered defaults'")
     axes[3].grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
-    path = img_dir / f"quality_sweeps_{center}.png"
-    fig.savefig(path)
-    shrink_png(path)
-    return path
+    return save_figure(fig, img_dir / f"quality_sweeps_{center}.png")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -733,18 +708,6 @@ def temporal_section(result: dict) -> list[str]:
     return [*quality_temporal_report.section(result["temporal"]), ""]
 
 
-ESTIMATORS_BEGIN, ESTIMATORS_END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
-
-
-def _kept_block(path: Path) -> list[str]:
-    """The section benchmarks/estimators.py wrote into the report (kept across reruns)."""
-    text = path.read_text() if path.exists() else ""
-    if ESTIMATORS_BEGIN not in text or ESTIMATORS_END not in text:
-        return []
-    block = text[text.index(ESTIMATORS_BEGIN) : text.index(ESTIMATORS_END) + len(ESTIMATORS_END)]
-    return [*block.splitlines(), ""]
-
-
 def write_report(result: dict, out: Path) -> Path:
     meta = result["meta"]
     img_dir = out / "img"
@@ -786,7 +749,8 @@ def write_report(result: dict, out: Path) -> Path:
         "single frames vary by half their median, so differences in *ms* under about 15 % are "
         "within their noise; the error metrics are deterministic (same numbers on every run).",
         "",
-        *_kept_block(out / "quality.md"),
+        # The section benchmarks/estimators.py wrote into the report, kept across reruns.
+        *(f"{s}\n" for s in [read_section(out / "quality.md", "estimators")] if s),
         "## The paper centre",
         "",
         *defaults_text(meta["defaults"]),
@@ -823,5 +787,5 @@ def write_report(result: dict, out: Path) -> Path:
         },
         "recommended": recommended,
     }
-    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=1) + "\n")
+    write_json(out / SUMMARY_NAME, summary)
     return path

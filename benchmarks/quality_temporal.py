@@ -52,7 +52,7 @@ from pathlib import Path
 import common
 import numpy as np
 from quality_temporal_report import GHOST_WINDOWS, section
-from toolkit import git_state, log
+from toolkit import git_state, log, shown_command
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
@@ -623,68 +623,41 @@ def run(renderer: Renderer, args, log=print, references: dict | None = None) -> 
 # ----------------------------------------------------------------------------------------------
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument(
-        "--size", type=common.size, default=None, help="WxH; default 400x300 (quick 200x150)"
-    )
-    p.add_argument(
-        "--scenes", type=common.words, default=None, help="still-camera scenes; default all"
-    )
-    common.add_models_argument(p)
-    p.add_argument(
-        "--flicker-scenes", type=common.words, default=None, help="default: the built-ins"
-    )
-    p.add_argument("--flicker-frames", type=int, default=None, help=f"default {FLICKER_FRAMES}")
-    p.add_argument(
-        "--animations", type=common.words, default=None, help=f"default {','.join(ANIMATIONS)}"
-    )
-    p.add_argument("--fps", type=float, default=None, help=f"default {DEFAULT_FPS:g}")
-    p.add_argument("--anim-frames", type=int, default=None, help=f"default {ANIM_FRAMES}")
-    p.add_argument(
-        "--cost-scenes", type=common.words, default=None, help="default: default, city, sponza"
-    )
-    p.add_argument("--multipliers", type=common.floats, default=None, help="unfiltered samples x m")
-    p.add_argument("--spp", type=int, default=None, help="reference rays per pixel; default 256")
-    p.add_argument("--rounds", type=int, default=None, help="timing rounds; default 3")
-    p.add_argument("--frames", type=int, default=None, help="timed frames per round; default 2")
-    p.add_argument("--threads", type=int, default=2, help="tracing threads; default 2")
+    words = common.words
+    common.add_run_arguments(p, "still-camera scenes; default all")
+    p.add_argument("--flicker-scenes", type=words, help="default: the built-ins")
+    p.add_argument("--flicker-frames", type=int, help=f"default {FLICKER_FRAMES}")
+    p.add_argument("--animations", type=words, help=f"default {','.join(ANIMATIONS)}")
+    p.add_argument("--fps", type=float, help=f"default {DEFAULT_FPS:g}")
+    p.add_argument("--anim-frames", type=int, help=f"default {ANIM_FRAMES}")
+    p.add_argument("--cost-scenes", type=words, help="default: default, city, sponza")
+    p.add_argument("--multipliers", type=common.floats, help="unfiltered samples x m")
     p.add_argument("--quick", action="store_true", help="small check, as quality.py --quick")
     p.add_argument("--out", type=Path, default=None, help="write the .md and .json here")
-    p.add_argument(
-        "--report-only", action="store_true", help=f"rewrite the .md from <out>/{JSON_FILE}"
-    )
-    a = p.parse_args(argv)
-    quick = {"size": (200, 150), "spp": 64, "rounds": 1, "frames": 1}
-    full = {"size": (400, 300), "spp": 256, "rounds": 3, "frames": 2}
-    for key, value in (quick if a.quick else full).items():
-        if getattr(a, key) is None:
-            setattr(a, key, value)
-    if a.scenes is None:
-        a.scenes = common.found_scenes(a.models)
-    return a
+    p.add_argument("--report-only", action="store_true", help=f"the .md from <out>/{JSON_FILE}")
+    return common.run_defaults(p.parse_args(argv), {}, {})
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.report_only and args.out is None:
+        raise SystemExit("quality_temporal.py: --report-only needs --out")
     if args.report_only:
-        if args.out is None:
-            raise SystemExit("quality_temporal.py: --report-only needs --out")
         result = json.loads((args.out / JSON_FILE).read_text())
     else:
-        renderer = Renderer()
-        result = run(renderer, args, log=log)
+        result = run(Renderer(), args, log=log)
         result["meta"].update(
-            command=" ".join(["python benchmarks/quality_temporal.py", *(argv or sys.argv[1:])]),
+            command=shown_command(),
             date=datetime.datetime.now().isoformat(timespec="minutes"),
             machine=f"{platform.machine()}, {os.cpu_count()} CPUs",
             git=git_state(),
         )
-    if args.out is not None and not args.report_only:  # the numbers first, whatever follows
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / JSON_FILE).write_text(json.dumps(result, separators=(",", ":")) + "\n")
+        if args.out is not None:  # the numbers first, whatever follows
+            args.out.mkdir(parents=True, exist_ok=True)
+            (args.out / JSON_FILE).write_text(json.dumps(result, separators=(",", ":")) + "\n")
     text = "\n".join(section(result)) + "\n"
     print(text)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
         (args.out / MD_FILE).write_text(text)
         log(f"quality_temporal: wrote {args.out / MD_FILE} and {args.out / JSON_FILE}")
     return 0

@@ -292,12 +292,16 @@ def save_figure(fig, path: Path, palette: bool = True) -> Path:
     256-colour palette PNG, a third of the bytes (plots only, not rendered images)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
-    if palette:
-        from PIL import Image
+    return palette_png(path) if palette else path
 
-        with Image.open(path) as img:
-            small = img.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT)
-        small.save(path, optimize=True)
+
+def palette_png(path: Path) -> Path:
+    """Rewrite the PNG at ``path`` as a 256-colour palette PNG (plots and their panels only)."""
+    from PIL import Image
+
+    with Image.open(path) as img:
+        small = img.convert("RGB").quantize(256, method=Image.Quantize.MEDIANCUT)
+    small.save(path, optimize=True)
     return path
 
 
