@@ -116,6 +116,69 @@ def _textured(image_name: str, image: bytes) -> Callable[[Path], object]:
     return run
 
 
+def _mtl_texture(line: str, files: dict[str, bytes]) -> Callable[[Path], object]:
+    """An OBJ in ``tmp/model/`` whose material's texture line is ``line`` ("map_Kd x.png"),
+    with ``files`` (names relative to tmp) written first."""
+    obj = "mtllib m.mtl\nusemtl t\n" + TRI + "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+
+    def run(tmp: Path):
+        (tmp / "model").mkdir()
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        (tmp / "model" / "m.mtl").write_text(f"newmtl t\n{line}\n")
+        (tmp / "model" / "t.obj").write_text(obj)
+        from obscurances.loaders import load_scene
+
+        return load_scene(str(tmp / "model" / "t.obj"))
+
+    return run
+
+
+def _png(width: int = 8, height: int = 8) -> bytes:
+    from PIL import Image
+
+    data = io.BytesIO()
+    Image.effect_noise((width, height), 64).convert("RGB").save(data, "PNG")
+    return data.getvalue()
+
+
+def _gltf_image(uri: str) -> Callable[[Path], object]:
+    """A textured glTF triangle in ``tmp/model/`` whose image is ``uri``."""
+
+    def run(tmp: Path):
+        import base64
+        import json
+
+        (tmp / "model").mkdir()
+        (tmp / "x.png").write_bytes(_png())
+        data = np.array([0, 0, 0, 1, 0, 0, 0, 1, 0], np.float32).tobytes()
+        data += np.array([0, 0, 1, 0, 0, 1], np.float32).tobytes()
+        gltf = {
+            "asset": {"version": "2.0"},
+            "buffers": [{"uri": "data:application/octet-stream;base64,"
+                         + base64.b64encode(data).decode(), "byteLength": 60}],
+            "bufferViews": [{"buffer": 0, "byteLength": 36},
+                            {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                 "max": [1, 1, 0], "min": [0, 0, 0]},
+                {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}],
+            "images": [{"uri": uri}],
+            "textures": [{"source": 0}],
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1},
+                                        "material": 0}]}],
+            "nodes": [{"mesh": 0}],
+            "scenes": [{"nodes": [0]}],
+        }  # fmt: skip
+        (tmp / "model" / "m.gltf").write_text(json.dumps(gltf))
+        from obscurances.loaders import load_scene
+
+        return load_scene(str(tmp / "model" / "m.gltf"))
+
+    return run
+
+
 def _compare(a: Callable[[Path], Path], b: Callable[[Path], Path] | None = None):
     from obscurances.compare import compare_maps
 
@@ -316,6 +379,24 @@ CASES: list[Case] = [
     Case("toml-huge-string", 10, "settings file with a 1 MB string value",
          _settings_file('transfer = "' + "x" * 1_000_000 + '"\n'), "..."),
     # issue 23, item 1: wrong, with exit 0
+    Case("texture-missing", 1, "an MTL whose map_Kd names a file that does not exist",
+         _mtl_texture("map_Kd gone.png", {}), "texture 'gone.png' does not exist", issue=23),
+    Case("texture-corrupt", 1, "an MTL whose map_Kd is not an image",
+         _mtl_texture("map_Kd ../model/bad.png", {"model/bad.png": b"\x89PNG\r\n not one"}),
+         "is not an image Pillow can read", issue=23),
+    Case("texture-truncated", 1, "an MTL whose map_Kd is a PNG cut in half",
+         _mtl_texture("map_Kd cut.png", {"model/cut.png": _png(64, 64)[:600]}),
+         "is not an image Pillow can read", issue=23),
+    Case("texture-outside", 1, "an MTL with map_Kd ../x.png (outside the model's folder)",
+         _mtl_texture("map_Kd ../x.png", {"x.png": _png()}), "lies outside the model's folder",
+         issue=23),
+    Case("texture-bomb-179mpx", 1, "a 14000x14000 PNG texture (over Pillow's bomb bound)",
+         _mtl_texture("map_Kd big.png", {"model/big.png": png_header(14000, 14000)}),
+         "decompression-bomb bound", issue=23),
+    Case("gltf-image-outside", 1, "a glTF whose image is '../x.png'", _gltf_image("../x.png"),
+         "texture '../x.png' lies outside the model's folder", issue=23),
+    Case("gltf-image-missing", 1, "a glTF whose image file does not exist",
+         _gltf_image("gone.png"), "texture 'gone.png' does not exist", issue=23),
     Case("animate-mp4-full-disk", 1, "animate --out anim.mp4 on a full disk",
          _process("animate", "slide", "--out", "out/anim.mp4", "--size", "320x240",
                   "--frames", "60", setup=_earlier_video, file_limit=20_000),
@@ -557,3 +638,23 @@ def test_unreachable_compare_and_animate_paths_are_one_line(tmp_path):
     assert "compare 2" in out.stdout and "animate 2" in out.stdout
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 2 and all("cannot reach" in line for line in lines), lines
+
+
+def test_missing_textures_warn_is_one_warning_and_an_untextured_part(tmp_path, capsys):
+    """``--missing-textures warn``: a texture that cannot be used is one 'obscurances: warning:'
+    line naming it, and the render goes on with the part untextured (issue 23; the default is
+    the error of the texture-* cases)."""
+    from obscurances.cli import main
+
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "m.mtl").write_text("newmtl t\nKd 0.5 0.5 0.5\nmap_Kd gone.png\n")
+    (model / "t.obj").write_text("mtllib m.mtl\nusemtl t\n" + TRI + "f 1 2 3\n")
+    argv = ["render", str(model / "t.obj"), "--size", "16x12", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    assert "texture 'gone.png' does not exist" in capsys.readouterr().err
+    assert main([*argv, "--missing-textures", "warn"]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("obscurances: warning: "), lines
+    assert "texture 'gone.png' does not exist" in lines[0] and "untextured" in lines[0]
+    assert (tmp_path / "o" / "maps.npz").is_file()

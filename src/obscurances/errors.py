@@ -91,3 +91,8 @@ def flag_of(key: str) -> str:
 
 class GLUnavailableError(ObscuranceError):
     """No OpenGL 4.5 context could be created."""
+
+
+class TextureWarning(UserWarning):
+    """A texture that could not be used, drawn untextured because the user asked for it
+    (``--missing-textures warn``); the CLI prints it as one ``obscurances: warning:`` line."""

@@ -32,18 +32,21 @@ import numpy as np
 
 from . import builtin
 from .color import srgb_to_linear
-from .errors import ModelError, display
+from .errors import ModelError, TextureWarning, display
 from .scene import MeshPart, Scene
+from .texture_files import DECODE_BYTES, MAX_SIDE, unusable_textures
+from .texture_files import POLICIES as TEXTURE_POLICIES
 
 # Coordinates beyond this are refused: the shaders square distances in 32-bit floats, which
 # overflow above 3.4e38, i.e. for distances above 1.8e19; 1e15 leaves room for sums of squares
 # and for the projection's products.
 MAX_COORDINATE = 1e15
-# Textures are read at most this many pixels a side (64 MiB as RGBA; GL 4.5 guarantees 16384),
-# and a texture whose full decode would take more than TEXTURE_DECODE_BYTES is refused before it
-# is decoded (PNG cannot be decoded at a lower resolution; JPEG is, through Pillow's draft mode).
-TEXTURE_MAX_SIDE = 4096
-TEXTURE_DECODE_BYTES = 256 << 20
+# Textures are read at most TEXTURE_MAX_SIDE pixels a side (64 MiB as RGBA; GL 4.5 guarantees
+# 16384), and a texture whose full decode would take more than TEXTURE_DECODE_BYTES is refused
+# before it is decoded (PNG cannot be decoded at a lower resolution; JPEG is, through Pillow's
+# draft mode): texture_files checks the files' headers against both before trimesh reads them.
+TEXTURE_MAX_SIDE = MAX_SIDE
+TEXTURE_DECODE_BYTES = DECODE_BYTES
 
 SUPPORTED_EXTENSIONS = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
 
@@ -57,14 +60,24 @@ _FORMAT_NAMES = {
 }
 
 
-def load_model(path: str | os.PathLike) -> Scene:
+def load_model(path: str | os.PathLike, textures: str = "error") -> Scene:
     """Read a model file into a validated :class:`Scene` named after the file.
 
     One MeshPart per trimesh geometry (one per material for OBJ, per glTF primitive and node
     instance), positions (V, 3) float32 in the file's units; points and lines are dropped.
     Raises :class:`ModelError` for a missing file, a directory, an unsupported extension, a file
     trimesh cannot parse, a file without triangles, or non-finite vertices.
+
+    ``textures`` (one of :data:`TEXTURE_POLICIES`): a texture the file names that cannot be
+    used (missing, outside the model's folder, not a readable image, too large) is a
+    ModelError naming it and why ("error"), or a :class:`~obscurances.errors.TextureWarning`
+    and an untextured part ("warn"); trimesh alone drops such textures without a word.
     """
+    if textures not in TEXTURE_POLICIES:
+        raise ModelError(
+            f"textures = {textures!r} is not a texture policy",
+            f"use one of {', '.join(TEXTURE_POLICIES)}",
+        )
     p = Path(path)
     label = display(p.name or str(p))
     ext = p.suffix.lower()
@@ -98,6 +111,7 @@ def load_model(path: str | os.PathLike) -> Scene:
         ) from None
     if ext == ".obj":
         _check_obj_indices(data, p)
+    unusable = unusable_textures(data, p, ext, textures)
     try:
         with interrupts_kept():
             import trimesh  # here, not at the top: built-in scenes do not pay for importing it
@@ -116,7 +130,7 @@ def load_model(path: str | os.PathLike) -> Scene:
                     process=False,
                     resolver=FilePathResolver(os.path.join(p.parent, label)),
                 )
-            parts = _scene_parts(tm_scene, ext in (".glb", ".gltf"), p)
+            parts = _scene_parts(tm_scene, ext in (".glb", ".gltf"), p, unusable)
     except ModelError:
         raise
     except Exception as exc:  # trimesh raises anything from ValueError to KeyError/struct.error
@@ -227,9 +241,10 @@ def check_geometry(scene: Scene) -> Scene:
     return scene
 
 
-def load_scene(spec: str) -> Scene:
+def load_scene(spec: str, textures: str = "error") -> Scene:
     """A built-in scene (``name`` or ``name:target``, e.g. ``city:400k``, ``city:1.6m``,
-    ``city:100000``) or else a model file path. Built-in names take precedence over files."""
+    ``city:100000``) or else a model file path. Built-in names take precedence over files.
+    ``textures``: what a model's unusable texture is (:func:`load_model`)."""
     name, sep, target = str(spec).partition(":")
     if name in builtin.SCENES:
         return builtin.make(name, _parse_triangles(target, spec) if sep else None)
@@ -241,7 +256,7 @@ def load_scene(spec: str) -> Scene:
             f"use one of the built-in scenes ({', '.join(builtin.names())}) or the path of a "
             f"{_extension_list()} file",
         )
-    return load_model(p)
+    return load_model(p, textures)
 
 
 # --------------------------------------------------------------------------- internals
@@ -267,7 +282,9 @@ def _parse_triangles(text: str, spec: str) -> int:
     return round(float(m.group(1)) * scale)
 
 
-def _scene_parts(tm_scene, linear_vertex_colors: bool, path: Path) -> list[MeshPart]:
+def _scene_parts(
+    tm_scene, linear_vertex_colors: bool, path: Path, unusable: set[str] | None
+) -> list[MeshPart]:
     """MeshParts of every triangle geometry instance in a trimesh Scene, in world space."""
     import trimesh
 
@@ -278,12 +295,17 @@ def _scene_parts(tm_scene, linear_vertex_colors: bool, path: Path) -> list[MeshP
         if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
             continue  # points, lines and empty meshes are not drawn
         transform = np.asarray(transform, np.float64)
-        parts.append(_mesh_part(mesh, transform, geom_name, linear_vertex_colors, path))
+        parts.append(_mesh_part(mesh, transform, geom_name, linear_vertex_colors, path, unusable))
     return parts
 
 
 def _mesh_part(
-    mesh, transform: np.ndarray, name: str, linear_vertex_colors: bool, path: Path
+    mesh,
+    transform: np.ndarray,
+    name: str,
+    linear_vertex_colors: bool,
+    path: Path,
+    unusable: set[str] | None,
 ) -> MeshPart:
     """One trimesh geometry instance placed by ``transform`` (4, 4); named after its material."""
     positions = np.asarray(mesh.vertices, np.float64)
@@ -317,7 +339,7 @@ def _mesh_part(
     visual = mesh.visual
     kind = getattr(visual, "kind", None)
     if kind == "texture" and getattr(visual, "material", None) is not None:
-        base_color, texture = _material(visual.material, path)
+        base_color, texture = _material(visual.material, path, unusable)
         attributes = getattr(visual, "vertex_attributes", None) or {}
         raw = attributes["color"] if "color" in attributes else None
         if raw is not None and len(raw) == len(positions):  # glTF COLOR_0 next to a material
@@ -356,8 +378,11 @@ def _mesh_part(
     )
 
 
-def _material(material, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """(linear base colour (3,), sRGB RGBA uint8 texture or None) of a trimesh material."""
+def _material(
+    material, path: Path, unusable: set[str] | None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """(linear base colour (3,), sRGB RGBA uint8 texture or None) of a trimesh material.
+    ``unusable``: the textures already warned about (None: every problem is an error)."""
     from trimesh.visual.material import PBRMaterial
 
     if isinstance(material, PBRMaterial):
@@ -377,14 +402,36 @@ def _material(material, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
             color = np.ones(3)  # map_Kd without Kd: show the texture as it is
         else:
             color = np.full(3, 0.8)  # no Kd: MeshPart's default, not trimesh's 0.4 grey
-    texture = None if image is None else _read_texture(image, path)
+    texture = None
+    if image is not None and _image_name(image) not in (unusable or ()):
+        try:
+            texture = _read_texture(image, path)
+        except ModelError as exc:
+            if unusable is None:
+                raise
+            warnings.warn(TextureWarning(f"{exc}; the part is drawn untextured"), stacklevel=1)
     return np.clip(color, 0.0, 1.0), texture
+
+
+def _image_name(image) -> str:
+    return str(image.info.get("file_path") or getattr(image, "filename", "") or "a texture")
 
 
 def _read_texture(image, path: Path) -> np.ndarray:
     """A PIL image (not decoded yet: trimesh opens them lazily) as RGBA uint8, at most
     :data:`TEXTURE_MAX_SIDE` a side; refused before decoding when that alone would take more
     than :data:`TEXTURE_DECODE_BYTES`."""
+    try:
+        return _decoded_texture(image, path)
+    except (OSError, ValueError, SyntaxError) as exc:  # Pillow: truncated or corrupt data
+        raise ModelError(
+            f"model file '{display(path)}': texture '{display(_image_name(image))}' cannot be "
+            f"decoded ({_short(exc)})",
+            "re-export the image, or give --missing-textures warn to draw it untextured",
+        ) from None
+
+
+def _decoded_texture(image, path: Path) -> np.ndarray:
     from PIL import Image
 
     w, h = image.size
@@ -393,7 +440,7 @@ def _read_texture(image, path: Path) -> np.ndarray:
             image.draft("RGB", (TEXTURE_MAX_SIDE, TEXTURE_MAX_SIDE))
         decoded = image.size[0] * image.size[1] * max(len(image.getbands()), 1)
         if decoded > TEXTURE_DECODE_BYTES:
-            name = image.info.get("file_path") or getattr(image, "filename", "") or "a texture"
+            name = _image_name(image)
             raise ModelError(
                 f"model file '{display(path)}': texture '{display(str(name))}' is {w}x{h} "
                 f"pixels ({decoded / 2**20:,.0f} MiB decoded, over the "

@@ -18,6 +18,7 @@ from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..scene import Scene
 from ..settings import BANDS, PRESETS, BandSettings, SSOSettings
 from ..settings.fields import _range_text
+from ..texture_files import POLICIES as TEXTURE_POLICIES
 
 DEFAULT_SCENE = "default"
 
@@ -233,6 +234,14 @@ def add_scene_arguments(p: argparse.ArgumentParser) -> None:
         "end of its longer side at a quarter of its height, looking along it); default outside",
     )
     p.add_argument(
+        "--missing-textures",
+        choices=TEXTURE_POLICIES,
+        default="error",
+        help="a texture the model names that cannot be used (missing, outside the model's "
+        "folder, not an image, too large): error, or warn and draw the part untextured; "
+        "default error",
+    )
+    p.add_argument(
         "--settings",
         metavar="FILE.toml",
         help="start from a settings file (as the viewer saves them); flags override it",
@@ -258,7 +267,8 @@ def load_scene_for(args: argparse.Namespace) -> Scene:
     from ..loaders import load_scene
 
     check_fov(args.fov)
-    return with_up_axis(load_scene(args.scene), getattr(args, "up_axis", "auto"))
+    textures = getattr(args, "missing_textures", "error")
+    return with_up_axis(load_scene(args.scene, textures), getattr(args, "up_axis", "auto"))
 
 
 def default_camera(args: argparse.Namespace, scene: Scene) -> Camera:

@@ -4,10 +4,11 @@ each with ``add_parser(subparsers)`` and ``run(args) -> exit status``."""
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import EXIT_USER_ERROR, ObscuranceError
+from ..errors import EXIT_USER_ERROR, ObscuranceError, TextureWarning, one_line
 from . import animate, bench, compare, dataset, reference, render, scenes, view
 from .args import Parser
 
@@ -43,10 +44,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupt)."""
     args = build_parser().parse_args(argv)
     try:
-        return COMMANDS[args.command].run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return COMMANDS[args.command].run(args)
     except ObscuranceError as exc:
         print(f"obscurances: error: {exc}", file=sys.stderr)
         return EXIT_USER_ERROR
     except KeyboardInterrupt:
         print("obscurances: interrupted", file=sys.stderr)
         return 130
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """The package's own warnings (an untextured part under --missing-textures warn) as one
+    'obscurances: warning:' line; others as Python shows them."""
+    if issubclass(category, TextureWarning):
+        print(f"obscurances: warning: {one_line(str(message))}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
