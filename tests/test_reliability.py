@@ -379,6 +379,10 @@ CASES: list[Case] = [
     Case("toml-huge-string", 10, "settings file with a 1 MB string value",
          _settings_file('transfer = "' + "x" * 1_000_000 + '"\n'), "..."),
     # issue 23, item 1: wrong, with exit 0
+    Case("render-out-empty", 1, "render --out ''", _cli("render", "plane", "--out", ""),
+         "--out is empty", issue=23),
+    Case("animate-out-empty", 1, "animate --out ''", _cli("animate", "slide", "--out", ""),
+         "--out is empty", issue=23),
     Case("texture-missing", 1, "an MTL whose map_Kd names a file that does not exist",
          _mtl_texture("map_Kd gone.png", {}), "texture 'gone.png' does not exist", issue=23),
     Case("texture-corrupt", 1, "an MTL whose map_Kd is not an image",
@@ -403,6 +407,11 @@ CASES: list[Case] = [
          "the video was left incomplete", issue=23),
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
+    # issue 23, item 4: misleading messages
+    Case("out-dangling-link", 4, "render --out a link to a folder that does not exist",
+         _cli("render", "plane", "--size", "8x8", "--out", "{tmp}/o",
+              setup=lambda tmp: (tmp / "o").symlink_to(tmp / "gone")),
+         "which does not exist", issue=23),
 ]  # fmt: skip
 
 

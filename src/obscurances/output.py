@@ -92,12 +92,21 @@ def _save_png(img: np.ndarray, path: Path) -> None:
 def check_out(out: str | os.PathLike, names: Iterable[str] = ()) -> Path:
     """Refuse, before any work, an ``--out`` that could not take the files ``names``: a path that
     is a file, cannot be reached or written, or holds a folder named like one of the outputs
-    (which would have been replaced, and with it the user's files)."""
+    (which would have been replaced, and with it the user's files), an empty path (which
+    reads as the current folder), or a link to nothing (which fails only at the end)."""
+    if not os.fspath(out).strip():
+        raise ObscuranceError("--out is empty", "give a folder path, e.g. --out out")
     out = Path(out)
     try:
         st = os.stat(out)
     except FileNotFoundError:
         st = None
+        if os.path.islink(out):
+            raise ObscuranceError(
+                f"--out '{display(out)}' is a link to '{display(os.readlink(out))}', which "
+                "does not exist",
+                "create the folder it points to, remove the link, or choose another --out",
+            ) from None
     except OSError as exc:
         raise _cannot(out, exc) from None
     if st is not None and not stat.S_ISDIR(st.st_mode):

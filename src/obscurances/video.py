@@ -72,6 +72,13 @@ class Target:
 def parse_target(out: str | os.PathLike) -> Target:
     """The :class:`Target` that ``--out`` names; :class:`ObscuranceError` when none."""
     text = os.fspath(out)
+    if not text.strip():  # Path("") is the current folder: frames would land among its files
+        raise ObscuranceError("--out is empty", "give e.g. video.mp4, loop.gif or frames/")
+    if os.path.islink(text) and not os.path.exists(text):
+        raise ObscuranceError(
+            f"--out '{text}' is a link to '{os.readlink(text)}', which does not exist",
+            "remove the link or choose another --out",
+        )
     path = Path(text)
     suffix = path.suffix.lower()
     folder_like = text.endswith(("/", os.sep)) or path.is_dir() or not suffix
