@@ -23,6 +23,9 @@ import sys
 import textwrap
 from pathlib import Path
 
+from common import size
+from toolkit import write_json
+
 CALLS = """
 import json, sys
 from obscurances import compute_obscurances, render_scene
@@ -96,10 +99,10 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=1000)
-    parser.add_argument("--size", default="64x48")
+    parser.add_argument("--size", type=size, default=(64, 48), help="WxH; default 64x48")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
-    w, h = (int(v) for v in args.size.split("x"))
+    w, h = args.size
 
     marks = _run(CALLS, args.calls, w, h)
     first, last = marks[str(10)], marks[str(args.calls)]
@@ -120,10 +123,9 @@ def main() -> None:
             "estimate_used": SOFTWARE_BYTES_PER_PIXEL,
         },
     }
-    text = json.dumps(result, indent=2)
-    print(text)
+    print(json.dumps(result, indent=2))
     if args.out:
-        args.out.write_text(text + "\n")
+        write_json(args.out, result, indent=2)
 
 
 if __name__ == "__main__":

@@ -24,8 +24,9 @@ import sys
 import time
 from pathlib import Path
 
+import common
 import numpy as np
-from _provenance import ROOT, git_state, machine
+from toolkit import BENCH, provenance, shown, write_json
 
 from obscurances import SSOSettings, render_scene
 from obscurances.bounce import final_error, trace_bounce
@@ -104,18 +105,13 @@ def summarise(scenes: dict) -> dict:
     return {"mean_over_scenes": mean, "best": best, "sso_rmse_wins_per_variant": wins}
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(v) for v in text.lower().split("x"))
-    return w, h
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs="+", default=SCENES, help="built-in scenes")
-    ap.add_argument("--size", type=_size, default=(160, 120), help="WxH; default 160x120")
+    ap.add_argument("--size", type=common.size, default=(160, 120), help="WxH; default 160x120")
     ap.add_argument("--spp", type=int, default=256, help="bounce reference rays per pixel")
     ap.add_argument("--model-spp", type=int, default=64, help="traced obscurance rays per pixel")
-    ap.add_argument("--out", default=str(ROOT / "docs" / "bench" / "bleeding_choice.json"))
+    ap.add_argument("--out", type=Path, default=BENCH / "bleeding_choice.json")
     args = ap.parse_args(argv)
     start = time.perf_counter()
     renderer = Renderer()
@@ -125,21 +121,16 @@ def main(argv: list[str] | None = None) -> int:
         scenes[name] = run_scene(name, args.size, args.spp, args.model_spp, renderer)
         bar.update(1)
     bar.close()
-    doc = {
-        "command": "python benchmarks/bleeding_choice.py " + " ".join(argv or sys.argv[1:]),
-        "what": __doc__.split("\n\n")[1].replace("\n", " "),
-        "size": list(args.size),
-        "bounce_spp": args.spp,
-        "model_spp": args.model_spp,
-        "seconds": round(time.perf_counter() - start, 1),
-        "machine": machine(),
-        "git": git_state(),
-        "summary": summarise(scenes),
-        "scenes": scenes,
-    }
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(doc, indent=2) + "\n")
+    doc = provenance(
+        what=__doc__.split("\n\n")[1].replace("\n", " "),
+        size=list(args.size),
+        bounce_spp=args.spp,
+        model_spp=args.model_spp,
+        seconds=round(time.perf_counter() - start, 1),
+        summary=summarise(scenes),
+        scenes=scenes,
+    )
+    write_json(args.out, doc, indent=2)
     s = doc["summary"]
     print(
         f"{'variant':30} {'sso rmse':>9} {'bias':>8} {'gain':>7} {'hue':>7}   "
@@ -152,11 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{a['hue_rmse']:7.4f}   {t['rmse']:10.4f} {t['gain_rmse']:7.4f} {t['hue_rmse']:7.4f}"
         )
     print("best:", json.dumps(s["best"]))
-    try:
-        shown = out.resolve().relative_to(ROOT)
-    except ValueError:
-        shown = out
-    print(f"{doc['seconds']} s -> {shown}")
+    print(f"{doc['seconds']} s -> {shown(args.out)}")
     return 0
 
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import statistics
 
-import numpy as np
 from quality_record import (
     FILTER_TRY,
     METRIC_MAPS,
+    at_cost,
     defaults_run,
     find,
     metric,
@@ -91,29 +91,22 @@ def band_curve(rec: dict, est: str, band: str, comb: str) -> tuple[dict | None, 
 
 
 def band_equal_time(rec: dict, est: str, band: str, comb: str) -> dict | None:
-    """Band MAE filtered against unfiltered at the same band cost (pass + filter ms), the
-    unfiltered cost fitted as a line in the band's samples and its MAE interpolated."""
+    """Band MAE filtered against unfiltered at the same band cost (pass + filter ms):
+    :func:`quality_record.at_cost` of the unfiltered band's runs, x its samples."""
     filtered, curve = band_curve(rec, est, band, comb)
     curve = [(n, r) for n, r in curve if "pass_ms" in r]
     if filtered is None or "pass_ms" not in filtered or len(curve) < 2:
         return None
-    n = np.array([c[0] for c in curve], float)
-    cost = np.array([pass_cost(c[1], band) for c in curve], float)
-    slope, icpt = np.polyfit(n, cost, 1)
     target = pass_cost(filtered, band) + pass_cost(filtered, f"{band}_filter")
-    n_star = (target - icpt) / slope if slope > 0 else float(n[-1])
-    n_eval = float(np.clip(n_star, n[0], n[-1]))
-    mae = float(np.interp(n_eval, n, [metric(c[1], "mae", band) for c in curve]))
+    eq = at_cost(
+        curve, lambda r: pass_cost(r, band), target, lambda r: {"mae": metric(r, "mae", band)}
+    )
     n_f = filtered["bands"][band]["samples"]
     same = [r for k, r in curve if k == n_f]
-    # The unfiltered band may also spend less than the budget: its best MAE within it.
-    within = [metric(r, "mae", band) for k, r in curve if k <= n_eval]
+    icpt, slope = eq["fit"]
     return {
         "filtered": filtered,
-        "samples_equal": float(n_star),
-        "beyond": bool(n_star > n[-1]),
-        "mae_equal": mae,
-        "mae_budget": min([mae, *within]),
+        "mae_budget": eq["budget"]["mae"],
         "same": same[0] if same else None,
         "cost": target,
         "cost_unfiltered": float(icpt + slope * n_f),
@@ -174,7 +167,6 @@ def whole_set_lines(result: dict) -> list[str]:
 def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
     """The centres of the sweep estimators against each other: the lines, the estimator chosen."""
     d = meta["defaults"]
-    lines: list[str] = []
     # 1. Estimator: the centres against each other.
     est = d["estimator"]
     rows = []
@@ -195,7 +187,7 @@ def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
     rows.insert(
         0, [f"`{est}` (current)", "–", "–", "–", "–", fmt(statistics.mean(bias_d)), "–", "–", "–"]
     )
-    lines += [
+    lines = [
         f"### Estimator: `{choice}`",
         "",
         "The centres (all other knobs at their defaults) against each other; mean bias over the "
@@ -246,7 +238,6 @@ def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
 def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
     """The grid's combination modes, each against its own reference's occlusion (it stays)."""
     d = meta["defaults"]
-    lines: list[str] = []
     # 2. Combination mode: grid, errors relative to each mode's own reference occlusion.
     comb_d = d["combine"]
     n_grid = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
@@ -276,7 +267,7 @@ def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
             ]
         )
     best_comb = min(norm, key=norm.get)
-    lines += [
+    lines = [
         f"### Combination: `{comb_d}` stays",
         "",
         f"Grid runs with estimator `{E}` at {n_grid} samples per band, on all "
@@ -293,16 +284,14 @@ def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
         f"`{comb_d}` unless the relative error of another mode is much lower on most scenes.",
         "",
     ]
-
     return lines
 
 
 def _band_angle_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     """Each band's limit angle alone, the others at their defaults: band and combined MAE."""
     d = meta["defaults"]
-    lines: list[str] = []
     # 3. Angles per band, one at a time: the band's own MAE and the combined one.
-    lines += [
+    lines = [
         f"### Limit angle and samples per band (centre `{E}`)",
         "",
         "A band's map depends only on its own knobs. First each band's angle alone, the others "
@@ -544,9 +533,8 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     """Every band at each of the grid's sample counts: band MAE, SSIM, bias and cost."""
     d = meta["defaults"]
     comb_d = d["combine"]
-    lines: list[str] = []
     # 4. Samples per band at the default angles (the estimator x samples grid).
-    lines += [
+    lines = [
         f"Samples per band at the default angles (the grid, estimator `{E}`, combination "
         f"`{comb_d}`; every band at the count): band MAE relative to the current count's "
         "(geometric mean), mean band SSIM and bias, and the band's pass + filter ms (fastest "
@@ -585,7 +573,6 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
         ),
         "",
     ]
-
     return lines
 
 
@@ -618,8 +605,7 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
     d = meta["defaults"]
     comb_d = d["combine"]
     radii: dict[str, int] = {}
-    lines: list[str] = []
-    lines += [
+    lines = [
         f"### Filter per band (centre `{E}`)",
         "",
         "Band MAE of the band filtered (the centre, or the band with radius "
@@ -674,14 +660,12 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
         *(f"Option: {o}." for o in options),
         *([""] if options else []),
     ]
-
     return lines, radii
 
 
 def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], str]:
     """Each sample pattern against the current one: the lines, the pattern chosen."""
     d = meta["defaults"]
-    lines: list[str] = []
     # 6. Pattern.
     rows, pat_choice, best_ratio = [], d["pattern"], 1.0
     for pat in meta["patterns"]:
@@ -691,22 +675,20 @@ def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], st
         rows.append([f"`{pat}`", *_vs_cells(v)])
         if _better(v) and v["ratio"] < best_ratio:
             pat_choice, best_ratio = pat, v["ratio"]
-    lines += [
+    lines = [
         f"### Sample pattern: `{pat_choice}` (centre `{E}`, current `{d['pattern']}`)",
         "",
         *md_table(["pattern", *VS_HEADER], rows),
         "",
     ]
-
     return lines, pat_choice
 
 
 def _resolution_lines(multires: dict, E: str) -> list[str]:
     """Why the band resolutions stay: the multi-resolution verdict of estimator ``E``."""
-    lines: list[str] = []
     # 7. Resolution: context from issue 4.
     v4 = multires.get(E)
-    lines += [
+    lines = [
         "### Band resolutions stay",
         "",
         "Not a quality knob here but a speed one: the table of issue 4 above shows what the "
@@ -714,13 +696,11 @@ def _resolution_lines(multires: dict, E: str) -> list[str]:
         + (f" (the target holds on {v4[0]} of {v4[1]} scenes with `{E}`)." if v4 else "."),
         "",
     ]
-
     return lines
 
 
 def _recommended_lines(chosen: dict, d: dict) -> list[str]:
     """The recommended set as the Python that writes it, and whether it is the paper centre."""
-    lines: list[str] = []
     # The set.
     bands_txt = []
     for b in BANDS:
@@ -730,7 +710,7 @@ def _recommended_lines(chosen: dict, d: dict) -> list[str]:
             for k in ("angle", "samples", "filter_radius")
         ]
         bands_txt.append(f"    {b}=dataclasses.replace(DEFAULT_{b.upper()}, {', '.join(changed)}),")
-    lines += [
+    lines = [
         "### The recommended set",
         "",
         "```python",

@@ -73,13 +73,41 @@ def seed_spread(rec: dict, center: str, name: str = "mae", map_name: str = "obsc
     return (max(vals) - min(vals)) if len(vals) > 1 else None
 
 
-def equal_time(rec: dict, center: str, map_name: str = "obscurance") -> dict | None:
-    """The unfiltered error at the filtered centre's band cost.
+def at_cost(curve: list[tuple[float, dict]], cost, target: float, values) -> dict:
+    """The unfiltered frames of ``curve`` ((x, run) by x: a sample count or its multiplier) read
+    at the cost ``target``: ``cost(run)`` fitted as a line in x (a pass costs a fixed part plus
+    a part per sample), x* where that line reaches ``target`` (the largest x measured where the
+    slope is not positive), the metrics ``values(run)`` (a dict with "mae") interpolated
+    piecewise linearly at x* clipped to the measured range (which favours the unfiltered), and
+    the *budget*: those, or the measured run at x ≤ x* with the lowest MAE where that is lower
+    (more samples may raise the error), with its ``multiplier``. The rule of every equal-time
+    comparison of the report (filter, band filter, accumulation)."""
+    x = np.array([c[0] for c in curve], float)
+    slope, icpt = np.polyfit(x, np.array([cost(r) for _, r in curve], float), 1)
+    x_star = (target - icpt) / slope if slope > 0 else float(x[-1])
+    x_eval = float(np.clip(x_star, x[0], x[-1]))
+    vals = [values(r) for _, r in curve]
+    interp = {k: float(np.interp(x_eval, x, [v[k] for v in vals])) for k in vals[0]}
+    best_x, best = min(
+        ((k, v) for k, v in zip(x, vals, strict=True) if k <= x_eval), key=lambda kv: kv[1]["mae"]
+    )
+    if interp["mae"] < best["mae"]:
+        budget = {**interp, "multiplier": x_eval}
+    else:
+        budget = {**best, "multiplier": float(best_x)}
+    return {
+        "x": float(x_star),
+        "x_used": x_eval,
+        "beyond": bool(x_star > x[-1]),
+        "fit": [float(icpt), float(slope)],
+        "interp": interp,
+        "budget": budget,
+    }
 
-    The band+filter cost of the unfiltered runs is fitted as a line in the sample multiplier m
-    (a pass costs a fixed part plus a part per sample); m* = where that line reaches the filtered
-    centre's cost, and the unfiltered metrics are interpolated piecewise linearly in m. Where m*
-    is beyond the largest multiplier measured, that one is used (which favours the unfiltered)."""
+
+def equal_time(rec: dict, center: str, map_name: str = "obscurance") -> dict | None:
+    """The unfiltered error at the filtered centre's band cost (:func:`at_cost` of the filter
+    study's runs, x the sample multiplier m)."""
     on = one(rec, "filter", center=center, value="on")
     unf = sorted(
         ((t["value"], r) for t, r in find(rec, "filter", center=center) if t["value"] != "on"),
@@ -87,34 +115,18 @@ def equal_time(rec: dict, center: str, map_name: str = "obscurance") -> dict | N
     )
     if on is None or len(unf) < 2 or "band_ms" not in on:
         return None
-    m = np.array([u[0] for u in unf], float)
-    cost = np.array([band_cost(u[1]) for u in unf], float)
-    slope, icpt = np.polyfit(m, cost, 1)
-    target = band_cost(on)
-    m_star = (target - icpt) / slope if slope > 0 else float(m[-1])
-    beyond = m_star > m[-1]
-    m_eval = float(np.clip(m_star, m[0], m[-1]))
 
-    def at(name):
-        return float(np.interp(m_eval, m, [u[1]["metrics"][map_name][name] for u in unf]))
+    def values(run: dict) -> dict:
+        return {k: run["metrics"][map_name][k] for k in ("mae", "ssim", "rmse")}
 
-    same = unf[0][1] if unf[0][0] == 1.0 else None
-    # The unfiltered frame may also spend less than the budget: the best run within it.
-    within = [(k, r) for k, r in unf if k <= m_eval] or unf[:1]
-    best_m, best = min(within, key=lambda x: x[1]["metrics"][map_name]["mae"])
-    interp = {"mae": at("mae"), "ssim": at("ssim"), "rmse": at("rmse")}
-    if interp["mae"] < best["metrics"][map_name]["mae"]:
-        budget = {**interp, "multiplier": m_eval}
-    else:
-        budget = {k: best["metrics"][map_name][k] for k in ("mae", "ssim", "rmse")}
-        budget["multiplier"] = float(best_m)
+    eq = at_cost(unf, band_cost, band_cost(on), values)
     return {
         "filtered": on,
-        "same_samples": same,
-        "multiplier": float(m_star),
-        "multiplier_used": m_eval,
-        "beyond": bool(beyond),
-        "fit": [float(icpt), float(slope)],
-        **interp,
-        "budget": budget,
+        "same_samples": unf[0][1] if unf[0][0] == 1.0 else None,
+        "multiplier": eq["x"],
+        "multiplier_used": eq["x_used"],
+        "beyond": eq["beyond"],
+        "fit": eq["fit"],
+        **eq["interp"],
+        "budget": eq["budget"],
     }

@@ -315,15 +315,17 @@ def multires_section(result: dict) -> list[str]:
         if not rows:
             continue
         held, n = verdicts[est]
-        lines += [
-            "",
-            f"Estimator `{est}`"
-            + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
-            + f": the target holds on {held} of {n} scenes.",
-            "",
-            *md_table(MULTIRES_HEADER, rows),
-        ]
+        lines += _estimator_table(
+            result, est, f"the target holds on {held} of {n} scenes.", MULTIRES_HEADER, rows
+        )
     return lines
+
+
+def _estimator_table(result: dict, est: str, verdict: str, header: str, rows) -> list[str]:
+    """A sweep estimator's table under a line naming it (the paper centre's, if so) and saying
+    its verdict."""
+    own = " (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else ""
+    return ["", f"Estimator `{est}`{own}: {verdict}", "", *md_table(header, rows)]
 
 
 def _filter_row(rec: dict, est: str, eq: dict) -> tuple[list[str], bool, bool]:
@@ -408,22 +410,17 @@ def filter_section(result: dict) -> list[str]:
         ok = [passed for _, passed, _ in scored]
         ok_eq = [passed_eq for _, _, passed_eq in scored]
         share, cut = _converged_shares(result, est)
-        lines += [
-            "",
-            f"Estimator `{est}`"
-            + (" (the paper centre's)" if est == result["meta"]["defaults"]["estimator"] else "")
-            + f": the aim holds on {sum(ok)} of {len(ok)} scenes against the best unfiltered "
-            f"frame within the time ({sum(ok_eq)} of {len(ok_eq)} against the equal-time one)."
-            + (
+        verdict = (
+            f"the aim holds on {sum(ok)} of {len(ok)} scenes against the best unfiltered frame "
+            f"within the time ({sum(ok_eq)} of {len(ok_eq)} against the equal-time one)."
+        )
+        if share:
+            verdict += (
                 f" The distance to the converged result is a median {statistics.median(share):.0%} "
                 "of the unfiltered frame's MAE, and the filter takes a median "
                 f"{statistics.median(cut):.0%} off that distance."
-                if share
-                else ""
-            ),
-            "",
-            *md_table(FILTER_HEADER, rows),
-        ]
+            )
+        lines += _estimator_table(result, est, verdict, FILTER_HEADER, rows)
     return lines
 
 
@@ -438,7 +435,6 @@ def _noise_part(
 
 def _grid_relative_lines(meta: dict, recs: list[dict]) -> list[str]:
     """The grid's MAE relative to the defaults' estimator and combination, by samples."""
-    lines: list[str] = []
     d = meta["defaults"]
     n_def = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
     ref_vals = {
@@ -461,7 +457,7 @@ def _grid_relative_lines(meta: dict, recs: list[dict]) -> list[str]:
                 ]
                 row.append(fmt(geomean(rel), 3))
             rows.append(row)
-    lines += [
+    lines = [
         f"MAE relative to `{d['estimator']}/{d['combine']}/{n_def}` (geometric mean over "
         f"{len(recs)} scenes), by samples per band:",
         "",
@@ -473,7 +469,6 @@ def _grid_relative_lines(meta: dict, recs: list[dict]) -> list[str]:
 
 def _grid_wins_lines(meta: dict, recs: list[dict]) -> list[str]:
     """Per combination and samples, the scenes on which each estimator has the lower MAE."""
-    lines: list[str] = []
     rows = []
     for comb in meta["combines"]:
         for n in meta["samples"]:
@@ -485,7 +480,7 @@ def _grid_wins_lines(meta: dict, recs: list[dict]) -> list[str]:
                 }
                 wins[min(vals, key=vals.get)] += 1
             rows.append([comb, str(n), *(str(wins[e]) for e in meta["estimators"])])
-    lines += [
+    lines = [
         "Scenes on which each estimator has the lower combined MAE:",
         "",
         *md_table(

@@ -7,7 +7,7 @@ from __future__ import annotations
 import statistics
 
 import common
-import numpy as np
+from quality_record import at_cost
 from toolkit import fmt, md_table, pct
 
 from obscurances.settings import BANDS, Pattern
@@ -53,40 +53,23 @@ def _temporal_ms(run: dict, key: str = "pass_ms") -> float:
 
 
 def equal_time(rec: dict) -> dict | None:
-    """The unfiltered single frame at the accumulating frame's cost (quality.equal_time's rule
-    on whole frames: a line through the unfiltered frames' cost in m, the metrics interpolated
-    at the m where it reaches the temporal frame's cost, and the best unfiltered frame within
-    that time)."""
-    cap = rec["temporal_frames"]
-    on = _temporal_at(rec, cap)
+    """The unfiltered single frame at the accumulating frame's cost: the report's equal-time
+    rule (:func:`quality_record.at_cost`) on whole frames, x the sample multiplier m."""
+    on = _temporal_at(rec, rec["temporal_frames"])
     unf = sorted(_runs(rec, "unfiltered"), key=lambda r: r["multiplier"])
     if on is None or "frame_ms_min" not in on or len(unf) < 2:
         return None
-    m = np.array([r["multiplier"] for r in unf], float)
-    cost = np.array([_cost(r) for r in unf], float)
-    slope, icpt = np.polyfit(m, cost, 1)
-    m_star = (_cost(on) - icpt) / slope if slope > 0 else float(m[-1])
-    m_eval = float(np.clip(m_star, m[0], m[-1]))
-
-    def at(name: str) -> float:
-        return float(np.interp(m_eval, m, [_m(r, name) for r in unf]))
-
-    interp = {"mae": at("mae"), "ssim": at("ssim")}
-    within = [r for r in unf if r["multiplier"] <= m_eval] or unf[:1]
-    best = min(within, key=lambda r: _m(r))
-    if interp["mae"] < _m(best):
-        budget = {**interp, "multiplier": m_eval}
-    else:
-        budget = {"mae": _m(best), "ssim": _m(best, "ssim"), "multiplier": best["multiplier"]}
-    gain = 1.0 - _m(on) / budget["mae"]
+    curve = [(r["multiplier"], r) for r in unf]
+    eq = at_cost(curve, _cost, _cost(on), lambda r: {"mae": _m(r), "ssim": _m(r, "ssim")})
+    gain = 1.0 - _m(on) / eq["budget"]["mae"]
     return {
         "temporal": on,
-        "multiplier": float(m_star),
-        "beyond": bool(m_star > m[-1]),
-        "interp": interp,
-        "budget": budget,
+        "multiplier": eq["x"],
+        "beyond": eq["beyond"],
+        "interp": eq["interp"],
+        "budget": eq["budget"],
         "gain": gain,
-        "met": gain >= common.FILTER_MIN_GAIN and _m(on, "ssim") > budget["ssim"],
+        "met": gain >= common.FILTER_MIN_GAIN and _m(on, "ssim") > eq["budget"]["ssim"],
     }
 
 
@@ -217,7 +200,6 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
 
 def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
     """The accumulated frame against the unfiltered one at equal frame time."""
-    lines: list[str] = []
     rows, oks = [], []
     for rec in recs:
         eq = equal_time(rec)
@@ -242,7 +224,7 @@ def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
                 _yes(eq["met"]),
             ]
         )
-    lines += [
+    lines = [
         "",
         f"Equal frame time: the aim holds on {_count(oks)} scenes.",
         "",
@@ -268,9 +250,8 @@ def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
 
 def _accumulation_limit(recs: list[dict], ns: list[int]) -> list[str]:
     """The first frame against the still image, and where accumulation should converge."""
-    lines: list[str] = []
     same = [rec["first_frame_is_still_image"] for rec in recs]
-    lines += [
+    lines = [
         "",
         f"The first accumulated frame is the still image bit for bit on {_count(same)} scenes "
         "(the history starts with the default frame).",
@@ -731,7 +712,6 @@ def _cost_verdict(meta: dict, recs: list[dict]) -> list[str]:
 
 def _default_verdict(recs, met, drift, flicker_ok, anim_better) -> list[str]:
     """Whether temporal should be on by default, for a single frame and for sequences."""
-    lines: list[str] = []
     identical = all(rec["first_frame_is_still_image"] for rec in recs)
     text = "**On by default?** " + (
         "A single `render` frame is the first of an accumulation, identical to the "
@@ -780,7 +760,7 @@ def _default_verdict(recs, met, drift, flicker_ok, anim_better) -> list[str]:
             "The flicker aim does not hold on every scene measured, so temporal should stay "
             "opt-in (`--temporal`) for every use."
         )
-    lines += [text]
+    lines = [text]
     return lines
 
 
