@@ -379,6 +379,12 @@ CASES: list[Case] = [
     Case("toml-huge-string", 10, "settings file with a 1 MB string value",
          _settings_file('transfer = "' + "x" * 1_000_000 + '"\n'), "..."),
     # issue 23, item 1: wrong, with exit 0
+    Case("view-size-20000", 1, "view --size 20000x20000 --screenshot s.png",
+         _cli("view", "plane", "--size", "20000x20000", "--screenshot", "{tmp}/s.png"),
+         "window size 20000x20000 is outside", issue=23),
+    Case("view-size-65536x10", 1, "view --size 65536x10 --frames 1",
+         _cli("view", "plane", "--size", "65536x10", "--frames", "1"),
+         "window size 65536x10 is outside", issue=23),
     Case("render-out-empty", 1, "render --out ''", _cli("render", "plane", "--out", ""),
          "--out is empty", issue=23),
     Case("animate-out-empty", 1, "animate --out ''", _cli("animate", "slide", "--out", ""),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import ObscuranceError
+from ..errors import ObscuranceError, SettingsError
 from ..timing import check_frames
 from .args import (
     add_scene_arguments,
@@ -78,6 +78,30 @@ def view_settings(args: argparse.Namespace):
     return settings_from_args(args, sequence=True)
 
 
+# The largest window side refused without asking GL: OpenGL 4.5 guarantees textures and
+# renderbuffers of 16384 a side (the spec's table 23.53, minimum MAX_TEXTURE_SIZE and
+# MAX_RENDERBUFFER_SIZE), which the viewer's targets are; render asks its GL for the exact limit.
+MAX_WINDOW_SIDE = 16384
+
+
+def check_window_size(size: tuple[int, int]) -> tuple[int, int]:
+    """``--size`` of the window, checked as ``render`` checks it but before any window or GL
+    exists: within GL 4.5's guaranteed side and within memory (issue 23: 20000x20000 wrote a
+    black screenshot with exit 0; 65536x10 and 100000x100000 died with X errors)."""
+    from ..api import check_memory
+
+    w, h = size
+    if w > MAX_WINDOW_SIDE or h > MAX_WINDOW_SIDE:
+        raise SettingsError(
+            f"window size {w}x{h} is outside 1x1 .. {MAX_WINDOW_SIDE}x{MAX_WINDOW_SIDE} (the "
+            "largest GL 4.5 guarantees)",
+            f"give --size WxH with both sides between 1 and {MAX_WINDOW_SIDE}, or render it "
+            "with 'obscurances render'",
+        )
+    check_memory(size, software=True)  # the driver is not known yet: the larger estimate
+    return size
+
+
 def viewer_from_args(args: argparse.Namespace):
     """The :class:`~obscurances.viewer.Viewer` the flags ask for; every user error is raised
     before a window opens."""
@@ -85,6 +109,7 @@ def viewer_from_args(args: argparse.Namespace):
     from ..viewer.modes import check_mode, view_mode
 
     check_frames(args.frames)
+    check_window_size(args.size)
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise ObscuranceError(
             f"--screenshot '{args.screenshot}' is not a .png path",

@@ -352,6 +352,8 @@ class Viewer:
             if final:
                 captured = image
                 break
+        if self.frames is not None and self.error:  # scripted: no black screenshot, no exit 0
+            raise ObscuranceError(f"view {self.error}", "nothing was written; fix what it names")
         if self.screenshot is not None:
             if captured is None:
                 captured = self._frame(capture=True)
