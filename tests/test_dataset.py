@@ -702,9 +702,10 @@ def test_two_ray_workers_give_the_shards_of_one_process(ray_session, small_run, 
         assert digests(out.parent / "ray2", "*.tar") == digests(out, "*.tar")
 
 
-def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path):
-    """SIGKILL to the worker's process: the run goes on with a new worker, the sample it was
-    making is failed, and the rerun makes that one only."""
+def test_a_ray_worker_killed_mid_run_loses_no_sample(ray_session, tmp_path):
+    """SIGKILL to the worker's process: a new worker makes the samples the dead one had not
+    returned (the one it was making included), each written once, and the rerun has nothing to
+    make."""
     import threading
 
     manifest = write_manifest(tmp_path, RESUME.replace("count = 12", "count = 6"))
@@ -722,8 +723,7 @@ def test_a_ray_worker_killed_mid_run_fails_its_sample_only(ray_session, tmp_path
         thread.start()
         killed_worker(out, thread, result)
         rerun = run_dataset(manifest, out, workers=1, echo=quiet)
-        summary = result["s"]
-        assert (rerun.written, rerun.skipped, rerun.failed) == (summary.failed, summary.written, 0)
+        assert (rerun.written, rerun.skipped, rerun.failed) == (0, 12, 0)
 
 
 def killed_worker(out: Path, thread, result: dict) -> None:
@@ -736,8 +736,9 @@ def killed_worker(out: Path, thread, result: dict) -> None:
     if "error" in result:
         raise result["error"]
     summary = result["s"]
-    assert summary.failed >= 1 and summary.written + summary.failed == 12
-    assert "the worker died" in next(iter(summary.failures.values()))
+    assert (summary.written, summary.failed, summary.worker_deaths) == (12, 0, 1)
+    assert "1 workers lost" in summary.line()
+    assert len({r["worker"] for r in rows(out)}) == 2  # the killed one and its successor
 
 
 @pytest.mark.skipif(not BUNNY.is_dir(), reason="../shared/models/stanford-bunny is not here")

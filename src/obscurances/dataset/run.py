@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..errors import ObscuranceError
 from ..progress import progress_bar
-from .keys import code_version
+from .driving import ChunkPool, LocalWorker, NoRoom, RayWorker, drive
 from .layouts import LAYOUTS
 from .manifest import Manifest, load_manifest
 from .plan import Planned, chunks, plan_samples
@@ -54,6 +54,7 @@ class Summary:
     seconds: float = 0.0
     rays_per_second: dict[str, float] = field(default_factory=dict)
     failures: dict[str, str] = field(default_factory=dict)  # model -> first reason
+    worker_deaths: int = 0  # workers that died (a lost node, a kill): others made their samples
     shards: int = 0  # shards written by this run (webdataset)
     held: list[str] = field(default_factory=list)  # shards waiting on a failed sample
 
@@ -64,6 +65,8 @@ class Summary:
     def line(self) -> str:
         rates = ", ".join(f"{r / 1e6:.2f}" for r in self.rays_per_second.values()) or "-"
         shards = f"; {self.shards} shards written" if self.shards else ""
+        if self.worker_deaths:
+            shards += f"; {self.worker_deaths} workers lost, their samples made by others"
         if self.held:
             shards += f", {len(self.held)} held back by failed samples (a rerun retries them)"
         return (
@@ -139,9 +142,7 @@ def _run(m, layout, ray, workers, address, progress, engine, threads, echo) -> S
         elif ray is not None:
             summary.workers = _run_ray(ray, groups, workers, address, threads or 1, sink)
         else:
-            _drive(
-                _LocalWorker(SampleWorker(threads=n)), _ChunkPool(groups), sink, threading.Event()
-            )
+            drive(LocalWorker(SampleWorker(threads=n)), ChunkPool(groups), sink, threading.Event())
     finally:
         summary.seconds = time.perf_counter() - start
         sink.close()
@@ -222,6 +223,10 @@ class _Sink:
             self.index.append(row)
             self.bar.update(1)
 
+    def note_death(self) -> None:
+        with self.lock:
+            self.summary.worker_deaths += 1
+
     def rates(self) -> dict[str, float]:
         return {w: r / s for w, (r, s) in self.traced.items() if s > 0}
 
@@ -230,162 +235,6 @@ class _Sink:
             self.closed = True
             self.bar.close()
             self.index.close()
-
-
-# ----------------------------------------------------------------------------------------------
-class _WorkerDied(Exception):
-    pass
-
-
-class _LocalWorker:
-    """A SampleWorker in this process: a submitted call runs when its result is asked for."""
-
-    def __init__(self, worker: SampleWorker):
-        self.worker = worker
-
-    def submit(self, method: str, *args):
-        return lambda: getattr(self.worker, method)(*args)
-
-    def result(self, handle):
-        return handle()
-
-    def call(self, method: str, *args):
-        return getattr(self.worker, method)(*args)
-
-    def restart(self) -> None:  # pragma: no cover - a local worker dies with the driver
-        raise AssertionError
-
-    def close(self) -> None:
-        self.worker.close()
-
-
-class _RayWorker:
-    """A SampleWorker as a Ray actor; a dead actor is a :class:`_WorkerDied` for the call."""
-
-    def __init__(self, ray, actor_class, threads: int):
-        self.ray, self.actor_class, self.threads = ray, actor_class, threads
-        self.actor = self._start()
-
-    def _start(self):
-        actor = self.actor_class.remote(self.threads, own_process=True)
-        try:
-            theirs, ours = self.ray.get(actor.code_version.remote()), code_version()
-        except self.ray.exceptions.RayError as exc:  # e.g. Ray's out-of-memory killer
-            raise ObscuranceError(
-                f"a Ray worker could not start ({_first_sentence(exc)})",
-                "see the Ray logs (/tmp/ray/session_latest/logs), or run with fewer --workers",
-            ) from None
-        if theirs != ours:
-            raise ObscuranceError(
-                f"a Ray worker runs obscurances {theirs}, this driver {ours}",
-                "install the same version on every node",
-            )
-        return actor
-
-    def submit(self, method: str, *args):
-        return getattr(self.actor, method).remote(*args)
-
-    def result(self, handle):
-        try:
-            return self.ray.get(handle)
-        except self.ray.exceptions.RayError as exc:  # the process died: killed, OOM, crashed
-            raise _WorkerDied(_first_sentence(exc)) from None
-
-    def call(self, method: str, *args):
-        return self.result(self.submit(method, *args))
-
-    def restart(self) -> None:
-        self.ray.kill(self.actor)
-        self.actor = self._start()
-
-    def close(self) -> None:
-        try:
-            self.call("close")
-        except _WorkerDied:
-            pass
-        self.ray.kill(self.actor)
-
-
-def _first_sentence(exc: BaseException) -> str:
-    return " ".join(str(exc).split()).split(". ")[0].rstrip(".")
-
-
-class _ChunkPool:
-    """The chunks left, handed out so that a worker keeps to the model it has loaded: the next
-    chunk of its model, else the first model no worker has taken, else the model with the most
-    chunks left (so workers end together). Reading a model can cost more than a sample (a large
-    file through trimesh), and every worker that takes one of its chunks reads it."""
-
-    def __init__(self, groups: list[list[Planned]]):
-        self.left: dict[str, list[list[Planned]]] = {}
-        for chunk in groups:
-            self.left.setdefault(chunk[0].model["id"], []).append(chunk)
-        self.taken: set[str] = set()
-        self.lock = threading.Lock()
-
-    def take(self, current: str | None) -> list[Planned] | None:
-        with self.lock:
-            if not self.left.get(current):
-                fresh = [m for m, c in self.left.items() if c and m not in self.taken]
-                busy = sorted(
-                    (m for m, c in self.left.items() if c), key=lambda m: -len(self.left[m])
-                )
-                current = (fresh or busy or [None])[0]
-            if current is None:
-                return None
-            self.taken.add(current)
-            return self.left[current].pop(0)
-
-
-def _drive(worker, pool: _ChunkPool, sink: _Sink, stop: threading.Event, failed_models=None):
-    """Run chunks from ``pool`` on ``worker`` until none is left."""
-    failed_models = {} if failed_models is None else failed_models
-    current = None
-    try:
-        while not stop.is_set():
-            chunk = pool.take(current)
-            if chunk is None:
-                return
-            model = chunk[0].model
-            current = model["id"]
-            reason = failed_models.get(model["id"])
-            if reason is None:
-                try:
-                    reason = worker.call("load", model)
-                except _WorkerDied as exc:
-                    reason = f"the worker died loading it ({exc})"
-                    worker.restart()
-                if reason:
-                    failed_models[model["id"]] = reason
-            if reason:
-                for p in chunk:
-                    sink.deliver(p, {"status": "failed", "reason": reason}, None)
-            else:
-                _run_chunk(worker, model, chunk, sink, stop)
-    finally:
-        worker.close()
-
-
-def _run_chunk(worker, model: dict, chunk: list[Planned], sink: _Sink, stop) -> None:
-    """The chunk's samples, all submitted at once so that a Ray worker never waits for the
-    driver between two; results are taken in order. A worker that dies fails the sample it was
-    making; a new one takes the rest."""
-    pending = list(chunk)
-    while pending and not stop.is_set():
-        handles = [(p, worker.submit("sample", p.job)) for p in pending]
-        pending = []
-        for i, (p, handle) in enumerate(handles):
-            if stop.is_set():
-                return
-            try:
-                fields, data = worker.result(handle)
-            except _WorkerDied as exc:
-                sink.deliver(p, {"status": "failed", "reason": f"the worker died ({exc})"}, None)
-                worker.restart()
-                worker.call("load", model)
-                pending = [q for q, _ in handles[i + 1 :]]
-                break
-            sink.deliver(p, fields, data)
 
 
 def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int, sink) -> int:
@@ -403,16 +252,18 @@ def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int
         n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)) // threads)
         n = min(n, len(groups))  # a worker without a chunk would only start and stop
         actor_class = ray.remote(SampleWorker).options(num_cpus=threads)
-        pool, stop, failed_models, errors = _ChunkPool(groups), threading.Event(), {}, []
+        pool, stop, failed_models, errors = ChunkPool(groups), threading.Event(), {}, []
 
-        def drive() -> None:
+        def one_worker() -> None:
             try:
-                _drive(_RayWorker(ray, actor_class, threads), pool, sink, stop, failed_models)
+                drive(RayWorker(ray, actor_class, threads), pool, sink, stop, failed_models)
+            except NoRoom:  # no CPU for it in START_TIMEOUT_S: the others take the chunks
+                pass
             except BaseException as exc:  # shown to the main thread, which raises it
                 errors.append(exc)
                 stop.set()
 
-        drivers = [threading.Thread(target=drive, daemon=True) for _ in range(n)]
+        drivers = [threading.Thread(target=one_worker, daemon=True) for _ in range(n)]
         for t in drivers:
             t.start()
         try:
@@ -424,6 +275,9 @@ def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int
             raise
         if errors:
             raise errors[0]
+        lost = "no worker was left to make it (the cluster lost its nodes); a rerun makes it"
+        for p in pool.drain():
+            sink.deliver(p, {"status": "failed", "reason": lost}, None)
         return n
     finally:
         if own:
