@@ -23,7 +23,6 @@ import re
 import shutil
 import subprocess
 import sys
-from dataclasses import fields
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -55,6 +54,7 @@ from obscurances.settings import (
     temporal_defines,
     voxel_constants,
 )
+from obscurances.settings.fields import Kind, specs
 
 STAGES = {".vert": "vert", ".frag": "frag"}
 Request = tuple[str, str, dict, dict]  # vertex, fragment, defines, includes
@@ -76,8 +76,8 @@ class _Requests(ProgramCache):
 
 def _range(cls, name: str) -> tuple[int, int]:
     """The documented (lo, hi) of an integer settings field."""
-    meta = next(f.metadata for f in fields(cls) if f.name == name)
-    return int(meta["lo"]), int(meta["hi"])
+    spec = next(s for s in specs(cls) if s.name == name)
+    return int(spec.lo), int(spec.hi)
 
 
 def _view_defines() -> dict[str, int]:
@@ -121,7 +121,9 @@ def _variants() -> dict[str, Request]:
     base = SSOSettings()
     # Bands: every band pass x estimator x pattern x transfer, and each count of the kernel
     # (samples, slices, steps...) at both ends of its range.
-    counts = [f.name for f in fields(BandSettings) if f.type == "int" and f.name not in NOT_BAND]
+    counts = [
+        s.name for s in specs(BandSettings) if s.kind is Kind.COUNT and s.name not in NOT_BAND
+    ]
     for cls in _band_passes():
         stem = Path(cls.FRAGMENT).stem
         for est, pat, tr in itertools.product(Estimator, Pattern, Transfer):

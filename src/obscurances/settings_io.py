@@ -22,8 +22,6 @@ Any problem with a file is a :class:`~obscurances.errors.SettingsError` that nam
 
 from __future__ import annotations
 
-import dataclasses
-import enum
 import json
 import math
 import os
@@ -31,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SettingsError
-from .settings import BANDS, BandSettings, SSOSettings
-from .settings.fields import _range_text
+from .settings import BANDS, SSOSettings
+from .settings.fields import Kind, specs
 
 try:  # Python >= 3.11
     import tomllib
@@ -103,31 +101,14 @@ def dumps_toml(data: dict[str, Any], comments: dict[str, str] | None = None) -> 
     return "\n".join(lines) + "\n"
 
 
-def _describe(meta: dict, default: Any) -> str:
-    unit = f" [{meta['unit']}]" if meta.get("unit") else ""
-    rng = _range_text(meta) if "lo" in meta else ""
-    if "choices" in meta:
-        rng = "one of " + ", ".join(m.name.lower() for m in meta["choices"])
-        default = default.name.lower()
-    elif isinstance(default, tuple):
-        default = ", ".join(f"{x:g}" for x in default)
-    elif isinstance(default, bool):
-        default = "true" if default else "false"
-    elif default is None:
-        default = "unset"
-    return f"{meta['help']}{unit}{'; ' + rng if rng else ''}; default {default}"
-
-
-def _comments() -> dict[str, str]:
-    defaults = SSOSettings()
-    out = {}
-    for f in dataclasses.fields(SSOSettings):
-        if f.name in BANDS:
-            continue
-        out[f.name] = _describe(f.metadata, getattr(defaults, f.name))
+def _comments(settings: SSOSettings) -> dict[str, str]:
+    """Each key's comment: its declaration's description (help, unit, range, default)."""
+    defaults = type(settings)()
+    out = {spec.name: spec.describe(getattr(defaults, spec.name)) for spec in specs(defaults)}
     for band in BANDS:
-        for f in dataclasses.fields(BandSettings):
-            out[f"{band}.{f.name}"] = _describe(f.metadata, getattr(defaults.band(band), f.name))
+        b = defaults.band(band)
+        for spec in specs(b):
+            out[f"{band}.{spec.name}"] = spec.describe(getattr(b, spec.name))
     return out
 
 
@@ -138,7 +119,7 @@ def save_settings(settings: SSOSettings, path: str | os.PathLike) -> Path:
     """
     p = Path(path)
     settings.validate()
-    text = HEADER + "\n" + dumps_toml(settings.to_dict(), _comments())
+    text = HEADER + "\n" + dumps_toml(settings.to_dict(), _comments(settings))
     try:
         if p.parent != Path(""):
             p.parent.mkdir(parents=True, exist_ok=True)
@@ -155,46 +136,50 @@ def save_settings(settings: SSOSettings, path: str | os.PathLike) -> Path:
 # ----------------------------------------------------------------------------------------------
 # Reading
 # ----------------------------------------------------------------------------------------------
-def _coerce(cls: type, data: dict[str, Any], prefix: str, path: Path) -> dict[str, Any]:
-    """Check TOML value types against the dataclass defaults; ints are accepted for floats."""
-    defaults = cls() if cls is BandSettings else SSOSettings()
+def _numbers(value: Any, n: int) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == n
+        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+    )
+
+
+def _whole(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _real(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+_VECTOR = (lambda v: _numbers(v, 3), "an array of 3 numbers", lambda v: [float(x) for x in v])
+
+# Per kind of setting: whether a TOML value is of that kind, what it should have been, and the
+# value as the settings take it (ints are accepted for numbers and become floats).
+_TOML_KINDS = {
+    Kind.SWITCH: (lambda v: isinstance(v, bool), "true or false", lambda v: v),
+    Kind.COUNT: (_whole, "a whole number", lambda v: v),
+    Kind.NUMBER: (_real, "a number", float),
+    Kind.CHOICE: (lambda v: isinstance(v, str), "a string", lambda v: v),
+    Kind.COLOUR: _VECTOR,
+    Kind.DIRECTION: _VECTOR,
+}
+
+
+def _coerce(defaults: Any, data: dict[str, Any], prefix: str, path: Path) -> dict[str, Any]:
+    """Check TOML value types against the declared settings of ``defaults`` (an instance)."""
     out = dict(data)
-    names = {f.name: f for f in dataclasses.fields(cls)}
-    for key, value in data.items():
-        if key not in names or (cls is SSOSettings and key in BANDS):
+    for spec in specs(defaults):
+        if spec.name not in data:
             continue  # unknown keys are reported by from_dict; bands are checked on their own
-        default = getattr(defaults, key)
-        label = f"{prefix}{key}"
-        if isinstance(default, enum.Enum):
-            ok = isinstance(value, str)
-            want = "a string"
-        elif isinstance(default, bool):
-            ok = isinstance(value, bool)
-            want = "true or false"
-        elif isinstance(default, int) or key == "samples":
-            ok = isinstance(value, int) and not isinstance(value, bool)
-            want = "a whole number"
-        elif isinstance(default, float) or (default is None and key == "dmax_abs"):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            if ok:
-                out[key] = float(value)
-            want = "a number"
-        elif isinstance(default, tuple):
-            ok = (
-                isinstance(value, list)
-                and len(value) == len(default)
-                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
-            )
-            if ok:
-                out[key] = [float(x) for x in value]
-            want = f"an array of {len(default)} numbers"
-        else:  # a new kind of field: left to SSOSettings to judge
-            ok, want = True, ""
-        if not ok:
+        value = data[spec.name]
+        ok, want, convert = _TOML_KINDS[spec.kind]
+        if not ok(value):
             raise SettingsError(
-                f"settings file '{path}': '{label}' = {value!r} is not {want}",
+                f"settings file '{path}': '{prefix}{spec.name}' = {value!r} is not {want}",
                 "fix that key or delete it to use the default",
             )
+        out[spec.name] = convert(value)
     return out
 
 
@@ -234,7 +219,8 @@ def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> S
         ) from None
 
     try:
-        data = _coerce(SSOSettings, data, "", p)
+        defaults = type(base)() if base is not None else SSOSettings()
+        data = _coerce(defaults, data, "", p)
         for band in BANDS:
             if band in data:
                 if not isinstance(data[band], dict):
@@ -242,8 +228,8 @@ def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> S
                         f"settings file '{p}': '{band}' must be a table",
                         f"write it as a [{band}] section",
                     )
-                data[band] = _coerce(BandSettings, data[band], f"{band}.", p)
-        return SSOSettings.from_dict(data, base).validate()
+                data[band] = _coerce(defaults.band(band), data[band], f"{band}.", p)
+        return type(defaults).from_dict(data, base).validate()
     except SettingsError as exc:
         if str(p) in exc.problem:
             raise

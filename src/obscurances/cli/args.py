@@ -9,15 +9,15 @@ text cannot disagree with the code.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import re
 
 from ..camera import Camera, check_fov
 from ..errors import EXIT_USER_ERROR
 from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..scene import Scene
-from ..settings import BANDS, PRESETS, BandSettings, SSOSettings
-from ..settings.fields import _range_text
+from ..settings import BANDS, PRESETS, SSOSettings, flag_name
+from ..settings.fields import Kind, SettingSpec, specs
+from ..settings.options import band_method, knobs
 from ..texture_files import POLICIES as TEXTURE_POLICIES
 
 DEFAULT_SCENE = "default"
@@ -58,98 +58,80 @@ def size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _describe(meta: dict, default: object) -> str:
-    unit = f" [{meta['unit']}]" if meta.get("unit") else ""
-    rng = _range_text(meta) if "lo" in meta else ""
-    rng = f", range {rng}" if rng else ""
-    return f"{meta['help']}{unit}{rng}; {_default_text(default)}".replace("%", "%%")
+def _flag_help(spec: SettingSpec, default: object) -> str:
+    return spec.describe(default).replace("%", "%%")
 
 
-def _default_text(default: object) -> str:
-    """The default as help text: "unset by default" for None, not "default None"."""
-    return "unset by default" if default is None else f"default {default}"
-
-
-def _add_band_arguments(parser: argparse.ArgumentParser, defaults: SSOSettings) -> None:
-    for band in BANDS:
-        group = parser.add_argument_group(f"{band}-frequency band")
-        bdef = defaults.band(band)
-        for f in dataclasses.fields(BandSettings):
-            if f.name == "enabled":
-                group.add_argument(
-                    f"--no-{band}",
-                    action="store_true",
-                    help=f"disable the {band} band (it counts as fully open)",
-                )
-                continue
-            kind = int if f.type == "int" else float  # counts: samples, resolution, filter_radius
-            group.add_argument(
-                f"--{band}-{f.name.replace('_', '-')}",
-                dest=f"{band}__{f.name}",
-                type=kind,
-                default=None,
-                metavar="N" if kind is int else "X",
-                help=_describe(f.metadata, getattr(bdef, f.name)),
-            )
-
-
-def _setting_argument(group, f: dataclasses.Field, default: object) -> None:
-    flag = f"--{f.name.replace('_', '-')}"
-    meta = f.metadata
-    if "choices" in meta:
+def _add_setting_flag(group, spec: SettingSpec, prefix: str, default: object) -> None:
+    """The flags of one declared setting: ``--low-angle X``, ``--transfer NAME``,
+    ``--temporal/--no-temporal``, and its off flag where it declares one (``--no-low``)."""
+    dest = f"{prefix}__{spec.name}" if prefix else spec.name
+    if spec.off_flag:
         group.add_argument(
-            flag,
-            choices=[m.name.lower() for m in meta["choices"]],
-            default=None,
-            help=f"{meta['help']}; default {default.name.lower()}",
+            spec.off_flag.format(prefix=prefix),
+            dest=f"{dest}__off",
+            action="store_true",
+            help=spec.off_help.format(prefix=prefix),
         )
-    elif "vector" in meta:
-        group.add_argument(
-            flag,
-            type=vec3,
-            default=None,
-            metavar="X,Y,Z",
-            help=f"{meta['help']}; default {','.join(f'{v:g}' for v in default)}",
-        )
-    elif isinstance(default, bool):
+        if spec.kind is Kind.SWITCH:  # a switch with an off flag has that flag alone
+            return
+    flag = flag_name(prefix, spec.name)
+    if spec.kind is Kind.SWITCH:
         # --x / --no-x: a setting that is on (by default or in a settings file) can be
         # switched off on the command line too.
         group.add_argument(
             flag,
+            dest=dest,
             action=argparse.BooleanOptionalAction,
             default=None,
-            # a help that already says when it is on (--temporal: on for sequences, off for a
-            # single frame) gets no second, contradicting "default off"
-            help=meta["help"]
-            if "by default" in meta["help"]
-            else f"{meta['help']}; default {'on' if default else 'off'}",
+            help=_flag_help(spec, default),
         )
-    elif isinstance(default, int):
-        group.add_argument(
-            flag,
-            type=int,
-            default=None,
-            metavar="N",
-            help=_describe(meta, default)
-            if "lo" in meta
-            else f"{meta['help']}; {_default_text(default)}",
-        )
-    else:
-        group.add_argument(
-            flag, type=float, default=None, metavar="X", help=_describe(meta, default)
-        )
+        return
+    kwargs = _FLAG_KINDS[spec.kind](spec)
+    group.add_argument(flag, dest=dest, default=None, help=_flag_help(spec, default), **kwargs)
 
 
-def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
-    """One flag per setting: ``--low-angle``, ``--transfer``, ``--no-bleeding`` …"""
-    defaults = SSOSettings()
-    _add_band_arguments(parser, defaults)
-    group = parser.add_argument_group("method and lighting")
-    for f in dataclasses.fields(SSOSettings):
-        if f.name not in BANDS:
-            _setting_argument(group, f, getattr(defaults, f.name))
-    group.add_argument("--no-bleeding", action="store_true", help="grey obscurance (--bleeding 0)")
-    group.add_argument("--no-direct", action="store_true", help="no direct light (--direct 0)")
+# How each kind of setting reads from the command line.
+_FLAG_KINDS = {
+    Kind.COUNT: lambda spec: {"type": int, "metavar": "N"},
+    Kind.NUMBER: lambda spec: {"type": float, "metavar": "X"},
+    Kind.CHOICE: lambda spec: {"choices": [m.name.lower() for m in spec.choices]},
+    Kind.COLOUR: lambda spec: {"type": vec3, "metavar": "R,G,B"},
+    Kind.DIRECTION: lambda spec: {"type": vec3, "metavar": "X,Y,Z"},
+}
+
+
+def _add_group(parser, title: str, defaults, prefix: str, shown: tuple) -> list:
+    """One group of flags, those of ``shown`` (the knobs in use at the defaults); returns the
+    declared settings left for the other methods' group."""
+    group = parser.add_argument_group(title)
+    rest = []
+    for spec in specs(defaults):
+        if spec.name in {s.name for s in shown}:
+            _add_setting_flag(group, spec, prefix, getattr(defaults, spec.name))
+        else:
+            rest.append((spec, prefix, getattr(defaults, spec.name)))
+    return rest
+
+
+def add_settings_arguments(
+    parser: argparse.ArgumentParser, settings_type: type[SSOSettings] = SSOSettings
+) -> None:
+    """One flag per declared setting (``--low-angle``, ``--transfer``, ``--no-bleeding`` ...),
+    grouped as ``--help`` shows them: each band's knobs and the method and lighting settings of
+    the default estimator (:func:`~obscurances.settings.options.knobs`), then a group of the
+    knobs only other estimators or low sources read, each saying which."""
+    defaults = settings_type()
+    rest = []
+    for band in BANDS:
+        title = f"{band}-frequency band (estimator {band_method(defaults, band).name.lower()})"
+        rest += _add_group(parser, title, defaults.band(band), band, knobs(defaults, band))
+    rest += _add_group(parser, "method and lighting", defaults, "", knobs(defaults))
+    others = parser.add_argument_group(
+        "knobs of the other estimators and low sources (--estimator, --low-source)"
+    )
+    for spec, prefix, default in rest:
+        _add_setting_flag(others, spec, prefix, default)
 
 
 def settings_from_args(
@@ -172,28 +154,25 @@ def settings_from_args(
         base = load_settings(args.settings, base)
     settings = base or SSOSettings()
     for band in BANDS:
-        changes = {}
-        for f in dataclasses.fields(BandSettings):
-            value = (
-                (False if getattr(args, f"no_{band}") else None)
-                if f.name == "enabled"
-                else getattr(args, f"{band}__{f.name}")
-            )
-            if value is not None:
-                changes[f.name] = value
+        changes = _flag_changes(args, settings.band(band), band)
         if changes:
             settings = settings.replace_band(band, **changes)
-    changes = {}
-    for f in dataclasses.fields(SSOSettings):
-        if f.name not in BANDS and getattr(args, f.name, None) is not None:
-            changes[f.name] = getattr(args, f.name)
-    if args.no_bleeding:
-        changes["bleeding"] = 0.0
-    if args.no_direct:
-        changes["direct"] = 0.0
+    changes = _flag_changes(args, settings, "")
     if sequence and base is None and getattr(args, "temporal", None) is None:
         changes["temporal"] = True
     return settings.replace(**changes).validate()
+
+
+def _flag_changes(args: argparse.Namespace, current, prefix: str) -> dict:
+    """The declared settings of ``current`` (a band's or the whole) that the flags give."""
+    changes = {}
+    for spec in specs(current):
+        dest = f"{prefix}__{spec.name}" if prefix else spec.name
+        if getattr(args, f"{dest}__off", False):
+            changes[spec.name] = False if spec.kind is Kind.SWITCH else 0.0
+        elif getattr(args, dest, None) is not None:
+            changes[spec.name] = getattr(args, dest)
+    return changes
 
 
 def add_scene_arguments(p: argparse.ArgumentParser) -> None:

@@ -7,28 +7,37 @@ from __future__ import annotations
 import dataclasses
 import enum
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
-
-import numpy as np
 
 from ..errors import SettingsError
 from .fields import (
     BANDS,
     Combine,
     Estimator,
+    Kind,
     LowSource,
+    Method,
     Pattern,
+    SettingSpec,
     Transfer,
-    _check_ranges,
-    _choice,
-    _knob,
-    setting_key,
+    Widget,
+    check_settings,
+    normalised,
+    setting,
+    specs,
 )
 
 # Largest filter half-width (band pixels): 2 x 16 + 1 taps per axis is already far beyond what
 # any band needs (the low band at 1/4 size and radius 16 spans 132 full-size pixels).
 FILTER_MAX_RADIUS = 16
+
+
+# Band knobs' methods: every estimator over the depth buffer reads the screen footprint; the voxel
+# tracer marches world-space rays (shaders/voxel_obscurance.frag) and reads the samples and the
+# limit angle, not the screen radius nor the horizon's slices.
+_SCREEN = tuple(Estimator)
+_SAMPLED = (Estimator.PAPER, Estimator.HEMISPHERE, LowSource.VOXELS)
 
 
 @dataclass(frozen=True)
@@ -37,94 +46,113 @@ class BandSettings:
 
     A band is the paper's algorithm run with its own acceptance cone, reach and screen footprint.
     ``dmax`` is relative to the scene's bounding-box diagonal so that any model renders sensibly
-    untouched; ``dmax_abs`` overrides it in world units.
+    untouched; ``dmax_abs`` overrides it in world units. Each field is declared once, with
+    :func:`~.fields.setting`: its flag, TOML key, check and panel widget all read that.
     """
 
-    enabled: bool = field(
-        default=True, metadata={"help": "compute this band (off: it counts as fully open)"}
+    enabled: bool = setting(
+        True,
+        "compute this band (off: it counts as fully open)",
+        off_flag="--no-{prefix}",
+        off_help="disable the {prefix} band (it counts as fully open)",
     )
-    angle: float = _knob(
+    angle: float = setting(
         60.0,
         "limit angle between S - P and P's normal: samples inside it count",
-        "degrees",
-        0.0,
-        90.0,
+        unit="degrees",
+        lo=0.0,
+        hi=90.0,
         lo_open=True,
+        widget=Widget.SLIDER,
     )
-    dmax: float = _knob(
+    dmax: float = setting(
         0.05,
         "reach d_max as a fraction of the scene's bounding-box diagonal",
-        "x diagonal",
-        0.0,
-        10.0,
+        unit="x diagonal",
+        lo=0.0,
+        hi=10.0,
         lo_open=True,
+        overridden_by="dmax_abs",
     )
-    dmax_abs: float | None = _knob(
-        None, "reach d_max in world units (overrides dmax)", "world units", 0.0, None, lo_open=True
+    dmax_abs: float | None = setting(
+        None,
+        "reach d_max in world units (overrides dmax)",
+        kind=Kind.NUMBER,
+        unit="world units",
+        lo=0.0,
+        lo_open=True,
+        widget=Widget.LENGTH,
     )
-    radius: float = _knob(
+    radius: float = setting(
         1.0,
         "screen sampling radius as a multiple of d_max projected at the pixel's depth",
-        "x projected d_max",
-        0.0,
-        8.0,
+        unit="x projected d_max",
+        lo=0.0,
+        hi=8.0,
         lo_open=True,
+        applies=_SCREEN,
     )
-    min_radius_px: float = _knob(2.0, "smallest screen sampling radius", "pixels", 1.0, 4096.0)
-    max_radius: float = _knob(
+    min_radius_px: float = setting(
+        2.0, "smallest screen sampling radius", unit="pixels", lo=1.0, hi=4096.0, applies=_SCREEN
+    )
+    max_radius: float = setting(
         0.25,
         "largest screen sampling radius as a fraction of image height",
-        "x height",
-        0.0,
-        4.0,
+        unit="x height",
+        lo=0.0,
+        hi=4.0,
         lo_open=True,
+        applies=_SCREEN,
     )
-    samples: int = _knob(
-        12, "samples per pixel (estimators paper and hemisphere)", "samples", 1, 256
+    samples: int = setting(
+        12,
+        "samples per pixel (estimators paper and hemisphere; rays of --low-source voxels)",
+        unit="samples",
+        lo=1,
+        hi=256,
+        applies=_SAMPLED,
     )
-    slices: int = _knob(
+    slices: int = setting(
         2,
         "screen-space slices per pixel, each a plane through the view vector (estimator horizon)",
-        "slices",
-        1,
-        16,
+        unit="slices",
+        lo=1,
+        hi=16,
+        applies=(Estimator.HORIZON,),
     )
-    steps: int = _knob(4, "samples per side of each slice (estimator horizon)", "steps", 1, 64)
-    resolution: int = _knob(
+    steps: int = setting(
+        4,
+        "samples per side of each slice (estimator horizon)",
+        unit="steps",
+        lo=1,
+        hi=64,
+        applies=(Estimator.HORIZON,),
+    )
+    resolution: int = setting(
         1,
         "compute the band at 1/N of the image size in each direction, then upsample it "
         "depth- and normal-aware (low frequencies need fewer pixels)",
-        "divisor",
-        1,
-        8,
+        unit="divisor",
+        lo=1,
+        hi=8,
     )
-    filter_radius: int = _knob(
+    filter_radius: int = setting(
         0,
         "half-width of the band's depth- and normal-aware smoothing filter, in the band's own "
         "pixels (0: off; 2 or more cancels the 4x4 rotation tile's pattern on a plane)",
-        "band pixels",
-        0,
-        FILTER_MAX_RADIUS,
+        unit="band pixels",
+        lo=0,
+        hi=FILTER_MAX_RADIUS,
     )
-    weight: float = _knob(1.0, "weight of this band in the 'mean' combination", "", 0.0, 100.0)
+    weight: float = setting(1.0, "weight of this band in the 'mean' combination", lo=0.0, hi=100.0)
 
     def validate(self, band: str) -> BandSettings:
-        for name in _INTEGER_FIELDS:
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
-                raise SettingsError(
-                    "{setting} must be an integer", "give a whole number", setting_key(band, name)
-                )
-        _check_ranges(self, band)
+        check_settings(self, band)
         return self
 
     def reach(self, diagonal: float) -> float:
         """d_max in world units for a scene of the given bounding-box diagonal."""
         return float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax) * diagonal
-
-
-# Band fields that are counts (whole numbers): annotated ``int``.
-_INTEGER_FIELDS = tuple(f.name for f in dataclasses.fields(BandSettings) if f.type == "int")
 
 
 # Default bands. The paper gives no numbers; the reaches follow its description of what each band
@@ -197,152 +225,138 @@ class SSOSettings:
     low: BandSettings = DEFAULT_LOW
     mid: BandSettings = DEFAULT_MID
     high: BandSettings = DEFAULT_HIGH
-    transfer: Transfer = field(
-        default=Transfer.SQRT,
-        metadata={
-            "help": "transfer function rho(d): sqrt (paper), linear, exp, ao",
-            "choices": Transfer,
-        },
+    transfer: Transfer = setting(
+        Transfer.SQRT,
+        "transfer function rho(d): sqrt (paper), linear, exp, ao",
+        choices=Transfer,
     )
-    estimator: Estimator = field(
-        default=Estimator.HORIZON,
-        metadata={
-            "help": "paper: mean over accepted samples; hemisphere: every sample counts, "
-            "open ones as 1; horizon: slices of the depth buffer with sector bitmasks, "
-            "consistent with the height-field reference",
-            "choices": Estimator,
-        },
+    estimator: Estimator = setting(
+        Estimator.HORIZON,
+        "paper: mean over accepted samples; hemisphere: every sample counts, "
+        "open ones as 1; horizon: slices of the depth buffer with sector bitmasks, "
+        "consistent with the height-field reference",
+        choices=Estimator,
     )
-    thickness: float = _knob(
+    thickness: float = setting(
         0.0,
         "assumed thickness of what the depth buffer shows, behind each visible point "
         "(estimator horizon; 0: thin shells, as the height-field reference assumes; large: "
         "solid, as horizon-based AO assumes)",
-        "x d_max",
-        0.0,
-        1000.0,
+        unit="x d_max",
+        lo=0.0,
+        hi=1000.0,
+        applies=(Estimator.HORIZON,),
     )
-    combine: Combine = field(
-        default=Combine.PRODUCT,
-        metadata={
-            "help": "band combination: product, min, mean (weighted by --BAND-weight)",
-            "choices": Combine,
-        },
+    combine: Combine = setting(
+        Combine.PRODUCT,
+        "band combination: product, min, mean (weighted by --BAND-weight)",
+        choices=Combine,
     )
-    pattern: Pattern = field(
-        default=Pattern.IGN,
-        metadata={
-            "help": "per-pixel sample pattern: tile (a repeated 4x4 table of rotations, as the "
-            "paper's random-number texture), hash (PCG2D hash of pixel, seed and band: rotation "
-            "and radius offset, no period), ign (interleaved gradient noise, Jimenez 2014)",
-            "choices": Pattern,
-        },
+    pattern: Pattern = setting(
+        Pattern.IGN,
+        "per-pixel sample pattern: tile (a repeated 4x4 table of rotations, as the "
+        "paper's random-number texture), hash (PCG2D hash of pixel, seed and band: rotation "
+        "and radius offset, no period), ign (interleaved gradient noise, Jimenez 2014)",
+        choices=Pattern,
     )
     # 0.5: the final image's error against a one-bounce reference (docs/quality.md, "Colour
     # bleeding", benchmarks/bleeding_choice.py) is lowest there, normalised.
-    bleeding: float = _knob(
+    bleeding: float = setting(
         0.5,
         "colour bleeding strength: 0 gives grey obscurance, 1 the occluder's full diffuse colour",
-        "",
-        0.0,
-        1.0,
+        lo=0.0,
+        hi=1.0,
+        off_flag="--no-bleeding",
+        off_help="grey obscurance (--bleeding 0)",
     )
-    normalize_bleeding: bool = field(
-        default=True,
-        metadata={
-            "help": "divide each occluder's colour by the scene's mean albedo (the average "
-            "reflectivity of Iones et al. 2003), so that a grey scene gives plain obscurance "
-            "and dark scenes are not darkened twice; off: the occluder's raw colour"
-        },
+    normalize_bleeding: bool = setting(
+        True,
+        "divide each occluder's colour by the scene's mean albedo (the average "
+        "reflectivity of Iones et al. 2003), so that a grey scene gives plain obscurance "
+        "and dark scenes are not darkened twice; off: the occluder's raw colour",
     )
-    bias: float = _knob(
+    bias: float = setting(
         0.002,
         "a sample must rise above P's tangent plane by this fraction of "
         "d_max (keeps flat surfaces from occluding themselves)",
-        "x d_max",
-        0.0,
-        0.5,
+        unit="x d_max",
+        lo=0.0,
+        hi=0.5,
+        widget=Widget.SLIDER,
     )
-    ambient: float = _knob(0.85, "ambient light intensity", "", 0.0, 16.0)
-    ambient_color: tuple[float, float, float] = field(
-        default=(1.0, 1.0, 1.0), metadata={"help": "ambient light colour, linear RGB", "vector": 3}
+    ambient: float = setting(0.85, "ambient light intensity", lo=0.0, hi=16.0)
+    ambient_color: tuple[float, float, float] = setting(
+        (1.0, 1.0, 1.0), "ambient light colour, linear RGB", kind=Kind.COLOUR
     )
-    direct: float = _knob(
-        0.35, "direct (directional, unshadowed) light intensity; 0 turns it off", "", 0.0, 16.0
+    direct: float = setting(
+        0.35,
+        "direct (directional, unshadowed) light intensity; 0 turns it off",
+        lo=0.0,
+        hi=16.0,
+        off_flag="--no-direct",
+        off_help="no direct light (--direct 0)",
     )
-    light_dir: tuple[float, float, float] = field(
-        default=(-0.4, 0.75, 0.55),
-        metadata={
-            "help": "direction toward the direct light in camera space (x right, y up, z back)",
-            "vector": 3,
-        },
+    light_dir: tuple[float, float, float] = setting(
+        (-0.4, 0.75, 0.55),
+        "direction toward the direct light in camera space (x right, y up, z back)",
+        kind=Kind.DIRECTION,
     )
-    background: tuple[float, float, float] = field(
-        default=(0.02, 0.022, 0.03),
-        metadata={"help": "background colour of the final image, linear RGB", "vector": 3},
+    background: tuple[float, float, float] = setting(
+        (0.02, 0.022, 0.03), "background colour of the final image, linear RGB", kind=Kind.COLOUR
     )
-    smooth_normals: bool = field(
-        default=False,
-        metadata={
-            "help": "use smooth vertex normals instead of flat per-face normals "
-            "(shows why the paper uses flat ones)"
-        },
+    smooth_normals: bool = setting(
+        False,
+        "use smooth vertex normals instead of flat per-face normals "
+        "(shows why the paper uses flat ones)",
     )
-    cull_back_faces: bool = field(
-        default=False,
-        metadata={
-            "help": "skip triangles that face away from the camera in the G-buffer (a closed "
-            "model's back half: less rasterisation); off by default, since single-sided open "
-            "geometry (banners, leaves, a lone wall) vanishes seen from behind"
-        },
+    cull_back_faces: bool = setting(
+        False,
+        "skip triangles that face away from the camera in the G-buffer (a closed "
+        "model's back half: less rasterisation); off by default, since single-sided open "
+        "geometry (banners, leaves, a lone wall) vanishes seen from behind",
     )
-    seed: int = field(default=0, metadata={"help": "seed of the sample pattern"})
-    temporal: bool = field(
-        default=False,
-        metadata={
-            "help": "temporal accumulation: blend each band with its history reprojected from "
-            "the previous frame (motion vectors), rejected where the surface is not the same "
-            "(disocclusion); the sample pattern turns every frame, so a still view converges "
-            "to many more samples; any change of settings, scene or size starts afresh. Off "
-            "for a single frame; on by default for sequences (view, animate, render --frames "
-            "N > 1) unless --no-temporal"
-        },
+    # The patterns use 32 bits of the seed: a larger one would wrap silently.
+    seed: int = setting(
+        0, "seed of the sample pattern", lo=0, hi=2**32, hi_open=True, widget=Widget.INPUT
     )
-    temporal_frames: int = _knob(
+    temporal: bool = setting(
+        False,
+        "temporal accumulation: blend each band with its history reprojected from "
+        "the previous frame (motion vectors), rejected where the surface is not the same "
+        "(disocclusion); the sample pattern turns every frame, so a still view converges "
+        "to many more samples; any change of settings, scene or size starts afresh",
+        default_text="off for a single frame; on by default for sequences (view, animate, "
+        "render --frames N > 1) unless --no-temporal",
+    )
+    temporal_frames: int = setting(
         16,
         "history length cap of temporal accumulation: the newest frame weighs at least 1/N "
         "(longer: smoother, slower to follow change)",
-        "frames",
-        1,
-        256,
+        unit="frames",
+        lo=1,
+        hi=256,
     )
-    low_source: LowSource = field(
-        default=LowSource.SCREEN,
-        metadata={
-            "help": "where the low band finds its occluders: screen (the depth buffer, one "
-            "layer) or voxels (a voxel grid of the whole scene made every frame and traced "
-            "with --low-samples cosine-weighted rays per pixel: occluders off screen and "
-            "behind the first surface count)",
-            "choices": LowSource,
-        },
+    low_source: LowSource = setting(
+        LowSource.SCREEN,
+        "where the low band finds its occluders: screen (the depth buffer, one "
+        "layer) or voxels (a voxel grid of the whole scene made every frame and traced "
+        "with --low-samples cosine-weighted rays per pixel: occluders off screen and "
+        "behind the first surface count)",
+        choices=LowSource,
     )
-    voxel_resolution: int = _knob(
+    voxel_resolution: int = setting(
         128,
         "cells along the longest side of the scene's voxel grid (--low-source voxels); "
         "GPU memory 4 bytes a cell",
-        "cells",
-        8,
-        512,
+        unit="cells",
+        lo=8,
+        hi=512,
+        applies=(LowSource.VOXELS,),
     )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "transfer", _choice(Transfer, self.transfer))
-        object.__setattr__(self, "estimator", _choice(Estimator, self.estimator))
-        object.__setattr__(self, "combine", _choice(Combine, self.combine))
-        object.__setattr__(self, "pattern", _choice(Pattern, self.pattern))
-        object.__setattr__(self, "low_source", _choice(LowSource, self.low_source))
-        for name in ("ambient_color", "light_dir", "background"):
-            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        for name, value in normalised(self).items():
+            object.__setattr__(self, name, value)
 
     def band(self, name: str) -> BandSettings:
         return getattr(self, name)
@@ -368,35 +382,7 @@ class SSOSettings:
     def validate(self) -> SSOSettings:
         for name in BANDS:
             self.band(name).validate(name)
-        n = self.temporal_frames
-        if not isinstance(n, (int, np.integer)) or isinstance(n, bool):
-            raise SettingsError(
-                "{setting} must be an integer", "give a whole number", "temporal_frames"
-            )
-        v = self.voxel_resolution
-        if not isinstance(v, (int, np.integer)) or isinstance(v, bool):
-            raise SettingsError(
-                "{setting} must be an integer", "give a whole number", "voxel_resolution"
-            )
-        s = self.seed  # the patterns use 32 bits of it: a larger seed would wrap silently
-        if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or not 0 <= s < 2**32:
-            raise SettingsError(
-                f"{{setting}} {s!r:.40} is not a whole number in [0, 2^32)",
-                "give e.g. {setting} 7",
-                "seed",
-            )
-        _check_ranges(self, "")
-        for name in ("ambient_color", "background"):
-            c = np.asarray(getattr(self, name))
-            if c.shape != (3,) or not np.isfinite(c).all() or (c < 0).any():
-                raise SettingsError(
-                    "{setting} must be three finite values >= 0", "give it as R,G,B", name
-                )
-        d = np.asarray(self.light_dir)
-        if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
-            raise SettingsError(
-                "{setting} must be a non-zero finite 3-vector", "give it as X,Y,Z", "light_dir"
-            )
+        check_settings(self, "")
         if not any(self.band(b).enabled for b in BANDS):
             raise SettingsError("every band is disabled", "enable at least one of low, mid, high")
         return self
@@ -438,7 +424,6 @@ class SSOSettings:
             base = cls.preset(data.pop("preset"))
         base = base or cls()
         known = {f.name for f in dataclasses.fields(cls)}
-        band_known = {f.name for f in dataclasses.fields(BandSettings)}
         kwargs: dict[str, Any] = {}
         for key, value in data.items():
             if key not in known:
@@ -447,6 +432,7 @@ class SSOSettings:
                     f"use one of {', '.join(sorted(known | {'preset'}))}",
                 )
             if key in BANDS:
+                band_known = {f.name for f in dataclasses.fields(base.band(key))}
                 bad = set(value) - band_known
                 if bad:
                     raise SettingsError(
@@ -475,3 +461,28 @@ PRESETS: dict[str, Any] = {"default": SSOSettings, "paper": _paper}
 
 def _default_band(name: str) -> BandSettings:
     return {"low": DEFAULT_LOW, "mid": DEFAULT_MID, "high": DEFAULT_HIGH}[name]
+
+
+def band_method(settings: SSOSettings, band: str) -> Method:
+    """What draws ``band`` under ``settings``: the estimator, or for the low band a low source
+    other than the screen (``--low-source voxels``)."""
+    if band == "low" and settings.low_source != LowSource.SCREEN:
+        return settings.low_source
+    return settings.estimator
+
+
+def knobs(settings: SSOSettings, band: str | None = None) -> tuple[SettingSpec, ...]:
+    """The settings that change what ``settings`` draw, in declaration order.
+
+    With ``band``: that band's knobs for the method drawing it (:func:`band_method`; the horizon
+    estimator reads ``slices`` and ``steps``, the paper's ``samples``). Without: the method and
+    lighting settings that some enabled band's method reads (``thickness`` only for the horizon
+    estimator, ``voxel_resolution`` only for the voxel low band). The one list ``--help``, the
+    viewer's panel and a notebook's widgets show; every declared setting keeps its flag and key.
+    """
+    if band is not None:
+        method = [band_method(settings, band)]
+        return tuple(s for s in specs(settings.band(band)) if s.applies_to(method))
+    # A list, not a set: Estimator.HORIZON == LowSource.AUTO as IntEnums (both 2).
+    methods = [band_method(settings, b) for b in BANDS if settings.band(b).enabled]
+    return tuple(s for s in specs(settings) if s.applies_to(methods))

@@ -1,25 +1,22 @@
-"""The ImGui panel of every setting (widgets chosen from the settings' field metadata, so a new
-setting appears here by itself) and the overlay of frame times and messages."""
+"""The ImGui panel of the settings (each drawn by the widget its declaration names,
+:class:`~obscurances.settings.fields.SettingSpec`, so a new setting appears here by itself; each
+band shows the knobs of the method drawing it) and the overlay of frame times and messages."""
 
 from __future__ import annotations
 
 import dataclasses
-import enum
 import time
 from typing import Any
 
 import numpy as np
 
 from ..errors import ObscuranceError
-from ..settings import BANDS, PRESETS, BandSettings, SSOSettings, flag_name
-from ..settings.fields import _range_text
+from ..settings import BANDS, PRESETS, SSOSettings, flag_name
+from ..settings.fields import LENGTH_SPAN, Kind, SettingSpec, Widget
+from ..settings.options import band_method, knobs
 from ..settings_io import load_settings, save_settings
 from .controls import ViewCamera
 from .modes import VIEW_MODES
-
-# Knobs whose slider is linear; every other wide range is logarithmic.
-_LINEAR_KNOBS = {"angle", "bleeding", "bias"}
-
 
 #: Pixels kept right of each widget for its label ("min radius px", "filter radius").
 LABEL_WIDTH = 104
@@ -38,14 +35,22 @@ def panel_width(window_width: int) -> int:
     return int(min(max(250, round(0.3 * window_width)), 380, max(window_width - 16, 100)))
 
 
-def _fmt(v: Any) -> str:
-    if isinstance(v, enum.Enum):
-        return v.name.lower()
-    if isinstance(v, tuple):
-        return ", ".join(f"{x:g}" for x in v)
-    if isinstance(v, float):
-        return f"{v:g}"
-    return "unset" if v is None else str(v)
+def panel_rows(settings: SSOSettings, band: str | None = None) -> list[tuple[str, SettingSpec]]:
+    """The rows a section of the panel draws, in order: ``(label, spec)`` for each setting of
+    :func:`~obscurances.settings.options.knobs` (a band's knobs for the method drawing it, or
+    the method and lighting settings in use); ``spec.widget`` says how the row is drawn."""
+    return [(spec.name.replace("_", " "), spec) for spec in knobs(settings, band)]
+
+
+def setting_flag(spec: SettingSpec, prefix: str) -> str:
+    """The flag a tooltip names: the off flag of a switch that has one (``--no-low``)."""
+    if spec.off_flag and spec.kind is Kind.SWITCH:
+        return spec.off_flag.format(prefix=prefix)
+    return flag_name(prefix, spec.name)
+
+
+# A unit as a slider's suffix ("" for one that only repeats the knob's name).
+_UNIT_SUFFIX = {"degrees": " deg", "pixels": " px"}
 
 
 class Panel:
@@ -54,41 +59,85 @@ class Panel:
 
     def __init__(self, app: Any, imgui: Any):
         self.app, self.imgui = app, imgui
-        self._bleeding_memory = app.settings.bleeding or 1.0
+        self._memory: dict[str, Any] = {}  # a strength's last value while switched off
+        self._reach = 0.0  # the band being drawn's reach, where its length widget starts
 
-    def _tooltip(self, meta: dict, default: Any, flag: str) -> None:
-        lines = [meta.get("help", "")]
-        if meta.get("unit"):
-            lines.append(f"unit: {meta['unit']}")
-        rng = _range_text(meta) if "lo" in meta else ""
-        if rng:
-            lines.append(f"range: {rng}")
-        lines.append(f"default: {_fmt(default)}")
+    def _tooltip(self, spec: SettingSpec, default: Any, flag: str) -> None:
+        lines = [spec.help]
+        if spec.unit:
+            lines.append(f"unit: {spec.unit}")
+        if spec.range_text():
+            lines.append(f"range: {spec.range_text()}")
+        lines.append(f"default: {spec.value_text(default)}")
+        if spec.applies_text():
+            lines.append(f"read by: {spec.applies_text()}")
         lines.append(f"flag: {flag}")
         self.imgui.set_item_tooltip("\n".join(lines))
 
-    def _knob(
-        self, label: str, name: str, value: Any, meta: dict, hi_default: float = 1.0
+    def _slider(
+        self, label: str, spec: SettingSpec, value: Any, lo: float, hi: float, log: bool
     ) -> tuple[bool, Any]:
-        """A slider over the field's documented range (logarithmic for wide ranges)."""
+        """A slider over [lo, hi] (logarithmic when ``log``), whole numbers for a count."""
         imgui = self.imgui
-        lo, hi = meta.get("lo"), meta.get("hi")
-        hi = hi if hi is not None else hi_default
-        log = name not in _LINEAR_KNOBS and (lo is None or lo <= 0 or hi / lo >= 100)
-        lo_eff = lo if lo is not None else 0.0
-        if meta.get("lo_open"):
-            lo_eff = hi * 1e-3 if log else lo_eff + hi * 1e-3
+        lo_eff = lo
+        if spec.lo_open:
+            lo_eff = hi * 1e-3 if log else lo + hi * 1e-3
         flags = imgui.SliderFlags_.always_clamp.value
         if log:
             flags |= (
                 imgui.SliderFlags_.logarithmic.value | imgui.SliderFlags_.no_round_to_format.value
             )
-        unit = {"degrees": " deg", "pixels": " px", "samples": ""}.get(meta.get("unit", ""), "")
-        if isinstance(value, int) and not isinstance(value, bool):
+        unit = _UNIT_SUFFIX.get(spec.unit, "")
+        if spec.kind is Kind.COUNT:
             return imgui.slider_int(label, int(value), int(lo_eff), int(hi), f"%d{unit}", flags)
         return imgui.slider_float(
             label, float(value), float(lo_eff), float(hi), f"%.4g{unit}", flags
         )
+
+    def _widget(self, label: str, spec: SettingSpec, value: Any, key: str) -> tuple[bool, Any]:
+        """One setting's widget, as its declaration names it; ``key`` keeps its memory."""
+        imgui, w = self.imgui, spec.widget
+        lo = spec.lo if spec.lo is not None else 0.0
+        if w is Widget.CHECKBOX:
+            return imgui.checkbox(label, value)
+        if w in (Widget.SLIDER, Widget.LOG_SLIDER):
+            return self._slider(label, spec, value, lo, spec.hi, w is Widget.LOG_SLIDER)
+        if w is Widget.INPUT:
+            changed, v = imgui.input_int(label, int(value))
+            return changed, int(min(max(v, lo), (spec.hi or 2**31) - (1 if spec.hi_open else 0)))
+        if w is Widget.COMBO:
+            items = [m.name.lower() for m in spec.choices]
+            changed, idx = imgui.combo(label, items.index(value.name.lower()), items)
+            return changed, spec.choices[items[idx].upper()]
+        if w is Widget.COLOUR:
+            changed, col = imgui.color_edit3(label, list(value), imgui.ColorEditFlags_.float.value)
+            return changed, tuple(float(x) for x in col)
+        if w is Widget.DIRECTION:
+            changed, vec = imgui.drag_float3(label, list(value), 0.01, -1.0, 1.0)
+            v = tuple(float(x) for x in vec)
+            return changed and float(np.linalg.norm(v)) > 1e-6, v
+        if w is Widget.STRENGTH:  # a switch that remembers the strength, and the strength
+            changed, on = imgui.checkbox(f"{label} on", value > 0)
+            if value > 0:
+                self._memory[key] = value
+            v = (self._memory.get(key) or spec.default or 1.0) if on else 0.0
+            imgui.begin_disabled(value <= 0)
+            c2, strength = self._slider(label, spec, value, lo, spec.hi, False)
+            imgui.end_disabled()
+            return changed or c2, v if changed else strength
+        return self._length(label, spec, value)
+
+    def _length(self, label: str, spec: SettingSpec, value: Any) -> tuple[bool, Any]:
+        """An optional length in world units: a switch, and a slider over LENGTH_SPAN scene
+        diagonals (starting at the band's reach when switched on)."""
+        diag = self.app.scene.diagonal
+        changed, on = self.imgui.checkbox(f"set {label}", value is not None)
+        if changed:
+            return True, (self._reach if on else None)
+        if value is None:
+            return False, None
+        lo, hi = LENGTH_SPAN[0] * diag, LENGTH_SPAN[1] * diag
+        return self._slider(label, dataclasses.replace(spec, lo_open=False), value, lo, hi, True)
 
     def draw(self) -> None:
         imgui = self.imgui
@@ -155,90 +204,42 @@ class Panel:
     def _band(self, band: str) -> None:
         imgui = self.imgui
         b = self.app.settings.band(band)
-        default = self.app.defaults.band(band)
+        method = band_method(self.app.settings, band).name.lower()
         imgui.set_next_item_open(band == "low", imgui.Cond_.first_use_ever.value)
-        if not imgui.collapsing_header(f"{band}-frequency band"):
+        if not imgui.collapsing_header(f"{band}-frequency band ({method})###{band}"):
             return
-        changes: dict[str, Any] = {}
-        for f in dataclasses.fields(BandSettings):
-            label = f"{f.name.replace('_', ' ')}##{band}"
-            value = getattr(b, f.name)
-            if f.name == "enabled":
-                changed, v = imgui.checkbox(f"enabled##{band}", value)
-                self._tooltip(f.metadata, default.enabled, f"--no-{band}")
-            elif f.name == "dmax_abs":
-                diag = self.app.scene.diagonal
-                changed, on = imgui.checkbox(f"absolute reach##{band}", value is not None)
-                self._tooltip(f.metadata, None, flag_name(band, f.name))
-                v = value
-                if changed:
-                    v = b.reach(diag) if on else None
-                if v is not None:
-                    meta = {**f.metadata, "lo": diag * 1e-4, "lo_open": False, "hi": diag * 10.0}
-                    c2, v = self._knob(label, f.name, float(v), meta)
-                    self._tooltip(f.metadata, None, flag_name(band, f.name))
-                    changed = changed or c2
-            else:
-                imgui.begin_disabled(f.name == "dmax" and b.dmax_abs is not None)
-                changed, v = self._knob(label, f.name, value, f.metadata)
-                imgui.end_disabled()
-                self._tooltip(f.metadata, getattr(default, f.name), flag_name(band, f.name))
-            if changed:
-                changes[f.name] = v
+        self._reach = b.reach(self.app.scene.diagonal)
+        changes = self._rows(b, self.app.defaults.band(band), band)
         if changes:
             self.app.apply(self.app.settings.replace_band(band, **changes))
-        imgui.text_disabled(f"reach {b.reach(self.app.scene.diagonal):.4g} world units")
+        imgui.text_disabled(f"reach {self._reach:.4g} world units")
 
     def _method(self) -> None:
-        """Every non-band setting, in declaration order, with a widget chosen by its type."""
+        """The method and lighting settings in use, in declaration order."""
         imgui = self.imgui
-        s, d = self.app.settings, self.app.defaults
         imgui.set_next_item_open(True, imgui.Cond_.first_use_ever.value)
         if not imgui.collapsing_header("method and lighting"):
             return
-        changes: dict[str, Any] = {}
-        for f in dataclasses.fields(SSOSettings):
-            if f.name in BANDS:
-                continue
-            name, meta, value = f.name, f.metadata, getattr(s, f.name)
-            label = name.replace("_", " ")
-            flag = flag_name("", name)
-            if name == "bleeding":  # an on/off switch that remembers the strength
-                changed, on = imgui.checkbox("colour bleeding", value > 0)
-                imgui.set_item_tooltip("off: grey obscurance (bleeding 0)\nflag: --no-bleeding")
-                if changed:
-                    if value > 0:
-                        self._bleeding_memory = value
-                    changes[name] = self._bleeding_memory if on else 0.0
-                imgui.begin_disabled(value <= 0)
-                changed, v = self._knob("strength", name, value, meta)
-                imgui.end_disabled()
-            elif "choices" in meta:
-                items = [m.name.lower() for m in meta["choices"]]
-                changed, idx = imgui.combo(label, items.index(value.name.lower()), items)
-                v = meta["choices"][items[idx].upper()]
-            elif isinstance(value, bool):
-                changed, v = imgui.checkbox(label, value)
-            elif "vector" in meta and ("colou" in meta["help"] or "color" in name):
-                flags = imgui.ColorEditFlags_.float.value
-                changed, col = imgui.color_edit3(label, list(value), flags)
-                v = tuple(float(x) for x in col)
-            elif "vector" in meta:
-                changed, vec = imgui.drag_float3(label, list(value), 0.01, -1.0, 1.0)
-                v = tuple(float(x) for x in vec)
-                changed = changed and float(np.linalg.norm(v)) > 1e-6
-            elif isinstance(value, int):
-                changed, v = imgui.input_int(label, value)
-                v = max(0, v)
-            elif "lo" in meta:
-                changed, v = self._knob(label, name, value, meta)
-            else:
-                continue
-            self._tooltip(meta, getattr(d, name), flag)
-            if changed:
-                changes[name] = v
+        changes = self._rows(self.app.settings, self.app.defaults, "")
         if changes:
-            self.app.apply(s.replace(**changes))
+            self.app.apply(self.app.settings.replace(**changes))
+
+    def _rows(self, current: Any, defaults: Any, band: str) -> dict[str, Any]:
+        """Draws the rows of :func:`panel_rows` for ``current`` (a band's settings or the
+        whole); returns the changed values."""
+        changes: dict[str, Any] = {}
+        for label, spec in panel_rows(self.app.settings, band or None):
+            value = getattr(current, spec.name)
+            overridden = (
+                bool(spec.overridden_by) and getattr(current, spec.overridden_by) is not None
+            )
+            self.imgui.begin_disabled(overridden)
+            changed, v = self._widget(f"{label}##{band}", spec, value, f"{band}.{spec.name}")
+            self.imgui.end_disabled()
+            self._tooltip(spec, getattr(defaults, spec.name), setting_flag(spec, band))
+            if changed:
+                changes[spec.name] = v
+        return changes
 
     def _file(self) -> None:
         imgui = self.imgui
