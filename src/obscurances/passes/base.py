@@ -28,6 +28,14 @@ GL_SRGB8_ALPHA8 = 0x8C43
 GL_IMAGE_2D = 0x904D
 
 
+def release_objects(*objects: object) -> None:
+    """Release each GL object given, skipping None (a target not made yet): the one release
+    loop of the passes."""
+    for obj in objects:
+        if obj is not None:
+            obj.release()  # type: ignore[attr-defined]
+
+
 def read_texture(texture: moderngl.Texture, components: int | None = None) -> np.ndarray:
     """(H, W, C) float32 copy of a float texture, top row first."""
     dtype = np.float16 if texture.dtype == "f2" else np.float32
@@ -140,22 +148,18 @@ class FullscreenPass:
 
     def release(self) -> None:
         """Free the output textures and framebuffer (a resize makes new ones)."""
-        for obj in (self.fbo, *self.outputs):
-            if obj is not None:
-                obj.release()
+        release_objects(self.fbo, *self.outputs)
         self.outputs = []
         self.fbo = None
 
     def forget_programs(self) -> None:
         """Drop the vertex arrays bound to programs about to be released (shader reload)."""
-        for vao in self._vaos.values():
-            vao.release()
+        release_objects(*self._vaos.values())
         self._vaos.clear()
 
     def release_all(self) -> None:
         """Free every GL object of this pass."""
         self.release()
         self.forget_programs()
-        for ubo in self.ubos:
-            ubo.release()
+        release_objects(*self.ubos)
         self.ubos = []

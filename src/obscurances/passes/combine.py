@@ -12,7 +12,7 @@ from ..settings import (
     CompositeConstants,
     combine_defines,
 )
-from .base import OBSCURANCE_DTYPE, FullscreenPass
+from .base import OBSCURANCE_DTYPE, FullscreenPass, release_objects
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
@@ -45,9 +45,8 @@ class CombinePass(FullscreenPass):
         super().__init__(ctx, programs)
 
     def release(self) -> None:
-        if self._without_bands is not None:
-            self._without_bands.release()
-            self._without_bands = None
+        release_objects(self._without_bands)
+        self._without_bands = None
         super().release()
 
     def render(

@@ -9,7 +9,14 @@ import numpy as np
 
 from .. import codecs
 from ..gl import ProgramCache
-from .base import MOTION_DTYPE, NORMAL_DTYPE, POSITION_DTYPE, FullscreenPass, read_texture
+from .base import (
+    MOTION_DTYPE,
+    NORMAL_DTYPE,
+    POSITION_DTYPE,
+    FullscreenPass,
+    read_texture,
+    release_objects,
+)
 from .gbuffer import GBufferPass
 
 
@@ -52,9 +59,7 @@ class DownsamplePass(FullscreenPass):
     normal = property(lambda self: self.outputs[1])
 
     def release(self) -> None:
-        for obj in (self._motion_fbo, self.motion):
-            if obj is not None:
-                obj.release()
+        release_objects(self._motion_fbo, self.motion)
         self.motion = self._motion_fbo = None
         super().release()
 

@@ -9,7 +9,7 @@ from ..settings import (
     FilterConstants,
     filter_defines,
 )
-from .base import OBSCURANCE_DTYPE, FullscreenPass
+from .base import OBSCURANCE_DTYPE, FullscreenPass, release_objects
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
@@ -38,9 +38,7 @@ class FilterPass(FullscreenPass):
         self._rows_fbo = self.ctx.framebuffer(color_attachments=[self._rows])
 
     def release(self) -> None:
-        for obj in (self._rows_fbo, self._rows):
-            if obj is not None:
-                obj.release()
+        release_objects(self._rows_fbo, self._rows)
         self._rows = self._rows_fbo = None
         super().release()
 

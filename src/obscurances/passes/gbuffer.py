@@ -10,7 +10,14 @@ import numpy as np
 from .. import codecs
 from ..gl import ProgramCache
 from ..scene import MeshPart, Scene
-from .base import GL_SRGB8_ALPHA8, MOTION_DTYPE, NORMAL_DTYPE, POSITION_DTYPE, write_texture
+from .base import (
+    GL_SRGB8_ALPHA8,
+    MOTION_DTYPE,
+    NORMAL_DTYPE,
+    POSITION_DTYPE,
+    release_objects,
+    write_texture,
+)
 
 
 @dataclass(eq=False)
@@ -303,25 +310,14 @@ class GBufferPass:
 
     def _release_parts(self) -> None:
         for gpu in self._parts:
-            for vao in gpu.vaos.values():
-                vao.release()
             buffers = [*gpu.positions, gpu.index, *(b for b, _, _ in gpu.attributes)]
-            for b in (*buffers, gpu.normals, gpu.texture):
-                if b is not None:
-                    b.release()
+            release_objects(*gpu.vaos.values(), *buffers, gpu.normals, gpu.texture)
         self._parts = []
 
     def _release_targets(self) -> None:
-        for obj in (
-            self._motion_fbo,
-            self.fbo,
-            self.position,
-            self.normal,
-            self.motion,
-            self.depth,
-        ):
-            if obj is not None:
-                obj.release()
+        release_objects(
+            self._motion_fbo, self.fbo, self.position, self.normal, self.motion, self.depth
+        )
         self.motion = self._motion_fbo = None
         self.size = None
 

@@ -9,7 +9,13 @@ from ..settings import (
     TemporalConstants,
     temporal_defines,
 )
-from .base import NORMAL_DTYPE, OBSCURANCE_DTYPE, POSITION_DTYPE, FullscreenPass
+from .base import (
+    NORMAL_DTYPE,
+    OBSCURANCE_DTYPE,
+    POSITION_DTYPE,
+    FullscreenPass,
+    release_objects,
+)
 from .downsample import DownsamplePass
 from .gbuffer import GBufferPass
 
@@ -53,8 +59,7 @@ class TemporalPass(FullscreenPass):
 
     def release(self) -> None:
         for outputs, fbo in self._sets:
-            for obj in (fbo, *outputs):
-                obj.release()
+            release_objects(fbo, *outputs)
         self._sets = []
         self.outputs, self.fbo = [], None
 
