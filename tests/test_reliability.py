@@ -179,6 +179,32 @@ def _gltf_image(uri: str) -> Callable[[Path], object]:
     return run
 
 
+def _linear_depth(tmp: Path):
+    """A linear depth buffer (2.7 .. 5.7, as another renderer's view depth) passed as window
+    depth, the default depth_kind."""
+    depth = np.linspace(2.7, 5.7, 64, dtype=np.float32).reshape(8, 8)
+    return compute_obscurances(depth=depth, projection=Camera((0, 0, 1), (0, 0, 0)).projection(1))
+
+
+def _slope(**changes) -> Callable[[Path], object]:
+    """compute_obscurances on an 8x8 slope one unit across (an extent to measure against)."""
+    y, x = np.mgrid[0:8, 0:8] / 7.0
+    position = np.stack([x - 0.5, y - 0.5, -2.0 - x], axis=-1)
+    return _own(position=position, **changes)
+
+
+def _textured_scene_memory(tmp: Path):
+    """check_memory of a tiny frame of a scene holding a 200000x200000 texture (a broadcast
+    view: no memory is taken to make it)."""
+    from obscurances.scene import MeshPart, Scene
+
+    part = MeshPart(
+        np.eye(3), np.array([[0, 1, 2]]), uvs=np.zeros((3, 2)), texture=np.zeros((1, 1, 4))
+    )
+    part.texture = np.broadcast_to(np.zeros(4, np.uint8), (200_000, 200_000, 4))
+    return check_memory((64, 48), scene=Scene([part]))
+
+
 def _compare(a: Callable[[Path], Path], b: Callable[[Path], Path] | None = None):
     from obscurances.compare import compare_maps
 
@@ -385,6 +411,11 @@ CASES: list[Case] = [
     Case("view-size-65536x10", 1, "view --size 65536x10 --frames 1",
          _cli("view", "plane", "--size", "65536x10", "--frames", "1"),
          "window size 65536x10 is outside", issue=23),
+    Case("api-window-depth-linear", 1,
+         "compute_obscurances(depth=D) with D a linear depth (2.7 .. 5.7), depth_kind default",
+         _linear_depth, 'pass depth_kind="linear"', issue=23),
+    Case("api-diagonal-huge", 1, "compute_obscurances(diagonal=1e30) with relative reaches",
+         _slope(diagonal=1e30), "leaves the screen", issue=23),
     Case("render-out-empty", 1, "render --out ''", _cli("render", "plane", "--out", ""),
          "--out is empty", issue=23),
     Case("animate-out-empty", 1, "animate --out ''", _cli("animate", "slide", "--out", ""),
@@ -413,6 +444,12 @@ CASES: list[Case] = [
          "the video was left incomplete", issue=23),
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
+    # issue 23, item 3: memory and bounds
+    Case("api-gbuffer-oversize", 3, "compute_obscurances(position of 200000x200000 pixels)",
+         _own(position=np.broadcast_to(np.array([0.0, 0.0, -1.0]), (200_000, 200_000, 3))),
+         "give a smaller size", issue=23),
+    Case("texture-memory", 3, "a scene holding a 200000x200000 texture, rendered at 64x48",
+         _textured_scene_memory, "of it for its textures", issue=23),
     # issue 23, item 4: misleading messages
     Case("out-dangling-link", 4, "render --out a link to a folder that does not exist",
          _cli("render", "plane", "--size", "8x8", "--out", "{tmp}/o",

@@ -32,7 +32,7 @@ from .gl import is_software
 from .maps import Maps
 from .renderer import Renderer
 from .scene import Scene
-from .settings import SSOSettings
+from .settings import BANDS, SSOSettings
 
 __all__ = ["check_memory", "compute_obscurances", "frame_camera", "render_scene"]
 
@@ -43,6 +43,16 @@ __all__ = ["check_memory", "compute_obscurances", "frame_camera", "render_scene"
 # frame_bytes_per_pixel) and kept above it, so the check refuses only what could not fit.
 HOST_BYTES_PER_PIXEL = 250
 SOFTWARE_BYTES_PER_PIXEL = 400
+# A texture's peak cost while it is uploaded and its mipmaps made, bytes per texel of the RGBA
+# image the loader keeps: benchmarks/reliability_bounds.py measures the peak resident growth
+# per texel (docs/bench/reliability_bounds.json, texture.rows[].extra_per_texel) and this is
+# kept above it (issue 23: a 4096x4096 texture took a 2-triangle scene from 0.2 to 1.2 GB).
+TEXTURE_BYTES_PER_TEXEL = 72
+# Relative reaches (a band's dmax, a fraction of the diagonal) are refused where the diagonal
+# given exceeds the visible points' extent by more than this: the bands' means stop falling
+# with the reach there and rise to an all-white map (benchmarks/reliability_bounds.py,
+# docs/bench/reliability_bounds.json, diagonal).
+MAX_DIAGONAL_RATIO = 100.0
 
 
 def frame_camera(scene: Scene, size: tuple[int, int] = (800, 600), fov: float = 45.0) -> Camera:
@@ -145,19 +155,31 @@ def _available_bytes() -> tuple[int, str]:
     return min(found, default=(1 << 62, "memory"))
 
 
-def check_memory(size: tuple[int, int], software: bool = True) -> int:
+def check_memory(size: tuple[int, int], software: bool = True, scene: Scene | None = None) -> int:
     """Refuse, before any work, a frame size whose memory need exceeds what is available.
 
-    ``software``: the GL targets live in host memory too (llvmpipe). Returns the estimate in
-    bytes; raises :class:`SettingsError` naming the size, the need and what is available.
+    ``software``: the GL targets live in host memory too (llvmpipe). ``scene``: its textures
+    count too (:data:`TEXTURE_BYTES_PER_TEXEL`). Returns the estimate in bytes; raises
+    :class:`SettingsError` naming the size, the need and what is available.
     """
     w, h = _check_size(size)
-    need = w * h * (SOFTWARE_BYTES_PER_PIXEL if software else HOST_BYTES_PER_PIXEL)
+    frame = w * h * (SOFTWARE_BYTES_PER_PIXEL if software else HOST_BYTES_PER_PIXEL)
+    texels = sum(
+        part.texture.shape[0] * part.texture.shape[1]
+        for part in (scene.parts if scene is not None else ())
+        if part.texture is not None
+    )
+    need = frame + texels * TEXTURE_BYTES_PER_TEXEL
     available, which = _available_bytes()
     if need > available:
-        side = math.isqrt(max(available, 0) * w * h // max(need, 1))
+        side = math.isqrt(max(available - need + frame, 0) * w * h // max(frame, 1))
+        textures = (
+            f" ({texels * TEXTURE_BYTES_PER_TEXEL / 2**30:.1f} GiB of it for its textures)"
+            if texels
+            else ""
+        )
         raise SettingsError(
-            f"size {w}x{h} needs about {need / 2**30:.1f} GiB of memory but "
+            f"size {w}x{h} needs about {need / 2**30:.1f} GiB of memory{textures} but "
             f"{max(available, 0) / 2**30:.1f} GiB is left under {which}",
             f"give a smaller size (about {side}x{side} fits) or free some memory",
         )
@@ -286,6 +308,7 @@ def compute_obscurances(
     :class:`~obscurances.renderer.Maps`; its ``view`` is the identity.
     """
     settings = _check_settings(settings)
+    _check_size_before_copy(position if depth is None else depth)
     if depth is not None:
         position, normal, albedo, mask = _depth_gbuffer(
             depth, depth_kind, projection, position, normal, albedo, mask
@@ -301,7 +324,7 @@ def compute_obscurances(
         position, normal, albedo, projection, mask
     )
     h, w = mask.shape
-    diagonal = _checked_diagonal(diagonal, position, mask)
+    diagonal = _checked_diagonal(diagonal, position, mask, settings)
     safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
     with _renderer(renderer) as r:
         check_memory((w, h), is_software(r.ctx))
@@ -358,18 +381,44 @@ def _checked_gbuffer(position, normal, albedo, projection, mask) -> tuple:
     return position, normal, albedo, projection, mask
 
 
-def _checked_diagonal(diagonal: object, position: np.ndarray, mask: np.ndarray) -> float:
-    """The scene scale: given, or the diagonal of the visible points' bounding box."""
-    if diagonal is None:
-        pts = position[mask]
-        diagonal = float(np.linalg.norm(pts.max(0) - pts.min(0))) or 1.0
-    diagonal = _real(diagonal, "diagonal")
+def _checked_diagonal(
+    diagonal: object, position: np.ndarray, mask: np.ndarray, settings: SSOSettings
+) -> float:
+    """The scene scale: given, or the diagonal of the visible points' bounding box. A given
+    one far beyond what is visible, with reaches relative to it, is refused
+    (:data:`MAX_DIAGONAL_RATIO`): those reaches leave the screen and read as open."""
+    pts = position[mask]
+    extent = float(np.linalg.norm(pts.max(0) - pts.min(0)))
+    given = diagonal is not None
+    diagonal = _real(diagonal, "diagonal") if given else extent or 1.0
     if not (math.isfinite(diagonal) and diagonal > 0):
         raise SettingsError(
             f"diagonal = {diagonal!r} must be a finite length > 0 (the scene's scale)",
             "pass the scene's bounding-box diagonal in world units, or leave it out",
         )
+    relative = [b for b in BANDS if settings.band(b).enabled and settings.band(b).dmax_abs is None]
+    if given and relative and extent > 0 and diagonal > MAX_DIAGONAL_RATIO * extent:
+        raise SettingsError(
+            f"diagonal = {diagonal:.3g} is {diagonal / extent:.3g} times the extent of the "
+            f"visible points ({extent:.3g}), beyond {MAX_DIAGONAL_RATIO:g}; the {relative[0]} "
+            "band's reach, a fraction of it, leaves the screen and the map reads all open",
+            "pass the diagonal in the units of position (or leave it out), or give the bands "
+            "absolute reaches (dmax_abs)",
+        )
     return diagonal
+
+
+def _check_size_before_copy(array: object) -> None:
+    """An (H, W, ...) G-buffer (or depth) whose frame would not fit in memory is refused from
+    its shape, before it is converted and copied (issue 23: two oversize calls took 192 s and
+    7.4 GB before the check came)."""
+    shape = getattr(array, "shape", None)
+    if (
+        isinstance(shape, tuple)
+        and len(shape) >= 2
+        and all(isinstance(n, numbers.Integral) and n > 0 for n in shape[:2])
+    ):
+        check_memory((int(shape[1]), int(shape[0])), software=False)  # the smaller estimate
 
 
 def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
@@ -381,9 +430,27 @@ def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
         raise SettingsError("both position and depth were given", "pass one of them")
     if projection is None:
         raise SettingsError("depth needs its projection", "pass projection= the (4, 4) matrix")
+    if kind == "window":
+        _check_window_depth(depth)
     g = gbuffer_from_depth(depth, projection, kind=kind, albedo=albedo)
     mask = g.mask if mask is None else np.asarray(mask, bool) & g.mask
     return g.position, g.normal if normal is None else normal, g.albedo, mask
+
+
+def _check_window_depth(depth: object) -> None:
+    """Window depth (a GL depth buffer) lies in [0, 1]; a linear depth buffer passed as window
+    depth gave a map that covered the background too, without a word (issue 23)."""
+    try:
+        d = np.asarray(depth, np.float64)
+    except (TypeError, ValueError):
+        return  # gbuffer_from_depth names what is wrong with it
+    finite = d[np.isfinite(d)]
+    if finite.size and (finite.min() < 0.0 or finite.max() > 1.0):
+        raise SettingsError(
+            f"depth has values from {finite.min():.3g} to {finite.max():.3g}, but window depth "
+            "(the default depth_kind) lies in [0, 1]",
+            'pass depth_kind="linear" for view depth (-z), or a GL depth buffer',
+        )
 
 
 def _array(value: object, name: str, channels: int | None, dtype=np.float32) -> np.ndarray:

@@ -31,7 +31,7 @@ def prepared_renderer(args: argparse.Namespace, scene):
 
     renderer = Renderer()
     renderer.check_size(args.size)
-    check_memory(args.size, is_software(renderer.ctx))  # before the work, not a MemoryError
+    check_memory(args.size, is_software(renderer.ctx), scene)  # before the work, textures too
     renderer.set_scene(scene)
     return renderer
 
