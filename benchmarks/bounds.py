@@ -50,10 +50,10 @@ from pathlib import Path
 
 import common
 import numpy as np
-from toolkit import ROOT, git_state, loadavg, md_table
+from toolkit import ROOT, git_state, loadavg, md_table, read_json, write_json
 
 from obscurances import Camera, Renderer
-from obscurances.compare import map_metrics, to_json
+from obscurances.compare import map_metrics
 from obscurances.settings import BANDS
 from obscurances.trace import (
     _heightfield_tracer,
@@ -675,7 +675,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     json_path = args.out / "bench" / "bounds.json"
     if args.report_only:
-        report = write_report(json.loads(json_path.read_text()), args.out / "bounds.md")
+        report = write_report(read_json(json_path), args.out / "bounds.md")
         print(f"bounds: wrote {report} from {json_path}")
         return 0
     renderer = Renderer()
@@ -690,11 +690,10 @@ def main(argv=None) -> int:
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
     }
     result = {"meta": meta, "scenes": []}
-    json_path.parent.mkdir(parents=True, exist_ok=True)
     for name in args.scenes:
         result["scenes"].append(run_scene(name, args, renderer))
         meta["loadavg_end"] = loadavg()
-        json_path.write_text(to_json(result) + "\n")
+        write_json(json_path, result, indent=2)
     report = write_report(result, args.out / "bounds.md")
     print(f"bounds: wrote {json_path} and {report}")
     return 0

@@ -25,6 +25,7 @@ mutation survived or no longer applies (issue 14, item 12).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
 import shutil
@@ -448,63 +449,71 @@ def _first_failure(output: str) -> str:
     return m.group(1) if m else output.strip().splitlines()[-1][:200] if output.strip() else ""
 
 
+@contextlib.contextmanager
+def _copy(commit: str, mutation: Mutation | None = None):
+    """A fresh copy of ``commit`` (``mutation`` applied) and the environment that imports it,
+    removed afterwards; raises MutationError where the mutation does not fit or the copy is
+    not what gets imported."""
+    name = mutation.name if mutation else "baseline"
+    folder = Path(tempfile.mkdtemp(prefix=f"mutation-{name}-"))
+    try:
+        _copy_head(folder, commit)
+        if mutation is not None:
+            apply(mutation, folder)
+        env = _env(folder)
+        _check_import(folder, env)
+        yield folder, env
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_baseline(chosen: list[Mutation], commit: str, timeout: float) -> dict:
     """HEAD unmutated must pass the tests the mutations name (else no verdict means anything)."""
     t0 = time.monotonic()
-    folder = Path(tempfile.mkdtemp(prefix="mutation-baseline-"))
     try:
-        _copy_head(folder, commit)
-        env = _env(folder)
-        _check_import(folder, env)
-        named = sorted({t for m in chosen for t in m.tests if (folder / t).exists()})
-        code, output = _pytest(folder, env, named, timeout) if named else (0, "")
+        with _copy(commit) as (folder, env):
+            named = sorted({t for m in chosen for t in m.tests if (folder / t).exists()})
+            code, output = _pytest(folder, env, named, timeout) if named else (0, "")
         verdict = "passed" if code == 0 else "failed"
         detail = "" if code == 0 else _first_failure(output)
     except MutationError as exc:
         verdict, detail, named = "failed", str(exc), []
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
-    return {
-        "verdict": verdict,
-        "detail": detail,
-        "tests": named,
-        "seconds": round(time.monotonic() - t0, 1),
-    }
+    seconds = round(time.monotonic() - t0, 1)
+    return {"verdict": verdict, "detail": detail, "tests": named, "seconds": seconds}
+
+
+def _verdict(folder: Path, env: dict, mutation: Mutation, goldens: bool, timeout: float) -> dict:
+    """The suite on a mutated copy: the tests the mutation names first, then the rest."""
+    ignore = [] if goldens else ["--ignore=tests/test_golden.py"]
+    first = [t for t in mutation.tests if (folder / t).exists()]
+    rounds = [first] if first else []
+    rounds.append([*ignore, *(f"--ignore={t}" for t in first), "tests"])
+    for args in rounds:
+        code, output = _pytest(folder, env, args, timeout)
+        output = output.replace(f"{folder}/", "")  # paths relative to the copy, as in the repo
+        if code in (1, 2):
+            return {
+                "verdict": "caught",
+                "caught_by": _first_failure(output),
+                "saw": _assertion(output),
+            }
+        if code != 0:
+            return {
+                "verdict": "error",
+                "caught_by": f"pytest exit {code}: {_first_failure(output)}",
+            }
+    return {"verdict": "survived", "caught_by": ""}
 
 
 def run_one(mutation: Mutation, commit: str, goldens: bool, timeout: float) -> dict:
     t0 = time.monotonic()
-    result = {
-        "name": mutation.name,
-        "why": mutation.why,
-        "files": sorted({e[0] for e in mutation.edits}),
-    }
-    folder = Path(tempfile.mkdtemp(prefix=f"mutation-{mutation.name}-"))
+    files = sorted({e[0] for e in mutation.edits})
+    result = {"name": mutation.name, "why": mutation.why, "files": files}
     try:
-        _copy_head(folder, commit)
-        apply(mutation, folder)
-        env = _env(folder)
-        _check_import(folder, env)
-        ignore = [] if goldens else ["--ignore=tests/test_golden.py"]
-        first = [t for t in mutation.tests if (folder / t).exists()]
-        rounds = [first] if first else []
-        rounds.append([*ignore, *(f"--ignore={t}" for t in first), "tests"])
-        verdict, caught_by = "survived", ""
-        for args in rounds:
-            code, output = _pytest(folder, env, args, timeout)
-            output = output.replace(f"{folder}/", "")  # paths relative to the copy, as in the repo
-            if code in (1, 2):
-                verdict, caught_by = "caught", _first_failure(output)
-                result["saw"] = _assertion(output)
-                break
-            if code != 0:
-                verdict, caught_by = "error", f"pytest exit {code}: {_first_failure(output)}"
-                break
-        result.update(verdict=verdict, caught_by=caught_by)
+        with _copy(commit, mutation) as (folder, env):
+            result.update(_verdict(folder, env, mutation, goldens, timeout))
     except MutationError as exc:
         result.update(verdict="no longer applies", caught_by=str(exc))
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
     result["seconds"] = round(time.monotonic() - t0, 1)
     return result
 

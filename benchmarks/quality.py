@@ -79,7 +79,6 @@ import datetime
 import enum
 import itertools
 import json
-import math
 import os
 import platform
 import shutil
@@ -101,10 +100,10 @@ from common import (
 )
 from quality_record import FILTER_TRY, METRIC_MAPS
 from quality_report import write_report
-from toolkit import git_state, loadavg, log, log_to, palette_png
+from toolkit import git_state, loadavg, log, log_to, palette_png, read_json, write_json
 
 from obscurances import Renderer, SSOSettings
-from obscurances.compare import compare_maps, to_json, write_figures
+from obscurances.compare import compare_maps, write_figures
 from obscurances.settings import BANDS, Pattern
 from obscurances.trace import combine_bands, trace_reference
 
@@ -566,31 +565,18 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
     return record
 
 
-def _significant(obj, digits: int = JSON_DIGITS):
-    """``obj`` with every float rounded to ``digits`` significant digits (the report prints at
-    most four decimals of metrics in [0, 1] and one of milliseconds)."""
-    if isinstance(obj, float):
-        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else obj
-    if isinstance(obj, dict):
-        return {k: _significant(v, digits) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_significant(v, digits) for v in obj]
-    return obj
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     out: Path = args.out
     log_to(args.log)
     json_path = out / JSON_NAME
     if args.report_only:
-        result = json.loads(json_path.read_text())
+        result = read_json(json_path)
         report = write_report(result, out)
         log(f"quality: wrote {report} from {json_path}")
         return 0
     img_dir = out / "img"
     img_dir.mkdir(parents=True, exist_ok=True)
-    json_path.parent.mkdir(parents=True, exist_ok=True)
     renderer = Renderer()
     started = time.perf_counter()
     meta = {
@@ -632,9 +618,9 @@ def main(argv=None) -> int:
     def save() -> None:
         result["meta"]["seconds"] = time.perf_counter() - started
         # Compact: the raw numbers of nine scenes run to megabytes when indented, and to half
-        # as much again with every float's 17 digits.
-        compact = json.dumps(_significant(json.loads(to_json(result))), separators=(",", ":"))
-        json_path.write_text(compact + "\n")
+        # as much again with every float's 17 digits (the report prints at most four decimals
+        # of metrics in [0, 1] and one of milliseconds).
+        write_json(json_path, result, indent=None, digits=JSON_DIGITS)
 
     for name in args.scenes:
         scenes.append(run_scene(name, args, renderer, img_dir))

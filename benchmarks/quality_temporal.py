@@ -52,7 +52,7 @@ from pathlib import Path
 import common
 import numpy as np
 from quality_temporal_report import GHOST_WINDOWS, section
-from toolkit import git_state, log, shown_command
+from toolkit import git_state, log, read_json, shown_command, write_json
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still
@@ -587,19 +587,12 @@ def run(renderer: Renderer, args, log=print, references: dict | None = None) -> 
         f"temporal: scenes {', '.join(o.scenes)}; flicker on {', '.join(o.flicker_scenes)}; "
         f"animations {', '.join(o.animations)}; {o.size[0]}x{o.size[1]}, {o.spp} spp"
     )
+    # The scenes and animations have records of their own; the folder and threads are not
+    # what the numbers depend on.
+    listed = ("scenes", "models", "threads", "flicker_scenes", "animations")
     result = {
         "meta": {
-            "size": list(o.size),
-            "spp": o.spp,
-            "rounds": o.rounds,
-            "frames": o.frames,
-            "converged_samples": o.converged_samples,
-            "multipliers": list(o.multipliers),
-            "flicker_frames": o.flicker_frames,
-            "fps": o.fps,
-            "anim_frames": o.anim_frames,
-            "cost_scenes": list(o.cost_scenes),
-            "quick": o.quick,
+            **{k: v for k, v in dataclasses.asdict(o).items() if k not in listed},
             "gl_renderer": renderer.ctx.info["GL_RENDERER"],
             "defaults": common.describe(common.paper_centre()),
             "temporal_frames": int(common.paper_centre().temporal_frames),
@@ -643,7 +636,7 @@ def main(argv=None) -> int:
     if args.report_only and args.out is None:
         raise SystemExit("quality_temporal.py: --report-only needs --out")
     if args.report_only:
-        result = json.loads((args.out / JSON_FILE).read_text())
+        result = read_json(args.out / JSON_FILE)
     else:
         result = run(Renderer(), args, log=log)
         result["meta"].update(
@@ -653,8 +646,7 @@ def main(argv=None) -> int:
             git=git_state(),
         )
         if args.out is not None:  # the numbers first, whatever follows
-            args.out.mkdir(parents=True, exist_ok=True)
-            (args.out / JSON_FILE).write_text(json.dumps(result, separators=(",", ":")) + "\n")
+            write_json(args.out / JSON_FILE, result, indent=None)
     text = "\n".join(section(result)) + "\n"
     print(text)
     if args.out is not None:

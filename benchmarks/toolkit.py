@@ -141,34 +141,37 @@ def finished(record: dict) -> dict:
     return record
 
 
-def _plain(x: Any):
-    """JSON for NumPy's scalars and arrays (anything with ``tolist``), and paths."""
+def plain(x: Any, digits: int | None = None):
+    """``x`` as strict JSON values: NumPy scalars and arrays as numbers and lists, paths
+    :func:`shown`, an infinite float as "inf" or "-inf" and NaN as null (as
+    :func:`obscurances.compare.to_json`), floats rounded to ``digits`` significant digits where
+    given."""
+    if isinstance(x, dict):
+        return {k: plain(v, digits) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [plain(v, digits) for v in x]
     if hasattr(x, "tolist"):
-        return x.tolist()
+        return plain(x.tolist(), digits)
     if isinstance(x, os.PathLike):
         return shown(x)
-    raise TypeError(f"{type(x).__name__} is not JSON")
+    if isinstance(x, float) and not math.isfinite(x):
+        return "inf" if x > 0 else ("-inf" if x < 0 else None)
+    if isinstance(x, float) and digits:
+        return float(f"{x:.{digits}g}")
+    return x
 
 
-def write_json(path: Path, record, indent: int = 1, sort_keys: bool = False) -> Path:
-    """Write ``record`` as JSON (NaN as null) with a final newline, whole or not at all (a
-    temporary file beside it, renamed over it); makes the folder. Returns ``path``."""
-    text = json.dumps(_nan_to_none(record), indent=indent, sort_keys=sort_keys, default=_plain)
+def write_json(path: Path, record, indent: int | None = 1, sort_keys: bool = False, digits=None):
+    """Write ``record`` (:func:`plain`, floats to ``digits`` significant digits where given) as
+    JSON with a final newline, ``indent=None`` compact, whole or not at all (a temporary file
+    beside it, renamed over it); makes the folder. Returns ``path``."""
+    seps = (",", ":") if indent is None else None
+    text = json.dumps(plain(record, digits), indent=indent, sort_keys=sort_keys, separators=seps)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text + "\n")
     tmp.replace(path)
     return path
-
-
-def _nan_to_none(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _nan_to_none(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_nan_to_none(v) for v in x]
-    return x
 
 
 def read_json(path: Path):
