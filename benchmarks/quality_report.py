@@ -768,19 +768,14 @@ def write_report(result: dict, out: Path) -> Path:
     lines += scene_sections(result)
     path = out / "quality.md"
     path.write_text("\n".join(lines) + "\n")
-    # The verdicts other reports quote (docs/performance.md, issue 4's target 2), small and
-    # readable beside the raw record.
-    summary = {
-        "command": meta["command"],
-        "date": meta["date"],
-        "git": meta.get("git", {}),
-        "defaults": meta["defaults"],
-        "max_loss": MULTIRES_MAX_LOSS,
-        "issue4_target2": {
-            est: {"holds": held, "scenes": n, "loss": losses[est]}
-            for est, (held, n) in multires.items()
-        },
-        "recommended": recommended,
-    }
-    write_json(out / SUMMARY_NAME, summary)
+    write_verdicts(meta, losses, multires, recommended, out / SUMMARY_NAME)
     return path
+
+
+def write_verdicts(meta: dict, losses: dict, multires: dict, recommended, path: Path) -> None:
+    """The verdicts other reports quote (docs/performance.md, issue 4's target 2), small and
+    readable beside the raw record."""
+    target2 = {e: {"holds": h, "scenes": n, "loss": losses[e]} for e, (h, n) in multires.items()}
+    keep = ("command", "date", "git", "defaults")
+    summary = {**{k: meta.get(k, {}) for k in keep}, "max_loss": MULTIRES_MAX_LOSS}
+    write_json(path, {**summary, "issue4_target2": target2, "recommended": recommended})
