@@ -205,6 +205,43 @@ def _textured_scene_memory(tmp: Path):
     return check_memory((64, 48), scene=Scene([part]))
 
 
+def _forged_npz(tmp: Path) -> Path:
+    """A 500-byte maps.npz whose 'obscurance' declares a (100000, 100000) float32 array."""
+    import zipfile
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f4", "fortran_order": False, "shape": (100_000, 100_000)}
+    )
+    with zipfile.ZipFile(tmp / "forged.npz", "w") as archive:
+        archive.writestr("obscurance.npy", header.getvalue() + bytes(16))
+        archive.writestr("mask.npy", _npy_bytes(np.ones((8, 8), bool)))
+    return tmp / "forged.npz"
+
+
+def _npy_bytes(a: np.ndarray) -> bytes:
+    data = io.BytesIO()
+    np.save(data, a)
+    return data.getvalue()
+
+
+def _reference(make: Callable[[Path], Path], scene: str | None = None):
+    """``view --reference FILE``'s reader (and, with ``scene``, the camera it gives)."""
+    from obscurances.loaders import load_scene
+    from obscurances.viewer.reference import ReferenceMaps
+
+    def run(tmp: Path):
+        reference = ReferenceMaps(make(tmp))
+        return reference.camera(load_scene(scene)) if scene else reference
+
+    return run
+
+
+def _nan_camera(tmp: Path) -> Path:
+    view = np.full((4, 4), np.nan)
+    return _npz("nan-camera.npz", **_maps(0.5), view=view, projection=np.eye(4))(tmp)
+
+
 def _compare(a: Callable[[Path], Path], b: Callable[[Path], Path] | None = None):
     from obscurances.compare import compare_maps
 
@@ -444,6 +481,19 @@ CASES: list[Case] = [
          "the video was left incomplete", issue=23),
     Case("gltf-outside", 10, "glTF whose buffer is '../data.bin'",
          lambda tmp: _gltf_outside(tmp), "refers to a file outside its folder"),
+    # issue 23, item 2: tracebacks left
+    Case("view-reference-npy", 2, "view --reference maps.npy", _reference(_npy),
+         "is not a readable .npz", issue=23),
+    Case("view-reference-truncated", 2, "view --reference on a truncated .npz",
+         _reference(_truncated_npz), "is not a readable .npz", issue=23),
+    Case("view-reference-empty", 2, "view --reference on an empty .npz",
+         _reference(_file("empty.npz", b"")), "is not a readable .npz", issue=23),
+    Case("view-reference-forged", 2, "view --reference on a 500-byte npz declaring 37 GiB",
+         _reference(_forged_npz), "declares shape (100000, 100000)", issue=23),
+    Case("compare-forged", 2, "compare on a 500-byte npz declaring (100000, 100000)",
+         _compare(_forged_npz), "declares shape (100000, 100000)", issue=23),
+    Case("view-reference-nan-camera", 2, "view --reference whose camera matrices are NaN",
+         _reference(_nan_camera, "plane"), "camera (view, projection) with NaN", issue=23),
     # issue 23, item 3: memory and bounds
     Case("api-gbuffer-oversize", 3, "compute_obscurances(position of 200000x200000 pixels)",
          _own(position=np.broadcast_to(np.array([0.0, 0.0, -1.0]), (200_000, 200_000, 3))),

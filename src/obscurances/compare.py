@@ -70,6 +70,8 @@ def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
                 f"{label} file '{path}' {what}", "give the path of a maps.npz or reference.npz"
             )
         try:
+            if zipfile.is_zipfile(path):
+                _check_members(path, label)
             loaded = np.load(path, allow_pickle=False)
             if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy array
                 raise ValueError("a single .npy array")
@@ -91,6 +93,31 @@ def load_maps(source: Any, label: str = "maps") -> dict[str, np.ndarray]:
         f"cannot read {label} from a {type(source).__name__}",
         "pass a .npz path, an NpzFile, a dict of arrays or a Maps",
     )
+
+
+def _check_members(path: Path, label: str) -> None:
+    """Refuse an .npz whose arrays declare more bytes than they hold, from their headers and
+    before anything is allocated (issue 23: a 494-byte file declaring (100000, 100000) made
+    NumPy allocate 37 GiB and fail with a traceback). The header format is NumPy's NEP 1 (the
+    .npy format, versions 1 to 3); a member's stored size is its zip entry's uncompressed size."""
+    fmt = np.lib.format
+    with zipfile.ZipFile(path) as archive:
+        for info in archive.infolist():
+            if not info.filename.endswith(".npy"):
+                continue
+            with archive.open(info) as f:
+                version = fmt.read_magic(f)
+                read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+                shape, _fortran, dtype = read(f)
+                holds = info.file_size - f.tell()
+            declared = math.prod(int(n) for n in shape) * dtype.itemsize
+            if declared > holds:
+                raise ObscuranceError(
+                    f"{label} file '{path}': array '{info.filename[:-4]}' declares shape "
+                    f"{tuple(shape)} ({declared / 2**30:.3g} GiB) but holds {max(holds, 0)} bytes",
+                    "the file is cut short or forged; give a maps.npz or reference.npz written "
+                    "by obscurances",
+                )
 
 
 def _pair(a: Any, b: Any, names: Sequence[str]) -> tuple[dict, dict, np.ndarray]:

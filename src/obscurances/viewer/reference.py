@@ -20,19 +20,10 @@ class ReferenceMaps:
     ``mask`` (H, W), ``view`` and ``projection`` (4, 4) of the camera it was traced from."""
 
     def __init__(self, path: str | os.PathLike):
+        from ..compare import load_maps
+
         p = Path(path)
-        try:
-            with np.load(p, allow_pickle=False) as data:
-                arrays = {k: np.asarray(data[k]) for k in data.files}
-        except FileNotFoundError:
-            raise ObscuranceError(
-                f"reference file '{p}' does not exist", "check the path"
-            ) from None
-        except (OSError, ValueError) as exc:
-            raise ObscuranceError(
-                f"reference file '{p}' is not a NumPy .npz file ({exc})",
-                "pass a maps.npz written by 'obscurances render'",
-            ) from None
+        arrays = load_maps(p, "reference")  # compare's reader: headers checked, one line each
         obs = arrays.get("obscurance")
         if obs is None or obs.ndim != 2 or not np.issubdtype(obs.dtype, np.number):
             raise ObscuranceError(
@@ -47,23 +38,33 @@ class ReferenceMaps:
             if mask is not None and mask.shape == obs.shape
             else np.ones(obs.shape, bool)
         )
-        self.view = arrays.get("view")
-        self.projection = arrays.get("projection")
-        if self.view is not None and self.view.shape != (4, 4):
-            self.view = None
-        if self.projection is not None and self.projection.shape != (4, 4):
-            self.projection = None
+        self.view, self.projection = _matrix(arrays.get("view")), _matrix(arrays.get("projection"))
 
     @property
     def size(self) -> tuple[int, int]:
         return self.obscurance.shape[1], self.obscurance.shape[0]
 
     def camera(self, scene: Scene) -> Camera | None:
+        """The camera the reference was traced from (None when it has no matrices); matrices
+        with NaN or infinite entries are the file's fault, not the --eye's (issue 23)."""
         if self.view is None or self.projection is None:
             return None
+        if not (np.isfinite(self.view).all() and np.isfinite(self.projection).all()):
+            raise ObscuranceError(
+                f"reference file '{self.path}' has a camera (view, projection) with NaN or "
+                "infinite entries",
+                "re-render the reference, or give the camera with --eye and --target",
+            )
         eye = -self.view[:3, :3].T @ self.view[:3, 3]
         dist = float(np.dot(scene.bounds.mean(axis=0) - eye, -self.view[2, :3]))
         return camera_from_matrices(self.view, self.projection, dist if dist > 0 else 1.0)
+
+
+def _matrix(value: Any) -> np.ndarray | None:
+    """A (4, 4) numeric camera matrix of the reference, or None."""
+    if value is None or np.shape(value) != (4, 4) or not np.issubdtype(value.dtype, np.number):
+        return None
+    return np.asarray(value, np.float64)
 
 
 def reference_stats(renderer: Any, ref: ReferenceMaps, size: tuple[int, int]) -> str:
