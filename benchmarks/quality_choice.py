@@ -257,15 +257,9 @@ def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
             wins += min(per, key=per.get) == comb
         norm[comb] = geomean(vals)
         occs = [rec["reference"]["occlusion"][comb]["obscurance"] for rec in scenes]
-        rows.append(
-            [
-                f"`{comb}`" + (" (current)" if comb == comb_d else ""),
-                fmt(statistics.mean(occs)),
-                fmt(norm[comb], 3),
-                fmt(statistics.mean(ssim), 3),
-                f"{wins} of {len(scenes)}",
-            ]
-        )
+        row = [f"`{comb}`" + (" (current)" if comb == comb_d else ""), fmt(statistics.mean(occs))]
+        row += [fmt(norm[comb], 3), fmt(statistics.mean(ssim), 3), f"{wins} of {len(scenes)}"]
+        rows.append(row)
     best_comb = min(norm, key=norm.get)
     lines = [
         f"### Combination: `{comb_d}` stays",
@@ -351,14 +345,10 @@ def _angle_set_rows(recs: list[dict], E: str, scored: list[tuple], chosen) -> li
     for _ratio, a, v in scored:
         vc = versus(recs, E, _pick_set(E, a), map_name="obscurance_rgb")
         vb = {b: versus(recs, E, _pick_set(E, a), map_name=b) for b in BANDS}
-        rows.append(
-            [
-                "/".join(f"{x:g}°" for x in a) + (" **(chosen)**" if list(a) == chosen else ""),
-                *_vs_cells(v)[:3],
-                pct(vc["ratio"] - 1.0),
-                ", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS),
-            ]
-        )
+        row = ["/".join(f"{x:g}°" for x in a) + (" **(chosen)**" if list(a) == chosen else "")]
+        row += [*_vs_cells(v)[:3], pct(vc["ratio"] - 1.0)]
+        row += [", ".join(f"{b} {pct(vb[b]['ratio'] - 1.0)}" for b in BANDS)]
+        rows.append(row)
     return rows
 
 
@@ -557,16 +547,11 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
                 bs.append(metric(r, "bias", b))
                 if "pass_ms" in r:
                     ms.append(pass_cost(r, b) + pass_cost(r, f"{b}_filter"))
-            rows.append(
-                [
-                    b,
-                    f"{n}" + (" (current)" if n == cur else ""),
-                    fmt(geomean(ratios), 3),
-                    fmt(statistics.mean(ss), 3) if ss else "–",
-                    fmt(statistics.mean(bs)) if bs else "–",
-                    fmt(statistics.median(ms), 2) if ms else "–",
-                ]
-            )
+            row = [b, f"{n}" + (" (current)" if n == cur else ""), fmt(geomean(ratios), 3)]
+            row += [fmt(statistics.mean(ss), 3) if ss else "–"]
+            row += [fmt(statistics.mean(bs)) if bs else "–"]
+            row += [fmt(statistics.median(ms), 2) if ms else "–"]
+            rows.append(row)
     lines += [
         *md_table(
             ["band", "samples", "band MAE rel.", "band SSIM", "band bias", "ms"], rows, "llrrrr"
@@ -635,18 +620,10 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
                     f"{pct(statistics.median(costs))} of the band's cost"
                 )
         radii[b] = radius if on else 0
-        rows.append(
-            [
-                b,
-                f"{cur}",
-                f"{radius}",
-                pct(None if not same_r else geomean(same_r) - 1.0),
-                pct(None if not eq_r else geomean(eq_r) - 1.0),
-                f"{wins} / {losses} of {n}",
-                pct(statistics.median(costs) if costs else None),
-                f"**{radius if on else 0}**",
-            ]
-        )
+        row = [b, f"{cur}", f"{radius}", pct(None if not same_r else geomean(same_r) - 1.0)]
+        row += [pct(None if not eq_r else geomean(eq_r) - 1.0), f"{wins} / {losses} of {n}"]
+        row += [pct(statistics.median(costs) if costs else None), f"**{radius if on else 0}**"]
+        rows.append(row)
     lines += [
         *md_table(
             (

@@ -162,21 +162,11 @@ def summary_section(result: dict) -> list[str]:
             continue
         o, c = r["metrics"]["obscurance"], r["metrics"]["obscurance_rgb"]
         hf = rec.get("heightfield", {}).get("metrics", {}).get("obscurance", {})
-        rows.append(
-            [
-                rec["scene"],
-                fmt(o["mae"]),
-                fmt(o["rmse"]),
-                fmt(o["ssim"], 3),
-                f"{o['bias']:+.4f}",
-                fmt(c["mae"]),
-                fmt(c["ssim"], 3),
-                ms_text(r),
-                fmt(seed_spread(rec, d["estimator"])),
-                fmt(rec["reference"].get("noise_rmse", {}).get("obscurance")),
-                fmt(hf.get("mae")),
-            ]
-        )
+        row = [rec["scene"], fmt(o["mae"]), fmt(o["rmse"]), fmt(o["ssim"], 3), f"{o['bias']:+.4f}"]
+        row += [fmt(c["mae"]), fmt(c["ssim"], 3), ms_text(r)]
+        row += [fmt(seed_spread(rec, d["estimator"]))]
+        row += [fmt(rec["reference"].get("noise_rmse", {}).get("obscurance")), fmt(hf.get("mae"))]
+        rows.append(row)
     lines += md_table(
         (
             "scene | MAE | RMSE | SSIM | bias | rgb MAE | rgb SSIM | ms | seed spread"
@@ -514,17 +504,12 @@ def _grid_band_lines(meta: dict, recs: list[dict]) -> list[str]:
                     for v, rec in zip(vals, recs, strict=True)
                 ]
                 ms = [pass_cost(v, b) + pass_cost(v, f"{b}_filter") for v in vals if "pass_ms" in v]
-                rows.append(
-                    [
-                        b,
-                        str(n),
-                        fmt(statistics.mean(metric(v, "mae", b) for v in vals)),
-                        fmt(geomean(rel), 3),
-                        fmt(statistics.mean(metric(v, "ssim", b) for v in vals), 3),
-                        fmt(statistics.mean(metric(v, "bias", b) for v in vals)),
-                        fmt(statistics.median(ms), 2) if ms else "–",
-                    ]
-                )
+                row = [b, str(n), fmt(statistics.mean(metric(v, "mae", b) for v in vals))]
+                row += [fmt(geomean(rel), 3)]
+                row += [fmt(statistics.mean(metric(v, "ssim", b) for v in vals), 3)]
+                row += [fmt(statistics.mean(metric(v, "bias", b) for v in vals))]
+                row += [fmt(statistics.median(ms), 2) if ms else "–"]
+                rows.append(row)
         lines += [
             f"Per band, estimator `{est}` (band map against the traced band; filters and "
             "resolutions at their defaults): mean MAE over the scenes, MAE relative to the "
@@ -664,20 +649,11 @@ def scene_sections(result: dict) -> list[str]:
         ):
             m = run["metrics"]
             o = m["obscurance"]
-            rows.append(
-                [
-                    tag["estimator"],
-                    tag["combine"],
-                    str(tag["samples"]),
-                    ms_text(run),
-                    fmt(o["mae"]),
-                    fmt(o["rmse"]),
-                    fmt(o["ssim"], 3),
-                    f"{o['bias']:+.4f}",
-                    *(f"{fmt(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS),
-                    f"{fmt(m['obscurance_rgb']['mae'])} / {fmt(m['obscurance_rgb']['ssim'], 3)}",
-                ]
-            )
+            row = [tag["estimator"], tag["combine"], str(tag["samples"]), ms_text(run)]
+            row += [fmt(o["mae"]), fmt(o["rmse"]), fmt(o["ssim"], 3), f"{o['bias']:+.4f}"]
+            row += [*(f"{fmt(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS)]
+            row += [f"{fmt(m['obscurance_rgb']['mae'])} / {fmt(m['obscurance_rgb']['ssim'], 3)}"]
+            rows.append(row)
         lines += [
             "",
             *md_table(

@@ -321,18 +321,10 @@ def _flicker_part(result, recs, cap) -> list[str]:
         ratio = su["mean"] / acc["mean"]
         oks.append(ratio >= meta["aim_flicker"])
         steady = su["steady"] / acc["steady"] if su["steady"] and acc["steady"] else None
-        rows.append(
-            [
-                rec["scene"],
-                fmt(su["mean"]),
-                fmt(sf["mean"]),
-                fmt(acc["mean"]),
-                f"{ratio:.1f}",
-                _yes(ratio >= meta["aim_flicker"]),
-                f"{sf['mean'] / acc['mean']:.1f}",
-                "–" if steady is None else f"{steady:.1f}",
-            ]
-        )
+        row = [rec["scene"], fmt(su["mean"]), fmt(sf["mean"]), fmt(acc["mean"]), f"{ratio:.1f}"]
+        row += [_yes(ratio >= meta["aim_flicker"]), f"{sf['mean'] / acc['mean']:.1f}"]
+        row += ["–" if steady is None else f"{steady:.1f}"]
+        rows.append(row)
     return [
         "",
         "### Flicker on a still camera",
@@ -428,18 +420,10 @@ def _ghost_lines(ghosts: list[dict], cap: int) -> list[str]:
             if not g or not g.get("pixels"):
                 continue
             label = "control" if key == "control" else f"uncovered, last {key.split('_')[1]}"
-            rows.append(
-                [
-                    a["animation"],
-                    label,
-                    f"{g['pixels']:,}",
-                    fmt(g["off_minus_on_mean"]),
-                    fmt(g["off_minus_on_p95"]),
-                    fmt(g["off_minus_on_max"]),
-                    fmt(g["ref_minus_off_mean"]),
-                    fmt(g["ref_minus_on_mean"]),
-                ]
-            )
+            row = [a["animation"], label, f"{g['pixels']:,}", fmt(g["off_minus_on_mean"])]
+            row += [fmt(g["off_minus_on_p95"]), fmt(g["off_minus_on_max"])]
+            row += [fmt(g["ref_minus_off_mean"]), fmt(g["ref_minus_on_mean"])]
+            rows.append(row)
     lines += md_table(
         (
             "animation | pixel set | pixels | excess darkness: mean | 95th pct | max"
