@@ -45,8 +45,12 @@ Edit = tuple[str, str, str]  # file (repository path), exact old text (once), ne
 class Mutation:
     name: str
     why: str  # what the bug breaks, as a user would see it
+    test: str  # the test file expected to catch it (run first)
     edits: tuple[Edit, ...]
-    tests: tuple[str, ...] = ()  # test files expected to catch it (run first)
+
+    def __init__(self, name: str, why: str, test: str, *edits: Edit):  # as many edits as it takes
+        for k, v in (("name", name), ("why", why), ("test", test), ("edits", edits)):
+            object.__setattr__(self, k, v)
 
 
 SC = "src/obscurances/settings/constants.py"
@@ -70,320 +74,272 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "composite-ignores-direct",
         "--direct has no effect (the default intensity always)",
-        ((SC, "np.array([settings.direct] * 3", "np.array([SSOSettings.direct] * 3"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "np.array([settings.direct] * 3", "np.array([SSOSettings.direct] * 3"),
     ),
     Mutation(
         "composite-ignores-ambient",
         "--ambient has no effect",
-        ((SC, "np.float32) * settings.ambient", "np.float32) * SSOSettings.ambient"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "np.float32) * settings.ambient", "np.float32) * SSOSettings.ambient"),
     ),
     Mutation(
         "composite-ignores-ambient-color",
         "--ambient-color has no effect (white ambient light)",
-        ((SC, "np.asarray(settings.ambient_color, np.float32)", "np.ones(3, np.float32)"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "np.asarray(settings.ambient_color, np.float32)", "np.ones(3, np.float32)"),
     ),
     Mutation(
         "composite-ignores-light-dir",
         "--light-dir has no effect",
-        ((SC, "np.asarray(settings.light_dir, np.float64)", "np.asarray(SSOSettings.light_dir)"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "np.asarray(settings.light_dir, np.float64)", "np.asarray(SSOSettings.light_dir)"),
     ),
     Mutation(
         "light-dir-not-normalised",
         "a --light-dir that is not unit scales the direct light by its length",
-        ((SC, "d = d / np.linalg.norm(d)", "d = d / 1.0"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "d = d / np.linalg.norm(d)", "d = d / 1.0"),
     ),
     Mutation(
         "composite-ignores-background",
         "--background has no effect",
-        ((SC, "[*settings.background, 1.0]", "[*SSOSettings.background, 1.0]"),),
-        (EFFECTS,),
+        EFFECTS,
+        (SC, "[*settings.background, 1.0]", "[*SSOSettings.background, 1.0]"),
     ),
     Mutation(
         "direct-light-two-sided",
         "faces turned away from the light are lit (abs instead of max(n.l, 0), shader and twin)",
-        (
-            (
-                SH + "composite.glsl",
-                "max(dot(n, light_dir.xyz), 0.0)",
-                "abs(dot(n, light_dir.xyz))",
-            ),
-            (R_COMPOSITE, "ndl = np.maximum(", "ndl = np.abs("),
-            (R_COMPOSITE, ".sum(-1, keepdims=True), 0)", ".sum(-1, keepdims=True))"),
-        ),
-        (EFFECTS,),
+        EFFECTS,
+        (SH + "composite.glsl", "max(dot(n, light_dir.xyz), 0.0)", "abs(dot(n, light_dir.xyz))"),
+        (R_COMPOSITE, "ndl = np.maximum(", "ndl = np.abs("),
+        (R_COMPOSITE, ".sum(-1, keepdims=True), 0)", ".sum(-1, keepdims=True))"),
     ),
     # --- the files written (output.images)
     Mutation(
         "low-png-from-mid",
         "low.png shows the mid band",
-        ((PICTURES, '"low": map8(maps.low,', '"low": map8(maps.mid,'),),
-        (OUTPUTS,),
+        OUTPUTS,
+        (PICTURES, '"low": map8(maps.low,', '"low": map8(maps.mid,'),
     ),
     Mutation(
         "mid-png-from-low",
         "mid.png shows the low band",
-        ((PICTURES, '"mid": map8(maps.mid,', '"mid": map8(maps.low,'),),
-        (OUTPUTS,),
+        OUTPUTS,
+        (PICTURES, '"mid": map8(maps.mid,', '"mid": map8(maps.low,'),
     ),
     Mutation(
         "high-png-from-mid",
         "high.png shows the mid band",
-        ((PICTURES, '"high": map8(maps.high,', '"high": map8(maps.mid,'),),
-        (OUTPUTS,),
+        OUTPUTS,
+        (PICTURES, '"high": map8(maps.high,', '"high": map8(maps.mid,'),
     ),
     Mutation(
         "final-png-not-srgb",
         "final.png holds linear values (too dark on screen)",
-        ((PICTURES, '"final": to_srgb8(maps.final)', '"final": factor8(maps.final)'),),
-        (OUTPUTS,),
+        OUTPUTS,
+        (PICTURES, '"final": to_srgb8(maps.final)', '"final": factor8(maps.final)'),
     ),
     Mutation(
         "bleeding-png-grey",
         "bleeding.png shows the scalar map, without colour",
-        (
-            (
-                PICTURES,
-                '"bleeding": map8(maps.obscurance_rgb,',
-                '"bleeding": map8(maps.obscurance,',
-            ),
-        ),
-        (OUTPUTS,),
+        OUTPUTS,
+        (PICTURES, '"bleeding": map8(maps.obscurance_rgb,', '"bleeding": map8(maps.obscurance,'),
     ),
     # --- transfer functions, in the shader and its NumPy twin alike
     Mutation(
         "exp-unnormalised",
         "the exp transfer's normalisation dropped (shader and twin): rho(d_max) = 0.63, not 1",
+        TRANSFER,
         (
-            (
-                SH + "transfer.glsl",
-                "return (1.0 - exp(-x)) / (1.0 - exp(-1.0));",
-                "return 1.0 - exp(-x);",
-            ),
-            (
-                R_TRANSFER,
-                "return ((1.0 - np.exp(-x)) / (1.0 - np.exp(F32(-1.0)))).astype(F32)",
-                "return (1.0 - np.exp(-x)).astype(F32)",
-            ),
+            SH + "transfer.glsl",
+            "return (1.0 - exp(-x)) / (1.0 - exp(-1.0));",
+            "return 1.0 - exp(-x);",
         ),
-        (TRANSFER,),
+        (
+            R_TRANSFER,
+            "return ((1.0 - np.exp(-x)) / (1.0 - np.exp(F32(-1.0)))).astype(F32)",
+            "return (1.0 - np.exp(-x)).astype(F32)",
+        ),
     ),
     Mutation(
         "sqrt-as-linear",
         "the paper's sqrt transfer computes the linear one (shader and twin)",
+        TRANSFER,
+        (SH + "transfer.glsl", "return sqrt(x);", "return x;"),
         (
-            (SH + "transfer.glsl", "return sqrt(x);", "return x;"),
-            (
-                R_TRANSFER,
-                "if kind == Transfer.SQRT:\n        return np.sqrt(x)",
-                "if kind == Transfer.SQRT:\n        return x",
-            ),
+            R_TRANSFER,
+            "if kind == Transfer.SQRT:\n        return np.sqrt(x)",
+            "if kind == Transfer.SQRT:\n        return x",
         ),
-        (TRANSFER,),
     ),
     Mutation(
         "linear-as-sqrt",
         "the linear transfer computes sqrt (shader and twin)",
+        TRANSFER,
         (
-            (
-                SH + "transfer.glsl",
-                "SSO_TRANSFER_LINEAR\n    return x;",
-                "SSO_TRANSFER_LINEAR\n    return sqrt(x);",
-            ),
-            (
-                R_TRANSFER,
-                "if kind == Transfer.LINEAR:\n        return x",
-                "if kind == Transfer.LINEAR:\n        return np.sqrt(x)",
-            ),
+            SH + "transfer.glsl",
+            "SSO_TRANSFER_LINEAR\n    return x;",
+            "SSO_TRANSFER_LINEAR\n    return sqrt(x);",
         ),
-        (TRANSFER,),
+        (
+            R_TRANSFER,
+            "if kind == Transfer.LINEAR:\n        return x",
+            "if kind == Transfer.LINEAR:\n        return np.sqrt(x)",
+        ),
     ),
     # --- the paper's estimator
     Mutation(
         "limit-angle-ignored",
         "--BAND-angle has no effect: every sample above the tangent plane counts (settings)",
-        ((SC, "cos_limit=math.cos(math.radians(b.angle)),", "cos_limit=0.0,"),),
-        (TRANSFER,),
+        TRANSFER,
+        (SC, "cos_limit=math.cos(math.radians(b.angle)),", "cos_limit=0.0,"),
     ),
     Mutation(
         "limit-angle-dropped",
         "the limit-angle test dropped from the acceptance (shader and twin)",
-        (
-            (SH + "obscurance.frag", "h > d * cos_limit && h > bias", "h > bias"),
-            (
-                R_OBSCURANCE,
-                "(hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))",
-                "(hgt > F32(c.bias))",
-            ),
-        ),
-        (TRANSFER,),
+        TRANSFER,
+        (SH + "obscurance.frag", "h > d * cos_limit && h > bias", "h > bias"),
+        (R_OBSCURANCE, "(hgt > d * F32(c.cos_limit)) & (hgt > F32(c.bias))", "(hgt > F32(c.bias))"),
     ),
     Mutation(
         "paper-divides-by-all-samples",
         "the paper's estimator divides by every sample, not the accepted ones (shader and twin)",
-        (
-            (SH + "obscurance.frag", "? sum / accepted :", "? sum / float(SSO_SAMPLES) :"),
-            (R_OBSCURANCE, "total / np.maximum(accepted, 1)[:, None]", "total / F32(c.samples)"),
-        ),
-        (TRANSFER,),
+        TRANSFER,
+        (SH + "obscurance.frag", "? sum / accepted :", "? sum / float(SSO_SAMPLES) :"),
+        (R_OBSCURANCE, "total / np.maximum(accepted, 1)[:, None]", "total / F32(c.samples)"),
     ),
     Mutation(
         "hemisphere-open-dropped",
         "the hemisphere estimator counts open samples as 0 (shader and twin)",
+        TRANSFER,
         (
-            (
-                SH + "obscurance.frag",
-                "(sum + vec4(float(SSO_SAMPLES) - accepted)) / float(SSO_SAMPLES)",
-                "sum / float(SSO_SAMPLES)",
-            ),
-            (
-                R_OBSCURANCE,
-                "(total + (c.samples - accepted)[:, None]) / F32(c.samples)",
-                "total / F32(c.samples)",
-            ),
+            SH + "obscurance.frag",
+            "(sum + vec4(float(SSO_SAMPLES) - accepted)) / float(SSO_SAMPLES)",
+            "sum / float(SSO_SAMPLES)",
         ),
-        (TRANSFER,),
+        (
+            R_OBSCURANCE,
+            "(total + (c.samples - accepted)[:, None]) / F32(c.samples)",
+            "total / F32(c.samples)",
+        ),
     ),
     Mutation(
         "bleeding-inverted",
         "--bleeding 1 gives grey and 0 the occluder's colour (shader and twin)",
+        EFFECTS,
+        (SH + "occluder.glsl", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
         (
-            (SH + "occluder.glsl", "mix(vec3(1.0), c, bleeding)", "mix(c, vec3(1.0), bleeding)"),
-            (
-                R_OCCLUDER,
-                "(F32(1.0 - bleeding) + col * F32(bleeding))",
-                "(F32(bleeding) + col * F32(1.0 - bleeding))",
-            ),
+            R_OCCLUDER,
+            "(F32(1.0 - bleeding) + col * F32(bleeding))",
+            "(F32(bleeding) + col * F32(1.0 - bleeding))",
         ),
-        (EFFECTS,),
     ),
     # --- the horizon estimator (horizon.frag and reference.horizon)
     Mutation(
         "horizon-beyond-reach-closed",
         "the horizon estimator closes the sectors of hits beyond d_max (shader and twin)",
-        (
-            (SH + "horizon.frag", "* vec4(c, 1.0) : vec4(1.0);", "* vec4(c, 1.0) : vec4(0.0);"),
-            (R_HORIZON, "np.c_[col, np.ones_like(rho)], 1", "np.c_[col, np.ones_like(rho)], 0"),
-        ),
-        (TRANSFER,),
+        TRANSFER,
+        (SH + "horizon.frag", "* vec4(c, 1.0) : vec4(1.0);", "* vec4(c, 1.0) : vec4(0.0);"),
+        (R_HORIZON, "np.c_[col, np.ones_like(rho)], 1", "np.c_[col, np.ones_like(rho)], 0"),
     ),
     Mutation(
         "horizon-ignores-hit-distance",
         "the horizon estimator weighs every hit as touching P: rho(0) (shader and twin)",
+        TRANSFER,
+        (SH + "horizon.frag", "sso_transfer(dist / d_max)", "sso_transfer(0.0)"),
         (
-            (SH + "horizon.frag", "sso_transfer(dist / d_max)", "sso_transfer(0.0)"),
-            (
-                R_HORIZON,
-                "rho = transfer(np.where(dist < d_max, dist / d_max, 0), c.transfer)",
-                "rho = transfer(np.zeros_like(dist), c.transfer)",
-            ),
+            R_HORIZON,
+            "rho = transfer(np.where(dist < d_max, dist / d_max, 0), c.transfer)",
+            "rho = transfer(np.zeros_like(dist), c.transfer)",
         ),
-        (TRANSFER,),
     ),
     # --- the band constants (the twin reads the same objects: only an independent test sees)
     Mutation(
         "bias-not-scaled",
         "--bias is used in world units instead of a fraction of d_max",
-        ((SC, "bias=float(settings.bias) * d_max,", "bias=float(settings.bias),"),),
-        (CONSTANTS,),
+        CONSTANTS,
+        (SC, "bias=float(settings.bias) * d_max,", "bias=float(settings.bias),"),
     ),
     Mutation(
         "normalize-bleeding-ignored",
         "--normalize-bleeding has no effect (the occluder's raw colour always)",
-        ((SC, "if settings.normalize_bleeding and mean_albedo is not None:", "if False:"),),
-        (CONSTANTS,),
+        CONSTANTS,
+        (SC, "if settings.normalize_bleeding and mean_albedo is not None:", "if False:"),
     ),
     Mutation(
         "dmax-abs-ignored",
         "--BAND-dmax-abs has no effect",
+        CONSTANTS,
         (
-            (
-                SO,
-                "float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax)",
-                "float(self.dmax)",
-            ),
+            SO,
+            "float(self.dmax_abs) if self.dmax_abs is not None else float(self.dmax)",
+            "float(self.dmax)",
         ),
-        (CONSTANTS,),
     ),
     Mutation(
         "focal-from-width",
         "the pixels per world unit taken from the projection's x scale (wrong off aspect 1)",
+        CONSTANTS,
         (
-            (
-                "src/obscurances/camera.py",
-                "float(projection[1, 1]) * height",
-                "float(projection[0, 0]) * height",
-            ),
+            "src/obscurances/camera.py",
+            "float(projection[1, 1]) * height",
+            "float(projection[0, 0]) * height",
         ),
-        (CONSTANTS,),
     ),
     Mutation(
         "band-focal-not-scaled",
         "a band below full size projects d_max with the full-size focal length",
+        CONSTANTS,
         (
-            (
-                "src/obscurances/renderer.py",
-                "settings, b, diagonal, focal / k,",
-                "settings, b, diagonal, focal,",
-            ),
+            "src/obscurances/renderer.py",
+            "settings, b, diagonal, focal / k,",
+            "settings, b, diagonal, focal,",
         ),
-        (CONSTANTS,),
     ),
     Mutation(
         "max-radius-from-width",
         "--BAND-max-radius taken as a fraction of the image width, not its height",
+        CONSTANTS,
         (
-            (
-                "src/obscurances/renderer.py",
-                "focal / k, src.size[1], mean_albedo",
-                "focal / k, src.size[0], mean_albedo",
-            ),
+            "src/obscurances/renderer.py",
+            "focal / k, src.size[1], mean_albedo",
+            "focal / k, src.size[0], mean_albedo",
         ),
-        (CONSTANTS,),
     ),
     # --- the combination
     Mutation(
         "min-combines-as-product",
         "--combine min multiplies the bands (shader and twin)",
-        (
-            (SH + "combine.frag", "o = min(o, b[i]);", "o *= b[i];"),
-            (R_COMBINE, "out = np.minimum(out, b)", "out = out * b"),
-        ),
-        (EFFECTS,),
+        EFFECTS,
+        (SH + "combine.frag", "o = min(o, b[i]);", "o *= b[i];"),
+        (R_COMBINE, "out = np.minimum(out, b)", "out = out * b"),
     ),
     Mutation(
         "mean-ignores-weights",
         "--BAND-weight has no effect on --combine mean",
+        EFFECTS,
         (
-            (
-                SC,
-                "w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]",
-                "w = [1.0 if settings.band(b).enabled else 0.0 for b in BANDS]",
-            ),
+            SC,
+            "w = [settings.band(b).weight if settings.band(b).enabled else 0.0 for b in BANDS]",
+            "w = [1.0 if settings.band(b).enabled else 0.0 for b in BANDS]",
         ),
-        (EFFECTS,),
     ),
     Mutation(
         "tile-ignores-seed",
         "--seed has no effect on the tile pattern",
+        CONSTANTS,
         (
-            (
-                SP,
-                "default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])",
-                "default_rng([0, BANDS.index(band), 2])",
-            ),
+            SP,
+            "default_rng([int(seed) & 0xFFFFFFFF, BANDS.index(band), 2])",
+            "default_rng([0, BANDS.index(band), 2])",
         ),
-        (CONSTANTS,),
     ),
     Mutation(
         "temporal-frames-ignored",
         "--temporal-frames has no effect (a history of 16 frames always)",
-        ((SC, "frames=int(settings.temporal_frames),", "frames=16,"),),
-        (CONSTANTS,),
+        CONSTANTS,
+        (SC, "frames=int(settings.temporal_frames),", "frames=16,"),
     ),
 )
 
@@ -472,7 +428,7 @@ def run_baseline(chosen: list[Mutation], commit: str, timeout: float) -> dict:
     t0 = time.monotonic()
     try:
         with _copy(commit) as (folder, env):
-            named = sorted({t for m in chosen for t in m.tests if (folder / t).exists()})
+            named = sorted({m.test for m in chosen if (folder / m.test).exists()})
             code, output = _pytest(folder, env, named, timeout) if named else (0, "")
         verdict = "passed" if code == 0 else "failed"
         detail = "" if code == 0 else _first_failure(output)
@@ -485,7 +441,7 @@ def run_baseline(chosen: list[Mutation], commit: str, timeout: float) -> dict:
 def _verdict(folder: Path, env: dict, mutation: Mutation, goldens: bool, timeout: float) -> dict:
     """The suite on a mutated copy: the tests the mutation names first, then the rest."""
     ignore = [] if goldens else ["--ignore=tests/test_golden.py"]
-    first = [t for t in mutation.tests if (folder / t).exists()]
+    first = [mutation.test] if (folder / mutation.test).exists() else []
     rounds = [first] if first else []
     rounds.append([*ignore, *(f"--ignore={t}" for t in first), "tests"])
     for args in rounds:
