@@ -291,21 +291,25 @@ def _cli(*argv: str, setup: Callable[[Path], object] | None = None) -> Callable[
     ``setup(tmp)``. Its error comes out as the ObscuranceError the CLI prints after
     'obscurances: error: ' (a usage error of argparse as one too); the case fails if the command
     succeeds or changes any file under the folder (``--out`` exactly as it was)."""
-    from obscurances.cli.main import COMMANDS, build_parser
+    from obscurances import cli
 
     def run(tmp: Path):
+        # cli.build_parser, not `from obscurances.cli.main import ...`: importing the submodule
+        # by name rebinds the package's `main` function to it (cli/__init__.py)
+        parser = cli.build_parser()
+        commands = sys.modules["obscurances.cli.main"].COMMANDS
         if setup is not None:
             setup(tmp)
         before = _tree(tmp)
         words = [a.replace("{tmp}", str(tmp)) for a in argv]
         try:
             with contextlib.redirect_stderr(io.StringIO()) as usage:
-                args = build_parser().parse_args(words)
+                args = parser.parse_args(words)
         except SystemExit as exc:
             text = usage.getvalue().strip().removeprefix("obscurances: error: ")
             raise ObscuranceError(text or f"exit {exc.code}") from None
         try:
-            status = COMMANDS[args.command].run(args)
+            status = commands[args.command].run(args)
         except ObscuranceError:
             changed = sorted(set(before.items()) ^ set(_tree(tmp).items()))
             assert not changed, f"a failed command changed {changed}"
@@ -494,6 +498,13 @@ CASES: list[Case] = [
          _compare(_forged_npz), "declares shape (100000, 100000)", issue=23),
     Case("view-reference-nan-camera", 2, "view --reference whose camera matrices are NaN",
          _reference(_nan_camera, "plane"), "camera (view, projection) with NaN", issue=23),
+    Case("settings-bogus", 2, "SSOSettings(bogus=1)", lambda tmp: SSOSettings(bogus=1),
+         "unknown setting 'bogus'", issue=23),
+    Case("band-ultra", 2, "SSOSettings().replace_band('ultra')",
+         lambda tmp: SSOSettings().replace_band("ultra"), "unknown band 'ultra'", issue=23),
+    Case("band-slicez", 2, "SSOSettings().replace_band('low', slicez=4)",
+         lambda tmp: SSOSettings().replace_band("low", slicez=4),
+         "unknown setting 'low.slicez'", issue=23),
     # issue 23, item 3: memory and bounds
     Case("api-gbuffer-oversize", 3, "compute_obscurances(position of 200000x200000 pixels)",
          _own(position=np.broadcast_to(np.array([0.0, 0.0, -1.0]), (200_000, 200_000, 3))),
@@ -534,6 +545,21 @@ def _gltf_outside(tmp: Path):
 
     (tmp / "sub" / "m.gltf").write_text(json.dumps(gltf))
     return load_scene(str(tmp / "sub" / "m.gltf"))
+
+
+def test_unknown_settings_name_their_key():
+    """The SettingsError of an unknown keyword carries the key it blames (issue 23)."""
+    from obscurances.errors import SettingsError
+
+    cases = [
+        (lambda: SSOSettings(bogus=1), "bogus"),
+        (lambda: SSOSettings().replace(seedz=1), "seedz"),
+        (lambda: SSOSettings().replace_band("low", slicez=4), "low.slicez"),
+    ]
+    for make, key in cases:
+        with pytest.raises(SettingsError) as caught:
+            make()
+        assert caught.value.key == key
 
 
 def run_case(case: Case, tmp: Path) -> str:

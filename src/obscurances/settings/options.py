@@ -359,6 +359,10 @@ class SSOSettings:
             object.__setattr__(self, name, value)
 
     def band(self, name: str) -> BandSettings:
+        if name not in BANDS:  # getattr gave AttributeError (issue 23)
+            raise SettingsError(
+                f"unknown band '{name}'", f"use one of {', '.join(BANDS)}", key=str(name)
+            )
         return getattr(self, name)
 
     @classmethod
@@ -377,7 +381,9 @@ class SSOSettings:
         return dataclasses.replace(self, **changes)
 
     def replace_band(self, name: str, **changes: Any) -> SSOSettings:
-        return dataclasses.replace(self, **{name: dataclasses.replace(self.band(name), **changes)})
+        band = self.band(name)
+        _check_keys(type(band), changes, f"{name}.")
+        return dataclasses.replace(self, **{name: dataclasses.replace(band, **changes)})
 
     def validate(self) -> SSOSettings:
         for name in BANDS:
@@ -486,3 +492,32 @@ def knobs(settings: SSOSettings, band: str | None = None) -> tuple[SettingSpec, 
     # A list, not a set: Estimator.HORIZON == LowSource.AUTO as IntEnums (both 2).
     methods = [band_method(settings, b) for b in BANDS if settings.band(b).enabled]
     return tuple(s for s in specs(settings) if s.applies_to(methods))
+
+
+def _check_keys(cls: type, keys: Any, prefix: str = "") -> None:
+    """An unknown keyword is a SettingsError naming it (its ``key``), not the dataclass's raw
+    TypeError (issue 23: SSOSettings(bogus=1), replace_band('low', slicez=4))."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    for key in keys:
+        if key not in known:
+            raise SettingsError(
+                f"unknown setting '{prefix}{key}'",
+                f"use one of {', '.join(sorted(known))}",
+                key=f"{prefix}{key}",
+            )
+
+
+def _keys_checked(cls: type) -> None:
+    """Wrap the dataclass's __init__ (which dataclasses.replace calls too) in _check_keys."""
+    init = cls.__init__
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        _check_keys(cls, kwargs)
+        init(self, *args, **kwargs)
+
+    __init__.__doc__, __init__.__wrapped__ = init.__doc__, init  # type: ignore[attr-defined]
+    cls.__init__ = __init__  # type: ignore[method-assign]
+
+
+_keys_checked(BandSettings)
+_keys_checked(SSOSettings)
