@@ -229,12 +229,13 @@ class _Configs:
     def __init__(self) -> None:
         self.by_key: dict[str, Config] = {}
 
-    def add(self, s: SSOSettings, label: str, study: dict, timed: bool = True) -> None:
+    def add(self, s: SSOSettings, label: str, study: str, timed: bool = True, **tag) -> None:
+        """Configuration ``s`` in ``study``, tagged with ``tag`` (what the report finds it by)."""
         s = s.validate()
         key = s.to_json()
         if key not in self.by_key:
             self.by_key[key] = Config(s, label, [], timed)
-        self.by_key[key].studies.append(study)
+        self.by_key[key].studies.append({"study": study, **tag})
         self.by_key[key].timed |= timed
 
 
@@ -243,79 +244,57 @@ def _grid_studies(add, base: SSOSettings, args) -> None:
     for est in args.estimators:
         for comb in args.combines:
             for n in args.samples:
-                add(
-                    grid_settings(base, est, comb, n),
-                    f"{est}/{comb}/{n}",
-                    {"study": "grid", "estimator": est, "combine": comb, "samples": int(n)},
-                )
+                s = grid_settings(base, est, comb, n)
+                add(s, f"{est}/{comb}/{n}", "grid", estimator=est, combine=comb, samples=int(n))
     d = base.estimator.name.lower()
-    add(base, f"{d} centre", {"study": "centre", "center": d})
+    add(base, f"{d} centre", "centre", center=d)
     for text in args.alternative:
         label, spec = parse_alternative(text)
-        add(
-            apply_changes(base, spec), label, {"study": "alternative", "label": label, "spec": spec}
-        )
+        add(apply_changes(base, spec), label, "alternative", label=label, spec=spec)
 
 
 def _noise_studies(add, c: SSOSettings, est: str, args) -> None:
     """Around centre ``c``: the seeds, the band resolutions, the filters against more samples
     and the converged limit (every filter off)."""
-    add(c, f"{est} centre", {"study": "centre", "center": est})
-    add(c, f"{est} centre", {"study": "seed", "center": est, "value": c.seed})
+    add(c, f"{est} centre", "centre", center=est)
+    add(c, f"{est} centre", "seed", center=est, value=c.seed)
     for seed in args.seeds:
-        add(
-            c.replace(seed=seed),
-            f"{est} seed {seed}",
-            {"study": "seed", "center": est, "value": seed},
-        )
+        add(c.replace(seed=seed), f"{est} seed {seed}", "seed", center=est, value=seed)
     off = all_bands(c, filter_radius=0)
-    add(off, f"{est} filters off", {"study": "resolution", "center": est, "value": "multi"})
-    add(
-        all_bands(off, resolution=1),
-        f"{est} filters off, full size",
-        {"study": "resolution", "center": est, "value": "full"},
-    )
-    add(c, f"{est} centre", {"study": "filter", "center": est, "value": "on"})
+    add(off, f"{est} filters off", "resolution", center=est, value="multi")
+    full = all_bands(off, resolution=1)
+    add(full, f"{est} filters off, full size", "resolution", center=est, value="full")
+    add(c, f"{est} centre", "filter", center=est, value="on")
     for m in args.filter_multipliers:
         s = off
         for b in BANDS:
             if c.band(b).filter_radius > 0:
                 s = s.replace_band(b, samples=min(256, round(c.band(b).samples * m)))
-        add(
-            s,
-            f"{est} filters off, samples x{m:g}",
-            {"study": "filter", "center": est, "value": m},
-        )
+        add(s, f"{est} filters off, samples x{m:g}", "filter", center=est, value=m)
     for b in BANDS:  # a band whose filter is off by default, with one
         if c.band(b).filter_radius == 0:
+            s = c.replace_band(b, filter_radius=FILTER_TRY)
             add(
-                c.replace_band(b, filter_radius=FILTER_TRY),
+                s,
                 f"{est} {b} filter {FILTER_TRY}",
-                {"study": "filter_band", "center": est, "band": b, "value": FILTER_TRY},
+                "filter_band",
+                center=est,
+                band=b,
+                value=FILTER_TRY,
             )
-    add(
-        all_bands(off, samples=int(args.converged_samples)),
-        f"{est} filters off, {args.converged_samples} samples",
-        {"study": "converged", "center": est, "value": int(args.converged_samples)},
-        timed=False,
-    )
+    n = int(args.converged_samples)
+    label = f"{est} filters off, {n} samples"
+    add(all_bands(off, samples=n), label, "converged", timed=False, center=est, value=n)
 
 
 def _knob_studies(add, c: SSOSettings, est: str, args) -> None:
     """Around centre ``c``: each sample pattern and each band's limit angle."""
     for pat in args.patterns:
-        add(
-            c.replace(pattern=pat),
-            f"{est} pattern {pat}",
-            {"study": "pattern", "center": est, "value": pat},
-        )
+        add(c.replace(pattern=pat), f"{est} pattern {pat}", "pattern", center=est, value=pat)
     for b in BANDS:
         for a in sorted({*args.angles, c.band(b).angle}):
-            add(
-                c.replace_band(b, angle=float(a)),
-                f"{est} {b} angle {a:g}",
-                {"study": "angle", "center": est, "band": b, "value": float(a)},
-            )
+            s = c.replace_band(b, angle=float(a))
+            add(s, f"{est} {b} angle {a:g}", "angle", center=est, band=b, value=float(a))
 
 
 def _sample_studies(add, c: SSOSettings, est: str, args) -> None:
@@ -325,12 +304,9 @@ def _sample_studies(add, c: SSOSettings, est: str, args) -> None:
     for b in BANDS:
         for n in sorted({*args.sample_try, c.band(b).samples}):
             for seed in (c.seed, *args.seeds):
-                add(
-                    c.replace_band(b, samples=int(n)).replace(seed=seed),
-                    f"{est} {b} samples {n}, seed {seed}",
-                    {"study": "samples", "center": est, "band": b, "value": int(n), "seed": seed},
-                    timed=seed == c.seed,
-                )
+                s = c.replace_band(b, samples=int(n)).replace(seed=seed)
+                tag = {"center": est, "band": b, "value": int(n), "seed": seed}
+                add(s, f"{est} {b} samples {n}, seed {seed}", "samples", seed == c.seed, **tag)
 
 
 def _angle_set_studies(add, c: SSOSettings, est: str) -> None:
@@ -340,12 +316,8 @@ def _angle_set_studies(add, c: SSOSettings, est: str) -> None:
         s = c
         for b, a in zip(BANDS, angles, strict=True):
             s = s.replace_band(b, angle=float(a))
-        add(
-            s,
-            f"{est} angles " + "/".join(f"{a:g}" for a in angles),
-            {"study": "angleset", "center": est, "angles": [float(a) for a in angles]},
-            timed=False,
-        )
+        label = f"{est} angles " + "/".join(f"{a:g}" for a in angles)
+        add(s, label, "angleset", timed=False, center=est, angles=[float(a) for a in angles])
 
 
 def build_configs(base: SSOSettings, args, sweeps: bool) -> list[Config]:
