@@ -511,6 +511,12 @@ CASES: list[Case] = [
          "give a smaller size", issue=23),
     Case("texture-memory", 3, "a scene holding a 200000x200000 texture, rendered at 64x48",
          _textured_scene_memory, "of it for its textures", issue=23),
+    Case("reference-spp-huge", 3, "reference --spp 1000000000",
+         _cli("reference", "plane", "--size", "8x8", "--spp", "1000000000", "--out", "{tmp}/r"),
+         "must be a whole number in 1..16384", issue=23),
+    Case("render-frames-huge", 3, "render --frames 1000000000",
+         _cli("render", "plane", "--size", "8x8", "--frames", "1000000000", "--out", "{tmp}/o"),
+         "--frames 1000000000 is outside 1..100000", issue=23),
     # issue 23, item 4: misleading messages
     Case("out-dangling-link", 4, "render --out a link to a folder that does not exist",
          _cli("render", "plane", "--size", "8x8", "--out", "{tmp}/o",

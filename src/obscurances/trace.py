@@ -120,10 +120,19 @@ class PointObscurances:
         return self.rays / self.seconds if self.seconds > 0 else float("inf")
 
 
+#: The most rays per pixel a trace takes, refused up front (issue 23: --spp 1000000000 asked
+#: for a 1.86 TiB allocation; 100000 at 200x150 ran 234 s at 4.9 GB). A pixel's error falls as
+#: 1/sqrt(spp) of the per-ray spread (at most 0.5 for values in [0, 1]): at 16384 it is 0.0039,
+#: one 8-bit step, so more rays change no written PNG; a chunk holds CHUNK_PIXELS x spp rays.
+MAX_SPP = 1 << 14
+
+
 def check_spp(spp: int) -> int:
-    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or not 1 <= spp <= MAX_SPP:
         raise SettingsError(
-            f"--spp {spp} must be a whole number of at least 1", "give the rays per pixel, e.g. 256"
+            f"--spp {spp} must be a whole number in 1..{MAX_SPP}",
+            f"give the rays per pixel, e.g. 256 (at {MAX_SPP} a pixel's error is already below "
+            "one 8-bit step)",
         )
     return int(spp)
 

@@ -38,8 +38,9 @@ def prepared_renderer(args: argparse.Namespace, scene):
 
 def run(args: argparse.Namespace) -> int:
     from ..output import check_out, write_outputs
+    from ..video import MAX_FRAMES
 
-    check_frames(args.frames)
+    check_frames(args.frames, MAX_FRAMES)  # animate's bound: a count that ends
     check_out(args.out)  # an --out that cannot be written is refused before the render
     settings = settings_from_args(args, sequence=args.frames > 1)
     scene, camera = scene_and_camera(args)
