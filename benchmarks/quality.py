@@ -537,6 +537,11 @@ def run_scene(name: str, args, renderer: Renderer, img_dir: Path) -> dict:
     return record
 
 
+# The flags the record keeps, as the report reads them.
+RUN = "size spp rounds frames samples estimators combines sweep_estimators angles patterns".split()
+RUN += ["filter_multipliers", "seeds", "sample_try"]
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     out: Path = args.out
@@ -559,19 +564,7 @@ def main(argv=None) -> int:
         "gl_renderer": renderer.ctx.info["GL_RENDERER"],
         "git": git_state(),
         "loadavg_start": loadavg(),
-        "size": list(args.size),
-        "spp": args.spp,
-        "rounds": args.rounds,
-        "frames": args.frames,
-        "samples": list(args.samples),
-        "estimators": list(args.estimators),
-        "combines": list(args.combines),
-        "sweep_estimators": list(args.sweep_estimators),
-        "angles": list(args.angles),
-        "patterns": list(args.patterns),
-        "filter_multipliers": list(args.filter_multipliers),
-        "seeds": list(args.seeds),
-        "sample_try": list(args.sample_try),
+        **{k: list(v) if isinstance(v, tuple) else v for k, v in vars(args).items() if k in RUN},
         "angle_sets": None if args.no_angle_sets else ANGLE_SETS,
         "converged_samples": args.converged_samples,
         "alternatives": [
