@@ -41,34 +41,17 @@ The report's "Choosing the defaults" section applies fixed rules to these number
 replaces the current value only where it is better beyond the seed spread on most scenes, and
 the frame may not get dearer), so after the defaults change a re-run checks the new set.
 
-Timing: ``Renderer.render(timing=True, keep_bands=False)`` (wall clock per pass closed by
-``ctx.finish()``, as ``obscurances bench``), interleaved over all of a scene's configurations
-round by round (``--rounds``; one untimed frame after each switch, then ``--frames`` timed ones).
-``frame_ms`` and ``pass_ms`` are medians over the timed frames; ``band_ms`` is the band and
-filter passes' sum (the part of the frame the knobs change). The ``*_min`` twins are the fastest
-frame's: on a shared machine other load only ever adds time, so the cost comparisons (equal
-frame time, a band's cost) use them.
+Timing: every configuration of a scene interleaved round by round (:func:`common.time_configs`
+through :func:`toolkit.interleaved`); the cost comparisons use each pass's fastest frame.
+Per scene also the reference's own noise (a second trace at spp / 4) and the height field (the
+depth buffer traced: the error no screen-space method avoids). Then
+``benchmarks/quality_temporal.py``'s measurements (``--no-temporal`` skips them), reusing the
+references traced here, into ``result["temporal"]``.
 
-Two more numbers per scene bound what is reachable:
-
-* reference noise: the RMSE of the reference itself, from a second trace at spp / 4 with another
-  seed (RMSE² between them = σ²/(spp/4) + σ²/spp, so the reference's RMSE is that / √5);
-* height field: the traced obscurance against the depth buffer only (what a perfect screen-space
-  method could know) compared with the scene reference: the visibility error no screen-space
-  method avoids.
-
-After the scenes, ``benchmarks/quality_temporal.py`` measures temporal accumulation, flicker,
-the animated scenes and the cost of each feature (its own docstring; ``--no-temporal`` skips it),
-reusing the references traced here; its numbers go to ``result["temporal"]`` and its section
-follows the filter's issue 6 section.
-
-Writes ``<out>/quality.md`` (tables, plots, a gallery), ``<out>/bench/quality.json`` (every raw
-number) and the images ``<out>/img/quality_*.png``; ``--report-only`` rewrites the report and
-plots from the JSON. Nothing in the report is typed by hand.
-
-This script measures; ``quality_record.py`` reads the record, ``quality_report.py`` writes the
-report (one function per section) with ``quality_choice.py``'s "Choosing the defaults", and
-``common.py`` holds what the quality benchmarks share (scenes, settings helpers, timing, tables).
+Writes ``<out>/quality.md``, ``<out>/bench/quality.json`` (every raw number) and the images
+``<out>/img/quality_*.png``; ``--report-only`` rewrites the report and plots from the JSON.
+``quality_record.py`` reads the record, ``quality_report.py`` writes the report with
+``quality_choice.py``'s "Choosing the defaults".
 """
 
 from __future__ import annotations
