@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from obscurances import Camera, SSOSettings, render_scene
+from obscurances.passes import ESTIMATORS
 
 
 def world(maps) -> np.ndarray:
@@ -47,7 +48,7 @@ def _floor_profile(maps, key: str, edges: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-@pytest.mark.parametrize("estimator", ["paper", "hemisphere", "horizon"])
+@pytest.mark.parametrize("estimator", list(ESTIMATORS))  # every registered estimator
 def test_crease_darkens_toward_the_corner(renderer, estimator):
     settings = SSOSettings(estimator=estimator, seed=1)
     maps = render_scene(

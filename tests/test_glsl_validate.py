@@ -41,6 +41,7 @@ from obscurances.settings import (
     BandSettings,
     Combine,
     Estimator,
+    Falloff,
     Pattern,
     SSOSettings,
     Transfer,
@@ -92,15 +93,18 @@ def _view_defines() -> dict[str, int]:
     raise AssertionError("obscurances.viewer defines no VIEW_DEFINES for view.frag")
 
 
-def _band_passes() -> list[type]:
-    """The passes that draw one band from its BandConstants (one per estimator family)."""
-    found = []
+def _band_passes() -> list[tuple[Estimator, type]]:
+    """Per registered estimator (``passes.ESTIMATORS``), the pass that draws its band from its
+    BandConstants (a new estimator's shader is validated without an edit here); and with every
+    estimator's constants, any other pass that draws a band from them (the voxel low band)."""
+    found = [(e.estimator, e.pass_class) for e in passes.ESTIMATORS.values()]
+    assert found, "no estimator in obscurances.passes.ESTIMATORS"
+    registered = {cls for _, cls in found}
     for cls in vars(passes).values():
         if isinstance(cls, type) and issubclass(cls, passes.FullscreenPass) and cls.FRAGMENT:
             hint = getattr(getattr(cls, "render", None), "__annotations__", {}).get("constants")
-            if hint in ("BandConstants", BandConstants):
-                found.append(cls)
-    assert found, "no pass in obscurances.passes renders a band from BandConstants"
+            if hint in ("BandConstants", BandConstants) and cls not in registered:
+                found += [(est, cls) for est in Estimator]
     return found
 
 
@@ -119,17 +123,18 @@ def _variants() -> dict[str, Request]:
     """Every program the passes and the viewer can build, by a readable name."""
     req, out = _Requests(), {}
     base = SSOSettings()
-    # Bands: every band pass x estimator x pattern x transfer, and each count of the kernel
-    # (samples, slices, steps...) at both ends of its range.
+    # Bands: every estimator (its pass) x pattern x transfer x falloff, and each count of the
+    # kernel (samples, slices, steps...) at both ends of its range.
     counts = [
         s.name for s in specs(BandSettings) if s.kind is Kind.COUNT and s.name not in NOT_BAND
     ]
-    for cls in _band_passes():
+    for est, cls in _band_passes():
         stem = Path(cls.FRAGMENT).stem
-        for est, pat, tr in itertools.product(Estimator, Pattern, Transfer):
-            s = base.replace(estimator=est, pattern=pat, transfer=tr)
-            out[f"{stem}-{est.name}-{pat.name}-{tr.name}".lower()] = _band(req, cls, s)
-        for est, name in itertools.product(Estimator, counts):
+        falloffs = Falloff if "falloff" in passes.estimator_entry(est).knobs() else [Falloff.OWN]
+        for pat, tr, fo in itertools.product(Pattern, Transfer, falloffs):
+            s = base.replace(estimator=est, pattern=pat, transfer=tr, falloff=fo)
+            out[f"{stem}-{est.name}-{pat.name}-{tr.name}-{fo.name}".lower()] = _band(req, cls, s)
+        for name in counts:
             for n in _range(BandSettings, name):
                 s = base.replace(estimator=est).replace_band("high", **{name: n})
                 out[f"{stem}-{est.name.lower()}-{name}{n}"] = _band(req, cls, s)

@@ -29,15 +29,15 @@ from .errors import SettingsError
 from .gl import ProgramCache, create_context, make_current
 from .maps import Maps
 from .passes import (
+    BandPass,
     CombinePass,
     DownsamplePass,
     FilterPass,
     GBufferPass,
-    HorizonPass,
-    ObscurancePass,
     TemporalPass,
     VoxelizePass,
     VoxelObscurancePass,
+    estimator_entry,
     read_gbuffer,
     read_texture,
 )
@@ -100,12 +100,10 @@ class Renderer:
         self.ctx = ctx or create_context()
         self.programs = ProgramCache(self.ctx)
         self.gbuffer = GBufferPass(self.ctx, self.programs)
-        # Per estimator family, one pass per band; ``bands`` holds the ones the last frame used.
-        self._band_passes = {
-            "sampled": {b: ObscurancePass(self.ctx, self.programs) for b in BANDS},
-            "horizon": {b: HorizonPass(self.ctx, self.programs) for b in BANDS},
-        }
-        self.bands = dict(self._band_passes["sampled"])
+        # Per estimator's pass class (passes.registry), one pass per band, made when first
+        # drawn; ``bands`` holds the ones the last frame used.
+        self._band_passes: dict[type[BandPass], dict[str, BandPass]] = {}
+        self.bands = dict(self._passes_of(SSOSettings().estimator))
         self.temporals = {b: TemporalPass(self.ctx, self.programs) for b in BANDS}
         self.filters = {b: FilterPass(self.ctx, self.programs) for b in BANDS}
         self.levels: dict[int, DownsamplePass] = {}
@@ -339,8 +337,7 @@ class Renderer:
         that the combination reads three inputs regardless."""
         outputs = {}
         self.constants = {}
-        family = "horizon" if settings.estimator == Estimator.HORIZON else "sampled"
-        self.bands = dict(self._band_passes[family])
+        self.bands = dict(self._passes_of(settings.estimator))
         for b in BANDS:
             src = sources[b]
             k = self._source_scale(src)
@@ -357,6 +354,14 @@ class Renderer:
                 outputs[b] = self.bands[b].output
             clock.lap(b)
         return outputs
+
+    def _passes_of(self, estimator: Estimator) -> dict[str, BandPass]:
+        """Per band, the pass of ``estimator``'s class in the registry (made on first use;
+        estimators of one class, paper and hemisphere, share them)."""
+        cls = estimator_entry(estimator).pass_class
+        if cls not in self._band_passes:
+            self._band_passes[cls] = {b: cls(self.ctx, self.programs) for b in BANDS}
+        return self._band_passes[cls]
 
     def _accumulate_bands(self, settings, sources, outputs, focal, temporal, clock) -> None:
         """Phase 2b: each enabled band blended with its reprojected history (in ``outputs``)."""

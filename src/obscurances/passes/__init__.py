@@ -13,6 +13,11 @@ class                    fragment shader      twin function
                          (``composite.glsl``) :func:`twins.composite`
 =======================  ===================  ============================
 
+The estimators of a band are listed once, in :data:`ESTIMATORS` (``passes.registry``): each
+entry names its pass class (the two above, and the peers' ``ssao``, ``hbao``, ``sao``, ``gtao``
+of :class:`PeerBandPass`), its twin and its settings; the renderer draws each band with its
+entry's class. A new estimator is its own files and one entry there.
+
 Every pass owns its output textures and framebuffer, reads exact texels of its inputs (no
 filtering: each output pixel reads exact G-buffer texels) and takes its
 constants as :class:`~obscurances.settings.UniformBlock` s (one, or a tuple of them bound to
@@ -53,11 +58,14 @@ from .filter import FilterPass
 from .gbuffer import GBufferPass
 from .horizon import HorizonPass
 from .obscurance import ObscurancePass
+from .peer_band import PeerBandPass
+from .registry import ESTIMATORS, EstimatorEntry, estimator_entry
 from .temporal import TemporalPass
 from .voxel_obscurance import VOXEL_IMAGE_UNIT, VoxelObscurancePass
 from .voxelize import VoxelizePass
 
 __all__ = [
+    "ESTIMATORS",
     "GL_IMAGE_2D",
     "GL_SRGB8_ALPHA8",
     "MOTION_DTYPE",
@@ -69,14 +77,17 @@ __all__ = [
     "CombinePass",
     "Constants",
     "DownsamplePass",
+    "EstimatorEntry",
     "FilterPass",
     "FullscreenPass",
     "GBufferPass",
     "HorizonPass",
     "ObscurancePass",
+    "PeerBandPass",
     "TemporalPass",
     "VoxelObscurancePass",
     "VoxelizePass",
+    "estimator_entry",
     "read_gbuffer",
     "read_texture",
     "write_texture",

@@ -46,7 +46,17 @@ from .constants import (
     voxel_defines,
     voxel_grid,
 )
-from .fields import BANDS, Combine, Estimator, LowSource, Pattern, Transfer, flag_name, setting_key
+from .fields import (
+    BANDS,
+    Combine,
+    Estimator,
+    Falloff,
+    LowSource,
+    Pattern,
+    Transfer,
+    flag_name,
+    setting_key,
+)
 from .options import (
     DEFAULT_HIGH,
     DEFAULT_LOW,
@@ -126,6 +136,7 @@ __all__ = [
     "CombineConstants",
     "CompositeConstants",
     "Estimator",
+    "Falloff",
     "FilterConstants",
     "LowSource",
     "Pattern",

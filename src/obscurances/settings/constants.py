@@ -92,6 +92,7 @@ def band_constants(
         thick=settings.thickness > 0,
         slices=int(b.slices),
         steps=int(b.steps),
+        falloff=settings.falloff,
     )
 
 

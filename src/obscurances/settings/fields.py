@@ -47,6 +47,19 @@ class Estimator(enum.IntEnum):
     #: Slices of the height field with sector bitmasks (``horizon.frag``): converges to W(P) over
     #: the depth buffer as slices and steps grow.
     HORIZON = 2
+    #: The peers, each an estimator of a band from its paper (docs/algorithm.md, "The
+    #: screen-space AO family"; ``passes.registry``): Crytek SSAO (Mittring 2007),
+    SSAO = 3
+    HBAO = 4  #: horizon-based AO (Bavoil, Sainz, Dimitrov 2008),
+    SAO = 5  #: Alchemy AO's estimator on SAO's spiral and depth mips (McGuire et al. 2011, 2012),
+    GTAO = 6  #: ground-truth-based AO (Jimenez, Wu, Pesce, Jarabo 2016).
+
+
+class Falloff(enum.IntEnum):
+    """How a peer estimator (ssao, hbao, sao, gtao) weighs an occluder at distance d."""
+
+    OWN = 0  #: its paper's own falloff (docs/algorithm.md, "The screen-space AO family").
+    TRANSFER = 1  #: the band's transfer: 1 − ρ(d / d_max) inside d_max, 0 beyond.
 
 
 class Combine(enum.IntEnum):

@@ -10,7 +10,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .fields import Combine, Estimator, Pattern, Transfer
+from .fields import Combine, Estimator, Falloff, Pattern, Transfer
 from .patterns import ROTATION_TILE, filter_plateau
 
 # --------------------------------------------------------------------------------------------
@@ -136,6 +136,7 @@ class BandConstants(UniformBlock):
     thick: bool = True
     slices: int = 2
     steps: int = 4
+    falloff: Falloff = Falloff.OWN  # the peers' (settings.peers): a #define
 
     @property
     def samples(self) -> int:
@@ -298,3 +299,39 @@ class VoxelConstants(UniformBlock):
     @property
     def shape(self) -> tuple[int, int, int]:
         return tuple(int(d) for d in self.dims[:3])
+
+
+@dataclass(frozen=True)
+class PeerConstants(UniformBlock):
+    """Packed constants of the peer estimators (``ssao.frag``, ``hbao.frag``, ``sao.frag``,
+    ``gtao.frag`` and their twins), made from a band's constants by
+    :func:`~obscurances.settings.peers.peer_constants`; each shader reads its own.
+
+    ``sphere`` rows (x, y, z, 0): Crytek SSAO's points in the unit ball; ``ssao_scale`` its
+    accessibility's multiplier. ``angle_bias``: HBAO's tangent bias, radians. ``sao_*``: Alchemy
+    AO's intensity, bias (world units) and epsilon (world units squared). ``falloff_mul`` and
+    ``falloff_add``: GTAO's linear falloff weight clamp(d * mul + add, 0, 1) (d in world
+    units); ``thickness_blend``: its thickness heuristic's step.
+    """
+
+    BLOCK: ClassVar[str] = "PeerConstants"
+    LAYOUT: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("float", "ssao_scale"),
+        ("float", "angle_bias"),
+        ("float", "sao_intensity"),
+        ("float", "sao_bias"),
+        ("float", "sao_epsilon"),
+        ("float", "falloff_mul"),
+        ("float", "falloff_add"),
+        ("float", "thickness_blend"),
+        ("vec4[]", "sphere"),
+    )
+    sphere: np.ndarray  # (samples, 4) float32
+    ssao_scale: float
+    angle_bias: float
+    sao_intensity: float
+    sao_bias: float
+    sao_epsilon: float
+    falloff_mul: float
+    falloff_add: float
+    thickness_blend: float
