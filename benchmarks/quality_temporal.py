@@ -112,35 +112,29 @@ class Options:
 
 
 def options(args) -> Options:
+    """``args`` as :class:`Options`: this module's own options left out (None or absent) at
+    their defaults, or at --quick's."""
     quick = bool(getattr(args, "quick", False))
-
-    def pick(name: str, default):
-        value = getattr(args, name, None)
-        if value is None:
-            value = QUICK.get(name, default) if quick else default
-        return value
-
     scenes = tuple(args.scenes)
     # Flicker needs 3 x 60 frames: the built-in scenes (cheap), or the first scene.
     builtin = tuple(s for s in scenes if s not in common.MODELS) or scenes[:1]
-    return Options(
-        size=tuple(args.size),
-        scenes=scenes,
-        models=Path(getattr(args, "models", common.MODELS_DIR)),
-        spp=int(args.spp),
-        threads=int(getattr(args, "threads", 2)),
-        rounds=int(args.rounds),
-        frames=int(args.frames),
-        converged_samples=int(pick("converged_samples", common.CONVERGED_SAMPLES)),
-        multipliers=tuple(float(m) for m in pick("multipliers", MULTIPLIERS)),
-        flicker_scenes=tuple(pick("flicker_scenes", builtin[:1] if quick else builtin)),
-        flicker_frames=int(pick("flicker_frames", FLICKER_FRAMES)),
-        animations=tuple(pick("animations", ANIMATIONS)),
-        fps=float(pick("fps", DEFAULT_FPS)),
-        anim_frames=int(pick("anim_frames", ANIM_FRAMES)),
-        cost_scenes=tuple(pick("cost_scenes", tuple(s for s in COST_SCENES if s in scenes))),
-        quick=quick,
-    )
+    own = {
+        "converged_samples": common.CONVERGED_SAMPLES,
+        "multipliers": MULTIPLIERS,
+        "flicker_scenes": builtin[:1] if quick else builtin,
+        "flicker_frames": FLICKER_FRAMES,
+        "animations": ANIMATIONS,
+        "fps": DEFAULT_FPS,
+        "anim_frames": ANIM_FRAMES,
+        "cost_scenes": tuple(s for s in COST_SCENES if s in scenes),
+    }
+    for k, default in own.items():
+        value = getattr(args, k, None)
+        own[k] = value if value is not None else QUICK.get(k, default) if quick else default
+    models = Path(getattr(args, "models", common.MODELS_DIR))
+    threads = int(getattr(args, "threads", 2))
+    run = {"size": tuple(args.size), "spp": args.spp, "rounds": args.rounds, "frames": args.frames}
+    return Options(scenes=scenes, models=models, threads=threads, quick=quick, **run, **own)
 
 
 # ----------------------------------------------------------------------------------------------
