@@ -9,9 +9,9 @@ browser decoded it). Tolerance: mean |page − offscreen| below ``MEAN_TOL`` 8-b
 display pass encodes sRGB on the GPU, the PNG writer in NumPy), while each change itself moves
 the image by more than ``CHANGE_MIN`` levels. The measured means are printed and recorded.
 
-With ``OBSCURANCES_NOTEBOOK_SCREENSHOT=path.png`` the widget's screenshot is written there too
-(README's picture: docs/img/notebook_widget.png). Skips where Chromium, its driver, Selenium or
-Voilà is missing; ``.ci/run`` installs them.
+With ``OBSCURANCES_NOTEBOOK_SCREENSHOT=path.png`` the widget's screenshot after the drag is
+written there too (README's picture: docs/img/notebook_widget.png). Skips where Chromium, its
+driver, Selenium or Voilà is missing; ``.ci/run`` installs them.
 """
 
 from __future__ import annotations
@@ -204,6 +204,10 @@ def test_drag_and_slider_in_the_browser_match_offscreen_renders(page, tmp_path, 
     expected = images(render_scene(scene, size=SIZE, camera=moved))["final"]
     measured["after the drag"] = mean_diff(after_drag, expected)
     measured["drag's own change"] = mean_diff(after_drag, first)
+    shot = tmp_path / "notebook_widget.png"  # the final image, after the drag
+    browser.find_element("css selector", ".sso-viewer").screenshot(str(shot))
+    if os.environ.get("OBSCURANCES_NOTEBOOK_SCREENSHOT"):
+        shutil.copy(shot, Path(os.environ["OBSCURANCES_NOTEBOOK_SCREENSHOT"]))
 
     # 2. The mid band's view, then its reach slider dragged: render_scene with that value.
     Select(browser.find_element("css selector", "select.sso-modes")).select_by_value("mid")
@@ -227,11 +231,6 @@ def test_drag_and_slider_in_the_browser_match_offscreen_renders(page, tmp_path, 
     maps = render_scene(scene, size=SIZE, camera=moved, settings=settings)
     measured[f"mid view, mid.dmax {value:.4g}"] = mean_diff(after_slider, map8(maps.mid, maps.mask))
     measured["slider's own change"] = mean_diff(after_slider, before)
-
-    shot = tmp_path / "notebook_widget.png"
-    browser.find_element("css selector", ".sso-viewer").screenshot(str(shot))
-    if os.environ.get("OBSCURANCES_NOTEBOOK_SCREENSHOT"):
-        shutil.copy(shot, Path(os.environ["OBSCURANCES_NOTEBOOK_SCREENSHOT"]))
 
     report = ", ".join(f"{k}: {v:.3f}" for k, v in measured.items())
     print(f"mean |page - offscreen| in 8-bit levels: {report}")
