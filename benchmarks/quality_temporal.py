@@ -55,10 +55,9 @@ from quality_temporal_report import GHOST_WINDOWS, section
 from toolkit import git_state, log, read_json, shown_command, write_json
 
 from obscurances import Renderer, SSOSettings
-from obscurances.animation import FixedBoundsScene, Still
-from obscurances.cli import build_parser
-from obscurances.cli.animate import animation_from_args
+from obscurances.animation import FixedBoundsScene, Still, animation_for
 from obscurances.compare import compare_maps, to_json
+from obscurances.loaders import load_scene
 from obscurances.passes import read_texture
 from obscurances.settings import BANDS, Pattern
 from obscurances.trace import trace_reference
@@ -403,10 +402,8 @@ def _ghost_stats(values: dict[str, np.ndarray]) -> dict:
 
 def _animation_named(name: str, size: tuple[int, int]):
     """``name`` (SCENE or SCENE:FLAG) as ``obscurances animate SCENE [--FLAG]`` builds it."""
-    w, h = size
     scene_name, *flags = name.split(":")
-    argv = ["animate", scene_name, "--size", f"{w}x{h}", *(f"--{f}" for f in flags)]
-    return animation_from_args(build_parser().parse_args(argv))
+    return animation_for(load_scene(scene_name), *flags)
 
 
 def _still_parts(renderer: Renderer, anim, base: SSOSettings, size):

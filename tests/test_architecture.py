@@ -1,5 +1,9 @@
 """The package's layers, read from the source with ``ast`` (docs/architecture.md).
 
+* Every import follows the layer table of docs/architecture.md (parsed here, so the document is
+  the rule): a module imports its own layer and the layers its row names, never another, at
+  module level or inside a function; every module of ``src/obscurances`` and ``benchmarks/`` is
+  in some row.
 * No import loop among the modules of ``src/obscurances`` or the scripts of ``benchmarks/``:
   every import counts, at module level or inside a function (a lazy import that climbs back up
   is still a loop a reader has to follow).
@@ -10,11 +14,16 @@
 from __future__ import annotations
 
 import ast
+import functools
+import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
 BENCHMARKS = ROOT / "benchmarks"
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
 
 # Known loops and shell imports in files their owners are changing now; each entry says who
 # removes it. Delete an entry when it is gone (the tests say so).
@@ -139,3 +148,215 @@ def test_argparse_and_the_cli_stay_in_the_shell():
         ):
             wrong.append(f"{name} imports obscurances.cli")
     assert not wrong, "; ".join(wrong) + " (only obscurances.cli may: docs/architecture.md)"
+
+
+# ----------------------------------------------------------------------------------------------
+# The layer table
+# ----------------------------------------------------------------------------------------------
+def _layer_table(text: str) -> tuple[dict[str, str], dict[str, set[str]]]:
+    """docs/architecture.md's "Layers" table: path -> layer (``viewer/`` a package,
+    ``api.py`` a module, ``benchmarks/`` the scripts) and layer -> the layers it may import."""
+    section = text.split("## Layers", 1)[1].split("\n## ", 1)[0]
+    paths: dict[str, str] = {}
+    allowed: dict[str, set[str]] = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 3 or cells[0] in ("layer", "") or set(cells[0]) <= set("-: "):
+            continue
+        layer = cells[0]
+        allowed[layer] = {w for w in re.split(r"[,\s]+", cells[2]) if w}
+        for path in re.findall(r"`([^`]+)`", cells[1]):
+            assert path not in paths, f"{path} is in two rows of the layer table"
+            paths[path] = layer
+    for layer, names in allowed.items():
+        allowed[layer] = names & set(allowed)  # "(nothing above)" names no layer
+    return paths, allowed
+
+
+def _path_of(module: str) -> list[str]:
+    """The table paths that may hold ``module``, most specific first: ``obscurances.viewer.modes``
+    -> ``viewer/modes.py``, ``viewer/``; ``obscurances`` -> ``__init__.py``; a benchmark script
+    (no ``obscurances.`` prefix) -> ``benchmarks/``."""
+    if module == "obscurances":
+        return ["__init__.py"]
+    if not module.startswith("obscurances."):
+        return ["benchmarks/"]
+    parts = module.split(".")[1:]
+    out = ["/".join(parts) + ".py", "/".join(parts) + "/"]
+    out += ["/".join(parts[:i]) + "/" for i in range(len(parts) - 1, 0, -1)]
+    return out
+
+
+def _layer_of(module: str, paths: dict[str, str]) -> str | None:
+    return next((paths[p] for p in _path_of(module) if p in paths), None)
+
+
+def _edge_error(source: str, target: str, paths, allowed) -> str | None:
+    """Why ``source`` may not import ``target`` under the table (None when it may)."""
+    a, b = _layer_of(source, paths), _layer_of(target, paths)
+    if a is None or b is None:
+        return None  # reported by the test that every module is in a row
+    if a == b or b in allowed[a]:
+        return None
+    return f"{source} ({a}) imports {target} ({b}), a layer {a} may not import"
+
+
+@functools.cache
+def _edges() -> list[tuple[str, str]]:
+    """Every import edge between modules of the package and of the benchmarks."""
+    package = _graph(SRC, _package_files())
+    names = set(package)
+    edges = [(n, m) for n, targets in package.items() for m in targets]
+    for path in sorted(BENCHMARKS.glob("*.py")):
+        found = _imports(path, path.stem, names)
+        edges += [(path.stem, m) for m in found if m.split(".")[0] == "obscurances"]
+    return edges
+
+
+TABLE = _layer_table(ARCHITECTURE.read_text(encoding="utf-8"))
+
+
+def test_every_module_is_in_a_layer():
+    paths, _ = TABLE
+    names = [_module_name(p, SRC) for p in _package_files()]
+    missing = [n for n in names if _layer_of(n, paths) is None]
+    assert not missing, (
+        f"modules in no row of docs/architecture.md's layer table: {', '.join(missing)}"
+    )
+    stale = [
+        p
+        for p in paths
+        if p != "benchmarks/" and not (SRC / "obscurances" / p.rstrip("/")).exists()
+    ]
+    assert not stale, f"the layer table names what is not there: {', '.join(stale)}"
+
+
+def test_imports_go_down_the_layers():
+    wrong = sorted({e for s, t in _edges() if (e := _edge_error(s, t, *TABLE))})
+    assert not wrong, "imports against docs/architecture.md's layers:\n" + "\n".join(wrong)
+
+
+# The violations issue 19 found, each as the import edge that would bring it back.
+VIOLATIONS = [
+    ("obscurances.viewer.modes", "obscurances.output"),  # one colour, from maps.py now
+    ("quality_temporal", "obscurances.cli"),  # build_parser, to build an animation
+    ("quality_temporal", "obscurances.cli.animate"),  # animation_from_args
+    ("readme_assets", "obscurances.cli.args"),  # vec3
+    ("obscurances.twins.gbuffer", "obscurances.tracers"),  # the texture sampler
+    ("obscurances.output", "obscurances.renderer"),  # Maps (writing a PNG imported moderngl)
+    ("obscurances.exr", "obscurances.renderer"),
+    ("obscurances.trace", "obscurances.renderer"),
+    ("obscurances.bounce", "obscurances.renderer"),
+    ("obscurances.passes.gbuffer", "obscurances.twins"),  # the G-buffer's codecs
+    ("obscurances.tracers", "obscurances.twins"),
+]
+
+
+@pytest.mark.parametrize(("source", "target"), VIOLATIONS, ids=[f"{s}->{t}" for s, t in VIOLATIONS])
+def test_each_known_violation_fails_when_reintroduced(source, target):
+    assert _edge_error(source, target, *TABLE), f"{source} -> {target} passes the layer test"
+    assert (source, target) not in _edges(), f"{source} -> {target} is back"
+
+
+def test_imports_inside_functions_count(tmp_path):
+    (tmp_path / "m.py").write_text("def f():\n    from obscurances.cli import main\n")
+    found = _imports(tmp_path / "m.py", "m")
+    assert _edge_error("m", next(iter(found)), *TABLE)
+
+
+def test_the_table_parser():
+    text = (
+        "## Layers\n\n| layer | modules | may import | what |\n|---|---|---|---|\n"
+        "| top | `a/`, `a/b.py` | low | x |\n| low | `c.py` | (nothing above) | y |\n\n## Next\n"
+    )
+    paths, allowed = _layer_table(text)
+    assert paths == {"a/": "top", "a/b.py": "top", "c.py": "low"}
+    assert allowed == {"top": {"low"}, "low": set()}
+    assert _path_of("obscurances.a.b") == ["a/b.py", "a/b/", "a/"]
+    assert _edge_error("obscurances.c", "obscurances.a.b", paths, allowed)
+    assert _edge_error("obscurances.a.b", "obscurances.c", paths, allowed) is None
+
+
+# ----------------------------------------------------------------------------------------------
+# Package faces
+# ----------------------------------------------------------------------------------------------
+def _packages() -> list[Path]:
+    return sorted(p.parent for p in (SRC / "obscurances").rglob("__init__.py"))
+
+
+def _face_problems(init: Path) -> list[str]:
+    """What is wrong with a package's ``__init__``: no docstring, a submodule the docstring does
+    not name, no ``__all__``, a private name in it or imported into the face, a listed name the
+    face does not bind."""
+    tree = ast.parse(init.read_text(encoding="utf-8"))
+    where = init.relative_to(SRC).parent.as_posix().replace("/", ".")
+    doc = ast.get_docstring(tree) or ""
+    problems = [] if doc else [f"{where}: no docstring"]
+    subs = sorted(
+        p.stem if p.suffix else p.name
+        for p in init.parent.iterdir()
+        if (p.suffix == ".py" and not p.stem.startswith("_"))
+        or (p.is_dir() and (p / "__init__.py").exists())
+    )
+    if init.parent == SRC / "obscurances":
+        subs = []  # the package's own face introduces it; docs/architecture.md maps it
+    problems += [
+        f"{where}: the docstring does not name its module {s}"
+        for s in subs
+        if not re.search(rf"(?<![\w]){re.escape(s)}(?![\w])", doc)
+    ]
+    bound: set[str] = set()
+    listed: list[str] | None = None
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            listed = list(ast.literal_eval(node.value))
+        elif isinstance(node, ast.ImportFrom):
+            for alias in node.names:
+                name = alias.asname or alias.name
+                bound.add(name)
+                if name.startswith("_") and not alias.name.startswith("__"):
+                    problems.append(f"{where}: imports the private name {name}")
+        elif isinstance(node, (ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef)):
+            bound.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            bound.update(t.id for t in targets if isinstance(t, ast.Name))
+        elif isinstance(node, ast.If):  # TYPE_CHECKING imports of lazily loaded names
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.ImportFrom):
+                    bound.update(a.asname or a.name for a in sub.names)
+    if listed is None:
+        return [*problems, f"{where}: no __all__"]
+    problems += [f"{where}: __all__ lists the private name {n}" for n in listed if n[0] == "_"]
+    lazy = "__getattr__" in bound  # a face that loads its names on first use
+    problems += [
+        f"{where}: __all__ lists {n}, which the face does not bind"
+        for n in listed
+        if n not in bound and not lazy
+    ]
+    return problems
+
+
+@pytest.mark.parametrize("package", _packages(), ids=lambda p: p.name)
+def test_package_faces_export_public_names_with_a_docstring(package):
+    problems = _face_problems(package / "__init__.py")
+    assert not problems, "; ".join(problems)
+
+
+def test_the_face_check_finds_a_private_export(tmp_path):
+    pkg = tmp_path / "src" / "p"
+    pkg.mkdir(parents=True)
+    (pkg / "m.py").write_text("")
+    (pkg / "__init__.py").write_text('"""Nothing."""\nfrom .m import _x\n__all__ = ["_x", "y"]\n')
+    global SRC
+    old, SRC = SRC, tmp_path / "src"
+    try:
+        problems = _face_problems(pkg / "__init__.py")
+    finally:
+        SRC = old
+    assert any("private name _x" in p for p in problems)
+    assert any("lists the private name _x" in p for p in problems)
+    assert any("does not bind" in p for p in problems)
+    assert any("module m" in p for p in problems)

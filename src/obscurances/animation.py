@@ -404,3 +404,13 @@ class Animation:
         """The camera at time ``t`` for an image of ``size``, clip planes fitted to the
         animation's bounds (the same at every t, so depth precision does not change)."""
         return self.camera_path.camera(self.base_camera(size), t).with_clip_planes(self.bounds)
+
+
+def animation_for(
+    scene: Scene, path: str = "auto", camera: Camera | None = None, fov: float = 45.0
+) -> Animation:
+    """The animation ``obscurances animate`` makes of ``scene``: its own moving parts (none for
+    a model file) and the camera path ``path`` of :func:`camera_path_for` ("auto", "orbit",
+    "still"), moving ``camera`` (default: the scene framed for each image size, ``fov``
+    degrees). The library form of the command's flags, for scripts and benchmarks."""
+    return Animation(scene, own_motions(scene), camera_path_for(scene, path), camera, fov)

@@ -1,7 +1,8 @@
 """The ``obscurances`` command line: a thin shell over the package, one module per command
 (:mod:`.render`, :mod:`.bench`, :mod:`.scenes`, :mod:`.reference`, :mod:`.compare`, :mod:`.view`,
-:mod:`.animate`), the flags they share in :mod:`.args`, and :func:`main`. Nothing outside this
-package reads argparse's namespaces.
+:mod:`.animate`, :mod:`.dataset`), the flags they share in :mod:`.args`, the parser and the
+commands' table in :mod:`.main`, and :func:`main`. Nothing outside this package reads
+argparse's namespaces.
 """
 
 from __future__ import annotations

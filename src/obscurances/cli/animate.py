@@ -7,7 +7,7 @@ import argparse
 import os
 import time
 
-from ..animation import Animation, camera_path_for, own_motions
+from ..animation import Animation, animation_for
 from ..errors import ObscuranceError, display
 from ..video import DEFAULT_FPS, MAPS, MAX_FPS, SEQUENCE_PATTERN
 from .args import add_scene_arguments, camera_from_flags, load_scene_for, settings_from_args
@@ -84,9 +84,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def animation_from_args(args: argparse.Namespace) -> Animation:
     """The :class:`Animation` that ``animate``'s scene and camera flags ask for."""
     scene = load_scene_for(args)
-    path = camera_path_for(scene, "still" if args.still else "orbit" if args.orbit else "auto")
-    camera = camera_from_flags(args, scene)
-    return Animation(scene, own_motions(scene), path, camera=camera, fov=args.fov)
+    path = "still" if args.still else "orbit" if args.orbit else "auto"
+    return animation_for(scene, path, camera_from_flags(args, scene), args.fov)
 
 
 def run(args: argparse.Namespace) -> int:

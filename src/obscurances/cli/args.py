@@ -14,6 +14,7 @@ import re
 from ..camera import Camera, check_fov
 from ..errors import EXIT_USER_ERROR
 from ..framing import UP_AXES, interior_camera, with_up_axis
+from ..parsing import ValueTextError, parse_size, parse_vec3
 from ..scene import Scene
 from ..settings import BANDS, PRESETS, SSOSettings, flag_name
 from ..settings.fields import Kind, SettingSpec, specs
@@ -39,23 +40,19 @@ class Parser(argparse.ArgumentParser):
 
 
 def vec3(text: str) -> tuple[float, float, float]:
+    """``--eye X,Y,Z``: :func:`obscurances.parsing.parse_vec3`, its error as argparse's."""
     try:
-        parts = tuple(float(p) for p in text.split(","))
-    except ValueError:
-        parts = ()
-    if len(parts) != 3:
-        raise argparse.ArgumentTypeError(f"'{text}' is not X,Y,Z (three comma-separated numbers)")
-    return parts  # type: ignore[return-value]
+        return parse_vec3(text)
+    except ValueTextError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def size(text: str) -> tuple[int, int]:
+    """``--size WxH``: :func:`obscurances.parsing.parse_size`, its error as argparse's."""
     try:
-        w, h = (int(p) for p in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not WxH, e.g. 800x600") from None
-    if w < 1 or h < 1:
-        raise argparse.ArgumentTypeError(f"size {w}x{h} must be at least 1x1")
-    return w, h
+        return parse_size(text)
+    except ValueTextError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _flag_help(spec: SettingSpec, default: object) -> str:

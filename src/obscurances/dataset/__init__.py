@@ -6,6 +6,12 @@
 * :func:`load_manifest` — read and validate a manifest.
 
 docs/dataset.md describes the manifest, the sample layout and running on a Ray cluster.
+
+The modules, in the order a run uses them: :mod:`.manifest` (the TOML manifest), :mod:`.views`
+(its cameras), :mod:`.keys` (a sample's key), :mod:`.plan` (the samples in chunks),
+:mod:`.driving` (the pool of chunks and its workers), :mod:`.worker` (one worker),
+:mod:`.layouts` and :mod:`.store` (the folder), :mod:`.run` (the run), :mod:`.reader` (reading
+it back).
 """
 
 from __future__ import annotations

@@ -1,5 +1,11 @@
 """GPU passes: one class per shader file, each with a NumPy twin in :mod:`obscurances.twins`.
 
+A module per pass, named by its shader's stem (:mod:`.gbuffer`, :mod:`.downsample`,
+:mod:`.obscurance`, :mod:`.horizon`, :mod:`.temporal`, :mod:`.filter`, :mod:`.combine`,
+:mod:`.voxelize`, :mod:`.voxel_obscurance`); what they share in :mod:`.base` (formats,
+read-back, :class:`FullscreenPass`) and :mod:`.band` (:class:`BandPass`, the band estimators'
+base).
+
 =======================  ===================  ============================
 class                    fragment shader      twin function
 =======================  ===================  ============================

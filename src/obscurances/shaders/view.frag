@@ -14,7 +14,7 @@ uniform sampler2D u_position;
 uniform sampler2D u_reference;
 uniform vec2 u_range;   // position: (scene diagonal, 0); depth: (near, far)
 uniform float u_gain;   // error view: error x gain saturates the colour
-uniform vec3 u_background;  // map modes' background: obscurances.output.MAP_BACKGROUND8 / 255
+uniform vec3 u_background;  // map modes' background: obscurances.maps.MAP_BACKGROUND8 / 255
 
 layout(location = 0) out vec4 out_color;
 

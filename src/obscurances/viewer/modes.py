@@ -12,7 +12,7 @@ import numpy as np
 from ..camera import Camera
 from ..errors import SettingsError
 from ..gl import ProgramCache
-from ..output import MAP_BACKGROUND8
+from ..maps import MAP_BACKGROUND8
 from ..settings import BANDS as _BANDS
 
 
