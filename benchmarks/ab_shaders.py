@@ -7,9 +7,12 @@ Two renderers on one scene and camera (Crytek Sponza, the README's interior came
 settings): A compiles every shader as commit ``REV`` has it (``git archive``, through
 ``$OBSCURANCES_SHADER_DIR`` while its programs compile), B as the working tree has it. Per round,
 each takes one untimed frame and then ``--frames`` frames with a finish after every pass
-(``Renderer.render(timing=True)``), A first in even rounds and B first in odd ones; medians per
-pass over all rounds. Then both render one frame with every map read back, and every map's
-largest difference between A and B is recorded (0 everywhere: the change is bit for bit).
+(``Renderer.render(timing=True)``, laps in ``--timer``: by default the process's CPU time, which
+the other work of a shared machine disturbs far less than the wall clock; each frame's wall time
+is kept too), A first in even rounds and B first in odd ones; medians per pass over all rounds,
+and per pass the median over rounds of the ratio within a round. Then both render one frame with
+every map read back, and every map's largest difference between A and B is recorded (0
+everywhere: the change is bit for bit).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from pathlib import Path
 from _provenance import MODELS, git_state, loadavg, machine, shown
 from floors import camera_for
 
-from obscurances.timing import warm_up
+from obscurances.timing import PASS_TIMERS, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
@@ -114,8 +117,12 @@ def run(args) -> dict:
     }
 
     def frame(r):
-        r.render(camera, settings, args.size, timing=True, keep_bands=False)
-        return dict(r.timings_ms)
+        wall = wall_ms(
+            lambda: r.render(
+                camera, settings, args.size, timing=True, keep_bands=False, timer=args.timer
+            )
+        )
+        return {**r.timings_ms, "frame_wall": wall}
 
     for r in renderers.values():
         warm_up(lambda r=r: frame(r), args.warmup)
@@ -130,7 +137,7 @@ def run(args) -> dict:
     wall = round(time.perf_counter() - t0, 1)
     med = {k: {n: round(statistics.median(v), 3) for n, v in d.items()} for k, d in laps.items()}
     for k in med:
-        med[k]["frame"] = round(sum(med[k].values()), 3)
+        med[k]["frame"] = round(sum(v for n, v in med[k].items() if n != "frame_wall"), 3)
     diff = map_differences(renderers["A"], renderers["B"], camera, settings, args.size)
     for r in renderers.values():
         r.release()
@@ -151,6 +158,8 @@ def run(args) -> dict:
         "frames_per_round": args.frames,
         "wall_s": wall,
         "median_ms": med,
+        "timer": args.timer,
+        "round_ratio_median": round_ratios(laps, args.frames),
         "ratio_b_over_a": {
             n: round(med["B"][n] / med["A"][n], 3) for n in med["A"] if n in med["B"]
         },
@@ -158,6 +167,22 @@ def run(args) -> dict:
         "bit_identical": all(v == 0.0 for v in diff.values()),
         "laps": laps,
     }
+
+
+def round_ratios(laps: dict, frames: int) -> dict[str, float]:
+    """Per pass, the median over rounds of B's median lap over A's in the same round: what a
+    slow spell of a shared machine, falling on both in one round, leaves out."""
+    out = {}
+    for name, a in laps["A"].items():
+        b = laps["B"].get(name)
+        if b is None:
+            continue
+        per = [
+            statistics.median(b[i : i + frames]) / statistics.median(a[i : i + frames])
+            for i in range(0, min(len(a), len(b)), frames)
+        ]
+        out[name] = round(statistics.median(per), 3)
+    return out
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -175,6 +200,7 @@ def main(argv=None) -> int:
     p.add_argument("--frames", type=int, default=2)
     p.add_argument("--warmup", type=float, default=1.0)
     p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--timer", choices=PASS_TIMERS[::2], default="cpu", help="laps' clock")
     p.add_argument("--variant", help="B's shaders from this folder (a trial), not the tree's")
     args = p.parse_args(argv)
     if not args.model.exists():
@@ -188,7 +214,8 @@ def main(argv=None) -> int:
     for n in a:
         print(
             f"  {n:12s} A {a[n]:7.1f}  B {b.get(n, float('nan')):7.1f}  "
-            f"B/A {result['ratio_b_over_a'].get(n, 0):.3f}"
+            f"B/A {result['ratio_b_over_a'].get(n, 0):.3f}  "
+            f"per round {result['round_ratio_median'].get(n, 0):.3f}"
         )
     print(f"bit-identical: {result['bit_identical']}  {result['max_abs_difference']}")
     print(f"ab_shaders: wrote {shown(out)} in {result['wall_s']} s", file=sys.stderr)

@@ -156,14 +156,26 @@ def interleaved_laps(
 
 
 # Per-pass laps of a frame (Renderer.render(timing=True)): the same core for every pass.
-PASS_TIMERS = ("wall", "gpu")  # how PassClock measures ("auto" is the CLI's choice)
+# "cpu": the process's CPU time (every thread, llvmpipe's rasteriser threads included), closed
+# by a finish like "wall": on a machine whose cores other work shares, the time this process
+# spent, which a slow spell of the others' lengthens far less than the wall clock.
+PASS_TIMERS = ("wall", "gpu", "cpu")  # how PassClock measures ("auto" is the CLI's choice)
+
+
+def cpu_ms(draw: Callable[[], Any]) -> float:
+    """Milliseconds of this process's CPU time (all its threads) that one call of ``draw``
+    takes: with a ``finish`` inside it, the CPU work of a frame on a software rasteriser."""
+    start = time.process_time()
+    draw()
+    return (time.process_time() - start) * 1e3
 
 
 class PassClock:
     """Milliseconds per pass; free when timing is off. ``timer`` "wall": wall clock, each pass
     closed by ``ctx.finish()`` (llvmpipe rasterises at the flush, so its GL timer queries do not
     measure the draws); "gpu": GL timer queries (``GL_TIME_ELAPSED``) around each pass, no
-    finish between them, the GPU's own time, what a GPU driver should be measured by."""
+    finish between them, the GPU's own time, what a GPU driver should be measured by; "cpu":
+    as "wall" but in the process's CPU time (a shared machine's A/B runs)."""
 
     def __init__(
         self,
@@ -179,6 +191,7 @@ class PassClock:
             )
         self.ctx, self.enabled, self.laps = ctx, enabled, {}
         self.gpu = enabled and timer == "gpu"
+        self._now = time.process_time if timer == "cpu" else time.perf_counter
         # moderngl cannot delete a query object: the renderer keeps one pool and reuses it.
         self._pool = pool if pool is not None else []
         self._done: list[tuple[str, moderngl.Query]] = []
@@ -187,7 +200,7 @@ class PassClock:
             self._begin()
         elif enabled:
             ctx.finish()
-        self.t = time.perf_counter()
+        self.t = self._now()
 
     def _begin(self) -> None:
         n = len(self._done)
@@ -205,7 +218,7 @@ class PassClock:
             self._begin()
             return
         self.ctx.finish()
-        now = time.perf_counter()
+        now = self._now()
         self.laps[name] = (now - self.t) * 1e3
         self.t = now
 

@@ -36,6 +36,9 @@
 #ifndef SSO_THICK
 #define SSO_THICK 1
 #endif
+#ifndef SSO_SKIP_FLAT
+#define SSO_SKIP_FLAT 0
+#endif
 #define SSO_SECTORS 32
 
 #include "band_constants"
@@ -165,9 +168,21 @@ void main() {
                 bool ok = alive && sp.w != 0.0;
                 vec3 v = sp.xyz - p;
                 float d = length(v);
+#if SSO_SKIP_FLAT
+                // A loop of at most one turn where a select would do: llvmpipe runs both sides
+                // of a select for every lane, but leaves a loop as soon as no lane of the block
+                // needs a turn (combine.frag's fallback), and a tap on P's own plane (most taps
+                // of a short reach on a flat surface) needs no share. Where a band takes many
+                // steps the loop costs more than it skips (HorizonPass says when; measured:
+                // docs/performance.md, "Measurements behind choices in the code").
+                float share = tangent;
+                for (int once = dot(v, n) > bias ? 1 : 0; once > 0; --once)
+                    share = sso_share_of(s, v, side_axis, view, float(side));
+#else
                 float share = dot(v, n) > bias
                     ? sso_share_of(s, v, side_axis, view, float(side))
                     : tangent;
+#endif
                 float a = share, b = share;
 #if SSO_THICK
                 vec3 back = v * inv_thickness + normalize(sp.xyz);  // toward the back face
