@@ -69,7 +69,7 @@ def _vs_cells(v: dict) -> list[str]:
     ]
 
 
-VS_HEADER = ["MAE vs current", "better / worse", "SSIM change", "ms change"]
+VS_HEADER = "MAE vs current | better / worse | SSIM change | ms change"
 
 
 def band_curve(rec: dict, est: str, band: str, comb: str) -> tuple[dict | None, list]:
@@ -195,14 +195,8 @@ def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
         "count and combination mode.",
         "",
         *md_table(
-            [
-                "estimator",
-                *VS_HEADER,
-                "mean bias",
-                "rgb MAE vs current",
-                "better / worse",
-                "rgb SSIM change",
-            ],
+            f"estimator | {VS_HEADER} | mean bias | rgb MAE vs current | better / worse | "
+            "rgb SSIM change",
             rows,
         ),
         "",
@@ -655,7 +649,7 @@ def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], st
     lines = [
         f"### Sample pattern: `{pat_choice}` (centre `{E}`, current `{d['pattern']}`)",
         "",
-        *md_table(["pattern", *VS_HEADER], rows),
+        *md_table(f"pattern | {VS_HEADER}", rows),
         "",
     ]
     return lines, pat_choice
