@@ -2,9 +2,10 @@
 
 A module per pass, named by its shader's stem (:mod:`.gbuffer`, :mod:`.downsample`,
 :mod:`.obscurance`, :mod:`.horizon`, :mod:`.temporal`, :mod:`.filter`, :mod:`.combine`,
-:mod:`.voxelize`, :mod:`.voxel_obscurance`); what they share in :mod:`.base` (formats,
-read-back, :class:`FullscreenPass`) and :mod:`.band` (:class:`BandPass`, the band estimators'
-base).
+:mod:`.voxelize`, :mod:`.voxel_obscurance`, and the peers' :mod:`.ssao`, :mod:`.hbao`, :mod:`.sao`,
+:mod:`.gtao`); what they share in :mod:`.base` (formats, read-back, :class:`FullscreenPass`),
+:mod:`.band` (:class:`BandPass`, the band estimators' base), :mod:`.peer_band` (the peers')
+and :mod:`.registry` (:data:`ESTIMATORS`, the estimators of a band).
 
 =======================  ===================  ============================
 class                    fragment shader      twin function

@@ -25,6 +25,7 @@ The package, by concern (each module imports only those above it):
 * :mod:`.options` - The user's settings.
 * :mod:`.uniforms` - GPU constants.
 * :mod:`.constants` - Pure functions from settings to GPU constants and shader #defines.
+* :mod:`.peers` - The peer estimators' own constants and their GPU block.
 """
 
 from __future__ import annotations

@@ -17,7 +17,8 @@ Simplifications, all irrelevant to the tests that use them:
 One module per shader stem, as the passes (:mod:`obscurances.passes`): :mod:`.gbuffer`,
 :mod:`.transfer`, :mod:`.pattern`, :mod:`.occluder`, :mod:`.obscurance`, :mod:`.horizon`,
 :mod:`.filter`, :mod:`.downsample`, :mod:`.temporal`, :mod:`.combine`, :mod:`.composite`,
-:mod:`.voxelize`, :mod:`.voxel_obscurance`.
+:mod:`.voxelize`, :mod:`.voxel_obscurance`; the peer estimators' :mod:`.ssao`, :mod:`.hbao`,
+:mod:`.sao`, :mod:`.gtao` and their weight of an occluder, :mod:`.falloff`.
 """
 
 from __future__ import annotations
