@@ -166,27 +166,22 @@ def whole_set_lines(result: dict) -> list[str]:
 
 def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
     """The centres of the sweep estimators against each other: the lines, the estimator chosen."""
-    d = meta["defaults"]
-    # 1. Estimator: the centres against each other.
-    est = d["estimator"]
-    rows = []
-    choice = est
-    best_ratio = 1.0
-    vc = None
+    est = meta["defaults"]["estimator"]
+    bias = {
+        e: statistics.mean(metric(one(rec, "centre", center=e), "bias") for rec in recs)
+        for e in {est, *meta["sweep_estimators"]}
+    }
+    rows = [[f"`{est}` (current)", "–", "–", "–", "–", fmt(bias[est]), "–", "–", "–"]]
+    choice, best_ratio, vc = est, 1.0, None
     for e in meta["sweep_estimators"]:
         if e == est:
             continue
         pick = lambda rec, e=e: one(rec, "centre", center=e)  # noqa: E731
         v = versus(recs, est, pick)
         vc = versus(recs, est, pick, map_name="obscurance_rgb")
-        bias = [metric(one(rec, "centre", center=e), "bias") for rec in recs]
-        rows.append([f"`{e}`", *_vs_cells(v), fmt(statistics.mean(bias)), *_vs_cells(vc)[:3]])
+        rows.append([f"`{e}`", *_vs_cells(v), fmt(bias[e]), *_vs_cells(vc)[:3]])
         if _better(v) and v["ratio"] < best_ratio:
             choice, best_ratio = e, v["ratio"]
-    bias_d = [metric(one(rec, "centre", center=est), "bias") for rec in recs]
-    rows.insert(
-        0, [f"`{est}` (current)", "–", "–", "–", "–", fmt(statistics.mean(bias_d)), "–", "–", "–"]
-    )
     lines = [
         f"### Estimator: `{choice}`",
         "",
@@ -211,14 +206,10 @@ def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
         "noise knob.",
         "",
     ]
-    hemi_bias = {
-        e: statistics.mean(metric(one(rec, "centre", center=e), "bias") for rec in recs)
-        for e in meta["sweep_estimators"]
-    }
-    if "hemisphere" in hemi_bias and "paper" in hemi_bias and vc is not None:
+    if {"hemisphere", "paper"} <= set(meta["sweep_estimators"]) and vc is not None:
         lines += [
-            f"Measured: mean bias {hemi_bias['hemisphere']:+.4f} for `hemisphere`, "
-            f"{hemi_bias['paper']:+.4f} for `paper`; the chosen estimator is `{choice}`"
+            f"Measured: mean bias {bias['hemisphere']:+.4f} for `hemisphere`, "
+            f"{bias['paper']:+.4f} for `paper`; the chosen estimator is `{choice}`"
             + (
                 ", the same for the colour-bleeding map."
                 if _better(vc) == (choice != est)
@@ -232,7 +223,6 @@ def _estimator_choice(meta: dict, recs: list[dict]) -> tuple[list[str], str]:
 def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
     """The grid's combination modes, each against its own reference's occlusion (it stays)."""
     d = meta["defaults"]
-    # 2. Combination mode: grid, errors relative to each mode's own reference occlusion.
     comb_d = d["combine"]
     n_grid = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
     rows, norm = [], {}
@@ -278,7 +268,6 @@ def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
 def _band_angle_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     """Each band's limit angle alone, the others at their defaults: band and combined MAE."""
     d = meta["defaults"]
-    # 3. Angles per band, one at a time: the band's own MAE and the combined one.
     lines = [
         f"### Limit angle and samples per band (centre `{E}`)",
         "",
@@ -517,7 +506,6 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
     """Every band at each of the grid's sample counts: band MAE, SSIM, bias and cost."""
     d = meta["defaults"]
     comb_d = d["combine"]
-    # 4. Samples per band at the default angles (the estimator x samples grid).
     lines = [
         f"Samples per band at the default angles (the grid, estimator `{E}`, combination "
         f"`{comb_d}`; every band at the count): band MAE relative to the current count's "
@@ -637,7 +625,6 @@ def _filter_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], dic
 def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], str]:
     """Each sample pattern against the current one: the lines, the pattern chosen."""
     d = meta["defaults"]
-    # 6. Pattern.
     rows, pat_choice, best_ratio = [], d["pattern"], 1.0
     for pat in meta["patterns"]:
         if pat == d["pattern"]:
@@ -657,7 +644,6 @@ def _pattern_choice(meta: dict, recs: list[dict], E: str) -> tuple[list[str], st
 
 def _resolution_lines(multires: dict, E: str) -> list[str]:
     """Why the band resolutions stay: the multi-resolution verdict of estimator ``E``."""
-    # 7. Resolution: context from issue 4.
     v4 = multires.get(E)
     lines = [
         "### Band resolutions stay",
@@ -672,7 +658,6 @@ def _resolution_lines(multires: dict, E: str) -> list[str]:
 
 def _recommended_lines(chosen: dict, d: dict) -> list[str]:
     """The recommended set as the Python that writes it, and whether it is the paper centre."""
-    # The set.
     bands_txt = []
     for b in BANDS:
         r = chosen["bands"][b]
