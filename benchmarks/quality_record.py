@@ -105,6 +105,14 @@ def at_cost(curve: list[tuple[float, dict]], cost, target: float, values) -> dic
     }
 
 
+def multiplier_text(eq: dict) -> str:
+    """An equal-time comparison's m for a table: "< 1" where the filtered frame costs less than
+    the unfiltered one at its own samples (timing noise), "≥" where m* is beyond the runs."""
+    if eq["multiplier"] < 1.0:
+        return "< 1 (timing noise)"
+    return ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}"
+
+
 def equal_time(rec: dict, center: str, map_name: str = "obscurance") -> dict | None:
     """The unfiltered error at the filtered centre's band cost (:func:`at_cost` of the filter
     study's runs, x the sample multiplier m)."""

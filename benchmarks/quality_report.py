@@ -18,11 +18,22 @@ from quality_record import (
     equal_time,
     find,
     metric,
+    multiplier_text,
     one,
     pass_cost,
     seed_spread,
 )
-from toolkit import figure, fmt, geomean, md_table, pct, read_section, save_figure, write_json
+from toolkit import (
+    figure,
+    fmt,
+    geomean,
+    mae_ssim,
+    md_table,
+    pct,
+    read_section,
+    save_figure,
+    write_json,
+)
 
 from obscurances.settings import BANDS
 
@@ -332,13 +343,11 @@ def _filter_row(rec: dict, est: str, eq: dict) -> tuple[list[str], bool, bool]:
         fmt(metric(on)),
         fmt(metric(on, "ssim"), 3),
         f"{band_cost(on):.1f}",
-        fmt(metric(same)) + " / " + fmt(metric(same, "ssim"), 3),
-        "< 1 (timing noise)"
-        if eq["multiplier"] < 1.0
-        else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
-        fmt(eq["mae"]) + " / " + fmt(eq["ssim"], 3),
+        mae_ssim(same and same["metrics"]["obscurance"]),
+        multiplier_text(eq),
+        mae_ssim(eq),
         pct(-gain_eq),
-        f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
+        f"{bud['multiplier']:.2f}: {mae_ssim(bud)}",
         pct(-gain),
         "yes" if passed else "**no**",
         fmt(_noise_part(rec, est, on)) + " / " + fmt(_noise_part(rec, est, same)),

@@ -7,8 +7,8 @@ from __future__ import annotations
 import statistics
 
 import common
-from quality_record import at_cost
-from toolkit import fmt, md_table, pct
+from quality_record import at_cost, multiplier_text
+from toolkit import fmt, mae_ssim, md_table, pct
 
 from obscurances.settings import BANDS, Pattern
 
@@ -40,6 +40,11 @@ def _unfiltered_at(rec: dict, m: float) -> dict | None:
 
 def _m(run: dict | None, name: str = "mae", map_name: str = "obscurance") -> float | None:
     return None if run is None else run["metrics"][map_name][name]
+
+
+def _mae_ssim(run: dict | None) -> str:
+    """A run's combined obscurance as a "MAE / SSIM" cell."""
+    return mae_ssim(None if run is None else run["metrics"]["obscurance"])
 
 
 def _cost(run: dict) -> float:
@@ -141,19 +146,10 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
     ]
     rows = []
     for rec in recs:
-        row = [
-            rec["scene"],
-            fmt(_m(_unfiltered_at(rec, 1.0)))
-            + " / "
-            + fmt(_m(_unfiltered_at(rec, 1.0), "ssim"), 3),
-            fmt(_m(_runs(rec, "default")[0]))
-            + " / "
-            + fmt(_m(_runs(rec, "default")[0], "ssim"), 3),
-        ]
-        for n in ns:
-            r = _temporal_at(rec, n)
-            row.append(fmt(_m(r)) + " / " + fmt(_m(r, "ssim"), 3) if r else "–")
-        rows.append(row)
+        runs = [_unfiltered_at(rec, 1.0), _runs(rec, "default")[0]]
+        cells = [_mae_ssim(r) for r in runs]
+        cells += [_mae_ssim(r) if (r := _temporal_at(rec, n)) else "–" for n in ns]
+        rows.append([rec["scene"], *cells])
     lines += md_table(
         ["scene", "unfiltered", "default", *(f"temporal, {_frames(n)}" for n in ns)], rows
     )
@@ -183,19 +179,8 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
                 ),
             ]
         )
-    lines += md_table(
-        [
-            "scene",
-            "rgb MAE unfiltered",
-            "rgb default",
-            f"rgb temporal {cap}",
-            "distance unfiltered",
-            "default",
-            *(f"temporal {n}" for n in ns),
-        ],
-        rows,
-    )
-    return lines
+    head = f"scene | rgb MAE unfiltered | rgb default | rgb temporal {cap} | distance unfiltered"
+    return lines + md_table(head + " | default" + "".join(f" | temporal {n}" for n in ns), rows)
 
 
 def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
@@ -207,41 +192,21 @@ def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
             continue
         on, bud = eq["temporal"], eq["budget"]
         oks.append(eq["met"])
-        rows.append(
-            [
-                rec["scene"],
-                f"{_runs(rec, 'default')[0]['frame_ms_min']:.1f}",
-                f"{_cost(on):.1f}",
-                f"{_temporal_ms(on):.1f}",
-                f"{_cost(_unfiltered_at(rec, 1.0)):.1f}",
-                "< 1 (timing noise)"
-                if eq["multiplier"] < 1.0
-                else ("≥ " if eq["beyond"] else "") + f"{eq['multiplier']:.2f}",
-                fmt(eq["interp"]["mae"]) + " / " + fmt(eq["interp"]["ssim"], 3),
-                f"{bud['multiplier']:.2f}: " + fmt(bud["mae"]) + " / " + fmt(bud["ssim"], 3),
-                fmt(_m(on)) + " / " + fmt(_m(on, "ssim"), 3),
-                pct(-eq["gain"]),
-                _yes(eq["met"]),
-            ]
-        )
+        row = [rec["scene"], f"{_runs(rec, 'default')[0]['frame_ms_min']:.1f}", f"{_cost(on):.1f}"]
+        row += [f"{_temporal_ms(on):.1f}", f"{_cost(_unfiltered_at(rec, 1.0)):.1f}"]
+        row += [multiplier_text(eq), mae_ssim(eq["interp"])]
+        row += [f"{bud['multiplier']:.2f}: {mae_ssim(bud)}", _mae_ssim(on), pct(-eq["gain"])]
+        row += [_yes(eq["met"])]
+        rows.append(row)
     lines = [
         "",
         f"Equal frame time: the aim holds on {_count(oks)} scenes.",
         "",
         *md_table(
-            [
-                "scene",
-                "default frame ms",
-                "temporal frame ms",
-                "temporal passes ms (median)",
-                "unfiltered frame ms",
-                "equal-time m",
-                "unfiltered at equal time: MAE / SSIM",
-                "best unfiltered within the time: m: MAE / SSIM",
-                f"temporal, {cap} frames: MAE / SSIM",
-                "MAE change",
-                "aim met",
-            ],
+            "scene | default frame ms | temporal frame ms | temporal passes ms (median) | "
+            "unfiltered frame ms | equal-time m | unfiltered at equal time: MAE / SSIM | best "
+            f"unfiltered within the time: m: MAE / SSIM | temporal, {cap} frames: MAE / SSIM | "
+            "MAE change | aim met",
             rows,
         ),
     ]
@@ -264,7 +229,7 @@ def _accumulation_limit(recs: list[dict], ns: list[int]) -> list[str]:
             rows.append(
                 [
                     rec["scene"],
-                    fmt(_m(lim)) + " / " + fmt(_m(lim, "ssim"), 3),
+                    _mae_ssim(lim),
                     fmt(lim["distance_to_converged"]),
                     *(
                         fmt(r["vs_single_mean"]["mae"])
@@ -287,12 +252,8 @@ def _accumulation_limit(recs: list[dict], ns: list[int]) -> list[str]:
             "brighter):",
             "",
             *md_table(
-                [
-                    "scene",
-                    "mean of single frames: MAE / SSIM",
-                    "its distance to converged",
-                    *(f"temporal {n} vs that mean" for n in ns),
-                ],
+                "scene | mean of single frames: MAE / SSIM | its distance to converged"
+                + "".join(f" | temporal {n} vs that mean" for n in ns),
                 rows,
             ),
         ]
@@ -371,20 +332,10 @@ def _animation_part(result, cap) -> list[str]:
         for fr in a["measured"]:
             m = fr["metrics"]
             on, off = m["temporal"]["obscurance"], m["default"]["obscurance"]
-            rows.append(
-                [
-                    a["animation"],
-                    desc,
-                    f"{fr['t']:.2f} ({fr['history_frames']})",
-                    fmt(m["unfiltered"]["obscurance"]["mae"])
-                    + " / "
-                    + fmt(m["unfiltered"]["obscurance"]["ssim"], 3),
-                    fmt(off["mae"]) + " / " + fmt(off["ssim"], 3),
-                    fmt(on["mae"]) + " / " + fmt(on["ssim"], 3),
-                    pct(_rel(on["mae"], off["mae"])),
-                    f"{on['ssim'] - off['ssim']:+.3f}",
-                ]
-            )
+            row = [a["animation"], desc, f"{fr['t']:.2f} ({fr['history_frames']})"]
+            row += [mae_ssim(m["unfiltered"]["obscurance"]), mae_ssim(off), mae_ssim(on)]
+            row += [pct(_rel(on["mae"], off["mae"])), f"{on['ssim'] - off['ssim']:+.3f}"]
+            rows.append(row)
     lines += md_table(
         (
             "animation | camera, moving | t s (frames so far) | unfiltered"
@@ -482,17 +433,9 @@ def _cost_part(result, recs) -> list[str]:
         "frame.",
         "",
         *md_table(
-            [
-                "scene",
-                "triangles",
-                "unfiltered frame",
-                "default frame",
-                "temporal frame",
-                "filter passes",
-                "temporal passes low / mid / high",
-                "motion extra",
-                *(f"{p.name.lower()}: bands / frame" for p in Pattern),
-            ],
+            "scene | triangles | unfiltered frame | default frame | temporal frame | filter passes "
+            "| temporal passes low / mid / high | motion extra"
+            + "".join(f" | {p.name.lower()}: bands / frame" for p in Pattern),
             rows,
         ),
     ]

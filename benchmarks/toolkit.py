@@ -211,6 +211,11 @@ def pct(x) -> str:
     return "–" if x is None else f"{x * 100:+.1f} %"
 
 
+def mae_ssim(m: dict | None) -> str:
+    """A table's "MAE / SSIM" cell of a metrics dict (4 and 3 decimals, "–" for missing)."""
+    return f"{fmt(None if m is None else m['mae'])} / {fmt(None if m is None else m['ssim'], 3)}"
+
+
 def geomean(xs) -> float | None:
     """The geometric mean of the positive numbers of ``xs`` (None where there are none)."""
     xs = [x for x in xs if x is not None and x > 0]
