@@ -366,24 +366,12 @@ def sources(args) -> list[tuple[str, object]]:
 # Measuring (every trace cached)
 # ----------------------------------------------------------------------------------------------
 def cached(view: View, label: str, make) -> tuple[dict, dict]:
-    a = view.args
-    key = json.dumps(
-        [
-            CACHE_VERSION,
-            view.name,
-            label,
-            list(a.size),
-            a.spp,
-            view.camera.__dict__,
-            view.settings.to_json(),
-        ],
-        default=str,
-    )
-    path = (
-        a.cache
-        / view.name
-        / f"{label.replace(' ', '_')}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz"
-    )
+    """Source ``label``'s maps and record, from the cache where it was traced with the same
+    inputs, else made by ``make(view)`` and kept there."""
+    a, s = view.args, view.settings.to_json()
+    key = [CACHE_VERSION, view.name, label, list(a.size), a.spp, view.camera.__dict__, s]
+    digest = hashlib.sha1(json.dumps(key, default=str).encode()).hexdigest()[:12]
+    path = a.cache / view.name / f"{label.replace(' ', '_')}-{digest}.npz"
     if path.is_file():
         with np.load(path) as z:
             info = json.loads(str(z["info"]))
