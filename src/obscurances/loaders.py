@@ -109,8 +109,15 @@ def load_model(path: str | os.PathLike, textures: str = "error") -> Scene:
             f"cannot read model file '{display(p)}' ({exc.strerror or exc})",
             "check that the file and its folders are readable by you",
         ) from None
+    if not data.strip():
+        raise ModelError(
+            f"model file '{display(p)}' is empty ({len(data)} bytes): it contains no triangles",
+            f"pass a {fmt} file with a triangle mesh, or re-export it",
+        )
     if ext == ".obj":
         _check_obj_indices(data, p)
+    if ext == ".stl":
+        _check_stl_count(data, p)
     unusable = unusable_textures(data, p, ext, textures)
     try:
         with interrupts_kept():
@@ -216,6 +223,22 @@ def _check_obj_indices(data: bytes, p: Path) -> None:
         )
 
 
+def _check_stl_count(data: bytes, p: Path) -> None:
+    """A binary STL (not starting with 'solid', the ASCII form's keyword) is an 80-byte header,
+    a little-endian uint32 triangle count and 50 bytes a triangle; trimesh reads a file that
+    declares more than it holds as no triangles at all."""
+    if data[:5].lower() == b"solid" or len(data) < 84:
+        return
+    declared = int.from_bytes(data[80:84], "little")
+    holds = (len(data) - 84) // 50
+    if declared > holds:
+        raise ModelError(
+            f"model file '{display(p)}' declares {declared:,} triangles but holds "
+            f"{holds:,} ({len(data):,} bytes; a binary STL takes 84 + 50 a triangle)",
+            "the file is cut short: copy or export it again",
+        )
+
+
 def check_geometry(scene: Scene) -> Scene:
     """Refuse geometry that would render blank without a word: coordinates too large for the
     GPU's 32-bit floats, or no triangle with an area."""
@@ -273,6 +296,11 @@ def _short(exc: BaseException) -> str:
 def _parse_triangles(text: str, spec: str) -> int:
     """'400k' → 400000, '1.6m' → 1600000, '100000' → 100000."""
     m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*([kKmM]?)\s*", text)
+    if not m and re.fullmatch(r"\s*-\s*(\d+(?:\.\d*)?|\.\d+)\s*[kKmM]?\s*", text):
+        raise ModelError(
+            f"triangle target '{text}' in scene '{spec}' is negative",
+            "give a count of at least 1, like 'city:400k' or 'city:100000'",
+        )
     if not m:
         raise ModelError(
             f"triangle target '{text}' in scene '{spec}' is not a number",

@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import re
 
+import numpy as np
+
 from ..camera import Camera, check_fov
-from ..errors import EXIT_USER_ERROR
+from ..errors import EXIT_USER_ERROR, SettingsError
 from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..parsing import ValueTextError, parse_size, parse_vec3
 from ..scene import Scene
@@ -33,7 +35,10 @@ class Parser(argparse.ArgumentParser):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e[-+]?\d+)?,")
+        # ... and -5x5 as a (wrong) size, which size() then names, not "expected one argument"
+        self._negative_number_matcher = re.compile(
+            r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e[-+]?\d+)?,|^-\d+[xX]-?\d+$"
+        )
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USER_ERROR, f"obscurances: error: {message} (see '{self.prog} --help')\n")
@@ -272,4 +277,18 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     clip planes fitted to the scene."""
     scene = load_scene_for(args)
     camera = camera_from_flags(args, scene) or default_camera(args, scene)
-    return scene, camera.with_clip_planes(scene.bounds)
+    try:
+        return scene, camera.with_clip_planes(scene.bounds)
+    except SettingsError:
+        if not (args.eye or args.target):
+            raise
+        # near and far fitted around the scene became one number: the camera is so far from
+        # the scene, for its size, that 64-bit floats cannot part them (--eye 1e30,1,1)
+        lo, hi = scene.bounds
+        dist = float(np.linalg.norm(np.subtract(camera.eye, (lo + hi) / 2)))
+        raise SettingsError(
+            f"--eye {','.join(f'{v:g}' for v in camera.eye)} is {dist:.3g} from the scene, "
+            f"{dist / max(float(np.linalg.norm(hi - lo)), 1e-300):.3g} times its size: too far "
+            "to fit near and far planes around it",
+            "put the camera nearer the scene (or leave --eye out to frame it)",
+        ) from None
