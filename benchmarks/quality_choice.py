@@ -113,11 +113,25 @@ def band_equal_time(rec: dict, est: str, band: str, comb: str) -> dict | None:
     }
 
 
+def alternative_versus(result: dict, label: str, map_names=("obscurance", "obscurance_rgb")):
+    """The scenes where the ``--alternative`` ``label`` was measured, and it against the paper
+    centre there (:func:`versus`) per map of ``map_names``."""
+    recs = [r for r in result["scenes"] if one(r, "alternative", label=label)]
+    est = result["meta"]["defaults"]["estimator"]
+
+    def pick(rec):
+        return one(rec, "alternative", label=label)
+
+    def base(rec):
+        return defaults_run(rec, result)
+
+    return recs, {m: versus(recs, est, pick, base, map_name=m) for m in map_names}
+
+
 def whole_set_lines(result: dict) -> list[str]:
     """The measured ``--alternative`` sets against the current ones, in the choice's terms:
     combined, colour-bleeding and band MAE, where the rules above judge band by band."""
     meta = result["meta"]
-    est = meta["defaults"]["estimator"]
     out = []
     low_bias = [
         metric(defaults_run(rec, result), "bias", "low")
@@ -126,14 +140,10 @@ def whole_set_lines(result: dict) -> list[str]:
     ]
     for alt in meta.get("alternatives", []):
         label = alt["label"]
-        recs = [r for r in result["scenes"] if one(r, "alternative", label=label)]
+        recs, vs = alternative_versus(result, label, ("obscurance", "obscurance_rgb", *BANDS))
         if not recs:
             continue
-        pick = lambda rec, label=label: one(rec, "alternative", label=label)  # noqa: E731
-        base = lambda rec: defaults_run(rec, result)  # noqa: E731
-        v = versus(recs, est, pick, base)
-        vc = versus(recs, est, pick, base, map_name="obscurance_rgb")
-        vb = {b: versus(recs, est, pick, base, map_name=b) for b in BANDS}
+        v, vc, vb = vs["obscurance"], vs["obscurance_rgb"], {b: vs[b] for b in BANDS}
         out += [
             "",
             f"As a whole against `{label}` (`{alt['spec']}`, measured on every scene; table "

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import quality_temporal_report
 from common import FILTER_MIN_GAIN, MULTIRES_MAX_LOSS, ms_text
-from quality_choice import choice_section, versus
+from quality_choice import alternative_versus, choice_section
 from quality_record import (
     METRIC_MAPS,
     band_cost,
@@ -191,7 +191,6 @@ def summary_section(result: dict) -> list[str]:
 def alternatives_section(result: dict) -> list[str]:
     """Each ``--alternative`` set against the paper centre, scene by scene."""
     meta = result["meta"]
-    est = meta["defaults"]["estimator"]
     lines = []
     for alt in meta.get("alternatives", []):
         label = alt["label"]
@@ -219,11 +218,8 @@ def alternatives_section(result: dict) -> list[str]:
             )
         if not rows:
             continue
-        recs = [r for r in result["scenes"] if one(r, "alternative", label=label)]
-        pick = lambda rec, label=label: one(rec, "alternative", label=label)  # noqa: E731
-        base = lambda rec: defaults_run(rec, result)  # noqa: E731
-        v = versus(recs, est, pick, base)
-        vc = versus(recs, est, pick, base, map_name="obscurance_rgb")
+        _, vs = alternative_versus(result, label)
+        v, vc = vs["obscurance"], vs["obscurance_rgb"]
         lines += [
             "",
             f"**Alternative `{label}`** (the defaults with `{alt['spec']}`) against the current "
