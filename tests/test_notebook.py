@@ -21,7 +21,7 @@ from PIL import Image
 
 from obscurances import SSOSettings, frame_camera, render_scene
 from obscurances.compare import compare, compare_maps, write_figures
-from obscurances.errors import SettingsError
+from obscurances.errors import ObscuranceError, SettingsError
 from obscurances.loaders import load_scene
 from obscurances.maps import SHOWN, figure3, images, map8
 from obscurances.settings import BANDS, BandSettings
@@ -273,3 +273,24 @@ def test_the_viewer_works_with_no_display(tmp_path):
                        timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip() == "(72, 96, 3) True True"
+
+
+def test_bad_input_is_one_line_not_a_traceback(scene, viewer):
+    """A size, a camera or a move out of bounds: a SettingsError naming it, from Python and from
+    the browser alike; the viewer keeps its frame."""
+    with pytest.raises(SettingsError, match="size"):
+        notebook.Viewer(scene, size=(0, 5))
+    with pytest.raises(SettingsError, match="image size 20000x20000 is outside"):
+        notebook.Viewer(scene, size=(20000, 20000))  # above GL 4.5's guaranteed 16384
+    with pytest.raises(SettingsError, match="camera must be a Camera"):
+        notebook.Viewer(scene, size=SIZE, camera="front")
+    first = viewer.wait()
+    with pytest.raises(SettingsError, match="zoom steps"):
+        viewer.zoom(-1e308)  # 0.85 ** 1e308 overflows
+    for message in ({"kind": "zoom", "steps": 1e308}, {"kind": "orbit", "dx": None, "dy": 0}):
+        viewer._on_message(viewer, message, [])
+        assert "is not a number within" in viewer.error
+    assert viewer.wait() is first
+    viewer.close()
+    with pytest.raises(ObscuranceError, match="closed"):
+        viewer.orbit(5, 0) or viewer.wait()

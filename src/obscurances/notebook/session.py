@@ -13,6 +13,7 @@ coalesce into the next one.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -31,6 +32,23 @@ from ..viewer.modes import VIEW_MODES, ViewMode, check_mode, view_mode
 
 #: How long :meth:`LiveSession.wait` waits for a frame by default, seconds.
 WAIT_S = 120.0
+#: Bounds of one move: a drag of at most this many image widths, a zoom of at most this many
+#: wheel notches (0.85^-100 is 1e7: further than any scene; beyond, the power overflows).
+MAX_DRAG_IMAGES = 100
+MAX_ZOOM_STEPS = 100.0
+
+
+def _bounded(value: Any, name: str, limit: float) -> float:
+    """``value`` as a finite float within ±``limit``, else a :class:`SettingsError`."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not math.isfinite(v) or abs(v) > limit:
+        raise SettingsError(
+            f"{name} = {value!r:.40} is not a number within ±{limit:g}", "move by less at a time"
+        )
+    return v
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,21 +173,27 @@ class LiveSession:
 
     def orbit(self, dx: float, dy: float) -> None:
         """Turn about the target by a drag of (dx, dy) image pixels (y down)."""
+        dx, dy = self._drag(dx, "dx"), self._drag(dy, "dy")
         with self._lock:
             self.cam.orbit(dx, dy)
         self.request()
 
     def pan(self, dx: float, dy: float) -> None:
         """Slide the view so that the target follows a drag of (dx, dy) image pixels."""
+        dx, dy = self._drag(dx, "dx"), self._drag(dy, "dy")
         with self._lock:
             self.cam.pan(dx, dy, self.size[1])
         self.request()
 
     def zoom(self, steps: float) -> None:
         """Move toward the target (steps > 0, one wheel notch each) or away from it."""
+        steps = _bounded(steps, "zoom steps", MAX_ZOOM_STEPS)
         with self._lock:
             self.cam.zoom(steps, 1e-4 * self.scene.diagonal)
         self.request()
+
+    def _drag(self, value: float, name: str) -> float:
+        return _bounded(value, f"drag {name}", MAX_DRAG_IMAGES * max(self.size))
 
     def frame_all(self) -> None:
         """Frame the whole scene, keeping the viewing direction (the window's F)."""
@@ -247,7 +271,7 @@ class LiveSession:
     # -- the worker thread: the GL context, the renderer and the display pass live here --------
     def _work(self) -> None:
         try:
-            gl = _GLState(self.scene)
+            gl = _GLState(self.scene, self.size)
         except BaseException as exc:
             self._startup_error = exc
             self._ready.set()
@@ -302,17 +326,22 @@ class _GLState:
     """The worker's GL objects: a headless EGL context, a renderer, the display pass and an
     offscreen framebuffer of the session's size (made on the worker thread, used only there)."""
 
-    def __init__(self, scene: Scene):
-        from ..gl import create_context
+    def __init__(self, scene: Scene, size: tuple[int, int]):
+        from ..api import check_memory
+        from ..gl import create_context, is_software
         from ..renderer import Renderer
 
+        self.view_pass = self.fbo = self._reference = None
         self.ctx = create_context()
         self.renderer = Renderer(self.ctx)
+        try:  # as render_scene checks: within the GL's limits and the memory there is
+            self.renderer.check_size(size)
+            check_memory(size, is_software(self.ctx), scene)
+        except BaseException:
+            self.release()
+            raise
         self.renderer.set_scene(scene)
         self.diagonal = scene.diagonal
-        self.view_pass = None
-        self.fbo = None
-        self._reference = None
 
     def draw(self, req: _Request, reference: np.ndarray | None) -> tuple[np.ndarray, dict]:
         """Render ``req`` and draw its view mode offscreen; the image top row first."""
@@ -339,9 +368,9 @@ class _GLState:
         return image, timings
 
     def release(self) -> None:
-        for obj in (self.view_pass, self.fbo):
-            if obj is not None:
-                obj.release()
+        from ..passes.base import release_objects
+
+        release_objects(self.view_pass, self.fbo)
         self.renderer.release()
         self.ctx.release()
 

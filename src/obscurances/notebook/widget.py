@@ -78,8 +78,9 @@ class Viewer(anywidget.AnyWidget):
         reference: Any = None,
     ):
         super().__init__()
-        from ..api import _as_scene, _check_settings, _check_size
+        from ..api import _as_scene, _check_settings, _check_size, _check_type
 
+        _check_type(camera, "camera", Camera, "pass a Camera(eye, target) or leave camera out")
         scene = _as_scene(scene)
         ref = ReferenceFrame(reference) if reference is not None else None
         size = _check_size(size if size is not None else (ref.size if ref else DEFAULT_SIZE))
@@ -161,9 +162,9 @@ class Viewer(anywidget.AnyWidget):
         kind = content.get("kind")
         try:
             if kind in ("orbit", "pan"):
-                getattr(self._session, kind)(float(content["dx"]), float(content["dy"]))
+                getattr(self._session, kind)(content["dx"], content["dy"])  # bounded there
             elif kind == "zoom":
-                self._session.zoom(float(content["steps"]))
+                self._session.zoom(content["steps"])
             elif kind == "set":
                 self.set(str(content["key"]), content["value"])
                 self.error = ""
