@@ -11,7 +11,9 @@ from quality_record import (
     METRIC_MAPS,
     at_cost,
     defaults_run,
+    filtered_band_cost,
     find,
+    grid_samples,
     metric,
     one,
     pass_cost,
@@ -97,7 +99,7 @@ def band_equal_time(rec: dict, est: str, band: str, comb: str) -> dict | None:
     curve = [(n, r) for n, r in curve if "pass_ms" in r]
     if filtered is None or "pass_ms" not in filtered or len(curve) < 2:
         return None
-    target = pass_cost(filtered, band) + pass_cost(filtered, f"{band}_filter")
+    target = filtered_band_cost(filtered, band)
     eq = at_cost(
         curve, lambda r: pass_cost(r, band), target, lambda r: {"mae": metric(r, "mae", band)}
     )
@@ -234,7 +236,7 @@ def _combination_lines(meta: dict, scenes: list[dict], E: str) -> list[str]:
     """The grid's combination modes, each against its own reference's occlusion (it stays)."""
     d = meta["defaults"]
     comb_d = d["combine"]
-    n_grid = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
+    n_grid = grid_samples(meta)
     rows, norm = [], {}
     for comb in meta["combines"]:
         vals, ssim, wins = [], [], 0
@@ -463,7 +465,7 @@ def _band_count_rows(recs: list[dict], E: str, b: str, cur_n: int, counts, chose
         pick = _seed_mean(E, b, n)
         v = versus(recs, E, pick, current)
         ms = [
-            pass_cost(pick(rec), b) + pass_cost(pick(rec), f"{b}_filter")
+            filtered_band_cost(pick(rec), b)
             for rec in recs
             if pick(rec) is not None and "pass_ms" in pick(rec)
         ]
@@ -538,7 +540,7 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
                 ss.append(metric(r, "ssim", b))
                 bs.append(metric(r, "bias", b))
                 if "pass_ms" in r:
-                    ms.append(pass_cost(r, b) + pass_cost(r, f"{b}_filter"))
+                    ms.append(filtered_band_cost(r, b))
             row = [b, f"{n}" + (" (current)" if n == cur else ""), fmt(geomean(ratios), 3)]
             row += [fmt(statistics.mean(ss), 3) if ss else "–"]
             row += [fmt(statistics.mean(bs)) if bs else "–"]

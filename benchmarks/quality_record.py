@@ -42,6 +42,17 @@ def pass_cost(run: dict, name: str) -> float:
     return run.get("pass_ms_min", run["pass_ms"]).get(name, 0.0)
 
 
+def filtered_band_cost(run: dict, band: str) -> float:
+    """A band's pass and its filter's, for cost comparisons (:func:`pass_cost`)."""
+    return pass_cost(run, band) + pass_cost(run, f"{band}_filter")
+
+
+def grid_samples(meta: dict) -> int:
+    """The grid's sample count nearest the defaults' (the low band's), the grid's stand-in for
+    them."""
+    return min(meta["samples"], key=lambda n: abs(n - meta["defaults"]["bands"]["low"]["samples"]))
+
+
 def metric(run: dict | None, name: str = "mae", map_name: str = "obscurance") -> float | None:
     if run is None:
         return None

@@ -16,11 +16,12 @@ from quality_record import (
     band_cost,
     defaults_run,
     equal_time,
+    filtered_band_cost,
     find,
+    grid_samples,
     metric,
     multiplier_text,
     one,
-    pass_cost,
     seed_spread,
 )
 from toolkit import (
@@ -431,7 +432,7 @@ def _noise_part(
 def _grid_relative_lines(meta: dict, recs: list[dict]) -> list[str]:
     """The grid's MAE relative to the defaults' estimator and combination, by samples."""
     d = meta["defaults"]
-    n_def = min(meta["samples"], key=lambda n: abs(n - d["bands"]["low"]["samples"]))
+    n_def = grid_samples(meta)
     ref_vals = {
         rec["scene"]: metric(
             one(rec, "grid", estimator=d["estimator"], combine=d["combine"], samples=n_def)
@@ -508,7 +509,7 @@ def _grid_band_lines(meta: dict, recs: list[dict]) -> list[str]:
                     )
                     for v, rec in zip(vals, recs, strict=True)
                 ]
-                ms = [pass_cost(v, b) + pass_cost(v, f"{b}_filter") for v in vals if "pass_ms" in v]
+                ms = [filtered_band_cost(v, b) for v in vals if "pass_ms" in v]
                 row = [b, str(n), fmt(statistics.mean(metric(v, "mae", b) for v in vals))]
                 row += [fmt(geomean(rel), 3)]
                 row += [fmt(statistics.mean(metric(v, "ssim", b) for v in vals), 3)]
