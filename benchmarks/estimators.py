@@ -34,6 +34,7 @@ from obscurances.trace import trace_reference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
+from toolkit import interleaved_frames, md_table
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = (*BANDS, "obscurance", "obscurance_rgb")
@@ -49,9 +50,19 @@ def _bands(s: SSOSettings, **changes) -> SSOSettings:
     return s
 
 
+def facae27() -> SSOSettings:
+    """The default of facae27 as a configuration (issue 20's baseline): every band from the
+    depth buffer, the mid band one slice of 6 steps at half size."""
+    return SSOSettings(low_source="screen").replace_band("mid", steps=6, resolution=2)
+
+
+FACAE27 = "facae27 default (screen low band)"
+
+
 def configs() -> dict[str, SSOSettings]:
     """The configurations compared. ``before`` is the default of f9b8da4 (the paper's estimator
-    with the bands at 1/4, 1/2, 1 size and filtered 3, 2, 0), which the new one must beat."""
+    with the bands at 1/4, 1/2, 1 size and filtered 3, 2, 0), which the new one must beat;
+    ``facae27`` the default before the low band came from the scene (issue 20)."""
     paper = SSOSettings.preset("paper")
     before = paper
     for b, (k, r) in zip(BANDS, ((4, 3), (2, 2), (1, 0)), strict=True):
@@ -61,15 +72,14 @@ def configs() -> dict[str, SSOSettings]:
         "before (paper, f9b8da4 default)": before,
         "hemisphere": before.replace(estimator="hemisphere"),
         "preset paper": paper,
+        FACAE27: facae27(),
+        "facae27, low band from voxels 128": facae27().replace(low_source="voxels", voxel_near=0.0),
         "horizon (default)": new,
-        "horizon thickness 1": new.replace(thickness=1.0),
+        "default, low band from the screen": new.replace(low_source="screen"),
+        "default, grid alone (voxel-near 0)": new.replace(voxel_near=0.0),
+        "default, mid at half size 1x6": new.replace_band("mid", steps=6, resolution=2),
+        "default, mid 1x3": new.replace_band("mid", steps=3),
         "horizon thickness 1000": new.replace(thickness=1000.0),
-        "horizon 2x4 every band": _bands(new, slices=2, steps=4),
-        "horizon 4x8 every band": _bands(new, slices=4, steps=8),
-        "horizon mid at full size": new.replace_band("mid", resolution=1),
-        "horizon mid 8x16": new.replace_band("mid", slices=8, steps=16),
-        "horizon high 2x4": new.replace_band("high", slices=2, steps=4),
-        "horizon, low band from voxels": new.replace(low_source="voxels"),
     }
 
 
@@ -145,19 +155,11 @@ def measure(maps: dict, refs: dict) -> dict:
 
 
 def frame_times(renderer, camera, size, settings: dict[str, SSOSettings], rounds: int) -> dict:
-    """Median frame milliseconds per configuration, interleaved: per round every configuration
-    draws one untimed frame, then two timed ones (render + finish, the application's frame)."""
-    times: dict[str, list[float]] = {k: [] for k in settings}
-    for _ in range(rounds):
-        for k, s in settings.items():
-            renderer.render(camera, s, size, keep_bands=False)
-            renderer.ctx.finish()
-            for _ in range(2):
-                t0 = time.perf_counter()
-                renderer.render(camera, s, size, keep_bands=False)
-                renderer.ctx.finish()
-                times[k].append((time.perf_counter() - t0) * 1e3)
-    return {k: statistics.median(v) for k, v in times.items()}
+    """Median frame milliseconds per configuration, interleaved (``toolkit.interleaved_frames``,
+    through obscurances.timing): per round every configuration draws one untimed frame, then
+    two timed ones (render + finish, the application's frame). A static scene's voxel grid is
+    made by the first frame of the first round, so the timed frames are its steady state."""
+    return interleaved_frames(renderer, camera, settings, size, rounds)
 
 
 def gallery(name: str, sso: dict, refs: dict, img_dir: Path) -> str:
@@ -208,6 +210,55 @@ def short_of_the_bars(result: dict, new: str, old: str) -> list[str]:
     if not out:
         return ["Every bar is met on every scene."]
     return ["What the default does not reach (MAE / SSIM against the height field):", "", *out]
+
+
+# Issue 20's bars against facae27's default: the mid band against the height field (SSIM), the
+# combined map no worse than the better of facae27's screen and voxel low bands, the frame.
+MID_SSIM_BAR, COST_BAR_20 = 0.80, 1.25
+VOXELS_128 = "facae27, low band from voxels 128"
+
+
+def issue20_bars(result: dict, new: str) -> list[str]:
+    """Per scene: the default's combined map against the scene beside the better of facae27's
+    two low sources, its mid band against the height field, and its frame against facae27's."""
+    rows, ratios = [], []
+    for scene, rec in result["scenes"].items():
+        c = rec["configs"]
+        n = c[new]["scene"]["obscurance"]
+        best = min(c[k]["scene"]["obscurance"]["mae"] for k in (FACAE27, VOXELS_128))
+        mid = c[new]["heightfield"]["mid"]["ssim"] or 0.0
+        ratio = rec["frame_ms"][new] / rec["frame_ms"][FACAE27]
+        ratios.append(ratio)
+        rows.append(
+            [
+                scene,
+                f"{_f(n['mae'])} / {_f(n['ssim'], 2)}",
+                f"{_f(best)} {'✓' if n['mae'] <= best else '✗'}",
+                f"{mid:.2f} {'✓' if mid >= MID_SSIM_BAR else '✗'}",
+                f"{ratio:.2f}x",
+            ]
+        )
+    lines = [
+        "### The bars of issue 20 (the default against facae27's, interleaved in one run)",
+        "",
+        *md_table(
+            "scene | combined vs scene MAE / SSIM | better of facae27 screen and voxels 128 "
+            "| mid vs height field SSIM (bar 0.80) | frame vs facae27",
+            rows,
+        ),
+        "",
+        f"Median frame over the scenes at {result['size']}: **{statistics.median(ratios):.2f}x** "
+        f"facae27's default (bar {COST_BAR_20}x).",
+    ]
+    cost = result.get("cost")
+    if cost and FACAE27 in cost["frame_ms"]:
+        r = cost["frame_ms"][new] / cost["frame_ms"][FACAE27]
+        lines.append(
+            f"On {cost['scene']} at {cost['size']} (the cost bar's scene): the default "
+            f"{cost['frame_ms'][new]:.1f} ms against facae27's "
+            f"{cost['frame_ms'][FACAE27]:.1f} ms, **{r:.2f}x** (bar {COST_BAR_20}x)."
+        )
+    return lines
 
 
 BLEEDING_JSON = ROOT / "docs" / "bench" / "bleeding_choice.json"
@@ -293,7 +344,8 @@ def report(result: dict) -> list[str]:
             f"{cost['frame_ms']['before (paper, f9b8da4 default)']:.1f} ms, "
             f"**{cost['ratio']:.2f}x**, {ok} the {COST_BAR}x bar.",
         ]
-    lines += ["", *short_of_the_bars(result, new, old), "", *bleeding_section()]
+    lines += ["", *issue20_bars(result, new), "", *short_of_the_bars(result, new, old)]
+    lines += ["", *bleeding_section()]
     lines += ["", "### Every configuration, per scene", ""]
     head = (
         "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
@@ -358,7 +410,8 @@ def frame_cost(args) -> dict:
     renderer = Renderer()
     renderer.set_scene(scene)
     cfg = configs()
-    pair = {k: cfg[k].validate() for k in ("before (paper, f9b8da4 default)", "horizon (default)")}
+    names = ("before (paper, f9b8da4 default)", FACAE27, "horizon (default)")
+    pair = {k: cfg[k].validate() for k in names}
     ms = frame_times(renderer, camera, size, pair, args.cost_rounds)
     renderer.release()
     before, new = ms["before (paper, f9b8da4 default)"], ms["horizon (default)"]

@@ -187,9 +187,15 @@ def _variants() -> dict[str, Request]:
         defines = {"SSO_VERTEX_COLORS": colors, "SSO_TEXTURED": textured}
         request = (f"voxelize.{first}", "voxelize.frag", defines, {"voxel_constants": grid.glsl()})
         out[f"voxelize-c{colors}t{textured}-{first}"] = request
-    # The viewer's display pass (viewer: view_programs.get("fullscreen.vert", "view.frag", ...)).
-    req.get("fullscreen.vert", "view.frag", _view_defines())
+    # The viewer's display pass (viewer.modes._view_program): without a grid, and with one (the
+    # grid mode's march bound).
+    from obscurances.viewer.modes import _view_program
+
+    _view_program(req, None)
+    assert set(_view_defines()) <= set(req.requests[-1][2])
     out["view"] = req.requests[-1]
+    _view_program(req, grid)
+    out["view-grid"] = req.requests[-1]
     return out
 
 

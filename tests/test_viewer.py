@@ -261,7 +261,7 @@ def test_gbuffer_views_show_the_decoded_gbuffer(display, tmp_path, renderer, mod
     assert_matches(f"viewer_{mode}", png(tmp_path / "g.png"), expected)
 
 
-def _expected_view(mode: str, maps, camera: Camera, diagonal: float) -> np.ndarray:
+def _expected_view(mode: str, maps, camera: Camera, diagonal: float, grid=None) -> np.ndarray:
     """What --view MODE must show: the map ``render`` writes for it (its PNG's encoding)."""
     im = images(maps)
     cover = maps.mask[..., None]
@@ -273,6 +273,12 @@ def _expected_view(mode: str, maps, camera: Camera, diagonal: float) -> np.ndarr
         rgb = factor8(0.5 + 0.5 * maps.normal)
     elif mode == "albedo":
         rgb = to_srgb8(maps.albedo)
+    elif mode == "grid":  # the camera's rays through the offscreen frame's grid, as its twin
+        from obscurances.twins.voxel_obscurance import voxel_view
+
+        inverse = np.linalg.inv(maps.projection.astype(np.float64))
+        rgb, hit = voxel_view(inverse, maps.mask.shape[::-1], *grid)
+        return np.where(hit[..., None], to_srgb8(rgb), 0).astype(np.uint8)
     else:  # depth: near white, far black, between the camera's clip planes
         t = np.clip((-maps.position[..., 2] - camera.near) / (camera.far - camera.near), 0, 1)
         rgb = factor8(np.repeat((1 - t)[..., None], 3, axis=2))
@@ -280,7 +286,7 @@ def _expected_view(mode: str, maps, camera: Camera, diagonal: float) -> np.ndarr
 
 
 VIEW_MODES = ("final", "obscurance", "bleeding", "low", "mid", "high", "position", "normal",
-              "albedo", "depth")  # fmt: skip
+              "albedo", "depth", "grid")  # fmt: skip
 
 
 def test_every_view_mode_shows_the_map_render_writes(display, tmp_path, renderer):
@@ -294,10 +300,11 @@ def test_every_view_mode_shows_the_map_render_writes(display, tmp_path, renderer
     scene = load_scene("cornell")
     camera = frame_camera(scene, (W, H)).with_clip_planes(scene.bounds)
     maps = offscreen(renderer, scene, camera)
+    grid = (renderer.voxelizer.read(), renderer.voxel_constants)  # the frame's voxel grid
     for mode in VIEW_MODES:
         shot = png(tmp_path / f"{mode}.png")
         assert_matches(
-            f"viewer_mode_{mode}", shot, _expected_view(mode, maps, camera, scene.diagonal)
+            f"viewer_mode_{mode}", shot, _expected_view(mode, maps, camera, scene.diagonal, grid)
         )
     low = png(tmp_path / "low.png")[:, :, 0]
     assert (low[: H // 2, W // 2 :] < 250).mean() > 0.05  # the top-right quarter is drawn too

@@ -1,16 +1,20 @@
-"""The low band from a voxel grid (``--low-source voxels``; docs/algorithm.md, section 3.3):
-``voxelize.*`` against ``twins.voxelize``, ``voxel_obscurance.frag`` against
-``twins.voxel_obscurance``, and what one layer of depth cannot see, against the scene
-reference (``trace.trace_reference``): a ceiling above the view, a thin pillar in front of a
-corner, a moving part's occlusion in the same frame.
+"""The low band from the scene (``--low-source voxels``, the default where the scene is at hand;
+docs/algorithm.md, section 3.3): ``voxelize.*`` against ``twins.voxelize`` (cells and counts),
+the persistent grid (a static scene voxelised once, an animation's moving part alone again),
+``voxel_obscurance.frag`` with and without its near field against ``twins.voxel_obscurance``,
+and what one layer of depth cannot see, against the scene reference
+(``trace.trace_reference``): a ceiling above the view, a wall behind the camera, a thin pillar
+in front of a corner, a thin wall beside the floor, a moving part's occlusion in the same frame.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from obscurances import twins
+from obscurances import Renderer, twins
 from obscurances.animation import Animation
 from obscurances.builtin import make
 from obscurances.camera import Camera, auto_camera
@@ -18,7 +22,8 @@ from obscurances.errors import SettingsError
 from obscurances.loaders import load_scene
 from obscurances.passes import read_gbuffer, read_texture
 from obscurances.scene import MeshPart, Scene
-from obscurances.settings import SSOSettings, voxel_grid
+from obscurances.settings import SSOSettings, near_constants, voxel_grid
+from obscurances.twins.voxelize import voxel_counts
 
 from .conftest import assert_images_close
 
@@ -29,6 +34,8 @@ ATOL, FRACTION = 1e-4, 0.01
 
 
 def _voxels(**changes) -> SSOSettings:
+    """The voxel low band; without ``voxel_near``, the grid alone (no near field)."""
+    changes.setdefault("voxel_near", 0.0)
     return SSOSettings(low_source="voxels", **changes).validate()
 
 
@@ -82,6 +89,12 @@ def test_voxelize_matches_reference(renderer, name, resolution):
         f"{(mine & ~occupied).sum()} cells only on the GPU, {(occupied & ~mine).sum()} only in "
         f"the twin, of {occupied.sum()}"
     )
+    # Each cell holds how many triangles touch it: the twin's count, less those ties (which the
+    # twin's closed cells count and the GPU's rasterisation may miss; never one more).
+    counts, twin = renderer.voxelizer.read_counts(), voxel_counts(tris, grid)
+    assert (counts <= twin).all()
+    assert (counts != twin).sum() <= 0.03 * occupied.sum()
+    assert counts.max() > 1, "no cell is shared: the counts test nothing"
     # Each cell's colour is one of its triangles' (8-bit square-root code: within 1/255).
     both = mine & occupied
     albedo = gpu[..., :3][both]
@@ -100,46 +113,107 @@ def test_voxelize_matches_reference(renderer, name, resolution):
                 "low", angle=60.0, samples=7, dmax=0.4
             ),
         ),
+        ("split_default", _voxels(voxel_resolution=32, voxel_near=0.2)),
+        ("split_far", _voxels(voxel_resolution=24, voxel_near=0.5, transfer="linear", seed=3)),
     ],
 )
 def test_voxel_low_band_matches_reference(renderer, name, settings):
+    """The grid's trace, and with ``voxel_near`` the near/far split: the far field from
+    ``far_start`` cells on, times the near field (the GPU's own, itself held to
+    ``twins.horizon`` at the near constants)."""
     scene = make("default")
     maps = _frame(renderer, scene, settings)
     k = settings.low.resolution
     g = read_gbuffer(renderer.levels[k]) if k > 1 else vars(maps)
     gpu = read_texture(renderer.bands["low"].output)
     voxels = renderer.voxelizer.read()
+    grid = renderer.voxel_constants
+    near = None
+    if settings.voxel_near > 0:
+        assert grid.far_start > 1.0, "the far field should begin beyond a cell"
+        near = read_texture(renderer.low_near)
+        c = near_constants(settings, renderer.constants["low"])
+        twin_near = twins.horizon(g["position"], g["normal"], g["albedo"], g["mask"], c)
+        assert_images_close(f"voxel_near_{name}", near, twin_near, 2e-3, 0.02)
+        assert (near[g["mask"]][:, 3] < 0.95).any(), "the near field sees nothing"
     ref = twins.voxel_obscurance(
-        g["position"],
-        g["normal"],
-        g["mask"],
-        voxels,
-        renderer.constants["low"],
-        renderer.voxel_constants,
+        g["position"], g["normal"], g["mask"], voxels, renderer.constants["low"], grid, near
     )
     assert (gpu[g["mask"]][:, 3] < 0.95).any(), "the low band sees no occlusion at all"
     assert_images_close(f"voxel_low_{name}", gpu, ref, ATOL, FRACTION)
 
 
-def test_the_option_is_off_by_default_and_needs_a_scene():
-    assert SSOSettings().low_source.name == "SCREEN"
+def test_the_scene_draws_the_low_band_by_default_and_a_gbuffer_alone_the_screen(renderer):
+    """``auto`` (the default): the voxel low band where the renderer has the scene, the
+    screen's on a user's G-buffer; each map's settings name the source that drew it."""
+    import json
+
+    assert SSOSettings().low_source.name == "AUTO"
     with pytest.raises(SettingsError, match="voxel-resolution"):
         SSOSettings(low_source="voxels", voxel_resolution=4).validate()
-    with pytest.raises(SettingsError, match="use one of screen, voxels"):
+    with pytest.raises(SettingsError, match="use one of screen, voxels, auto"):
         SSOSettings(low_source="guard")
+    maps = _frame(renderer, make("default"), SSOSettings(voxel_resolution=24).validate())
+    assert json.loads(maps.settings)["low_source"] == "voxels"
+    assert renderer.voxelizer.triangles_added > 0
     from obscurances.api import compute_obscurances
 
     z = np.zeros((8, 8, 3), np.float32)
     z[..., 2] = -1.0
+    args = (z, np.broadcast_to(np.float32([0, 0, 1]), z.shape).copy(), np.full(z.shape, 0.5))
+    own = compute_obscurances(*args, projection=np.eye(4), diagonal=1.0)
+    assert json.loads(own.settings)["low_source"] == "screen"
     with pytest.raises(SettingsError, match="needs the scene"):
-        compute_obscurances(
-            z,
-            np.broadcast_to(np.float32([0, 0, 1]), z.shape).copy(),
-            np.full(z.shape, 0.5, np.float32),
-            settings=_voxels(),
-            projection=np.eye(4),
-            diagonal=1.0,
-        )
+        compute_obscurances(*args, settings=_voxels(), projection=np.eye(4), diagonal=1.0)
+
+
+# ------------------------------------------------------------------------------ a persistent grid
+def test_a_static_scene_is_voxelised_once(renderer):
+    """After the first frame no triangle is voxelised again: the counter stays at 0, the grid
+    and the band are the same bits, whatever the camera does."""
+    scene = make("cornell")
+    settings = SSOSettings(voxel_resolution=32).validate()
+    first = _frame(renderer, scene, settings)
+    assert renderer.voxelizer.triangles_added == sum(len(p.faces) for p in scene.parts)
+    counts = renderer.voxelizer.read_counts().copy()
+    again = _frame(renderer, scene, settings)
+    assert (renderer.voxelizer.triangles_added, renderer.voxelizer.triangles_removed) == (0, 0)
+    np.testing.assert_array_equal(renderer.voxelizer.read_counts(), counts)
+    np.testing.assert_array_equal(again.low, first.low)
+    base = auto_camera(scene.bounds, aspect=SIZE[0] / SIZE[1])
+    moved = dataclasses.replace(base, eye=tuple(np.add(base.eye, (0.4, 0.2, -0.3))))
+    _frame(renderer, scene, settings, moved)
+    assert renderer.voxelizer.triangles_added == 0
+    np.testing.assert_array_equal(renderer.voxelizer.read_counts(), counts)
+
+
+def test_the_slide_voxelises_only_its_box_and_the_grid_stays_exact(renderer):
+    """Each frame of the slide animation voxelises the box alone (once where it was, with -1,
+    once where it is), and the grid's counts are those of that frame's scene made afresh."""
+    anim = Animation(load_scene("slide"))
+    camera = Camera((0.6, 1.6, 4.2), (0.0, 0.6, 0.5), fov=50.0).with_clip_planes(anim.bounds)
+    settings = SSOSettings(voxel_resolution=48).validate()
+    box = next(len(p.faces) for p in anim.scene_at(0.0).parts if p.name == "box")
+    fresh = Renderer(renderer.ctx)  # its grid made afresh at every frame
+    try:
+        for i, t in enumerate((0.0, 0.7, 1.4, 2.0)):
+            scene = anim.scene_at(t)
+            renderer.set_scene(scene)
+            renderer.render(camera, settings, SIZE)
+            if i:
+                added = renderer.voxelizer.triangles_added, renderer.voxelizer.triangles_removed
+                assert added == (box, box), f"frame {i}: {added}, the box has {box} triangles"
+            fresh.set_scene(scene)
+            fresh.render(camera, settings, SIZE)
+            fresh.voxelizer.invalidate()  # the next frame's grid made afresh again
+            np.testing.assert_array_equal(
+                renderer.voxelizer.read_counts(), fresh.voxelizer.read_counts(), f"frame {i}"
+            )
+            occupied, _, _ = twins.voxelize(*twins.scene_triangles(scene), renderer.voxel_constants)
+            mine = renderer.voxelizer.read_counts() > 0
+            assert (mine != occupied).sum() <= 0.002 * occupied.sum(), f"frame {i}"
+    finally:
+        fresh.release()
 
 
 # ------------------------------------------------------------------------------ beyond one layer
@@ -156,7 +230,7 @@ def test_a_ceiling_above_the_view_darkens_the_floor_as_the_scene_says(renderer):
     ceiling = _quad([[-2, 0.5, -2], [2, 0.5, -2], [2, 0.5, 2], [-2, 0.5, 2]], name="ceiling")
     scene = Scene([floor, ceiling], name="ceiling")
     camera = Camera((0.0, 0.35, -1.5), (0.0, 0.0, -0.9), fov=40.0)
-    screen = SSOSettings().validate()
+    screen = SSOSettings(low_source="screen").validate()
     voxels = _voxels(voxel_resolution=64)
     a = _frame(renderer, scene, screen, camera)
     assert a.mask.all(), "the view should see the floor only"
@@ -167,6 +241,51 @@ def test_a_ceiling_above_the_view_darkens_the_floor_as_the_scene_says(renderer):
     assert s > 0.99, f"the screen-space low band should see nothing here ({s:.3f})"
     assert abs(v - t) < 0.04, f"voxel low band {v:.3f}, scene reference {t:.3f}"
     assert np.abs(b.low - truth)[b.mask].mean() < 0.05
+
+
+def test_a_wall_behind_the_camera_darkens_the_floor_as_the_scene_says(renderer):
+    """A tall wall just behind the camera, out of frame: the scene reference darkens the floor
+    in front of it, the screen sees nothing, the default (near field from the screen, the rest
+    from the grid) sees what the reference sees."""
+    floor = _quad([[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]], name="floor")
+    wall = _quad([[-3, 0, 1.2], [3, 0, 1.2], [3, 2.5, 1.2], [-3, 2.5, 1.2]], name="wall")
+    scene = Scene([floor, wall], name="behind")
+    camera = Camera((0.0, 0.8, 1.0), (0.0, 0.0, 0.2), fov=45.0)
+    default = SSOSettings(voxel_resolution=64).validate()
+    a = _frame(renderer, scene, SSOSettings(low_source="screen").validate(), camera)
+    assert a.mask.all(), "the view should see the floor only"
+    b = _frame(renderer, scene, default, camera)
+    truth = _reference_low(scene, b, default)
+    near = b.mask & (b.position[..., 1] < 0.0)  # the bottom half of the view: nearer the wall
+    t, s, v = truth[near].mean(), a.low[near].mean(), b.low[near].mean()
+    assert t < 0.95, f"the scene reference sees little occlusion ({t:.3f})"
+    assert s > 0.99, f"the screen-space low band should see nothing here ({s:.3f})"
+    assert abs(v - t) < 0.03, f"default low band {v:.3f}, scene reference {t:.3f}"
+
+
+def test_a_thin_wall_does_not_darken_the_floor_beside_it_more_than_the_reference(renderer):
+    """A wall one quad thin on a floor: the grid holds it as whole cells, and its rays start a
+    cell diagonal out; the default takes the near range from the depth buffer and stays within
+    the reference's darkening at the wall's foot, nearer the reference than the grid alone."""
+    floor = _quad([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], name="floor")
+    wall = _quad([[0.0, 0, -2], [0.0, 0, 2], [0.0, 0.8, 2], [0.0, 0.8, -2]], name="wall")
+    scene = Scene([floor, wall], name="thin wall")
+    camera = Camera((1.6, 1.4, 1.2), (0.3, 0.0, -0.3), fov=50.0)
+    default = SSOSettings().validate()
+    grid_alone = _voxels()
+    a = _frame(renderer, scene, default, camera)
+    b = _frame(renderer, scene, grid_alone, camera)
+    truth = _reference_low(scene, a, default)
+    world = a.position @ np.linalg.inv(a.view)[:3, :3].T + np.linalg.inv(a.view)[:3, 3]
+    beside = a.mask & (np.abs(world[..., 1]) < 1e-3) & (world[..., 0] > 0.02)
+    beside &= world[..., 0] < 0.15  # the floor within about five cells of the wall's foot
+    assert beside.sum() > 40
+    darker = (truth - a.low)[beside].mean()
+    grid_darker = (truth - b.low)[beside].mean()
+    assert darker < 0.03, f"the default is {darker:+.3f} darker than the scene reference"
+    # And nearer the reference there than the grid alone, which misses the wall's foot within
+    # its first cells (and thickens the wall beyond them).
+    assert abs(darker) < abs(grid_darker), f"default {darker:+.3f}, grid alone {grid_darker:+.3f}"
 
 
 def test_a_thin_pillar_in_front_keeps_the_occlusion_behind_it(renderer):
@@ -197,7 +316,7 @@ def test_a_thin_pillar_in_front_keeps_the_occlusion_behind_it(renderer):
     assert abs(dv - dt) < 0.02, f"pillar changes the voxel band by {dv:+.3f}, the scene {dt:+.3f}"
     # Near the wall's foot the low band's quarter resolution and filter blur a crease the
     # reference resolves per pixel; the voxel band is still nearer to it than the screen's.
-    screen = _frame(renderer, with_pillar, SSOSettings().validate(), camera)
+    screen = _frame(renderer, with_pillar, SSOSettings(low_source="screen").validate(), camera)
     err_v = np.abs(b.low - truth_b)[near].mean()
     err_s = np.abs(screen.low - truth_b)[near].mean()
     assert err_v < err_s, f"voxel low band MAE {err_v:.3f}, screen {err_s:.3f}"

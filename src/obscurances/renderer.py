@@ -54,6 +54,8 @@ from .settings import (
     combine_constants,
     composite_constants,
     filter_constants,
+    low_source,
+    near_constants,
     temporal_constants,
     voxel_constants,
 )
@@ -109,11 +111,15 @@ class Renderer:
         self.levels: dict[int, DownsamplePass] = {}
         self._bands_kept = False
         self.combiner = CombinePass(self.ctx, self.programs)
-        # --low-source voxels: the scene's voxel grid, made every frame, and the low band traced
-        # through it (docs/algorithm.md, section 3.3); voxel_constants: the last frame's grid.
+        # --low-source voxels: the scene's voxel grid, kept between frames and updated where
+        # parts moved, and the low band traced through it beyond its near field, which the
+        # screen estimator draws (docs/algorithm.md, section 3.3); voxel_constants: the last
+        # frame's grid; low_source: the source that drew the last frame's low band.
         self.voxelizer = VoxelizePass(self.ctx, self.programs)
         self.voxel_band = VoxelObscurancePass(self.ctx, self.programs)
         self.voxel_constants = None
+        self.low_near: moderngl.Texture | None = None  # the last voxel low band's near field
+        self.low_source = LowSource.SCREEN
         self.scene: Scene | None = None
         self.timings_ms: dict[str, float] = {}
         self._queries: list[moderngl.Query] = []  # GL timer queries, reused (timer "gpu")
@@ -205,6 +211,7 @@ class Renderer:
         self._previous = (self.view, self.projection)
         clock.lap("gbuffer")
 
+        self.low_source = low_source(settings, geometry=True)
         self._image_passes(
             settings,
             diagonal,
@@ -255,7 +262,8 @@ class Renderer:
     ) -> moderngl.Texture:
         """Phases 2–4 on a user-supplied G-buffer (see :func:`obscurances.compute_obscurances`)."""
         settings.validate()
-        if settings.low_source == LowSource.VOXELS:
+        self.low_source = low_source(settings, geometry=False)
+        if self.low_source == LowSource.VOXELS:
             raise SettingsError(
                 "--low-source voxels needs the scene: a G-buffer alone has no voxel grid",
                 "use --low-source screen with your own G-buffer",
@@ -345,8 +353,8 @@ class Renderer:
                 settings, b, diagonal, focal / k, src.size[1], mean_albedo, self.frame
             )
             self.constants[b] = c
-            if b == "low" and settings.low.enabled and settings.low_source == LowSource.VOXELS:
-                outputs[b] = self._voxel_low(settings, src, c, clock)
+            if b == "low" and settings.low.enabled:
+                outputs[b] = LOW_SOURCES[self.low_source](self, settings, src, c, clock)
             elif settings.band(b).enabled:
                 outputs[b] = self.bands[b].render(src, c)
             else:
@@ -400,15 +408,27 @@ class Renderer:
                 outputs[b] = self.filters[b].render(src, outputs[b], fc)
                 clock.lap(f"{b}_filter")  # only passes that ran are timed
 
+    def _screen_low(self, settings, source, constants, clock) -> moderngl.Texture:
+        """The low band from the depth buffer, as the other bands."""
+        return self.bands["low"].render(source, constants)
+
     def _voxel_low(self, settings, source, constants, clock) -> moderngl.Texture:
-        """The low band from the voxel grid: the scene voxelised as it is this frame, then
-        traced from ``source`` (the low band's G-buffer level). ``texture('low')`` shows it."""
+        """The low band from the scene: the near field (``voxel_near`` × d_max) from the
+        screen estimator, the rest traced through the voxel grid, brought to the scene as it is
+        this frame (only moved parts voxelised again); ``source`` is the low band's G-buffer
+        level. ``texture('low')`` shows the product."""
         grid = voxel_constants(settings, self.scene.bounds, self.view, constants.d_max)
         self.voxel_constants = grid
-        voxels = self.voxelizer.render(self.gbuffer, grid)
+        near = None
+        if grid.far_start > 0:
+            near = self.bands["low"].render(source, near_constants(settings, constants))
+            clock.lap("low_near")
+        self.low_near = near
+        self.voxelizer.render(self.gbuffer, grid)
         clock.lap("voxelize")
         self.bands["low"] = self.voxel_band
-        return self.voxel_band.render(source, constants, voxels, grid)
+        pair = (self.voxelizer.counts, self.voxelizer.colours)
+        return self.voxel_band.render(source, constants, pair, grid, near)
 
     # ------------------------------------------------------------------------------------------
     def texture(self, name: str) -> moderngl.Texture:
@@ -435,6 +455,7 @@ class Renderer:
         final = read_texture(self.combiner.final, 3)
         diag = self.scene.diagonal if self.scene is not None else 0.0
         resolved = settings if self.scene is None else settings.resolved(diag)
+        resolved = resolved.replace(low_source=self.low_source)  # the source that drew it
         return Maps(
             position=g["position"],
             normal=g["normal"],
@@ -470,3 +491,11 @@ class Renderer:
         for p in self._image_pass_objects():
             p.release_all()
         self.programs.clear()
+
+
+# The low band's sources (choices are data, docs/algorithm.md section 3.3): the method that
+# draws the band, by the source :func:`settings.low_source` resolves.
+LOW_SOURCES = {
+    LowSource.SCREEN: Renderer._screen_low,
+    LowSource.VOXELS: Renderer._voxel_low,
+}

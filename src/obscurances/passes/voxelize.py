@@ -1,5 +1,5 @@
-"""Phase 2, ``--low-source voxels``: the scene's voxel grid (``voxelize.vert``, ``.geom``,
-``.frag``; ``twins.voxelize``)."""
+"""Phase 2, the low band's far field: the scene's persistent voxel grid (``voxelize.vert``,
+``.geom``, ``.frag``; ``twins.voxelize``)."""
 
 from __future__ import annotations
 
@@ -7,44 +7,64 @@ import moderngl
 import numpy as np
 
 from ..gl import ProgramCache, shader_source
+from ..scene import MeshPart
 from ..settings import (
     VoxelConstants,
 )
 from .gbuffer import GBufferPass, _GpuPart
 
+# Image units of voxelize.frag (its layout bindings): the occupancy counts and the colours.
+COUNT_UNIT, COLOUR_UNIT = 0, 1
+
 
 class VoxelizePass:
-    """The scene's voxel grid, made every frame from the G-buffer pass's vertex buffers
+    """The scene's voxel grid, kept between frames and updated where parts moved
     (``voxelize.vert``, ``voxelize.geom``, ``voxelize.frag``; twin ``twins.voxelize``).
 
-    :attr:`voxels` is an RGBA8 3-D texture of ``VoxelConstants.dims`` cells: rgb = √albedo,
-    a = 1 where a triangle touches the cell. Each frame clears it (a copy from a zeroed buffer,
-    on the GPU) and draws every part once with the dominant-axis projection, so whatever the
-    parts' current positions are (an animation's frame), the grid is theirs: nothing is baked.
+    Two 3-D textures of ``VoxelConstants.dims`` cells: :attr:`counts` (R32UI: how many of the
+    scene's triangles touch the cell; occupied where > 0) and :attr:`colours` (RGBA8: rgb =
+    √albedo of the last triangle added there). The grid is made once per scene upload (the
+    G-buffer pass's :attr:`~GBufferPass.generation`) and grid shape; after that, each part whose
+    positions array is not the one it was voxelised with (an animation's moving part, an API
+    user's changed part: the G-buffer pass writes its new positions into the same buffer) is
+    voxelised twice, at its old positions with −1 (``imageAtomicAdd``) and at its new ones with
+    +1. The counts make "clear the cells it left" exact where parts overlap: a cell stays
+    occupied while any triangle touches it. Nothing depends on the camera.
+
+    :attr:`triangles_added` and :attr:`triangles_removed` count the triangles the last
+    :meth:`render` drew with +1 and −1 (0 and 0 for a static scene after its first frame).
     """
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
         self.ctx = ctx
         self.programs = programs  # for the shader folder's reload; the programs are ours
-        self.voxels: moderngl.Texture3D | None = None
+        self.counts: moderngl.Texture3D | None = None
+        self.colours: moderngl.Texture3D | None = None
         self._zeros: moderngl.Buffer | None = None
         self._fbo: moderngl.Framebuffer | None = None
         self._ubo: moderngl.Buffer | None = None
         self._programs: dict[tuple, moderngl.Program] = {}
         self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
-        self._generation = -1
+        self._key: tuple | None = None  # (generation, grid) the grid was made for
+        self._parts: list[MeshPart] = []  # each part as it stands in the grid
+        self._old: dict[int, moderngl.Buffer] = {}  # per part index: positions to remove
+        self.triangles_added = 0
+        self.triangles_removed = 0
 
     @property
     def nbytes(self) -> int:
-        """GPU bytes of the grid (the texture; its zeroed twin buffer is as large)."""
-        return 0 if self.voxels is None else int(np.prod(self.voxels.size)) * 4
+        """GPU bytes of the grid: the counts and the colours, 4 bytes a cell each (the zeroed
+        buffer a rebuild clears them from is as large as one of them again)."""
+        return 0 if self.counts is None else int(np.prod(self.counts.size)) * 8
 
     def _resize(self, shape: tuple[int, int, int]) -> None:
-        if self.voxels is not None and self.voxels.size == shape:
+        if self.counts is not None and self.counts.size == shape:
             return
         self.release()
-        self.voxels = self.ctx.texture3d(shape, 4, dtype="f1")
-        self.voxels.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.counts = self.ctx.texture3d(shape, 1, dtype="u4")
+        self.colours = self.ctx.texture3d(shape, 4, dtype="f1")
+        for t in (self.counts, self.colours):
+            t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._zeros = self.ctx.buffer(bytes(int(np.prod(shape)) * 4))
         side = max(shape)
         self._fbo = self.ctx.empty_framebuffer((side, side))
@@ -55,7 +75,12 @@ class VoxelizePass:
         key = (colours, textured)
         program = self._programs.get(key)
         if program is None:
-            defines = {"SSO_VERTEX_COLORS": colours, "SSO_TEXTURED": textured}
+            defines = {
+                "SSO_VERTEX_COLORS": colours,
+                "SSO_TEXTURED": textured,
+                "SSO_COUNT_UNIT": COUNT_UNIT,
+                "SSO_COLOUR_UNIT": COLOUR_UNIT,
+            }
             includes = {"voxel_constants": self._block.glsl()}
             program = self._programs[key] = self.ctx.program(
                 vertex_shader=shader_source("voxelize.vert", defines, includes),
@@ -65,15 +90,31 @@ class VoxelizePass:
         return program
 
     def render(self, gbuffer: GBufferPass, constants: VoxelConstants) -> moderngl.Texture3D:
-        """Voxelise the parts ``gbuffer`` last drew (its vertex buffers, as they are now)."""
+        """Bring the grid to the parts ``gbuffer`` last drew; returns :attr:`counts`."""
         self._block = constants
-        if gbuffer.generation != self._generation:  # new buffers: their names may be reused
-            for vao in self._vaos.values():
-                vao.release()
-            self._vaos.clear()
-            self._generation = gbuffer.generation
-        self._resize(constants.shape)
-        self.voxels.write(self._zeros)
+        grid = (constants.shape, constants.cell_size, tuple(constants.origin[:3].tolist()))
+        key = (gbuffer.generation, grid)
+        self.triangles_added = self.triangles_removed = 0
+        if key != self._key:  # a new scene, or a new grid: made afresh
+            self._forget_parts()
+            self._resize(constants.shape)
+            self.counts.write(self._zeros)
+            self.colours.write(self._zeros)
+        self._bind(constants)
+        rebuild = key != self._key
+        for i, gpu in enumerate(gbuffer._parts):
+            if rebuild:
+                self._draw(gpu, gpu.positions[0], +1)
+            elif gpu.part.positions is not self._parts[i].positions:
+                self._draw(gpu, self._old_positions(i, self._parts[i]), -1)
+                self._draw(gpu, gpu.positions[0], +1)
+        self._key = key
+        self._parts = [gpu.part for gpu in gbuffer._parts]
+        # The trace reads the grid by imageLoad: image stores and atomics must land first.
+        self.ctx.memory_barrier()
+        return self.counts
+
+    def _bind(self, constants: VoxelConstants) -> None:
         data = constants.pack()
         if self._ubo is None or self._ubo.size != len(data):
             if self._ubo is not None:
@@ -83,28 +124,47 @@ class VoxelizePass:
         self._ubo.bind_to_uniform_block(0)
         self._fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        self.voxels.bind_to_image(0, read=False, write=True)
-        for gpu in gbuffer._parts:
-            program = self._program(gpu.part)
-            program["VoxelConstants"].binding = 0
-            program["u_voxels"].value = 0
-            if "u_base_color" in program:
-                program["u_base_color"].value = gpu.base_color
-            if gpu.texture is not None and "u_texture" in program:
-                gpu.texture.use(0)
-                program["u_texture"].value = 0
-                program["u_texture_size"].value = tuple(float(s) for s in gpu.texture.size)
-            self._vao(gpu, program).render(moderngl.TRIANGLES)
-        # The trace reads the grid by texelFetch: image stores must land first.
-        self.ctx.memory_barrier()
-        return self.voxels
+        self.counts.bind_to_image(COUNT_UNIT, read=True, write=True)
+        self.colours.bind_to_image(COLOUR_UNIT, read=False, write=True)
 
-    def _vao(self, gpu: _GpuPart, program: moderngl.Program) -> moderngl.VertexArray:
-        current = gpu.positions[0]
-        key = (current.glo, program.glo)
+    def _old_positions(self, index: int, part: MeshPart) -> moderngl.Buffer:
+        """A buffer of ``part``'s positions (those the grid holds for part ``index``): the
+        G-buffer pass has already written the new ones into its own buffer."""
+        data = np.ascontiguousarray(part.positions, np.float32).tobytes()
+        buffer = self._old.get(index)
+        if buffer is None or buffer.size != len(data):
+            if buffer is not None:  # its vertex arrays go with it (a new buffer may reuse its name)
+                for key in [k for k in self._vaos if k[0] == buffer.glo]:
+                    self._vaos.pop(key).release()
+                buffer.release()
+            buffer = self._old[index] = self.ctx.buffer(reserve=len(data))
+        buffer.write(data)
+        return buffer
+
+    def _draw(self, gpu: _GpuPart, positions: moderngl.Buffer, delta: int) -> None:
+        program = self._program(gpu.part)
+        program["VoxelConstants"].binding = 0
+        program["u_delta"].value = delta
+        if "u_base_color" in program:
+            program["u_base_color"].value = gpu.base_color
+        if gpu.texture is not None and "u_texture" in program:
+            gpu.texture.use(0)
+            program["u_texture"].value = 0
+            program["u_texture_size"].value = tuple(float(s) for s in gpu.texture.size)
+        self._vao(gpu, positions, program).render(moderngl.TRIANGLES)
+        n = len(gpu.part.faces)
+        if delta > 0:
+            self.triangles_added += n
+        else:
+            self.triangles_removed += n
+
+    def _vao(
+        self, gpu: _GpuPart, positions: moderngl.Buffer, program: moderngl.Program
+    ) -> moderngl.VertexArray:
+        key = (positions.glo, program.glo)
         vao = self._vaos.get(key)
         if vao is None:
-            content = [(current, "3f", "in_position")]
+            content = [(positions, "3f", "in_position")]
             content += [(b, f, n) for b, f, n in gpu.attributes if n in program]
             vao = self._vaos[key] = self.ctx.vertex_array(
                 program, content, index_buffer=gpu.index, index_element_size=4
@@ -113,22 +173,45 @@ class VoxelizePass:
 
     def read(self) -> np.ndarray:
         """(nx, ny, nz, 4) float32 copy of the grid: rgb = √albedo, a = occupied (0 or 1)."""
-        nx, ny, nz = self.voxels.size
-        a = np.frombuffer(self.voxels.read(), np.uint8).reshape(nz, ny, nx, 4)
-        return a.transpose(2, 1, 0, 3).astype(np.float32) / 255.0
+        nx, ny, nz = self.counts.size
+        a = np.frombuffer(self.colours.read(), np.uint8).reshape(nz, ny, nx, 4)
+        a = a.transpose(2, 1, 0, 3).astype(np.float32) / 255.0
+        a[..., 3] = self.read_counts() > 0
+        return a
+
+    def read_counts(self) -> np.ndarray:
+        """(nx, ny, nz) uint32 copy of the counts: triangles touching each cell."""
+        nx, ny, nz = self.counts.size
+        return np.frombuffer(self.counts.read(), np.uint32).reshape(nz, ny, nx).transpose(2, 1, 0)
+
+    def invalidate(self) -> None:
+        """Make the grid afresh at the next :meth:`render` (a benchmark's first frame; the
+        programs stay compiled)."""
+        self._key = None
+
+    def _forget_parts(self) -> None:
+        """Drop what the grid was made from (a new scene's buffers: their names may be
+        reused)."""
+        for obj in (*self._vaos.values(), *self._old.values()):
+            obj.release()
+        self._vaos.clear()
+        self._old.clear()
+        self._parts = []
+        self._key = None
 
     def forget_programs(self) -> None:
         """Drop the programs and vertex arrays (shader reload; a new scene's buffers)."""
-        for obj in (*self._vaos.values(), *self._programs.values()):
+        self._forget_parts()
+        for obj in self._programs.values():
             obj.release()
-        self._vaos.clear()
         self._programs.clear()
 
     def release(self) -> None:
-        for obj in (self._fbo, self._zeros, self.voxels):
+        for obj in (self._fbo, self._zeros, self.counts, self.colours):
             if obj is not None:
                 obj.release()
-        self.voxels = self._zeros = self._fbo = None
+        self.counts = self.colours = self._zeros = self._fbo = None
+        self._key = None
 
     def release_all(self) -> None:
         self.release()

@@ -4,12 +4,13 @@ becomes a number the GPU reads.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 
 import numpy as np
 
-from .fields import BANDS, Combine, Estimator, Pattern, Transfer
+from .fields import BANDS, Combine, Estimator, LowSource, Pattern, Transfer
 from .options import SSOSettings
 from .patterns import (
     PCG_INCREMENT,
@@ -273,7 +274,8 @@ def voxel_constants(
     settings: SSOSettings, bounds: np.ndarray, view: np.ndarray, d_max: float
 ) -> VoxelConstants:
     """The grid of ``settings.voxel_resolution`` over ``bounds`` (this frame's scene) and the
-    low band's ray march for a camera of ``view`` (4, 4) and reach ``d_max`` (world units)."""
+    low band's ray march for a camera of ``view`` (4, 4) and reach ``d_max`` (world units): its
+    far field from ``settings.voxel_near`` × d_max on."""
     origin, cell, dims = voxel_grid(bounds, settings.voxel_resolution)
     to_world = np.linalg.inv(np.asarray(view, np.float64))[:3].astype(np.float32)
     # A ray crosses at most |dx| + |dy| + |dz| <= sqrt(3) * length cells, plus the first one.
@@ -285,8 +287,25 @@ def voxel_constants(
         dims=np.array([*dims, 0], np.float32),
         cell_size=float(cell),
         start=math.sqrt(3.0),
+        far_start=float(settings.voxel_near) * reach,
         steps=steps,
     )
+
+
+def near_constants(settings: SSOSettings, low: BandConstants) -> BandConstants:
+    """The low band's near field (``--voxel-near`` > 0): the screen estimator's low band
+    ``low`` with its screen reach cut to ``voxel_near`` × d_max and ρ still of d / d_max, so
+    that a hit within the near range weighs what it weighs in the whole band."""
+    return dataclasses.replace(low, radius_scale=low.radius_scale * float(settings.voxel_near))
+
+
+def low_source(settings: SSOSettings, geometry: bool) -> LowSource:
+    """The source that draws the low band: ``settings.low_source``, with ``auto`` resolved to
+    voxels where the renderer has the scene's ``geometry`` and to screen where it has a
+    G-buffer alone."""
+    if settings.low_source == LowSource.AUTO:
+        return LowSource.VOXELS if geometry else LowSource.SCREEN
+    return settings.low_source
 
 
 def voxel_defines(c: BandConstants, v: VoxelConstants) -> dict[str, object]:
@@ -297,4 +316,5 @@ def voxel_defines(c: BandConstants, v: VoxelConstants) -> dict[str, object]:
         "SSO_SAMPLES": c.samples,
         "SSO_TRANSFER": int(c.transfer),
         "SSO_VOXEL_STEPS": int(v.steps),
+        "SSO_VOXEL_NEAR": int(v.far_start > 0.0),
     }

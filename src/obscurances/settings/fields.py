@@ -83,10 +83,13 @@ class LowSource(enum.IntEnum):
     """Where the low band finds its occluders (docs/algorithm.md, section 3.3)."""
 
     SCREEN = 0  #: the depth buffer, as the other bands: one layer, nothing off screen.
-    #: A voxel grid of the whole scene made every frame (``voxelize.*``), traced per pixel
-    #: (``voxel_obscurance.frag``): sees behind the camera, above the frame and behind the first
-    #: visible surface.
+    #: The near range from the depth buffer, the rest from a voxel grid of the whole scene kept
+    #: between frames (``voxelize.*``), traced per pixel (``voxel_obscurance.frag``): sees
+    #: behind the camera, above the frame and behind the first visible surface.
     VOXELS = 1
+    #: VOXELS wherever the renderer has the scene's geometry, SCREEN on a G-buffer alone
+    #: (``compute_obscurances``); a map's settings record the source that drew it.
+    AUTO = 2
 
 
 def _choice(enum_cls: type[enum.IntEnum], value: Any) -> enum.IntEnum:

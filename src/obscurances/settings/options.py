@@ -37,7 +37,7 @@ FILTER_MAX_RADIUS = 16
 # tracer marches world-space rays (shaders/voxel_obscurance.frag) and reads the samples and the
 # limit angle, not the screen radius nor the horizon's slices.
 _SCREEN = tuple(Estimator)
-_SAMPLED = (Estimator.PAPER, Estimator.HEMISPHERE, LowSource.VOXELS)
+_SAMPLED = (Estimator.PAPER, Estimator.HEMISPHERE, LowSource.VOXELS, LowSource.AUTO)
 
 
 @dataclass(frozen=True)
@@ -178,6 +178,9 @@ DEFAULT_LOW = BandSettings(
     resolution=4,
     filter_radius=3,
 )
+# The mid band at full size with one slice of 2 steps a side (it was 1 x 6 at half size): the
+# structure the height field has, which half size lost in the upsampling (issue 20; measured
+# against the height field at the frame cost in docs/voxels.md, "The mid band's structure").
 DEFAULT_MID = BandSettings(
     angle=90.0,
     dmax=0.08,
@@ -185,8 +188,8 @@ DEFAULT_MID = BandSettings(
     max_radius=0.2,
     samples=8,
     slices=1,
-    steps=6,
-    resolution=2,
+    steps=2,
+    resolution=1,
     filter_radius=2,
 )
 DEFAULT_HIGH = BandSettings(
@@ -337,21 +340,32 @@ class SSOSettings:
         hi=256,
     )
     low_source: LowSource = setting(
-        LowSource.SCREEN,
+        LowSource.AUTO,
         "where the low band finds its occluders: screen (the depth buffer, one "
-        "layer) or voxels (a voxel grid of the whole scene made every frame and traced "
-        "with --low-samples cosine-weighted rays per pixel: occluders off screen and "
-        "behind the first surface count)",
+        "layer), voxels (the depth buffer within --voxel-near of the reach, beyond it a "
+        "voxel grid of the whole scene kept between frames and traced with --low-samples "
+        "cosine-weighted rays per pixel: occluders off screen and behind the first surface "
+        "count) or auto (voxels wherever the scene's geometry is at hand, screen on a "
+        "G-buffer alone)",
         choices=LowSource,
     )
     voxel_resolution: int = setting(
         128,
         "cells along the longest side of the scene's voxel grid (--low-source voxels); "
-        "GPU memory 4 bytes a cell",
+        "GPU memory 8 bytes a cell",
         unit="cells",
         lo=8,
         hi=512,
-        applies=(LowSource.VOXELS,),
+        applies=(LowSource.VOXELS, LowSource.AUTO),
+    )
+    voxel_near: float = setting(
+        0.1,
+        "share of the low band's reach taken from the depth buffer (--low-source voxels): the "
+        "grid's rays count hits from there on; 0: the grid alone",
+        unit="x d_max",
+        lo=0.0,
+        hi=1.0,
+        applies=(LowSource.VOXELS, LowSource.AUTO),
     )
 
     def __post_init__(self) -> None:

@@ -277,8 +277,9 @@ class VoxelConstants(UniformBlock):
     ``to_world`` rows (3 x vec4) take a camera-space point (x, y, z, 1) to world space (the
     inverse view); ``origin`` (xyz) is the grid's lowest corner in world units, ``dims`` (xyz)
     its cells per axis, ``cell_size`` a cell's side. Rays start ``start`` cells (one cell diagonal,
-    √3) out along P's normal, so that they leave the cells of P's own surface, and march at most
-    ``steps`` cells (the DDA's loop bound, a ``#define``).
+    √3) out along P's normal, so that they leave the cells of P's own surface, count hits from
+    ``far_start`` cells along the ray on (the far field; the near field is the screen's), and
+    march at most ``steps`` cells (the DDA's loop bound, a ``#define``).
     """
 
     BLOCK: ClassVar[str] = "VoxelConstants"
@@ -288,12 +289,14 @@ class VoxelConstants(UniformBlock):
         ("vec4", "dims"),
         ("float", "cell_size"),
         ("float", "start"),
+        ("float", "far_start"),
     )
     to_world: np.ndarray  # (3, 4) float32
     origin: np.ndarray  # (4,) float32
     dims: np.ndarray  # (4,) float32, whole numbers
     cell_size: float
     start: float = math.sqrt(3.0)
+    far_start: float = 0.0
     steps: int = 1
 
     @property

@@ -1,10 +1,12 @@
-// Voxel pass: the low band traced through a voxel grid of the whole scene (voxelize.*), so
-// occluders off screen, behind the camera and behind the first visible surface count
-// (docs/algorithm.md, section 3.3).
+// Voxel pass: the low band's far field traced through a voxel grid of the whole scene
+// (voxelize.*), so occluders off screen, behind the camera and behind the first visible surface
+// count, times its near field from the screen (docs/algorithm.md, section 3.3).
 // Reads:  u_position (xyz camera space, w = the albedo's code, 0 on background), u_normal
-//         (octahedral), u_voxels (RGBA8: rgb = sqrt albedo, a = occupied), the BandConstants
-//         block (binding 0: reach, limit angle, kernel, pattern, bleeding) and the
-//         VoxelConstants block (binding 1: camera to world, the grid).
+//         (octahedral), with SSO_VOXEL_NEAR u_near (the screen estimator's low band with its
+//         screen reach cut to the near range: rgb, a as this pass writes), u_counts (R32UI:
+//         triangles per cell, occupied where > 0), u_colours (RGBA8: rgb = sqrt albedo), the
+//         BandConstants block (binding 0: reach, limit angle, kernel, pattern, bleeding) and the
+//         VoxelConstants block (binding 1: camera to world, the grid, where the far field begins).
 // Writes: rgb = obscurance with colour bleeding, a = scalar obscurance; 1 = fully open.
 // Follows:
 //   directions - SSO_SAMPLES per pixel, cosine-weighted: the band's disk kernel (equal-area
@@ -15,16 +17,23 @@
 //                JCGT 6(1), 2017. The mean over directions of rho is then W(P) (section 1).
 //   march      - from one cell diagonal out along n (the cells of P's own surface lie within a
 //                diagonal of P), a 3-D DDA (Amanatides & Woo, Eurographics 1987) through the
-//                grid up to d_max: the first occupied cell gives rho(d / d_max) times its colour
-//                (occluder.glsl), d from P to where the ray enters the cell plus half a cell;
-//                none gives 1.
+//                grid from `far_start` cells along the ray (the far field; nearer, the screen's
+//                estimate stands) up to d_max: the first occupied cell gives rho(d / d_max)
+//                times its colour (occluder.glsl), d from P to where the ray enters the cell
+//                plus half a cell; none gives 1.
+//   split      - out = near x far: a direction's light is stopped by whichever of the two
+//                ranges holds its first hit, and the two ranges' hits are taken as independent
+//                (the bands' product rule, docs/algorithm.md section 5).
 // The NumPy twin is obscurances.twins.voxel_obscurance; keep the two in step.
 
 #ifndef SSO_VOXEL_STEPS
 #define SSO_VOXEL_STEPS 64
 #endif
 #ifndef SSO_VOXEL_UNIT
-#define SSO_VOXEL_UNIT 2
+#define SSO_VOXEL_UNIT 3
+#endif
+#ifndef SSO_VOXEL_NEAR
+#define SSO_VOXEL_NEAR 0
 #endif
 
 #include "band_constants"
@@ -36,10 +45,16 @@
 
 layout(rgba32f) readonly uniform image2D u_position;
 layout(rg16f) readonly uniform image2D u_normal;  // octahedral (normal.glsl)
-// An image, not a sampler: on llvmpipe an imageLoad costs far less than a texelFetch (as the
-// 2-D inputs, passes/base.py); its unit is fixed here (passes.VOXEL_IMAGE_UNIT, after the two 2-D
-// images), since moderngl sets no image3D uniform.
-layout(rgba8, binding = SSO_VOXEL_UNIT) readonly uniform image3D u_voxels;
+#if SSO_VOXEL_NEAR
+layout(rgba32f) readonly uniform image2D u_near;
+#endif
+// Images, not samplers: on llvmpipe an imageLoad costs far less than a texelFetch (as the 2-D
+// inputs, passes/base.py); their units are fixed here (passes.VOXEL_IMAGE_UNIT and the next,
+// after the three 2-D images), since moderngl sets no image3D uniform.
+layout(r32ui, binding = SSO_VOXEL_UNIT) readonly uniform uimage3D u_counts;
+layout(rgba8, binding = SSO_VOXEL_UNIT + 1) readonly uniform image3D u_colours;
+
+#include "voxel_march.glsl"
 
 layout(location = 0) out vec4 out_obscurance;
 
@@ -49,40 +64,6 @@ void sso_basis(vec3 n, out vec3 t, out vec3 b) {
     float c = n.x * n.y * a;
     t = vec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
     b = vec3(c, s + n.y * n.y * a, -n.y);
-}
-
-// The first occupied cell from g0 along d (grid units) up to t_max: true and its t and cell.
-bool sso_march(vec3 g0, vec3 d, float t_max, out float t, out ivec3 cell) {
-    d = mix(d, vec3(1e-12), lessThan(abs(d), vec3(1e-12)));
-    vec3 inv = 1.0 / d;
-    vec3 ta = -g0 * inv, tb = (dims.xyz - g0) * inv;
-    vec3 near = min(ta, tb), far = max(ta, tb);
-    float t0 = max(max(near.x, max(near.y, near.z)), 0.0);
-    float t1 = min(min(far.x, min(far.y, far.z)), t_max);
-    t = t0;
-    ivec3 size = ivec3(dims.xyz);
-    cell = clamp(ivec3(floor(g0 + d * t0)), ivec3(0), size - 1);
-    if (t0 >= t1) {
-        return false;
-    }
-    bvec3 positive = greaterThan(d, vec3(0.0));
-    vec3 t_next = (vec3(cell) + vec3(positive) - g0) * inv;
-    vec3 t_delta = abs(inv);
-    ivec3 step = mix(ivec3(-1), ivec3(1), positive);
-    for (int i = 0; i < SSO_VOXEL_STEPS; ++i) {
-        if (imageLoad(u_voxels, cell).a > 0.5) {
-            return true;
-        }
-        int ax = (t_next.x <= t_next.y && t_next.x <= t_next.z) ? 0
-                 : (t_next.y <= t_next.z ? 1 : 2);
-        t = t_next[ax];
-        cell[ax] += step[ax];
-        t_next[ax] += t_delta[ax];
-        if (cell[ax] < 0 || cell[ax] >= size[ax] || t >= t1) {
-            return false;
-        }
-    }
-    return false;
 }
 
 void main() {
@@ -115,8 +96,8 @@ void main() {
         vec3 d = tan * ox + bit * oy + nw * cz;
         float th;
         ivec3 c;
-        bool hit = sso_march(g0, d, t_max, th, c) && cz >= cos_limit;
-        vec3 sq = imageLoad(u_voxels, c).rgb;
+        bool hit = sso_march(g0, d, far_start, t_max, th, c) && cz >= cos_limit;
+        vec3 sq = imageLoad(u_colours, c).rgb;
         // The distance from P itself (not from the ray's raised start) to where the ray enters
         // the cell, plus half a cell: where in the cell a surface lies is unknown, its middle on
         // average.
@@ -125,4 +106,7 @@ void main() {
         sum += hit ? vec4(rho * sso_occluder_colour(sq * sq), rho) : vec4(1.0);
     }
     out_obscurance = sum / float(SSO_SAMPLES);
+#if SSO_VOXEL_NEAR
+    out_obscurance *= imageLoad(u_near, pixel);
+#endif
 }

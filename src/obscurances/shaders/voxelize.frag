@@ -1,12 +1,16 @@
 // Voxelisation, fragment stage: in the column of cells under this pixel, every cell the
 // triangle's plane crosses within the pixel is tested exactly against the triangle, and each
-// one it touches is written into the grid (imageStore; the grid is cleared every frame).
+// one it touches gets u_delta added to its count (imageAtomicAdd: +1 where a part is drawn, -1
+// where it is drawn at the positions it left, so overlapping parts keep their cells) and, when
+// adding, the triangle's colour (imageStore). The grid persists between frames (VoxelizePass).
 // Follows: Akenine-Moller, "Fast 3D Triangle-Box Overlap Testing", JGT 2001 (the separating-axis
 //   test: the box's axes, the triangle's normal, the 9 cross products of edges and axes).
 // Reads:  the triangle, its dominant axis and 2-D box (voxelize.geom, flat); u_base_color (linear
 //         RGB), vertex colours, u_texture (sRGB, decoded by the sampler) as gbuffer.frag.
-// Writes: u_voxels (RGBA8): rgb = sqrt of the linear albedo (a gamma-2 code, as albedo.glsl),
-//         a = 1 where occupied. Cells several triangles touch keep whichever wrote last.
+// Writes: u_counts (R32UI): triangles touching the cell; u_colours (RGBA8): rgb = sqrt of the
+//         linear albedo (a gamma-2 code, as albedo.glsl), a = 1. A cell several triangles
+//         touch keeps the colour of whichever was added last (a part removed from a cell it
+//         shares may leave its colour there: occupancy is the counts' alone).
 // The NumPy twin is obscurances.twins.voxelize.
 
 #ifndef SSO_VERTEX_COLORS
@@ -14,6 +18,12 @@
 #endif
 #ifndef SSO_TEXTURED
 #define SSO_TEXTURED 0
+#endif
+#ifndef SSO_COUNT_UNIT
+#define SSO_COUNT_UNIT 0
+#endif
+#ifndef SSO_COLOUR_UNIT
+#define SSO_COLOUR_UNIT 1
 #endif
 
 #include "voxel_constants"
@@ -36,7 +46,9 @@ flat in float g_lod;
 uniform sampler2D u_texture;
 #endif
 uniform vec3 u_base_color;
-layout(rgba8) writeonly uniform image3D u_voxels;
+uniform int u_delta;  // +1: the part drawn where it is; -1: where it was (VoxelizePass)
+layout(r32ui, binding = SSO_COUNT_UNIT) uniform uimage3D u_counts;
+layout(rgba8, binding = SSO_COLOUR_UNIT) writeonly uniform image3D u_colours;
 
 // The triangle (relative to the cell's centre) touches the cell [-1/2, 1/2]^3 (closed).
 bool sso_overlap(vec3 v0, vec3 v1, vec3 v2) {
@@ -118,7 +130,10 @@ void main() {
         ivec3 cell = sso_unproject(ivec3(col, k), g_axis);
         vec3 centre = vec3(cell) + 0.5;
         if (sso_overlap(g_v0 - centre, g_v1 - centre, g_v2 - centre)) {
-            imageStore(u_voxels, cell, value);
+            imageAtomicAdd(u_counts, cell, uint(u_delta));  // -1 wraps: modular arithmetic
+            if (u_delta > 0) {
+                imageStore(u_colours, cell, value);
+            }
         }
     }
 }

@@ -55,6 +55,39 @@ def scene_triangles(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.concatenate(tris), np.concatenate(lows), np.concatenate(highs)
 
 
+def _touches(g: np.ndarray, dims: np.ndarray, chunk: int):
+    """Every (cell (K, 3), triangle index (K,)) pair where a triangle of ``g`` (T, 3, 3), grid
+    units, touches a cell of the ``dims`` grid, about ``chunk`` candidate pairs at a time."""
+    first = np.clip(np.floor(g.min(axis=1)).astype(np.int64), 0, dims - 1)
+    last = np.clip(np.floor(g.max(axis=1)).astype(np.int64), 0, dims - 1)
+    span = last - first + 1
+    counts = span.prod(axis=1)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    t0 = 0
+    while t0 < len(g):
+        t1 = int(np.searchsorted(starts, starts[t0] + chunk, side="right"))
+        t1 = max(t1 - 1, t0 + 1)
+        tri = np.repeat(np.arange(t0, t1), counts[t0:t1])
+        local = np.arange(len(tri)) - np.repeat(starts[t0:t1] - starts[t0], counts[t0:t1])
+        s = span[tri]
+        cell = first[tri] + np.stack(
+            [local % s[:, 0], (local // s[:, 0]) % s[:, 1], local // (s[:, 0] * s[:, 1])], axis=1
+        )
+        rel = g[tri] - (cell.astype(F32) + F32(0.5))[:, None, :]
+        hit = _triangle_box_overlap(rel)
+        yield cell[hit], tri[hit]
+        t0 = t1
+
+
+def _grid_units(triangles: np.ndarray, v: VoxelConstants) -> tuple[np.ndarray, np.ndarray]:
+    """``triangles`` (T, 3, 3) world units in grid units, float32, less the degenerate ones
+    (no area: no fragment on the GPU), and the mask of those kept."""
+    g = ((np.asarray(triangles, np.float64) - v.origin[:3]) / v.cell_size).astype(F32)
+    area = np.cross(g[:, 1] - g[:, 0], g[:, 2] - g[:, 0])
+    keep = (area != 0).any(axis=1)
+    return g[keep], keep
+
+
 def voxelize(
     triangles: np.ndarray,
     low: np.ndarray,
@@ -69,39 +102,30 @@ def voxelize(
     widened by half a cell, on its dominant axis's plane, then testing the cells of each column
     that the triangle's plane crosses. Returns ``occupied`` (nx, ny, nz) bool and, per cell, the
     least and largest albedo (nx, ny, nz, 3) of the triangles touching it: the GPU keeps the
-    colour of whichever wrote last, a value between the two.
+    colour of whichever was added last, a value between the two.
     """
     dims = np.asarray(v.shape)
-    g = (np.asarray(triangles, np.float64) - v.origin[:3]) / v.cell_size
-    g = g.astype(F32)
-    area = np.cross(g[:, 1] - g[:, 0], g[:, 2] - g[:, 0])
-    keep = (area != 0).any(axis=1)  # degenerate triangles make no fragment on the GPU
-    g, low, high = g[keep], np.asarray(low, F32)[keep], np.asarray(high, F32)[keep]
-    first = np.clip(np.floor(g.min(axis=1)).astype(np.int64), 0, dims - 1)
-    last = np.clip(np.floor(g.max(axis=1)).astype(np.int64), 0, dims - 1)
-    span = last - first + 1
-    counts = span.prod(axis=1)
+    g, keep = _grid_units(triangles, v)
+    low, high = np.asarray(low, F32)[keep], np.asarray(high, F32)[keep]
     occupied = np.zeros(tuple(dims), bool)
     lo_col = np.full((*dims, 3), np.inf, F32)
     hi_col = np.full((*dims, 3), -np.inf, F32)
-    starts = np.concatenate([[0], np.cumsum(counts)])
-    t0 = 0
-    while t0 < len(g):  # candidate (triangle, cell) pairs, about `chunk` at a time
-        t1 = int(np.searchsorted(starts, starts[t0] + chunk, side="right"))
-        t1 = max(t1 - 1, t0 + 1)
-        tri = np.repeat(np.arange(t0, t1), counts[t0:t1])
-        local = np.arange(len(tri)) - np.repeat(starts[t0:t1] - starts[t0], counts[t0:t1])
-        s = span[tri]
-        cell = first[tri] + np.stack(
-            [local % s[:, 0], (local // s[:, 0]) % s[:, 1], local // (s[:, 0] * s[:, 1])], axis=1
-        )
-        rel = g[tri] - (cell.astype(F32) + F32(0.5))[:, None, :]
-        hit = _triangle_box_overlap(rel)
-        c, tri = cell[hit], tri[hit]
+    for c, tri in _touches(g, dims, chunk):
         idx = (c[:, 0], c[:, 1], c[:, 2])
         occupied[idx] = True
         for ch in range(3):
             np.minimum.at(lo_col[..., ch], idx, low[tri, ch])
             np.maximum.at(hi_col[..., ch], idx, high[tri, ch])
-        t0 = t1
     return occupied, lo_col, hi_col
+
+
+def voxel_counts(triangles: np.ndarray, v: VoxelConstants, chunk: int = 1 << 20) -> np.ndarray:
+    """(nx, ny, nz) uint32: how many of ``triangles`` (T, 3, 3) world units touch each cell, as
+    ``voxelize.frag``'s ``imageAtomicAdd`` counts them (each triangle adds 1 to every cell it
+    touches; a part voxelised at its old positions with −1 takes exactly its own 1s away)."""
+    dims = np.asarray(v.shape)
+    g, _ = _grid_units(triangles, v)
+    counts = np.zeros(tuple(dims), np.uint32)
+    for c, _tri in _touches(g, dims, chunk):
+        np.add.at(counts, (c[:, 0], c[:, 1], c[:, 2]), 1)
+    return counts

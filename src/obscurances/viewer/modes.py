@@ -14,6 +14,7 @@ from ..errors import SettingsError
 from ..gl import ProgramCache
 from ..maps import MAP_BACKGROUND8
 from ..settings import BANDS as _BANDS
+from ..settings import LowSource, VoxelConstants
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,7 @@ VIEW_MODES: tuple[ViewMode, ...] = (
     ViewMode("normal", "camera-space normal (0.5 + n / 2)", "NORMAL", "normal"),
     ViewMode("albedo", "albedo", "ALBEDO", "position"),
     ViewMode("depth", "depth (near white, far black)", "DEPTH", "position"),
+    ViewMode("grid", "the low band's voxel grid, seen from the camera", "GRID", "position"),
     ViewMode("sso", "compare: SSO obscurance", "FACTOR_A", "combined", True),
     ViewMode("reference", "compare: reference", "REFERENCE", "combined", True),
     ViewMode("error", "compare: SSO - reference (red: SSO brighter)", "ERROR", "combined", True),
@@ -52,8 +54,25 @@ _VIEW_KINDS = (
     "ALBEDO",
     "REFERENCE",
     "ERROR",
+    "GRID",
 )
 VIEW_DEFINES = {f"VIEW_{k}": i for i, k in enumerate(_VIEW_KINDS)}
+# The grid mode's image units in view.frag (the counts, then the colours).
+GRID_UNIT = 0
+# The grid of a frame without one (the screen's low band): one empty cell, so that view.frag's
+# block and images are declared the same in every mode.
+_NO_GRID = VoxelConstants(np.eye(3, 4, dtype=np.float32), np.zeros(4), np.ones(4), 1.0)
+
+
+def _view_program(programs: ProgramCache, grid: VoxelConstants | None):
+    """``view.frag`` for a frame's ``grid`` (its march bound: every cell of the grid once)."""
+    block = grid or _NO_GRID
+    defines = {
+        **VIEW_DEFINES,
+        "SSO_VOXEL_UNIT": GRID_UNIT,
+        "SSO_VOXEL_STEPS": int(sum(block.shape)) + 2 if grid is not None else 1,
+    }
+    return programs.get("fullscreen.vert", "view.frag", defines, {"voxel_constants": block.glsl()})
 
 
 def view_mode(key: str) -> ViewMode:
@@ -99,6 +118,7 @@ class ViewPass:
             tex.repeat_x = tex.repeat_y = False
             self.reference = tex
         self._dummy = ctx.texture((1, 1), 1, np.ones(1, np.float32).tobytes(), dtype="f4")
+        self._ubo = None  # the grid mode's VoxelConstants
 
     def draw(
         self, renderer: Any, mode: ViewMode, camera: Camera, diagonal: float, gain: float
@@ -106,7 +126,13 @@ class ViewPass:
         """Draw ``mode`` of ``renderer``'s last frame into the bound framebuffer."""
         import moderngl
 
-        program = self.programs.get("fullscreen.vert", "view.frag", VIEW_DEFINES)
+        grid = None
+        if renderer.low_source == LowSource.VOXELS and renderer.voxelizer.counts is not None:
+            grid = renderer.voxel_constants
+        if mode.kind == "GRID" and grid is None:  # a frame without a grid: its low band
+            mode = view_mode("low")
+        program = _view_program(self.programs, grid if mode.kind == "GRID" else None)
+        self._bind_grid(renderer, program, grid if mode.kind == "GRID" else None)
         if program is not self._program:
             if self._vao is not None:
                 self._vao.release()
@@ -127,6 +153,9 @@ class ViewPass:
         ):
             if name in program:
                 program[name].value = value
+        if "u_inv_projection" in program:
+            inverse = np.linalg.inv(np.asarray(renderer.projection, np.float64))
+            program["u_inv_projection"].write(np.ascontiguousarray(inverse.T, np.float32))
         if "u_range" in program:
             program["u_range"].value = (
                 (diagonal, 0.0) if mode.kind == "POSITION" else (camera.near, camera.far)
@@ -134,11 +163,26 @@ class ViewPass:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self._vao.render(moderngl.TRIANGLES, vertices=3)
 
+    def _bind_grid(self, renderer: Any, program: Any, grid: VoxelConstants | None) -> None:
+        """The VoxelConstants block (binding 0) and, for the grid mode, the grid's images."""
+        data = (grid or _NO_GRID).pack()
+        if self._ubo is None or self._ubo.size != len(data):
+            if self._ubo is not None:
+                self._ubo.release()
+            self._ubo = self.ctx.buffer(reserve=len(data))
+        self._ubo.write(data)
+        self._ubo.bind_to_uniform_block(0)
+        if "VoxelConstants" in program:
+            program["VoxelConstants"].binding = 0
+        if grid is not None:
+            renderer.voxelizer.counts.bind_to_image(GRID_UNIT, read=True, write=False)
+            renderer.voxelizer.colours.bind_to_image(GRID_UNIT + 1, read=True, write=False)
+
     def reloaded(self) -> ProgramCache:
         """``view.frag`` compiled afresh (F5) into a new cache; raises on a shader error."""
         fresh = ProgramCache(self.ctx)
         try:
-            fresh.get("fullscreen.vert", "view.frag", VIEW_DEFINES)
+            _view_program(fresh, None)
         except Exception:
             fresh.clear()
             raise
@@ -152,7 +196,7 @@ class ViewPass:
 
     def release(self) -> None:
         self.programs.clear()
-        for obj in (self._vao, self.reference, self._dummy):
+        for obj in (self._vao, self.reference, self._dummy, self._ubo):
             if obj is not None:
                 obj.release()
-        self._vao = self.reference = self._dummy = None
+        self._vao = self.reference = self._dummy = self._ubo = None
