@@ -16,9 +16,9 @@ Tools, all on the same mesh, camera and image size:
   in a GLX window on an Xvfb server this script starts; one frame is ``renderFrame()`` +
   ``win.getScreenshot()`` (the readback is what closes the frame).
 
-Each peer lives in a long-lived worker process (PyVista/VTK and Panda3D are installed in a
-scratch venv, ``--peer-python``; default ``../peervenv/bin/python`` beside the repository, or
-$OBSCURANCES_PEER_PYTHON, when it exists) that this
+Each peer lives in a long-lived worker process (PyVista/VTK and Panda3D in the peer
+environment that ``benchmarks/peers_env.sh`` makes, ``--peer-python``; default
+``../peervenv/bin/python`` beside the repository, or $OBSCURANCES_PEER_PYTHON) that this
 script drives over a pipe with one JSON line per command ("set the camera", "render k frames and
 report per-frame ms"), so that the tools alternate A B C A B C ... without process start-up in the
 timings. Every tool is warmed up for ``--warmup`` seconds on every camera first. Two cameras: the
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib.util
 import json
 import math
 import os
@@ -60,14 +59,12 @@ WORKER_TIMEOUT_S = 900.0
 
 
 def _load_timing():
-    """obscurances.timing (the one timing core), loaded from its file: the peers' workers run in
-    a virtual environment without the package's dependencies, and it needs none at import."""
-    spec = importlib.util.spec_from_file_location(
-        "obscurances_timing", ROOT / "src" / "obscurances" / "timing.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
+    """obscurances.timing, the one timing core. The peers' workers run in the peer environment
+    (benchmarks/peers_env.sh: a virtual environment that sees this Python's packages, the
+    package among them), so they import it as the driver does (the file alone no longer
+    imports: timing.py imports the package's errors)."""
+    from obscurances import timing as module
+
     return module
 
 
