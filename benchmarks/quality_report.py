@@ -581,7 +581,7 @@ def sweep_section(result: dict) -> list[str]:
                 sp = seed_spread(rec, est) or 0.0
                 wins += dlt < -sp
                 losses += dlt > sp
-                cells.append(f"{fmt(metric(r))} / {fmt(metric(r, 'ssim'), 3)} / {ms_text(r)}")
+                cells.append(f"{mae_ssim(r['metrics']['obscurance'])} / {ms_text(r)}")
             rows.append([pat, *cells, f"{wins} / {losses}"])
         lines += [
             "Sample pattern: combined MAE / SSIM / ms per scene; scenes better / worse than the "
@@ -658,7 +658,7 @@ def scene_sections(result: dict) -> list[str]:
             row = [tag["estimator"], tag["combine"], str(tag["samples"]), ms_text(run)]
             row += [fmt(o["mae"]), fmt(o["rmse"]), fmt(o["ssim"], 3), f"{o['bias']:+.4f}"]
             row += [*(f"{fmt(m[b]['mae'])} / {m[b]['bias']:+.3f}" for b in BANDS)]
-            row += [f"{fmt(m['obscurance_rgb']['mae'])} / {fmt(m['obscurance_rgb']['ssim'], 3)}"]
+            row += [mae_ssim(m["obscurance_rgb"])]
             rows.append(row)
         lines += [
             "",
