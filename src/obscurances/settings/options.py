@@ -15,6 +15,7 @@ from .fields import (
     BANDS,
     Combine,
     Estimator,
+    Falloff,
     Kind,
     LowSource,
     Method,
@@ -64,6 +65,7 @@ class BandSettings:
         hi=90.0,
         lo_open=True,
         widget=Widget.SLIDER,
+        applies=(*_SAMPLED, Estimator.HORIZON),
     )
     dmax: float = setting(
         0.05,
@@ -106,27 +108,29 @@ class BandSettings:
     )
     samples: int = setting(
         12,
-        "samples per pixel (estimators paper and hemisphere; rays of --low-source voxels)",
+        "samples per pixel (estimators paper, hemisphere, ssao, sao; rays of --low-source "
+        "voxels)",
         unit="samples",
         lo=1,
         hi=256,
-        applies=_SAMPLED,
+        applies=(*_SAMPLED, Estimator.SSAO, Estimator.SAO),
     )
     slices: int = setting(
         2,
-        "screen-space slices per pixel, each a plane through the view vector (estimator horizon)",
+        "screen-space slices per pixel, each a plane through the view vector (estimators "
+        "horizon, gtao; hbao: its two directions)",
         unit="slices",
         lo=1,
         hi=16,
-        applies=(Estimator.HORIZON,),
+        applies=(Estimator.HORIZON, Estimator.HBAO, Estimator.GTAO),
     )
     steps: int = setting(
         4,
-        "samples per side of each slice (estimator horizon)",
+        "samples per side of each slice (estimators horizon, hbao, gtao)",
         unit="steps",
         lo=1,
         hi=64,
-        applies=(Estimator.HORIZON,),
+        applies=(Estimator.HORIZON, Estimator.HBAO, Estimator.GTAO),
     )
     resolution: int = setting(
         1,
@@ -237,7 +241,9 @@ class SSOSettings:
         Estimator.HORIZON,
         "paper: mean over accepted samples; hemisphere: every sample counts, "
         "open ones as 1; horizon: slices of the depth buffer with sector bitmasks, "
-        "consistent with the height-field reference",
+        "consistent with the height-field reference; the peers, each from its paper "
+        "(docs/algorithm.md): ssao (Crytek 2007), hbao (NVIDIA 2008), sao (Alchemy AO / SAO "
+        "2011-12), gtao (Activision 2016)",
         choices=Estimator,
     )
     thickness: float = setting(
@@ -249,6 +255,13 @@ class SSOSettings:
         lo=0.0,
         hi=1000.0,
         applies=(Estimator.HORIZON,),
+    )
+    falloff: Falloff = setting(
+        Falloff.OWN,
+        "how the peer estimators weigh an occluder at distance d: own (each paper's falloff) "
+        "or transfer (the band's, 1 - rho(d / d_max))",
+        choices=Falloff,
+        applies=(Estimator.HBAO, Estimator.SAO, Estimator.GTAO),
     )
     combine: Combine = setting(
         Combine.PRODUCT,
