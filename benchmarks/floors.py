@@ -3,8 +3,12 @@ and writes the same targets with no work (its bandwidth floor), the G-buffer aga
 mesh drawn into a depth buffer alone (the depth-only floor), timed interleaved in one process.
 
     python benchmarks/floors.py [--model PATH] [--size 800x600] [--cameras interior,auto]
-        [--rounds 7] [--frames 2] [--warmup 1] [--json docs/bench/floors.json]
+        [--rounds 7] [--frames 2] [--warmup 1] [--timer wall|cpu|gpu]
+        [--json docs/bench/floors.json]
 
+Clocks (``--timer``): the wall clock by default, every measurement closed by a finish;
+``cpu``, this process's CPU time (every thread: llvmpipe's rasteriser threads too), which the other
+work of a shared machine disturbs far less; ``gpu``, GL timer queries, for a GPU driver.
 Per round and camera, in turn: one frame with a finish after every pass
 (``Renderer.render(timing=True)``: its laps are the passes' times), the floor of every lap, the
 depth-only floor, and one frame as an application draws it (one finish at the end). Medians over
@@ -28,7 +32,7 @@ from pathlib import Path
 
 from _provenance import MODELS, git_state, loadavg, machine, shown
 
-from obscurances.timing import wall_ms, warm_up
+from obscurances.timing import cpu_ms, query_ms, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
@@ -53,10 +57,11 @@ void main() { gl_Position = u_projection * (u_view * vec4(in_position, 1.0)); }
 _DEPTH_FS = "#version 450 core\nvoid main() {}\n"
 
 
-def depth_only_draw(renderer, camera, size):
-    """A callable timing one draw of the renderer's scene (as its G-buffer pass uploaded it)
-    into a depth buffer alone: no colour target, an empty fragment shader. The least any
-    rasterisation of this scene at this size costs on this GL, whatever is drawn into it."""
+def depth_only_draw(renderer, camera, size, measure=wall_ms):
+    """A callable timing (with ``measure``, a clock of :mod:`obscurances.timing`) one draw of
+    the renderer's scene (as its G-buffer pass uploaded it) into a depth buffer alone: no colour
+    target, an empty fragment shader. The least any rasterisation of this scene at this size
+    costs on this GL, whatever is drawn into it."""
     import moderngl
     import numpy as np
 
@@ -87,7 +92,7 @@ def depth_only_draw(renderer, camera, size):
 
     def timed() -> float:
         ctx.finish()
-        return wall_ms(draw)
+        return measure(draw)
 
     return timed
 
@@ -189,12 +194,22 @@ def camera_for(name: str, scene, size):
     return cam.with_clip_planes(scene.bounds)
 
 
-def setup_camera(renderer, settings, camera, size) -> dict:
+def clock(ctx, timer: str):
+    """The timing core's measure of one callable for ``timer``: "wall" (wall clock), "cpu"
+    (this process's CPU time, every thread), "gpu" (a GL timer query)."""
+    if timer == "gpu":
+        query = ctx.query(time=True)
+        return lambda draw: query_ms(ctx, draw, query)
+    return cpu_ms if timer == "cpu" else wall_ms
+
+
+def setup_camera(renderer, settings, camera, size, timer: str = "wall") -> dict:
     """Everything one camera's rounds time: the frame, each lap's floor, the depth-only draw."""
     ctx, programs = renderer.ctx, {}
+    measure = clock(ctx, timer)
 
     def passes() -> dict:
-        renderer.render(camera, settings, size, timing=True, keep_bands=False)
+        renderer.render(camera, settings, size, timing=True, keep_bands=False, timer=timer)
         return dict(renderer.timings_ms)
 
     def frame() -> None:
@@ -203,12 +218,12 @@ def setup_camera(renderer, settings, camera, size) -> dict:
 
     laps = record_draws(renderer, passes)
     floors = {name: floor_draws(ctx, programs, draws) for name, draws in laps if draws}
-    depth = depth_only_draw(renderer, camera, size)
+    depth = depth_only_draw(renderer, camera, size, measure)
     warm_up(passes, 0.2)
     for f in floors.values():
         f()
     depth()
-    return {"passes": passes, "frame": frame, "floors": floors, "depth": depth}
+    return {"passes": passes, "frame": frame, "floors": floors, "depth": depth, "clock": measure}
 
 
 def one_round(case: dict, frames: int, samples: dict) -> None:
@@ -217,9 +232,9 @@ def one_round(case: dict, frames: int, samples: dict) -> None:
         for name, ms in case["passes"]().items():
             samples.setdefault("pass", {}).setdefault(name, []).append(ms)
         for name, floor in case["floors"].items():
-            samples.setdefault("floor", {}).setdefault(name, []).append(wall_ms(floor))
+            samples.setdefault("floor", {}).setdefault(name, []).append(case["clock"](floor))
         samples.setdefault("depth_only", []).append(case["depth"]())
-        samples.setdefault("frame", []).append(wall_ms(case["frame"]))
+        samples.setdefault("frame", []).append(case["clock"](case["frame"]))
 
 
 def _median(v) -> float:
@@ -277,13 +292,15 @@ def run(args) -> dict:
         "model": shown(args.model),
         "triangles": scene.triangle_count,
         "size": list(size),
+        "timer": args.timer,
         "rounds": args.rounds,
         "frames_per_round": args.frames,
         "settings": json.loads(settings.to_json()),
         "cameras": {},
     }
     cases = {
-        c: setup_camera(renderer, settings, camera_for(c, scene, size), size) for c in args.cameras
+        c: setup_camera(renderer, settings, camera_for(c, scene, size), size, args.timer)
+        for c in args.cameras
     }
     for case in cases.values():
         warm_up(case["frame"], args.warmup)
@@ -314,6 +331,13 @@ def main(argv=None) -> int:
     p.add_argument("--frames", type=int, default=2)
     p.add_argument("--warmup", type=float, default=1.0)
     p.add_argument("--json", type=Path, default=OUT)
+    p.add_argument(
+        "--timer",
+        choices=("wall", "cpu", "gpu"),
+        default="wall",
+        help="wall clock (a frame as an application waits for it), this process's CPU time (a "
+        "shared machine), or GL timer queries (a GPU: benchmarks/gpu_targets.py)",
+    )
     args = p.parse_args(argv)
     if not args.model.exists():
         print(f"floors: no model at {shown(args.model)}: give --model PATH", file=sys.stderr)

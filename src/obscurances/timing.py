@@ -49,6 +49,16 @@ def wall_ms(draw: Callable[[], Any]) -> float:
     return (time.perf_counter() - start) * 1e3
 
 
+def query_ms(ctx: moderngl.Context, draw: Callable[[], Any], query: Any = None) -> float:
+    """Milliseconds of GPU time of the commands ``draw`` submits, from a GL timer query
+    (``GL_TIME_ELAPSED``; ``query`` reused when given): what a GPU driver should be measured by
+    (on llvmpipe the query does not time the rasterisation, which happens at the flush)."""
+    query = query or ctx.query(time=True)
+    with query:
+        draw()
+    return query.elapsed / 1e6
+
+
 def frame_times(draw: Callable[[], Any], frames: int) -> list[float]:
     """:func:`wall_ms` of ``frames`` calls of ``draw``, in order."""
     return [wall_ms(draw) for _ in range(frames)]
