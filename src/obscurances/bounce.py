@@ -29,7 +29,6 @@ depends on seed and spp only, not on the thread count; origins offset along n by
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,15 +38,7 @@ from .errors import SettingsError
 from .maps import Maps
 from .scene import Scene
 from .settings import BANDS, SSOSettings, composite_constants
-from .trace import (
-    CHUNK_PIXELS,
-    SceneTracer,
-    check_spp,
-    check_threads,
-    cosine_directions,
-    default_offsets,
-    gbuffer_points,
-)
+from .trace import SceneTracer, cast_rays, check_spp, default_offsets, gbuffer_points
 
 _STREAM = 0xB0CE  # the bounce rays' random stream, apart from the obscurance tracer's 0x7ACE
 
@@ -80,41 +71,23 @@ def bounce_points(
     threads: int = 2,
     offsets: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(N, 3) float32 one-bounce factor B at world ``points`` (N, 3), unit ``normals`` (N, 3)."""
-    spp, threads = check_spp(spp), check_threads(threads)
+    """(N, 3) float32 one-bounce factor B at world ``points`` (N, 3), unit ``normals`` (N, 3):
+    the mean over the rays of :func:`~obscurances.trace.cast_rays` of the occluder's colour
+    within ``dmax``, 1 for the others."""
     if not dmax > 0:
         raise SettingsError(f"d_max {dmax} must be positive", "give a reach in world units")
-    points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
-    normals = np.asarray(normals, np.float64).reshape(-1, 3)
-    normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
-    normals = normals.astype(np.float32)
-    if offsets is None:
-        offsets = default_offsets(points, tracer.diagonal)
-    offsets = np.broadcast_to(np.asarray(offsets, np.float32), (points.shape[0],))
-    origins = (points + offsets[:, None] * normals).astype(np.float32)
-    n = points.shape[0]
-    out = np.ones((n, 3), np.float32)
-    seed_word = int(seed) & 0xFFFFFFFF
+    spp = check_spp(spp)
+    out = np.ones((np.asarray(points).reshape(-1, 3).shape[0], 3), np.float32)
 
-    def work(k: int) -> None:
-        lo, hi = k * CHUNK_PIXELS, min(n, (k + 1) * CHUNK_PIXELS)
-        rng = np.random.default_rng([seed_word, _STREAM, k])
-        xi = rng.random((hi - lo, spp, 2), dtype=np.float32)
-        dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
-        orig = np.repeat(origins[lo:hi], spp, axis=0)
-        dist, prim, u, v = tracer.hits(orig, dirs, float(dmax))
+    def shade(lo: int, hi: int, dist, prim, u, v) -> None:
         hit = (prim >= 0) & (dist < dmax)
         col = tracer.colors(np.where(hit, prim, 0), u, v)
         val = np.where(hit[:, None], col, np.float32(1.0)).reshape(hi - lo, spp, 3)
         out[lo:hi] = val.mean(axis=1, dtype=np.float64)
 
-    chunks = range((n + CHUNK_PIXELS - 1) // CHUNK_PIXELS)
-    if threads == 1:
-        for k in chunks:
-            work(k)
-    else:
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            list(pool.map(work, chunks))
+    cast_rays(
+        tracer, points, normals, spp, seed, threads, float(dmax), shade, offsets, stream=_STREAM
+    )
     return out
 
 

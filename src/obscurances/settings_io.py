@@ -28,7 +28,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from .errors import SettingsError
+from .errors import ObscuranceError, SettingsError
 from .settings import BANDS, SSOSettings
 from .settings.fields import Kind, specs
 
@@ -37,7 +37,7 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-__all__ = ["dumps_toml", "load_settings", "save_settings"]
+__all__ = ["dumps_toml", "load_settings", "read_toml", "save_settings"]
 
 HEADER = (
     "# obscurances settings (SSOSettings), read by 'obscurances render --settings FILE' and\n"
@@ -183,6 +183,37 @@ def _coerce(defaults: Any, data: dict[str, Any], prefix: str, path: Path) -> dic
     return out
 
 
+def read_toml(
+    path: Path, noun: str, error: type[ObscuranceError], missing_fix: str
+) -> dict[str, Any]:
+    """The TOML file at ``path`` as a dict: the package's one TOML reader (settings files and
+    dataset manifests), with one error ladder. Every way of failing (missing, a folder,
+    unreadable, not TOML, not UTF-8, nested too deep for the parser) is one ``error`` naming the
+    ``noun`` and the file; ``missing_fix`` is the fix for a missing one."""
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise error(f"{noun} '{path}' does not exist", missing_fix) from None
+    except IsADirectoryError:
+        raise error(f"{noun} '{path}' is a directory", "pass a .toml file") from None
+    except OSError as exc:
+        raise error(
+            f"cannot read {noun} '{path}' ({exc.strerror or exc})", "check its permissions"
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(
+            f"{noun} '{path}' is not valid TOML ({exc})", "fix the syntax (see https://toml.io)"
+        ) from None
+    except UnicodeDecodeError:
+        raise error(f"{noun} '{path}' is not UTF-8 text", "save it as UTF-8") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise error(
+            f"{noun} '{path}' nests arrays or tables too deeply to read",
+            "flatten them (no setting or manifest field nests more than a level or two)",
+        ) from None
+
+
 def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> SSOSettings:
     """Read a TOML settings file written by :func:`save_settings` (or by hand); validated.
     Keys it leaves out keep their value in ``base`` (default: the defaults, or the file's own
@@ -192,32 +223,9 @@ def load_settings(path: str | os.PathLike, base: SSOSettings | None = None) -> S
     an unknown key, a value of the wrong type or a value outside its documented range.
     """
     p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise SettingsError(
-            f"settings file '{p}' does not exist",
-            "check the path (the viewer's Save button writes one)",
-        ) from None
-    except IsADirectoryError:
-        raise SettingsError(f"settings file '{p}' is a directory", "pass a .toml file") from None
-    except OSError as exc:
-        raise SettingsError(
-            f"cannot read settings file '{p}' ({exc.strerror or exc})", "check its permissions"
-        ) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SettingsError(
-            f"settings file '{p}' is not valid TOML ({exc})", "fix the syntax (see https://toml.io)"
-        ) from None
-    except UnicodeDecodeError:
-        raise SettingsError(f"settings file '{p}' is not UTF-8 text", "save it as UTF-8") from None
-    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
-        raise SettingsError(
-            f"settings file '{p}' nests arrays or tables too deeply to read",
-            "a settings file holds flat tables of numbers and strings; fix or delete it",
-        ) from None
-
+    data = read_toml(
+        p, "settings file", SettingsError, "check the path (the viewer's Save button writes one)"
+    )
     try:
         defaults = type(base)() if base is not None else SSOSettings()
         data = _coerce(defaults, data, "", p)

@@ -171,6 +171,60 @@ def cosine_directions(normals: np.ndarray, xi: np.ndarray) -> np.ndarray:
     return (x * t[:, None] + y * s[:, None] + z * n[:, None]).astype(np.float32)
 
 
+def cast_rays(
+    tracer: SceneTracer | HeightfieldTracer,
+    points: np.ndarray,
+    normals: np.ndarray,
+    spp: int,
+    seed: int,
+    threads: int,
+    tfar: float,
+    shade,
+    offsets: np.ndarray | None = None,
+    progress: bool = False,
+    stream: int = _STREAM,
+) -> float:
+    """The one point tracer: ``spp`` cosine-weighted rays from each world point (N, 3), offset
+    along its normal (normalised here) by ``offsets`` (default :func:`default_offsets`), out to
+    ``tfar``. Chunk k of :data:`CHUNK_PIXELS` points draws from ``default_rng([seed, stream,
+    k])``, is traced sorted by direction and handed to ``shade(lo, hi, dist, prim, u, v)`` (the
+    hits of points lo..hi, point-major); returns the seconds taken. Its shades:
+    :func:`trace_points` (the bands) and :func:`obscurances.bounce.bounce_points`."""
+    spp = check_spp(spp)
+    check_threads(threads)
+    points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
+    normals = np.asarray(normals, np.float64).reshape(-1, 3)
+    if normals.shape != points.shape:
+        raise SettingsError(
+            f"normals have shape {normals.shape}, points {points.shape}", "pass one normal a point"
+        )
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = (normals / np.maximum(length, 1e-30)).astype(np.float32)
+    if offsets is None:
+        offsets = default_offsets(points, tracer.diagonal)
+    offsets = np.broadcast_to(np.asarray(offsets, np.float32), (points.shape[0],))
+    origins = (points + offsets[:, None] * normals).astype(np.float32)
+    n = points.shape[0]
+    seed_word = int(seed) & 0xFFFFFFFF
+    chunks = [(k, k * CHUNK_PIXELS, min(n, (k + 1) * CHUNK_PIXELS)) for k in range(_ceil(n))]
+
+    def work(chunk: tuple[int, int, int]) -> int:
+        k, lo, hi = chunk
+        rng = np.random.default_rng([seed_word, stream, k])
+        xi = rng.random((hi - lo, spp, 2), dtype=np.float32)
+        dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
+        shade(lo, hi, *_trace_sorted(tracer, origins[lo:hi], dirs, spp, tfar))
+        return (hi - lo) * spp
+
+    start = time.perf_counter()
+    bar = progress_bar(n * spp, "tracing", "ray", enabled=progress, unit_scale=True)
+    try:
+        _run_chunks(work, chunks, threads, bar)
+        return time.perf_counter() - start
+    finally:
+        bar.close()
+
+
 def trace_points(
     tracer: SceneTracer | HeightfieldTracer | Scene,
     points: np.ndarray,
@@ -189,29 +243,15 @@ def trace_points(
     (wrapped in a SceneTracer). Relative reaches refer to ``tracer.diagonal``. ``offsets`` (N,)
     overrides the origin offset along the normal (default :func:`default_offsets`);
     ``mean_albedo`` (3,) the colour-bleeding normalisation (default ``tracer.mean_albedo``).
-    Chunk k of :data:`CHUNK_PIXELS` points draws from ``default_rng([seed, 0x7ACE, k])``.
+    The rays are :func:`cast_rays`'.
     """
     spp = check_spp(spp)
     check_threads(threads)
     if isinstance(tracer, Scene):
         tracer = SceneTracer(tracer)
     settings = settings.validate().resolved(tracer.diagonal)
-    points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
-    normals = np.asarray(normals, np.float64).reshape(-1, 3)
-    if normals.shape != points.shape:
-        raise SettingsError(
-            f"normals have shape {normals.shape}, points {points.shape}", "pass one normal a point"
-        )
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    normals = (normals / np.maximum(length, 1e-30)).astype(np.float32)
-    if offsets is None:
-        offsets = default_offsets(points, tracer.diagonal)
-    offsets = np.broadcast_to(np.asarray(offsets, np.float32), (points.shape[0],))
-    origins = (points + offsets[:, None] * normals).astype(np.float32)
-
     enabled = [b for b in BANDS if settings.band(b).enabled]
     dmax = {b: float(settings.band(b).dmax_abs) for b in enabled}
-    tfar = max(dmax.values())
     bleed = np.float32(settings.bleeding)
     if mean_albedo is None:
         mean_albedo = tracer.mean_albedo
@@ -219,19 +259,12 @@ def trace_points(
     albedo_scale = np.asarray(scale.albedo_scale[:3], np.float32)
     transfer = settings.transfer
 
-    n = points.shape[0]
+    n = np.asarray(points).reshape(-1, 3).shape[0]
     bands = {b: np.ones(n, np.float32) for b in BANDS}
     bands_rgb = {b: np.ones((n, 3), np.float32) for b in BANDS}
-    seed_word = int(seed) & 0xFFFFFFFF
-    chunks = [(k, k * CHUNK_PIXELS, min(n, (k + 1) * CHUNK_PIXELS)) for k in range(_ceil(n))]
 
-    def work(chunk: tuple[int, int, int]) -> int:
-        k, lo, hi = chunk
+    def shade(lo: int, hi: int, dist, prim, u, v) -> None:
         m = hi - lo
-        rng = np.random.default_rng([seed_word, _STREAM, k])
-        xi = rng.random((m, spp, 2), dtype=np.float32)
-        dirs = cosine_directions(normals[lo:hi], xi).reshape(-1, 3)
-        dist, prim, u, v = _trace_sorted(tracer, origins[lo:hi], dirs, spp, tfar)
         hit = prim >= 0
         # Colours of every ray (misses read triangle 0 and are masked out: cheaper than gathers).
         r = tracer.colors(np.where(hit, prim, 0), u, v)
@@ -241,15 +274,9 @@ def trace_points(
         for j, b in enumerate(dmax):
             bands[b][lo:hi] = scalar[:, j]
             bands_rgb[b][lo:hi] = rgb[:, j]
-        return m * spp
 
-    start = time.perf_counter()
-    bar = progress_bar(n * spp, "tracing", "ray", enabled=progress, unit_scale=True)
-    try:
-        _run_chunks(work, chunks, threads, bar)
-        seconds = time.perf_counter() - start
-    finally:
-        bar.close()
+    tfar = max(dmax.values())
+    seconds = cast_rays(tracer, points, normals, spp, seed, threads, tfar, shade, offsets, progress)
     return PointObscurances(bands, bands_rgb, spp, n * spp, seconds, tracer.build_seconds)
 
 

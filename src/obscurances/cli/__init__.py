@@ -13,6 +13,8 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from ..errors import EXIT_INTERRUPTED  # os and re only: imported before any interrupt handler
+
 __all__ = ["add_scene_arguments", "build_parser", "main", "scene_and_camera", "settings_from_args"]
 
 if TYPE_CHECKING:
@@ -41,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # that ends normally clears the note (Modules/main.c, Py_RunMain).
         exec("pass", {})
         print("obscurances: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 _main = main

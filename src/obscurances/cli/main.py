@@ -8,7 +8,7 @@ import warnings
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import EXIT_USER_ERROR, ObscuranceError, TextureWarning, one_line
+from ..errors import EXIT_INTERRUPTED, EXIT_USER_ERROR, ObscuranceError, TextureWarning, one_line
 from . import animate, bench, compare, dataset, reference, render, scenes, view
 from .args import Parser
 
@@ -52,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USER_ERROR
     except KeyboardInterrupt:
         print("obscurances: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

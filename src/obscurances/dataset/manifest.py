@@ -16,13 +16,9 @@ from typing import Any
 
 from .. import builtin
 from ..errors import ObscuranceError
+from ..parsing import parse_size
 from ..settings import SSOSettings
-from ..settings_io import load_settings
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+from ..settings_io import load_settings, read_toml
 
 #: What a sample can hold: groups of array names (docs/dataset.md, "Sample layout").
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -100,21 +96,7 @@ class Manifest:
 def load_manifest(path: str | os.PathLike) -> Manifest:
     """Read and validate a manifest file (see docs/dataset.md for its fields)."""
     p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise ManifestError(f"manifest '{p}' does not exist", "check the path") from None
-    except IsADirectoryError:
-        raise ManifestError(f"manifest '{p}' is a directory", "pass a .toml file") from None
-    except OSError as exc:
-        raise ManifestError(f"cannot read manifest '{p}' ({exc.strerror})", "check it") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ManifestError(
-            f"manifest '{p}' is not valid TOML ({exc})", "fix the syntax (see https://toml.io)"
-        ) from None
-    except UnicodeDecodeError:
-        raise ManifestError(f"manifest '{p}' is not UTF-8 text", "save it as UTF-8") from None
+    data = read_toml(p, "manifest", ManifestError, "check the path")
     return parse_manifest(data, p)
 
 
@@ -203,7 +185,7 @@ def _vector(value: Any, where: str, fail) -> list[float]:
 def _size(value: Any, where: str, fail) -> tuple[int, int]:
     try:
         if isinstance(value, str):
-            w, h = (int(p) for p in value.lower().split("x"))
+            w, h = parse_size(value)  # a ValueError (ValueTextError) for anything else
         elif isinstance(value, list) and all(type(v) is int for v in value):
             w, h = value
         else:
