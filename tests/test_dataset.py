@@ -549,6 +549,43 @@ def test_a_killed_shard_run_resumes_to_the_bytes_of_a_clean_run(tmp_path):
         assert len(digests(clean, "*.tar")) == 5
 
 
+def test_samples_shards_and_the_index_have_the_mode_render_gives_its_outputs(small_run, shard_run):
+    """Issue 23: samples were written mode 0600 (mkstemp's); render's outputs get what open()
+    gives, 0666 less the umask."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    _, npz, _ = small_run
+    out, _ = shard_run
+    files = [*npz.glob("*.npz"), npz / "index.jsonl", *out.glob("*.tar"), out / "index.jsonl"]
+    assert len(files) == 12 + 1 + 3 + 1
+    assert {f.stat().st_mode & 0o777 for f in files} == {0o666 & ~mask}
+
+
+def test_ray_is_not_started_where_it_cannot_pay(tmp_path):
+    """Issue 23: for a small manifest Ray was slower than one process (14.5 s against 9.1 s);
+    below RAY_MIN_RAYS the auto engine runs in this process and says so in one line."""
+    ray = pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
+    if ray.is_initialized():
+        pytest.skip("a Ray session is running in this process (it would be used as it is)")
+    from obscurances.dataset.run import RAY_MIN_RAYS
+
+    manifest = write_manifest(tmp_path, SMALL)  # 12 samples of 64x48, 8 rays, 2 references
+    assert 12 * 64 * 48 * 8 * 2 < RAY_MIN_RAYS
+    said: list[str] = []
+    summary = run_dataset(manifest, tmp_path / "out", echo=said.append)
+    assert (summary.engine, summary.written) == ("process", 12)
+    assert len(said) == 1 and "fewer than starting Ray pays for" in said[0]
+    assert not ray.is_initialized()
+
+
+def test_an_address_no_one_answers_is_refused_before_out_is_touched(tmp_path):
+    pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
+    manifest = write_manifest(tmp_path, SMALL)
+    with pytest.raises(ObscuranceError, match=r"no Ray cluster answers at --address 127.0.0.1:1"):
+        run_dataset(manifest, tmp_path / "out", address="127.0.0.1:1", echo=quiet)
+    assert not (tmp_path / "out").exists()
+
+
 # ----------------------------------------------------------------------------------------------
 # Killed mid-run: a real subprocess, SIGKILL
 # ----------------------------------------------------------------------------------------------
@@ -764,6 +801,68 @@ def test_a_real_model_on_ray_with_a_broken_one_beside_it(ray_session, tmp_path):
     assert list(summary.failures) == ["no_such_bunny.ply"]
     ok = [r for r in rows(tmp_path / "out") if r["status"] == "ok"]
     assert {r["model_id"][:7] for r in ok} == {"sha256:"} and ok[0]["triangles"] > 60000
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_no_ray_process_outlives_a_run_interrupted_or_killed(tmp_path, sig):
+    """Issue 23: after Ctrl-C or a kill of a dataset run, two Ray processes (~200 MB) lingered
+    for a minute. A real run on its own local Ray (a subprocess) is sent the signal after its
+    first sample; every process it started (read from /proc while it ran) must be gone within
+    a bounded wait (ray.shutdown on Ctrl-C; the reaper after SIGKILL)."""
+    pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
+    if not Path("/proc/self").is_dir():
+        pytest.skip("needs /proc (Linux)")
+    manifest = write_manifest(tmp_path, RESUME)
+    out = tmp_path / "out"
+    code = (
+        "from obscurances.dataset import run_dataset; "
+        f"run_dataset({str(manifest)!r}, {str(out)!r}, engine='ray', workers=1)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.DEVNULL)
+    seen: dict[int, tuple[str, bytes]] = {}
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "index.jsonl").exists() or not (out / "index.jsonl").read_text():
+            assert time.monotonic() < deadline and proc.poll() is None, "no sample in 120 s"
+            seen.update(descendants(proc.pid))
+            time.sleep(0.1)
+        seen.update(descendants(proc.pid))
+        os.kill(proc.pid, sig)
+    finally:
+        proc.wait(timeout=60)
+    assert any(b"raylet" in cmd for _, cmd in seen.values()), "Ray was not started"
+    deadline = time.monotonic() + 20
+    while alive(seen) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not alive(seen), f"left running: {[seen[p][1][:60] for p in alive(seen)]}"
+
+
+def descendants(root: int) -> dict[int, tuple[str, bytes]]:
+    """The processes under ``root`` now: {pid: (start time, command line)}."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            children.setdefault(ppid, []).append(int(d.name))
+    found, todo = {}, [root]
+    while todo:
+        for pid in children.get(todo.pop(), []):
+            with contextlib.suppress(OSError, IndexError):
+                stat = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
+                found[pid] = (stat[19], (Path("/proc") / str(pid) / "cmdline").read_bytes())
+            todo.append(pid)
+    return found
+
+
+def alive(seen: dict[int, tuple[str, bytes]]) -> list[int]:
+    """Those of ``seen`` still running (the same start time: not a reused id; not a zombie)."""
+    out = []
+    for pid, (start, _) in seen.items():
+        with contextlib.suppress(OSError, IndexError):
+            stat = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
+            if stat[0] != "Z" and stat[19] == start:
+                out.append(pid)
+    return out
 
 
 # ----------------------------------------------------------------------------------------------

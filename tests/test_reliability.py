@@ -535,6 +535,19 @@ CASES: list[Case] = [
          _cli("render", "plane", "--size", "8x8", "--out", "{tmp}/o",
               setup=lambda tmp: (tmp / "o").symlink_to(tmp / "gone")),
          "which does not exist", issue=23),
+    # issue 23, dataset (H24)
+    Case("dataset-full-disk", 2, "dataset on a full disk (a file-size limit of 20000 bytes)",
+         _process("dataset", "{tmp}/m.toml", "--out", "{tmp}/out", "--no-ray",
+                  setup=lambda tmp: _dataset_manifest(tmp), file_limit=20000),
+         "cannot write into", issue=23),
+    Case("dataset-full-disk-shards", 2, "dataset --format webdataset on a full disk",
+         _process("dataset", "{tmp}/m.toml", "--out", "{tmp}/out", "--no-ray", "--format",
+                  "webdataset", setup=lambda tmp: _dataset_manifest(tmp), file_limit=20000),
+         "cannot write into", issue=23),
+    Case("dataset-address-refused", 5, "dataset --address 127.0.0.1:1 (no cluster there)",
+         _cli("dataset", "{tmp}/m.toml", "--out", "{tmp}/out", "--address", "127.0.0.1:1",
+              setup=lambda tmp: _dataset_manifest(tmp)),
+         "no Ray cluster answers at --address 127.0.0.1:1", issue=23),
 ]  # fmt: skip
 
 
@@ -805,3 +818,10 @@ def test_missing_textures_warn_is_one_warning_and_an_untextured_part(tmp_path, c
     assert len(lines) == 1 and lines[0].startswith("obscurances: warning: "), lines
     assert "texture 'gone.png' does not exist" in lines[0] and "untextured" in lines[0]
     assert (tmp_path / "o" / "maps.npz").is_file()
+
+
+def _dataset_manifest(tmp: Path) -> None:
+    """A one-sample dataset manifest (issue 23's dataset cases, H24)."""
+    (tmp / "m.toml").write_text(
+        "spp = 4\nsizes = ['128x96']\nholds = ['gbuffer', 'sso']\n[[models]]\nbuiltin = 'bump'\n"
+    )

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 import sys
 import threading
 import time
@@ -25,19 +26,21 @@ from pathlib import Path
 
 from ..errors import ObscuranceError
 from ..progress import progress_bar
-from .driving import ChunkPool, LocalWorker, NoRoom, RayWorker, drive
+from .driving import ChunkPool, LocalWorker, NoRoom, RayWorker, drive, first_sentence
 from .layouts import LAYOUTS
 from .manifest import Manifest, load_manifest
 from .plan import Planned, chunks, plan_samples
-from .store import (
-    IndexAppender,
-    prepare_folder,
-    read_index,
-    rewrite_index,
-)
+from .reaper import start_reaper, stop_reaper
+from .store import IndexAppender, prepare_folder, read_index, remove_if_empty, rewrite_index
 from .worker import SampleWorker
 
 ENGINES = ("auto", "ray", "process")
+#: Below this many rays (at most: every pixel of every sample left, spp rays per reference),
+#: ``engine="auto"`` runs in this process rather than start Ray: where starting Ray's processes
+#: and one GL context per worker costs more than a second worker saves. Measured by
+#: benchmarks/dataset_scaling.py (docs/dataset.md, "Measured scaling").
+RAY_MIN_RAYS = 200_000_000
+ADDRESS_TIMEOUT_S = 3.0  # a cluster's head answers a TCP connection at once when it is there
 
 
 @dataclass
@@ -111,12 +114,21 @@ def run_dataset(
             raise ObscuranceError(f"--{name} {value} must be at least 1", "give a positive count")
     m = manifest if isinstance(manifest, Manifest) else load_manifest(manifest)
     ray = _import_ray(engine, address)  # before --out is touched: a mistake leaves it as it was
+    _check_address(address)
+    existed = Path(out).exists()
     folder, lock = prepare_folder(out)
     try:
         layout = LAYOUTS[format](folder, plan_samples(m), shard_samples)
         return _run(m, layout, ray, workers, address, progress, engine, threads, echo)
+    except OSError as exc:  # a full disk, a folder gone read-only: the finished samples stay
+        raise ObscuranceError(
+            f"cannot write into '{folder}' ({exc.strerror or exc})",
+            "free space on its disk (or give another --out) and rerun: whole samples are kept",
+        ) from None
     finally:
         lock.close()
+        if not existed:
+            remove_if_empty(folder)
 
 
 def _run(m, layout, ray, workers, address, progress, engine, threads, echo) -> Summary:
@@ -129,6 +141,15 @@ def _run(m, layout, ray, workers, address, progress, engine, threads, echo) -> S
             "obscurances dataset: Ray is not installed (pip install 'obscurances[dataset]'); "
             f"running the {len(todo)} samples in this process"
         )
+    work = sum(_rays(p) for p in todo)
+    if ray is not None and engine == "auto" and not address and not ray.is_initialized():
+        if 0 < work < RAY_MIN_RAYS:  # starting Ray would cost more than it saves
+            echo(
+                f"obscurances dataset: {len(todo)} samples ({work / 1e6:.0f} M rays at most) are "
+                f"fewer than starting Ray pays for ({RAY_MIN_RAYS / 1e6:.0f} M, "
+                "docs/dataset.md); running them in this process (engine='ray' insists)"
+            )
+            ray = None
     kind = "ray" if ray is not None else "process"
     n = workers or (None if ray is not None else os.cpu_count() or 1)
     summary = Summary(folder, kind, n or 0, len(plan), skipped=len(plan) - len(todo))
@@ -177,6 +198,32 @@ def _resume(plan: list[Planned], layout) -> tuple[list[Planned], dict[str, dict]
         else:
             todo.append(p)
     return todo, rows, others
+
+
+def _rays(p: Planned) -> int:
+    """The most rays a sample can trace: every pixel, ``spp`` rays, once per reference kept."""
+    traces = sum(any(h.startswith(k) for h in p.job["holds"]) for k in ("ref_", "hf_"))
+    return p.job["size"][0] * p.job["size"][1] * p.job["spp"] * traces
+
+
+def _check_address(address: str | None) -> None:
+    """A HOST:PORT that no one answers is refused in seconds (``ray.init`` would retry for
+    minutes, printing warnings). 'auto' and ray:// addresses are left to Ray."""
+    if not address or address == "auto" or "://" in address:
+        return
+    host, _, port = address.rpartition(":")
+    try:
+        where = (host or "127.0.0.1", int(port))
+        socket.create_connection(where, timeout=ADDRESS_TIMEOUT_S).close()
+    except ValueError:
+        raise ObscuranceError(
+            f"--address {address} is not HOST:PORT", "give e.g. 10.0.0.5:6379, or auto"
+        ) from None
+    except OSError as exc:
+        raise ObscuranceError(
+            f"no Ray cluster answers at --address {address} ({exc.strerror or exc})",
+            "start one there with 'ray start --head --port=PORT', or give its head's HOST:PORT",
+        ) from None
 
 
 def _import_ray(engine: str, address: str | None):
@@ -240,14 +287,22 @@ class _Sink:
 def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int, sink) -> int:
     """Run ``groups`` on Ray actors; returns the number of workers."""
     own = not ray.is_initialized()
+    reaper = None
     if own:
-        ray.init(
-            address=address,
-            num_cpus=None if address else (workers or os.cpu_count() or 1),
-            include_dashboard=False,
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
+        try:
+            ray.init(
+                address=address,
+                num_cpus=None if address else (workers or os.cpu_count() or 1),
+                include_dashboard=False,
+                log_to_driver=False,
+                logging_level=logging.WARNING,
+            )
+        except ConnectionError as exc:  # --address auto with no cluster running
+            raise ObscuranceError(
+                f"no Ray cluster to join at --address {address} ({first_sentence(exc)})",
+                "start one with 'ray start --head', or leave --address out for a local one",
+            ) from None
+        reaper = start_reaper() if not address else None  # a local instance: ours to stop
     try:
         n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)) // threads)
         n = min(n, len(groups))  # a worker without a chunk would only start and stop
@@ -282,3 +337,4 @@ def _run_ray(ray, groups, workers: int | None, address: str | None, threads: int
     finally:
         if own:
             ray.shutdown()
+            stop_reaper(reaper)

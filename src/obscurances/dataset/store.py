@@ -140,3 +140,20 @@ class IndexAppender:
 def rewrite_index(out: Path, rows: list[dict]) -> None:
     text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
     write_atomic(out / INDEX, text.encode("utf-8"))
+
+
+def remove_if_empty(out: Path) -> None:
+    """Remove a folder this run made when it holds no sample (the run failed before its first
+    sample, e.g. on a full disk): its lock, index and staging folder go with it, so a failed run
+    leaves ``--out`` as it was. A folder holding anything else is kept."""
+    ours = {LOCK, INDEX, STAGING}
+    try:
+        names = {p.name for p in out.iterdir()}
+        if names - ours or ((out / STAGING).is_dir() and any((out / STAGING).iterdir())):
+            return
+        for name in names:
+            path = out / name
+            path.rmdir() if path.is_dir() else path.unlink()
+        out.rmdir()
+    except OSError:  # pragma: no cover - gone already, or not ours to remove
+        pass
