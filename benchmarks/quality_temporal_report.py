@@ -270,16 +270,25 @@ def _accumulation_part(result, recs, cap) -> list[str]:
     ]
 
 
+def _flicker_ratios(recs: list[dict]) -> list[tuple[dict, float]]:
+    """The flicker scenes, each with how many times less its accumulation flickers than its
+    unfiltered single frames."""
+    out = []
+    for r in recs:
+        if f := r.get("flicker"):
+            out.append((r, f["single_unfiltered"]["mean"] / f["accumulated"]["mean"]))
+    return out
+
+
 def _flicker_part(result, recs, cap) -> list[str]:
     meta = result["meta"]
-    flick = [r for r in recs if r.get("flicker")]
-    if not flick:
+    ratios = _flicker_ratios(recs)
+    if not ratios:
         return []
     rows, oks = [], []
-    for rec in flick:
+    for rec, ratio in ratios:
         fl = rec["flicker"]
         su, sf, acc = fl["single_unfiltered"], fl["single_filtered"], fl["accumulated"]
-        ratio = su["mean"] / acc["mean"]
         oks.append(ratio >= meta["aim_flicker"])
         steady = su["steady"] / acc["steady"] if su["steady"] and acc["steady"] else None
         row = [rec["scene"], fmt(su["mean"]), fmt(sf["mean"]), fmt(acc["mean"]), f"{ratio:.1f}"]
@@ -522,24 +531,17 @@ def _accumulation_verdict(meta: dict, recs: list[dict], eqs: list, cap: int, dri
 
 def _flicker_verdict(meta: dict, recs: list[dict]) -> tuple[list[str], bool | None]:
     """Flicker against the aim; whether it holds everywhere (None: not measured)."""
-    lines: list[str] = []
-    flick = [r for r in recs if r.get("flicker")]
-    flicker_ok = None
-    if flick:
-        ratios = [
-            r["flicker"]["single_unfiltered"]["mean"] / r["flicker"]["accumulated"]["mean"]
-            for r in flick
-        ]
-        ok = [x >= meta["aim_flicker"] for x in ratios]
-        flicker_ok = all(ok)
-        lines += [
-            f"**Flicker.** Accumulation flickers {_span(ratios)} times less than unfiltered "
-            f"single frames with the same advancing pattern; the {meta['aim_flicker']:g}× aim "
-            f"holds on {_count(ok)} scenes. Steadiness of a sequence of frames of one view (the "
-            "viewer, `animate`, `render --frames N`) is what accumulation buys.",
-            "",
-        ]
-    return lines, flicker_ok
+    ratios = [x for _, x in _flicker_ratios(recs)]
+    if not ratios:
+        return [], None
+    ok = [x >= meta["aim_flicker"] for x in ratios]
+    return [
+        f"**Flicker.** Accumulation flickers {_span(ratios)} times less than unfiltered "
+        f"single frames with the same advancing pattern; the {meta['aim_flicker']:g}× aim "
+        f"holds on {_count(ok)} scenes. Steadiness of a sequence of frames of one view (the "
+        "viewer, `animate`, `render --frames N`) is what accumulation buys.",
+        "",
+    ], all(ok)
 
 
 def _ghost_text(a: dict) -> str:
