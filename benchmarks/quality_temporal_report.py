@@ -38,6 +38,11 @@ def _unfiltered_at(rec: dict, m: float) -> dict | None:
     return next((r for r in _runs(rec, "unfiltered") if r["multiplier"] == m), None)
 
 
+def _default(rec: dict) -> dict:
+    """The default frame of a still-camera scene (filters on, temporal off)."""
+    return _runs(rec, "default")[0]
+
+
 def _m(run: dict | None, name: str = "mae", map_name: str = "obscurance") -> float | None:
     return None if run is None else run["metrics"][map_name][name]
 
@@ -146,7 +151,7 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
     ]
     rows = []
     for rec in recs:
-        runs = [_unfiltered_at(rec, 1.0), _runs(rec, "default")[0]]
+        runs = [_unfiltered_at(rec, 1.0), _default(rec)]
         cells = [_mae_ssim(r) for r in runs]
         cells += [_mae_ssim(r) if (r := _temporal_at(rec, n)) else "–" for n in ns]
         rows.append([rec["scene"], *cells])
@@ -161,7 +166,7 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
     ]
     rows = []
     for rec in recs:
-        unf, dft = _unfiltered_at(rec, 1.0), _runs(rec, "default")[0]
+        unf, dft = _unfiltered_at(rec, 1.0), _default(rec)
         t = _temporal_at(rec, cap)
         rows.append(
             [
@@ -192,7 +197,7 @@ def _accumulation_equal_time(recs: list[dict], cap: int) -> list[str]:
             continue
         on, bud = eq["temporal"], eq["budget"]
         oks.append(eq["met"])
-        row = [rec["scene"], f"{_runs(rec, 'default')[0]['frame_ms_min']:.1f}", f"{_cost(on):.1f}"]
+        row = [rec["scene"], f"{_default(rec)['frame_ms_min']:.1f}", f"{_cost(on):.1f}"]
         row += [f"{_temporal_ms(on):.1f}", f"{_cost(_unfiltered_at(rec, 1.0)):.1f}"]
         row += [multiplier_text(eq), mae_ssim(eq["interp"])]
         row += [f"{bud['multiplier']:.2f}: {mae_ssim(bud)}", _mae_ssim(on), pct(-eq["gain"])]
@@ -402,7 +407,7 @@ def _cost_part(result, recs) -> list[str]:
     meta = result["meta"]
     rows = []
     for rec in costs:
-        dft = _runs(rec, "default")[0]
+        dft = _default(rec)
         unf = _unfiltered_at(rec, 1.0)
         tmp = _temporal_at(rec, rec["temporal_frames"])
         pats = {dft["pattern"]: dft, **{r["pattern"]: r for r in _runs(rec, "pattern")}}
@@ -480,9 +485,7 @@ def _drift(recs, cap) -> dict | None:
         "bias": bias,
         "drifts": abs(bias) > DRIFT_TOL,
         "vs_own_limit": _median(_rel(_m(r), _m(lim)) for _, r, lim in pairs),
-        "limit_vs_default": _median(
-            _rel(_m(lim), _m(_runs(rec, "default")[0])) for rec, _, lim in pairs
-        ),
+        "limit_vs_default": _median(_rel(_m(lim), _m(_default(rec))) for rec, _, lim in pairs),
     }
 
 
@@ -492,10 +495,10 @@ def _accumulation_verdict(meta: dict, recs: list[dict], eqs: list, cap: int, dri
     unf_d = [_unfiltered_at(rec, 1.0)["distance_to_converged"] for rec, _ in eqs]
     unf_mae = [_m(_unfiltered_at(rec, 1.0)) for rec, _ in eqs]
     t_d = [eq["temporal"]["distance_to_converged"] for _, eq in eqs]
-    vs_default = [_rel(_m(eq["temporal"]), _m(_runs(rec, "default")[0])) for rec, eq in eqs]
+    vs_default = [_rel(_m(eq["temporal"]), _m(_default(rec))) for rec, eq in eqs]
     share = _median(d / e for d, e in zip(unf_d, unf_mae, strict=True) if e > 0)
     change = _median(_rel(a, b) for a, b in zip(t_d, unf_d, strict=True))
-    cost = _median(_rel(_cost(eq["temporal"]), _cost(_runs(rec, "default")[0])) for rec, eq in eqs)
+    cost = _median(_rel(_cost(eq["temporal"]), _cost(_default(rec))) for rec, eq in eqs)
     ssim_up = sum(_m(eq["temporal"], "ssim") > eq["budget"]["ssim"] for _, eq in eqs)
     gain = _median(eq["gain"] for _, eq in eqs)
     text = (
@@ -625,7 +628,7 @@ def _cost_verdict(meta: dict, recs: list[dict]) -> list[str]:
         parts = []
         for rec in costs:
             tmp = _temporal_at(rec, rec["temporal_frames"])
-            dft = _runs(rec, "default")[0]
+            dft = _default(rec)
             parts.append(
                 f"{rec['scene']} {_temporal_ms(tmp):.1f} ms of temporal passes, frame "
                 f"{dft['frame_ms']:.1f} → {tmp['frame_ms']:.1f} ms"
