@@ -413,25 +413,15 @@ def _cost_part(result, recs) -> list[str]:
         pats = {dft["pattern"]: dft, **{r["pattern"]: r for r in _runs(rec, "pattern")}}
         pm = dft["pass_ms"]
         extra = sum(tmp["pass_ms"].get(k, 0.0) - pm.get(k, 0.0) for k in ("gbuffer", "downsample"))
-        rows.append(
-            [
-                rec["scene"],
-                f"{rec['triangles']:,}",
-                f"{unf['frame_ms']:.1f}",
-                f"{dft['frame_ms']:.1f}",
-                f"{tmp['frame_ms']:.1f}",
-                f"{sum(v for k, v in pm.items() if k.endswith('_filter')):.1f}",
-                " / ".join(f"{tmp['pass_ms'].get(f'{b}_temporal', 0.0):.1f}" for b in BANDS),
-                f"{extra:+.1f}",
-                *(
-                    f"{sum(pats[p]['pass_ms'].get(b, 0.0) for b in BANDS):.1f} / "
-                    f"{pats[p]['frame_ms']:.1f}"
-                    if p in pats
-                    else "–"
-                    for p in (pt.name.lower() for pt in Pattern)
-                ),
-            ]
-        )
+        row = [rec["scene"], f"{rec['triangles']:,}"]
+        row += [f"{r['frame_ms']:.1f}" for r in (unf, dft, tmp)]
+        row += [f"{sum(v for k, v in pm.items() if k.endswith('_filter')):.1f}"]
+        row += [" / ".join(f"{tmp['pass_ms'].get(f'{b}_temporal', 0.0):.1f}" for b in BANDS)]
+        row += [f"{extra:+.1f}"]
+        for r in (pats.get(pt.name.lower()) for pt in Pattern):
+            bands = sum(r["pass_ms"].get(b, 0.0) for b in BANDS) if r else 0.0
+            row.append(f"{bands:.1f} / {r['frame_ms']:.1f}" if r else "–")
+        rows.append(row)
     return [
         "",
         "### Cost of each feature",
