@@ -299,7 +299,10 @@ class LiveSession:
             frame, error = None, f"render failed: {type(exc).__name__}: {exc}"
         callback = self.on_frame if frame is not None else self.on_error
         if callback is not None:  # first: wait() returns once the browser has been sent it
-            callback(frame if frame is not None else error)
+            try:
+                callback(frame if frame is not None else error)
+            except Exception as exc:  # a failing receiver must not end the worker
+                frame, error = None, f"the frame could not be sent: {type(exc).__name__}: {exc}"
         with self._lock:
             self.rendered += 1
             if frame is not None:

@@ -77,12 +77,13 @@ function control(c, send) {
       on = el("input", { type: "checkbox", title: c.widget === "length" ? "set" : "on" });
       row.append(on);
     }
-    const value = () => (on && !on.checked ? (c.widget === "length" ? null : 0) : toValue(c, Number(input.value)));
+    const off = c.widget === "length" ? null : 0; // unset, or a strength switched off
+    const value = () => (on && !on.checked ? off : toValue(c, Number(input.value)));
     input.addEventListener("input", () => {
       out.textContent = fmt(value());
       send(c.key, value());
     });
-    if (on) on.addEventListener("change", () => send(c.key, on.checked ? toValue(c, Number(input.value)) : value()));
+    if (on) on.addEventListener("change", () => send(c.key, value()));
     set = (v) => {
       const unset = v === null || (c.widget === "strength" && v === 0);
       if (on) on.checked = !unset;
@@ -98,20 +99,8 @@ function control(c, send) {
   return { row, set, input };
 }
 
-function render({ model, el: root }) {
-  root.classList.add("sso-viewer");
-  const img = el("img", { class: "sso-image", draggable: "false", alt: "obscurances frame" });
-  const readout = el("pre", { class: "sso-readout" });
-  const error = el("div", { class: "sso-error" });
-  const modes = el("select", { class: "sso-modes", title: "what the image shows" });
-  const panel = el("div", { class: "sso-panel" });
-  const frameAll = el("button", { text: "frame all", title: "frame the whole scene (F in the window)" });
-  root.append(
-    el("div", { class: "sso-left" }, img, readout, error),
-    el("div", { class: "sso-right" }, el("div", { class: "sso-top" }, modes, frameAll), panel),
-  );
-
-  // -- frames ------------------------------------------------------------------------------
+function frames(model, root, img, readout) {
+  // The newest frame on screen; data-received / data-shown say which (the browser test waits).
   let url = null;
   function showFrame() {
     const data = model.get("frame");
@@ -120,7 +109,7 @@ function render({ model, el: root }) {
     root.dataset.received = String(version);
     const next = URL.createObjectURL(new Blob([data], { type: "image/png" }));
     img.onload = () => {
-      img.dataset.shown = String(version); // the frame on screen (the browser test waits on it)
+      img.dataset.shown = String(version);
       if (url) URL.revokeObjectURL(url);
       url = next;
     };
@@ -131,8 +120,11 @@ function render({ model, el: root }) {
     const passes = Object.entries(r.passes_ms || {}).map(([k, v]) => `${k} ${v.toFixed(1)}`);
     const lines = [];
     if (r.frame_ms !== undefined) {
-      lines.push(`frame ${r.frame_ms.toFixed(1)} ms (SSO passes ${r.sso_ms.toFixed(1)} ms), ${r.size}, view ${r.mode}`);
-      for (let i = 0; i < passes.length; i += 4) lines.push("  " + passes.slice(i, i + 4).join("  "));
+      const sso = `SSO passes ${r.sso_ms.toFixed(1)} ms`;
+      lines.push(`frame ${r.frame_ms.toFixed(1)} ms (${sso}), ${r.size}, view ${r.mode}`);
+      for (let i = 0; i < passes.length; i += 4) {
+        lines.push("  " + passes.slice(i, i + 4).join("  "));
+      }
     }
     if (r.camera) lines.push(r.camera);
     if (r.note) lines.push(r.note);
@@ -140,38 +132,23 @@ function render({ model, el: root }) {
   }
   model.on("change:frame", showFrame);
   model.on("change:readout", showReadout);
-  model.on("change:error", () => (error.textContent = model.get("error")));
+  showFrame();
+  showReadout();
+  return () => url && URL.revokeObjectURL(url);
+}
 
-  // -- view modes and controls --------------------------------------------------------------
+function settingsPanel(model, root, modes, panel) {
+  // The view modes' menu and a control per setting; values and greyed-out keys from the kernel.
   function buildModes() {
-    modes.replaceChildren(...model.get("modes").map((m) => el("option", { value: m.key, text: m.label })));
+    const options = model.get("modes").map((m) => el("option", { value: m.key, text: m.label }));
+    modes.replaceChildren(...options);
     modes.value = model.get("mode");
   }
   modes.addEventListener("change", () => model.send({ kind: "mode", key: modes.value }));
   model.on("change:mode", () => (modes.value = model.get("mode")));
   model.on("change:modes", buildModes);
-  frameAll.addEventListener("click", () => model.send({ kind: "frame_all" }));
 
   const setters = {};
-  function buildPanel() {
-    panel.replaceChildren();
-    const groups = {};
-    for (const c of model.get("controls")) {
-      if (!groups[c.group]) {
-        const box = el("details", { class: "sso-group" }, el("summary", { text: c.group }));
-        if (Object.keys(groups).length < 2) box.open = true;
-        groups[c.group] = box;
-        panel.append(box);
-      }
-      const w = control(c, (key, value) => {
-        w.row.dataset.sent = JSON.stringify(value); // what the kernel is asked (tests read it)
-        model.send({ kind: "set", key, value });
-      });
-      setters[c.key] = w;
-      groups[c.group].append(w.row);
-    }
-    showValues();
-  }
   function showValues() {
     const values = model.get("values");
     const disabled = model.get("disabled") || [];
@@ -184,11 +161,35 @@ function render({ model, el: root }) {
       w.row.classList.toggle("sso-unused", disabled.includes(key));
     }
   }
+  function buildPanel() {
+    panel.replaceChildren();
+    const groups = {};
+    for (const c of model.get("controls")) {
+      if (!groups[c.group]) {
+        const box = el("details", { class: "sso-group" }, el("summary", { text: c.group }));
+        box.open = Object.keys(groups).length < 2;
+        groups[c.group] = box;
+        panel.append(box);
+      }
+      const w = control(c, (key, value) => {
+        w.row.dataset.sent = JSON.stringify(value); // what the kernel is asked
+        model.send({ kind: "set", key, value });
+      });
+      setters[c.key] = w;
+      groups[c.group].append(w.row);
+    }
+    showValues();
+  }
   model.on("change:controls", buildPanel);
   model.on("change:values", showValues);
   model.on("change:disabled", showValues);
+  buildModes();
+  buildPanel();
+}
 
-  // -- the camera: drags in the image, as the window's left / middle / shift buttons -------
+function cameraInput(model, img) {
+  // Drags in the image as the window's buttons: left orbits, shift + left or middle pans, the
+  // wheel zooms. Moves are summed and sent once per animation frame, in image pixels.
   let drag = null;
   let pending = { orbit: [0, 0], pan: [0, 0], zoom: 0 };
   let scheduled = false;
@@ -209,7 +210,8 @@ function render({ model, el: root }) {
   }
   const scale = () => (img.clientWidth ? img.naturalWidth / img.clientWidth : 1);
   img.addEventListener("pointerdown", (e) => {
-    const how = e.button === 1 || (e.button === 0 && e.shiftKey) ? "pan" : e.button === 0 ? "orbit" : null;
+    const pan = e.button === 1 || (e.button === 0 && e.shiftKey);
+    const how = pan ? "pan" : e.button === 0 ? "orbit" : null;
     if (!how) return;
     drag = { how, x: e.clientX, y: e.clientY };
     img.setPointerCapture(e.pointerId);
@@ -224,30 +226,37 @@ function render({ model, el: root }) {
     drag.y = e.clientY;
     schedule();
   });
-  const end = () => {
-    drag = null;
-  };
+  const end = () => (drag = null);
   img.addEventListener("pointerup", end);
   img.addEventListener("pointercancel", end);
-  img.addEventListener(
-    "wheel",
-    (e) => {
-      e.preventDefault();
-      pending.zoom += -e.deltaY / 100; // one notch of a mouse wheel: one zoom step
-      schedule();
-    },
-    { passive: false },
-  );
-  img.addEventListener("contextmenu", (e) => e.preventDefault());
-
-  buildModes();
-  buildPanel();
-  showFrame();
-  showReadout();
-  error.textContent = model.get("error");
-  return () => {
-    if (url) URL.revokeObjectURL(url);
+  const wheel = (e) => {
+    e.preventDefault();
+    pending.zoom += -e.deltaY / 100; // one notch of a mouse wheel: one zoom step
+    schedule();
   };
+  img.addEventListener("wheel", wheel, { passive: false });
+  img.addEventListener("contextmenu", (e) => e.preventDefault());
+}
+
+function render({ model, el: root }) {
+  root.classList.add("sso-viewer");
+  const img = el("img", { class: "sso-image", draggable: "false", alt: "obscurances frame" });
+  const readout = el("pre", { class: "sso-readout" });
+  const error = el("div", { class: "sso-error" });
+  const modes = el("select", { class: "sso-modes", title: "what the image shows" });
+  const panel = el("div", { class: "sso-panel" });
+  const all = el("button", { text: "frame all", title: "frame the whole scene (F in the window)" });
+  all.addEventListener("click", () => model.send({ kind: "frame_all" }));
+  root.append(
+    el("div", { class: "sso-left" }, img, readout, error),
+    el("div", { class: "sso-right" }, el("div", { class: "sso-top" }, modes, all), panel),
+  );
+  const showError = () => (error.textContent = model.get("error"));
+  model.on("change:error", showError);
+  showError();
+  settingsPanel(model, root, modes, panel);
+  cameraInput(model, img);
+  return frames(model, root, img, readout);
 }
 
 export default { render };

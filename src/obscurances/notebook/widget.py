@@ -22,6 +22,7 @@ from ..extras import require
 from ..maps import Maps, Picture, png_bytes
 from ..scene import Scene
 from ..settings import SSOSettings
+from ..viewer.modes import check_mode, view_mode
 from . import form
 from .session import Frame, LiveSession, ReferenceFrame, check_reference_size
 
@@ -77,7 +78,6 @@ class Viewer(anywidget.AnyWidget):
         mode: str = "final",
         reference: Any = None,
     ):
-        super().__init__()
         from ..api import _as_scene, _check_settings, _check_size, _check_type
 
         _check_type(camera, "camera", Camera, "pass a Camera(eye, target) or leave camera out")
@@ -86,12 +86,18 @@ class Viewer(anywidget.AnyWidget):
         size = _check_size(size if size is not None else (ref.size if ref else DEFAULT_SIZE))
         check_reference_size(ref, size)
         settings = _check_settings(settings) if settings is not None else SSOSettings()
+        check_mode(view_mode(mode), ref is not None)
         if camera is None:
             camera = (ref.camera(scene) if ref else None) or frame_camera(scene, size)
-        self.scene = scene
-        self._session = LiveSession(
-            scene, camera, settings, size, mode, ref, self._on_frame, self._on_error
-        )
+        super().__init__()  # checked first: a refused viewer opens no widget in the page
+        self.scene, self._reference = scene, ref
+        try:
+            self._session = LiveSession(
+                scene, camera, settings, size, mode, ref, self._on_frame, self._on_error
+            )
+        except BaseException:
+            super().close()
+            raise
         self.modes = [{"key": m.key, "label": f"{m.key}: {m.label}"} for m in self._session.modes]
         self.mode = mode
         self.controls = form.controls(settings, scene.diagonal)
@@ -152,7 +158,10 @@ class Viewer(anywidget.AnyWidget):
         )
 
     def close(self) -> None:
-        self._session.close()
+        """Stop the worker, release its GL objects and close the widget (also on deletion)."""
+        session = getattr(self, "_session", None)  # None: refused before it was made
+        if session is not None:
+            session.close()
         super().close()
 
     # -- from the browser ---------------------------------------------------------------------
@@ -194,11 +203,11 @@ class Viewer(anywidget.AnyWidget):
 
     def _on_frame(self, frame: Frame) -> None:
         note = ""
-        ref = self._session.reference
+        ref = self._reference
         if ref is not None and not ref.same_view(frame.camera):
             note = "the camera moved off the reference's: the compare views compare different views"
         passes = {k: round(v, 2) for k, v in frame.timings_ms.items()}
-        w, h = self._session.size
+        h, w = frame.image.shape[:2]
         with self.hold_sync():
             self.frame = png_bytes(frame.image)
             self.frame_version = frame.version
