@@ -24,6 +24,7 @@ PAPER_BEFORE = {
     "bias": 0.002,
     "bleeding": 1.0,
     "normalize_bleeding": True,
+    "low_source": "screen",  # f9b8da4 had no other low band (the default is now auto)
     "low": {"angle": 40.0, "dmax": 0.25, "max_radius": 0.4, "samples": 12},
     "mid": {"angle": 70.0, "dmax": 0.08, "max_radius": 0.2, "samples": 8},
     "high": {"angle": 65.0, "dmax": 0.02, "max_radius": 0.1, "samples": 12},

@@ -484,6 +484,7 @@ def _paper() -> SSOSettings:
         pattern=Pattern.TILE,
         temporal=False,
         bleeding=1.0,
+        low_source=LowSource.SCREEN,  # the paper's low band is screen space like the others
         **PAPER_BANDS,
     )
 
