@@ -360,3 +360,69 @@ def test_the_face_check_finds_a_private_export(tmp_path):
     assert any("lists the private name _x" in p for p in problems)
     assert any("does not bind" in p for p in problems)
     assert any("module m" in p for p in problems)
+
+
+# ----------------------------------------------------------------------------------------------
+# The pass tables
+# ----------------------------------------------------------------------------------------------
+SHADERS = SRC / "obscurances" / "shaders"
+TWINS = SRC / "obscurances" / "twins"
+_CLASS = re.compile(r"\b([A-Z]\w*Pass)\b")
+_SHADER = re.compile(r"\b(\w+)\.(?:vert|geom|frag)\b")
+
+
+def _code_passes() -> dict[str, str]:
+    """Every pass class, by name, with its stem (its module's name): the classes the package's
+    face exports whose module has a shader, and the estimators' of the registry."""
+    from obscurances import passes
+
+    classes = [getattr(passes, n) for n in passes.__all__]
+    classes += [e.pass_class for e in passes.ESTIMATORS.values()]
+    out = {}
+    for cls in (c for c in classes if isinstance(c, type)):
+        stem = cls.__module__.rsplit(".", 1)[1]
+        if cls.__name__.endswith("Pass") and any(SHADERS.glob(f"{stem}.*")):
+            out[cls.__name__] = stem
+    return out
+
+
+def _doc_passes(text: str) -> dict[str, set[str]]:
+    """A document's pass table: each class a row names, with the shader stems of its rows (a
+    row: a line naming a ...Pass class and a .vert/.geom/.frag shader, or continuing one)."""
+    out: dict[str, set[str]] = {}
+    for line in text.splitlines():
+        stems = set(_SHADER.findall(line))
+        names = _CLASS.findall(line)
+        if stems or (names and "glsl" in line):
+            for name in names:
+                out.setdefault(name, set()).update(stems)
+    return out
+
+
+def test_each_pass_shares_one_stem_with_its_shader_and_twin():
+    """One pass = one shader = one class = one NumPy twin, sharing a stem."""
+    from obscurances import passes
+
+    found = _code_passes()
+    assert {"GBufferPass", "HorizonPass", "VoxelObscurancePass"} <= set(found)
+    for name, stem in found.items():
+        assert (TWINS / f"{stem}.py").exists(), f"{name}: no twins/{stem}.py"
+        cls = getattr(passes, name, None) or next(
+            e.pass_class for e in passes.ESTIMATORS.values() if e.pass_class.__name__ == name
+        )
+        fragment = getattr(cls, "FRAGMENT", "")
+        assert not fragment or Path(fragment).stem == stem, f"{name}.FRAGMENT is {fragment}"
+
+
+@pytest.mark.parametrize(
+    "document", ["README.md", "docs/architecture.md", "src/obscurances/passes/__init__.py"]
+)
+def test_the_pass_tables_say_what_the_code_holds(document):
+    code = _code_passes()
+    table = _doc_passes((ROOT / document).read_text(encoding="utf-8"))
+    assert set(table) == set(code), (
+        f"{document}'s pass table: missing {sorted(set(code) - set(table))}, "
+        f"not in the code {sorted(set(table) - set(code))}"
+    )
+    wrong = {n: sorted(table[n]) for n, stem in code.items() if stem not in table[n]}
+    assert not wrong, f"{document}: these rows name another shader than the class's stem: {wrong}"

@@ -7,18 +7,27 @@ A module per pass, named by its shader's stem (:mod:`.gbuffer`, :mod:`.downsampl
 :mod:`.band` (:class:`BandPass`, the band estimators' base), :mod:`.peer_band` (the peers')
 and :mod:`.registry` (:data:`ESTIMATORS`, the estimators of a band).
 
-=======================  ===================  ============================
-class                    fragment shader      twin function
-=======================  ===================  ============================
-:class:`GBufferPass`     ``gbuffer.frag``     :func:`twins.gbuffer`
-:class:`DownsamplePass`  ``downsample.frag``  :func:`twins.downsample`
-:class:`ObscurancePass`  ``obscurance.frag``  :func:`twins.obscurance`
-:class:`HorizonPass`     ``horizon.frag``     :func:`twins.horizon`
-:class:`TemporalPass`    ``temporal.frag``    :func:`twins.temporal`
-:class:`FilterPass`      ``filter.frag``      :func:`twins.filter`
-:class:`CombinePass`     ``combine.frag``     :func:`twins.combine`, then
-                         (``composite.glsl``) :func:`twins.composite`
-=======================  ===================  ============================
+==============================  ==============================  =================================
+class                           shaders                         twin function
+==============================  ==============================  =================================
+:class:`GBufferPass`            ``gbuffer.vert/.frag``          :func:`twins.gbuffer`
+:class:`DownsamplePass`         ``downsample.frag``             :func:`twins.downsample`
+:class:`HorizonPass`            ``horizon.frag``                :func:`twins.horizon` (the default)
+:class:`ObscurancePass`         ``obscurance.frag``             :func:`twins.obscurance`
+``ssao.SSAOPass``               ``ssao.frag``                   :func:`twins.ssao`
+``hbao.HBAOPass``               ``hbao.frag``                   :func:`twins.hbao`
+``sao.SAOPass``                 ``sao.frag``                    :func:`twins.sao`
+``gtao.GTAOPass``               ``gtao.frag``                   :func:`twins.gtao`
+:class:`VoxelizePass`           ``voxelize.vert/.geom/.frag``   :func:`twins.voxelize`
+:class:`VoxelObscurancePass`    ``voxel_obscurance.frag``       :func:`twins.voxel_obscurance`
+:class:`TemporalPass`           ``temporal.frag``               :func:`twins.temporal`
+:class:`FilterPass`             ``filter.frag``                 :func:`twins.filter`
+:class:`CombinePass`            ``combine.frag``                :func:`twins.combine`, then
+                                (``composite.glsl``)            :func:`twins.composite`
+==============================  ==============================  =================================
+
+(tests/test_architecture.py holds this table, README's and docs/architecture.md's to the code:
+every pass class of this package and of :data:`ESTIMATORS`, each with its module's stem.)
 
 The estimators of a band are listed once, in :data:`ESTIMATORS` (``passes.registry``): each
 entry names its pass class (the two above, and the peers' ``ssao``, ``hbao``, ``sao``, ``gtao``
