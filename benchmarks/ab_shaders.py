@@ -34,6 +34,7 @@ from pathlib import Path
 from _provenance import MODELS, git_state, loadavg, machine, shown
 from floors import camera_for
 
+from obscurances.parsing import parse_size
 from obscurances.timing import PASS_TIMERS, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -185,17 +186,12 @@ def round_ratios(laps: dict, frames: int) -> dict[str, float]:
     return out
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--base", required=True, help="the commit whose shaders are A")
     p.add_argument("--name", required=True, help="what the change is (the JSON's file name)")
     p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
-    p.add_argument("--size", type=_size, default=(800, 600))
+    p.add_argument("--size", type=parse_size, default=(800, 600))
     p.add_argument("--rounds", type=int, default=8)
     p.add_argument("--frames", type=int, default=2)
     p.add_argument("--warmup", type=float, default=1.0)

@@ -48,6 +48,8 @@ from pathlib import Path
 
 from _provenance import MODELS, git_state, loadavg, machine, shown
 
+from obscurances.parsing import parse_size, parse_vec3
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
 DEFAULT_PEER_PYTHON = Path(
@@ -69,16 +71,6 @@ def _load_timing():
 
 
 timing = _load_timing()
-
-
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
-def _vec3(text: str) -> tuple[float, float, float]:
-    x, y, z = (float(p) for p in text.split(","))
-    return x, y, z
 
 
 def _stats(ms: list[float]) -> dict:
@@ -668,12 +660,12 @@ def run(args: argparse.Namespace) -> dict:
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
-    p.add_argument("--size", type=_size, default=(800, 600), help="WxH; default 800x600")
+    p.add_argument("--size", type=parse_size, default=(800, 600), help="WxH; default 800x600")
     p.add_argument("--rounds", type=int, default=6, help="interleaved rounds; default 6")
     p.add_argument("--frames", type=int, default=3, help="frames per tool per round; default 3")
     p.add_argument("--warmup", type=float, default=1.0, help="seconds per tool and camera")
-    p.add_argument("--eye", type=_vec3, default=INTERIOR["eye"])
-    p.add_argument("--target", type=_vec3, default=INTERIOR["target"])
+    p.add_argument("--eye", type=parse_vec3, default=INTERIOR["eye"])
+    p.add_argument("--target", type=parse_vec3, default=INTERIOR["target"])
     p.add_argument("--fov", type=float, default=INTERIOR["fov"])
     p.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "peers.json")
     p.add_argument(

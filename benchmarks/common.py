@@ -19,6 +19,7 @@ from toolkit import MODELS as MODELS_DIR
 from obscurances import Renderer, SSOSettings
 from obscurances.api import frame_camera
 from obscurances.loaders import load_scene
+from obscurances.parsing import parse_size as size  # --size WxH, the one parser
 from obscurances.settings import BANDS
 
 __all__ = ["MODELS_DIR", "ROOT"]  # and the names below; the report machinery is in toolkit.py
@@ -61,12 +62,6 @@ def load(name: str, models: Path, size: tuple[int, int]):
 
 
 # ---------------------------------------------------------------------------------- arguments
-def size(text: str) -> tuple[int, int]:
-    """WxH."""
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
 def ints(text: str) -> tuple[int, ...]:
     return tuple(int(p) for p in text.split(",") if p)
 

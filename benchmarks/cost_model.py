@@ -47,6 +47,7 @@ from _provenance import MODELS, git_state, loadavg, machine, shown, shown_comman
 from floors import depth_only_draw
 from gpu_targets import TARGET_FPS as GPU_TARGET_FPS
 
+from obscurances.parsing import parse_size
 from obscurances.timing import medians, summary, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,13 +69,8 @@ BYTES = {"f1": 1, "u1": 1, "i1": 1, "f2": 2, "u2": 2, "i2": 2, "f4": 4, "u4": 4,
 DEPTH_BYTES = 4  # a 24-bit depth renderbuffer, stored in 32 bits
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
 def _sizes(text: str) -> tuple[tuple[int, int], ...]:
-    return tuple(_size(t) for t in text.split(","))
+    return tuple(parse_size(t) for t in text.split(","))
 
 
 def _ints(text: str) -> tuple[int, ...]:

@@ -29,6 +29,7 @@ from PIL import Image
 
 from obscurances import Renderer, SSOSettings
 from obscurances.compare import map_metrics
+from obscurances.parsing import parse_size
 from obscurances.settings import BANDS
 from obscurances.trace import trace_reference
 
@@ -405,7 +406,7 @@ def frame_cost(args) -> dict:
     ``--cost-size``, interleaved over ``--cost-rounds`` rounds on this machine."""
     from _provenance import machine
 
-    size = tuple(int(v) for v in args.cost_size.split("x"))
+    size = parse_size(args.cost_size)
     scene, camera = load(args.cost_scene, args.models, size)
     renderer = Renderer()
     renderer.set_scene(scene)
@@ -453,7 +454,7 @@ def main(argv=None) -> int:
         write_doc(result, args.doc)
         print(f"cost {result['cost']['ratio']:.2f}x; wrote {args.json} and {args.doc}")
         return 0
-    size = tuple(int(v) for v in args.size.split("x"))
+    size = parse_size(args.size)
     args.cache.mkdir(parents=True, exist_ok=True)
     img_dir = args.doc.parent / "img"  # beside the report it belongs to
     img_dir.mkdir(parents=True, exist_ok=True)

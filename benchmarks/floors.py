@@ -32,6 +32,7 @@ from pathlib import Path
 
 from _provenance import MODELS, git_state, loadavg, machine, shown
 
+from obscurances.parsing import parse_size
 from obscurances.timing import cpu_ms, query_ms, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -317,15 +318,10 @@ def run(args) -> dict:
     return result
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, h = (int(p) for p in text.lower().split("x"))
-    return w, h
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
-    p.add_argument("--size", type=_size, default=(800, 600))
+    p.add_argument("--size", type=parse_size, default=(800, 600))
     p.add_argument("--cameras", type=lambda t: t.split(","), default=["interior", "auto"])
     p.add_argument("--rounds", type=int, default=7)
     p.add_argument("--frames", type=int, default=2)

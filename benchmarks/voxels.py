@@ -36,6 +36,7 @@ from obscurances import Renderer, SSOSettings
 from obscurances.animation import Animation
 from obscurances.camera import Camera
 from obscurances.loaders import load_scene
+from obscurances.parsing import parse_size
 from obscurances.settings import BANDS
 from obscurances.timing import wall_ms
 
@@ -334,7 +335,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, default=BENCH / "voxels.json")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "voxels.md")
     args = ap.parse_args(argv)
-    size = tuple(int(v) for v in args.size.split("x"))
+    size = parse_size(args.size)
     args.cache.mkdir(parents=True, exist_ok=True)
     cfg = configs()
     names = args.scenes.split(",") if args.scenes else list(found_scenes(args.models))
