@@ -283,3 +283,60 @@ def test_out_named_with_bytes_that_are_not_utf8(tmp_path):
     assert "caf\\xe9" in lines[0]
     if proc.returncode == 2:
         assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize(
+    ("command", "delay"),
+    [("render", 0.0), ("render", 0.5), ("render", 1.4), ("reference", 0.3)],
+)  # fmt: skip
+def test_sigterm_at_any_moment_exits_143(tmp_path, command, delay):
+    """SIGTERM while the package imports, while reading the model, rendering or writing: exit
+    143 (128 + 15) with the one line 'obscurances: terminated' and --out as it was, whatever
+    the phase (issue 23: before, -15 in most phases and 130 'interrupted' while writing)."""
+    model = tmp_path / "grid.obj"
+    _obj_grid(model)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    before = tree(out)
+    flags = ["--frames", "8"] if command == "render" else ["--spp", "256"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "obscurances", command, str(model), "--size", "320x240",
+         *flags, "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    _wait_for_numpy(proc)
+    time.sleep(delay)
+    assert proc.poll() is None, "the run ended before the signal: make it longer"
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stderr[-2000:]
+    assert stderr.strip().splitlines() == ["obscurances: terminated"]
+    assert tree(out) == before
+
+
+def test_staging_folders_of_dead_runs_are_removed_by_the_next_run(tmp_path):
+    """A staging folder left by a run that died (SIGKILL) is removed by the next run into
+    that folder; a live process's is left alone (issue 23: before, they stayed for ever)."""
+    out = tmp_path / "out"
+    write_outputs(maps(0.5), out)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # its PID names no process now
+    (out / f".obscurances-{dead.pid}-x1").mkdir()
+    (out / f".obscurances-{dead.pid}-x1" / "final.png").write_bytes(b"half a file")
+    (out / f".obscurances-{os.getppid()}-x2").mkdir()  # a live process's: not ours to remove
+    write_outputs(maps(0.25), out)
+    assert sorted(p.name for p in out.glob(".obscurances-*")) == [f".obscurances-{os.getppid()}-x2"]
+
+
+def test_animate_removes_a_dead_run_s_staging_beside_its_video(tmp_path):
+    """The same for animate's staging beside an .mp4 or .gif."""
+    from obscurances.cli import main
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (tmp_path / f".obscurances-{dead.pid}-y").mkdir()
+    assert main(["animate", "slide", "--out", str(tmp_path / "a.gif"), "--size", "16x12",
+                 "--frames", "2"]) == 0  # fmt: skip
+    assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]

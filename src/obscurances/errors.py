@@ -12,6 +12,9 @@ import re
 
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130
+# SIGTERM: 128 + 15, what a shell reports for a process its default action ended, so a run
+# terminated in any phase (an import, a render, a write's rollback) gives the same status.
+EXIT_TERMINATED = 143
 
 # A message stays one readable line whatever it quotes: control characters are escaped, a run
 # of more than RUN_LIMIT characters without a space (a 100 MB TOML string, a long token) keeps
@@ -96,3 +99,9 @@ class GLUnavailableError(ObscuranceError):
 class TextureWarning(UserWarning):
     """A texture that could not be used, drawn untextured because the user asked for it
     (``--missing-textures warn``); the CLI prints it as one ``obscurances: warning:`` line."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where a Ctrl-C would be so the same cleanups run (a write rolled back,
+    a staging folder removed); the CLI prints 'obscurances: terminated' and exits
+    :data:`EXIT_TERMINATED`."""

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import builtin
 from .color import srgb_to_linear
-from .errors import ModelError, TextureWarning, display
+from .errors import ModelError, Terminated, TextureWarning, display
 from .scene import MeshPart, Scene
 from .texture_files import DECODE_BYTES, MAX_SIDE, unusable_textures
 from .texture_files import POLICIES as TEXTURE_POLICIES
@@ -166,31 +166,42 @@ def _read_error(exc: Exception, p: Path, fmt: str) -> ModelError:
 
 @contextlib.contextmanager
 def interrupts_kept():
-    """Run a block in which a Ctrl-C cannot be lost: trimesh catches ``BaseException`` around
-    its optional imports and inside its parsers (MTL, textures), which swallows a
-    KeyboardInterrupt raised there. The interrupt is recorded and raised again afterwards."""
-    previous = signal.getsignal(signal.SIGINT)
-    if threading.current_thread() is not threading.main_thread() or previous is None:
-        yield  # signals reach the main thread only; None: a handler Python did not install
+    """Run a block in which a Ctrl-C (or a SIGTERM the CLI turns into
+    :class:`~obscurances.errors.Terminated`) cannot be lost: trimesh catches ``BaseException``
+    around its optional imports and inside its parsers (MTL, textures), which swallows an
+    interrupt raised there. The signal is recorded and raised again afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signals reach the main thread only
+        return
+    previous = {signal.SIGINT: signal.getsignal(signal.SIGINT)}
+    if callable(signal.getsignal(signal.SIGTERM)):  # the CLI's; by default SIGTERM just ends it
+        previous[signal.SIGTERM] = signal.getsignal(signal.SIGTERM)
+    if previous[signal.SIGINT] is None:
+        yield  # a handler Python did not install, which it could not put back
         return
     pending: list[int] = []
 
+    def interrupt() -> BaseException:
+        return Terminated() if signal.SIGTERM in pending else KeyboardInterrupt()
+
     def handler(signum, frame):
         pending.append(signum)
-        if previous is not signal.SIG_IGN:
-            raise KeyboardInterrupt
+        if previous[signum] is not signal.SIG_IGN:
+            raise interrupt()
 
-    signal.signal(signal.SIGINT, handler)
+    for signum in previous:
+        signal.signal(signum, handler)
     try:
         yield
     except BaseException:
         if pending:
-            raise KeyboardInterrupt from None
+            raise interrupt() from None
         raise
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, old in previous.items():
+            signal.signal(signum, old)
     if pending:
-        raise KeyboardInterrupt
+        raise interrupt()
 
 
 def _check_reachable(p: Path) -> None:

@@ -18,6 +18,7 @@ import contextlib
 import errno
 import functools
 import os
+import re
 import shutil
 import signal
 import stat
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from .errors import ObscuranceError, display
+from .errors import ObscuranceError, Terminated, display
 from .exr import write_exr
 
 # The pictures of a frame are drawn in maps.py, below this module, so that a Maps shows itself
@@ -213,7 +214,7 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
     backups: dict[str, Path] = {}
     tmp = None
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=out))
+        tmp = staging_folder(out)
         for name, write in writers.items():
             try:
                 write(tmp / name)
@@ -250,6 +251,44 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
         raise
     shutil.rmtree(tmp, ignore_errors=True)
     return [out / n for n in writers]
+
+
+_STAGING = re.compile(r"\.obscurances-(\d+)-")
+
+
+def staging_folder(home: Path) -> Path:
+    """A new staging folder in ``home``, named after this process (``.obscurances-PID-*``),
+    once the staging folders of processes that died there (SIGKILL, a power cut) are removed:
+    the next run into a folder cleans up after a dead one (issue 23)."""
+    remove_dead_staging(home)
+    return Path(tempfile.mkdtemp(prefix=f".obscurances-{os.getpid()}-", dir=home))
+
+
+def remove_dead_staging(home: Path) -> list[Path]:
+    """Remove the ``.obscurances-PID-*`` folders in ``home`` whose process is gone; returns
+    them. A live writer's (another PID that exists) is left alone."""
+    removed = []
+    try:
+        entries = list(os.scandir(home))
+    except OSError:
+        return removed
+    for entry in entries:
+        m = _STAGING.match(entry.name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path, ignore_errors=True)
+                removed.append(Path(entry.path))
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # another user's process, or a number we cannot ask about: keep it
+    return True
 
 
 def _keep(path: Path, backup: Path) -> None:
@@ -292,7 +331,7 @@ def _terminate_as_interrupt() -> Iterator[None]:
         return
 
     def handler(signum, frame):
-        raise KeyboardInterrupt
+        raise Terminated
 
     previous = signal.signal(signal.SIGTERM, handler)
     try:
@@ -316,4 +355,4 @@ def _signals_deferred() -> Iterator[None]:
         for s, h in previous.items():
             signal.signal(s, h)
     if pending:
-        raise KeyboardInterrupt
+        raise Terminated if signal.SIGTERM in pending else KeyboardInterrupt

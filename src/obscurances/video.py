@@ -26,7 +26,6 @@ import math
 import os
 import re
 import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,7 +36,7 @@ from PIL import Image
 from .animation import Animation
 from .color import to_srgb8
 from .errors import ObscuranceError, SettingsError
-from .output import _missing_dirs, _remove_dirs, figure3, images, map8
+from .output import _missing_dirs, _remove_dirs, figure3, images, map8, staging_folder
 from .progress import progress_bar
 from .settings import SSOSettings
 from .timing import check_frames
@@ -134,7 +133,7 @@ class _Writer:
             )
         try:
             home.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(tempfile.mkdtemp(prefix=".obscurances-", dir=home))
+            self.tmp = staging_folder(home)
         except OSError as exc:
             _remove_dirs(self.created)
             raise _os_error(exc, home) from None

@@ -10,10 +10,15 @@ from __future__ import annotations
 import contextlib
 import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from ..errors import EXIT_INTERRUPTED  # os and re only: imported before any interrupt handler
+from ..errors import (
+    EXIT_INTERRUPTED,  # os and re only: imported before any interrupt handler
+    EXIT_TERMINATED,
+    Terminated,
+)
 
 __all__ = ["add_scene_arguments", "build_parser", "main", "scene_and_camera", "settings_from_args"]
 
@@ -30,10 +35,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         with contextlib.suppress(AttributeError, ValueError):
             stream.reconfigure(errors="backslashreplace")
     try:
+        _terminate_as_exception()
         from .main import main as run
 
         globals()["main"] = _main  # importing the submodule .main rebinds the package's name
         return run(argv)
+    except Terminated:
+        _ignore(signal.SIGTERM)
+        exec("pass", {})  # see below
+        print("obscurances: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         with contextlib.suppress(ValueError):  # from now on the process only ends
             signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -47,6 +58,23 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 _main = main
+
+
+def _terminate_as_exception() -> None:
+    """SIGTERM raises :class:`~obscurances.errors.Terminated` from now on (issue 23: it ended
+    the process with -15 in most phases and with 130 'interrupted' while writing)."""
+
+    def handler(signum, frame):
+        raise Terminated
+
+    if threading.current_thread() is threading.main_thread():
+        with contextlib.suppress(ValueError, OSError):
+            signal.signal(signal.SIGTERM, handler)
+
+
+def _ignore(signum: int) -> None:
+    with contextlib.suppress(ValueError, OSError):  # from now on the process only ends
+        signal.signal(signum, signal.SIG_IGN)
 
 
 def __getattr__(name: str):  # the shared flags and the parser, imported on first use

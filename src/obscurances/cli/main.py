@@ -8,7 +8,15 @@ import warnings
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import EXIT_INTERRUPTED, EXIT_USER_ERROR, ObscuranceError, TextureWarning, one_line
+from ..errors import (
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    EXIT_USER_ERROR,
+    ObscuranceError,
+    Terminated,
+    TextureWarning,
+    one_line,
+)
 from . import animate, bench, compare, dataset, reference, render, scenes, view
 from .args import Parser
 
@@ -50,6 +58,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ObscuranceError as exc:
         print(f"obscurances: error: {exc}", file=sys.stderr)
         return EXIT_USER_ERROR
+    except Terminated:
+        print("obscurances: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("obscurances: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
