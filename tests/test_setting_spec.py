@@ -126,3 +126,24 @@ def test_the_flags_of_the_off_switches():
     assert not s.mid.enabled and s.low.enabled
     assert s.bleeding == 0.0 and s.direct == 0.0 and s.temporal is False
     assert "--mid-enabled" not in _parse()[0].format_help()
+
+
+@pytest.mark.parametrize(
+    ("argv", "shown", "hidden"),
+    [
+        (("--help",), "--mid-slices", "--mid-samples"),  # the default estimator: horizon
+        (("--estimator", "paper", "--help"), "--mid-samples", "--mid-slices"),
+        (("--estimator=hemisphere", "--help"), "--mid-samples", "--thickness"),
+        (("--preset", "paper", "--help"), "--mid-samples", "--mid-steps"),
+        (("--help", "--estimator", "nonsense"), "--mid-slices", "--mid-samples"),  # never fails
+    ],
+)
+def test_help_lists_the_knobs_of_the_estimator_in_use(capsys, argv, shown, hidden):
+    parser = Parser(prog="test")
+    add_settings_arguments(parser)
+    with pytest.raises(SystemExit):
+        parser.parse_args(list(argv))
+    out = capsys.readouterr().out
+    assert shown in out and hidden not in out
+    # every flag is still accepted, shown or not
+    assert parser.parse_args([hidden, "2"] if hidden != "--thickness" else [hidden, "0.5"])

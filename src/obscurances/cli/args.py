@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 
 import numpy as np
 
 from ..camera import Camera, check_fov
-from ..errors import EXIT_USER_ERROR, SettingsError
+from ..errors import EXIT_USER_ERROR, ObscuranceError, SettingsError
 from ..framing import UP_AXES, interior_camera, with_up_axis
 from ..parsing import ValueTextError, parse_size, parse_vec3
 from ..scene import Scene
@@ -40,6 +41,20 @@ class Parser(argparse.ArgumentParser):
             r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e[-+]?\d+)?,|^-\d+[xX]-?\d+$"
         )
 
+    def parse_known_args(self, args=None, namespace=None):
+        """As argparse's; with ``--help`` among the arguments, the knobs it lists are those of
+        the estimator they name (:func:`add_settings_arguments`)."""
+        argv = list(sys.argv[1:] if args is None else args)
+        if getattr(self, "_knobs", None) and ("-h" in argv or "--help" in argv):
+            self._help_context = _help_settings(self, argv)
+        return super().parse_known_args(args, namespace)
+
+    def format_help(self) -> str:
+        if getattr(self, "_knobs", None):
+            context = getattr(self, "_help_context", None)
+            _show_knobs_in_use(self, context or self.get_default("_settings_type")())
+        return super().format_help()
+
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USER_ERROR, f"obscurances: error: {message} (see '{self.prog} --help')\n")
 
@@ -64,33 +79,32 @@ def _flag_help(spec: SettingSpec, default: object) -> str:
     return spec.describe(default).replace("%", "%%")
 
 
-def _add_setting_flag(group, spec: SettingSpec, prefix: str, default: object) -> None:
+def _add_setting_flag(group, spec: SettingSpec, prefix: str, default: object) -> list:
     """The flags of one declared setting: ``--low-angle X``, ``--transfer NAME``,
-    ``--temporal/--no-temporal``, and its off flag where it declares one (``--no-low``)."""
+    ``--temporal/--no-temporal``, and its off flag where it declares one (``--no-low``);
+    returns their argparse actions."""
     dest = f"{prefix}__{spec.name}" if prefix else spec.name
+    actions = []
     if spec.off_flag:
-        group.add_argument(
-            spec.off_flag.format(prefix=prefix),
-            dest=f"{dest}__off",
-            action="store_true",
-            help=spec.off_help.format(prefix=prefix),
+        actions.append(
+            group.add_argument(
+                spec.off_flag.format(prefix=prefix),
+                dest=f"{dest}__off",
+                action="store_true",
+                help=spec.off_help.format(prefix=prefix),
+            )
         )
         if spec.kind is Kind.SWITCH:  # a switch with an off flag has that flag alone
-            return
+            return actions
     flag = flag_name(prefix, spec.name)
     if spec.kind is Kind.SWITCH:
         # --x / --no-x: a setting that is on (by default or in a settings file) can be
         # switched off on the command line too.
-        group.add_argument(
-            flag,
-            dest=dest,
-            action=argparse.BooleanOptionalAction,
-            default=None,
-            help=_flag_help(spec, default),
-        )
-        return
-    kwargs = _FLAG_KINDS[spec.kind](spec)
-    group.add_argument(flag, dest=dest, default=None, help=_flag_help(spec, default), **kwargs)
+        kwargs = {"action": argparse.BooleanOptionalAction}
+    else:
+        kwargs = _FLAG_KINDS[spec.kind](spec)
+    help_text = _flag_help(spec, default)
+    return [*actions, group.add_argument(flag, dest=dest, default=None, help=help_text, **kwargs)]
 
 
 # How each kind of setting reads from the command line.
@@ -103,37 +117,58 @@ _FLAG_KINDS = {
 }
 
 
-def _add_group(parser, title: str, defaults, prefix: str, shown: tuple) -> list:
-    """One group of flags, those of ``shown`` (the knobs in use at the defaults); returns the
-    declared settings left for the other methods' group."""
-    group = parser.add_argument_group(title)
-    rest = []
-    for spec in specs(defaults):
-        if spec.name in {s.name for s in shown}:
-            _add_setting_flag(group, spec, prefix, getattr(defaults, spec.name))
-        else:
-            rest.append((spec, prefix, getattr(defaults, spec.name)))
-    return rest
-
-
 def add_settings_arguments(
     parser: argparse.ArgumentParser, settings_type: type[SSOSettings] = SSOSettings
 ) -> None:
     """One flag per declared setting (``--low-angle``, ``--transfer``, ``--no-bleeding`` ...),
-    grouped as ``--help`` shows them: each band's knobs and the method and lighting settings of
-    the default estimator (:func:`~obscurances.settings.options.knobs`), then a group of the
-    knobs only other estimators or low sources read, each saying which."""
+    a group per band and one for the method and lighting. Every flag is accepted whatever the
+    estimator; ``--help`` (a :class:`Parser`'s) lists the knobs of the estimator in use: that of
+    the ``--estimator``, ``--low-source`` and ``--preset`` given with it, else the defaults'
+    (:func:`~obscurances.settings.options.knobs`)."""
     defaults = settings_type()
-    rest = []
-    for band in BANDS:
-        title = f"{band}-frequency band (estimator {band_method(defaults, band).name.lower()})"
-        rest += _add_group(parser, title, defaults.band(band), band, knobs(defaults, band))
-    rest += _add_group(parser, "method and lighting", defaults, "", knobs(defaults))
-    others = parser.add_argument_group(
-        "knobs of the other estimators and low sources (--estimator, --low-source)"
-    )
-    for spec, prefix, default in rest:
-        _add_setting_flag(others, spec, prefix, default)
+    found = []
+    for band in [*BANDS, ""]:
+        current = defaults.band(band) if band else defaults
+        title = f"{band}-frequency band" if band else "method and lighting"
+        group = parser.add_argument_group(title)
+        for spec in specs(current):
+            for action in _add_setting_flag(group, spec, band, getattr(current, spec.name)):
+                found.append((action, band, spec.name, action.help))
+        found.append((group, band, "", title))
+    parser.set_defaults(_settings_type=settings_type)
+    parser._knobs = found  # type: ignore[attr-defined]  (read by Parser.format_help)
+
+
+def _help_settings(parser: argparse.ArgumentParser, argv: list[str]) -> SSOSettings:
+    """The settings ``--help`` describes: the defaults, with the ``--preset``, ``--estimator``
+    and ``--low-source`` that ``argv`` gives (a wrong one is the parse's to report: help never
+    fails on it)."""
+    given = {}
+    for i, word in enumerate(argv):
+        name, eq, value = word.partition("=")
+        if name in ("--preset", "--estimator", "--low-source"):
+            if not eq and i + 1 < len(argv):
+                value = argv[i + 1]
+            given[name[2:].replace("-", "_")] = value
+    settings_type = parser.get_default("_settings_type") or SSOSettings
+    try:
+        base = settings_type.preset(given.pop("preset")) if "preset" in given else settings_type()
+        return base.replace(**given)
+    except (ObscuranceError, TypeError, ValueError):
+        return settings_type()
+
+
+def _show_knobs_in_use(parser: argparse.ArgumentParser, settings: SSOSettings) -> None:
+    """Hide from ``--help`` the flags of knobs that ``settings``' methods do not read; each
+    band's group title names the method drawing it."""
+    shown = {(b, s.name) for b in BANDS for s in knobs(settings, b)}
+    shown |= {("", s.name) for s in knobs(settings)}
+    for item, band, name, text in parser._knobs:  # type: ignore[attr-defined]
+        if name:
+            item.help = text if (band, name) in shown else argparse.SUPPRESS
+        elif band:  # a band's group: its title names its method
+            method = band_method(settings, band).name.lower()
+            item.title = f"{text} ({method}; --estimator NAME --help lists another's knobs)"
 
 
 def settings_from_args(
