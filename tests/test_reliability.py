@@ -825,3 +825,34 @@ def _dataset_manifest(tmp: Path) -> None:
     (tmp / "m.toml").write_text(
         "spp = 4\nsizes = ['128x96']\nholds = ['gbuffer', 'sso']\n[[models]]\nbuiltin = 'bump'\n"
     )
+
+
+def test_render_shows_a_progress_bar_on_a_terminal_only(tmp_path):
+    """render draws its tqdm bar on stderr when stderr is a terminal (a pty), and nothing
+    when it is a pipe (issue 23: a 6000x6000 render was silent for minutes)."""
+    import pty
+
+    argv = [sys.executable, "-m", "obscurances", "render", "plane", "--size", "32x24"]
+    leader, follower = pty.openpty()
+    import fcntl
+    import termios
+
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # 120 columns
+    proc = subprocess.Popen([*argv, "--out", str(tmp_path / "a")], stderr=follower,
+                            stdout=subprocess.DEVNULL)  # fmt: skip
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:  # the follower side closed: the process is done
+            break
+        if not data:
+            break
+        chunks.append(data)
+    assert proc.wait(120) == 0
+    os.close(leader)
+    shown = b"".join(chunks).decode()
+    assert "render: 100%" in shown and "step" in shown, shown[-500:]
+    piped = subprocess.run([*argv, "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stderr == ""

@@ -68,16 +68,23 @@ def _remove_dirs(dirs: list[Path]) -> None:
             break
 
 
-def write_outputs(maps: Maps, out: str | os.PathLike) -> list[Path]:
+def write_outputs(
+    maps: Maps, out: str | os.PathLike, written: Callable[[str], None] | None = None
+) -> list[Path]:
     """Write ``final.png`` … ``panel.png``, ``maps.npz`` and ``maps.exr`` (every float map as
     one multi-layer OpenEXR, :mod:`obscurances.exr`) into ``out``; returns their paths.
 
-    All or nothing, through :func:`write_files`.
+    All or nothing, through :func:`write_files` (``written(name)`` after each file).
     """
+    return write_files(out, output_writers(maps), written)
+
+
+def output_writers(maps: Maps) -> dict[str, Callable[[Path], None]]:
+    """The files of :func:`write_outputs`, as :func:`write_files` writers."""
     writers = png_writers(maps)
     writers["maps.npz"] = lambda path: np.savez_compressed(path, **maps.arrays())
     writers["maps.exr"] = functools.partial(write_exr, maps)
-    return write_files(out, writers)
+    return writers
 
 
 def png_writers(maps: Maps) -> dict[str, Callable[[Path], None]]:
@@ -164,10 +171,13 @@ def _cannot(path: Path, exc: OSError) -> ObscuranceError:
 
 
 def write_files(
-    out: str | os.PathLike, writers: Mapping[str, Callable[[Path], None]]
+    out: str | os.PathLike,
+    writers: Mapping[str, Callable[[Path], None]],
+    written: Callable[[str], None] | None = None,
 ) -> list[Path]:
     """The package's one output writer: ``writers[name](path)`` writes the file ``name``; every
-    file lands in the folder ``out`` or none does. Returns the paths written.
+    file lands in the folder ``out`` or none does. Returns the paths written; ``written(name)``
+    is called as each file is staged (a progress bar's step).
 
     * Each file is written into a staging folder inside ``out`` (the same file system), flushed
       to disk (fsync), then moved in with ``os.replace``; an earlier run's file is kept aside
@@ -188,7 +198,7 @@ def write_files(
             raise _write_error(out, exc) from None
         try:
             check_out(out, writers)  # again under the lock: another writer may have changed it
-            return _write_locked(out, writers, created)
+            return _write_locked(out, writers, created, written)
         finally:
             os.close(lock)
 
@@ -209,7 +219,9 @@ def _lock(out: Path) -> int:
         os.close(fd)  # another writer removed the folder it had created: make it again
 
 
-def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], created) -> list:
+def _write_locked(
+    out: Path, writers: Mapping[str, Callable[[Path], None]], created, written=None
+) -> list:
     moved: list[str] = []
     backups: dict[str, Path] = {}
     tmp = None
@@ -227,6 +239,8 @@ def _write_locked(out: Path, writers: Mapping[str, Callable[[Path], None]], crea
                     "choose another --out (a plain name of ASCII letters works everywhere)",
                 ) from None
             _fsync(tmp / name)
+            if written is not None:
+                written(name)
         (tmp / "previous").mkdir()
         for name in writers:
             if os.path.lexists(out / name):  # an earlier run's file: kept until all are in

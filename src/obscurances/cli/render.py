@@ -36,8 +36,14 @@ def prepared_renderer(args: argparse.Namespace, scene):
     return renderer
 
 
+# The steps of a render the progress bar counts besides its frames: the untimed first frame
+# (it compiles the programs), reading the maps back, and each output file.
+_FIXED_STEPS = 2
+
+
 def run(args: argparse.Namespace) -> int:
-    from ..output import check_out, write_outputs
+    from ..output import check_out, output_writers, write_files
+    from ..progress import progress_bar
     from ..video import MAX_FRAMES
 
     check_frames(args.frames, MAX_FRAMES)  # animate's bound: a count that ends
@@ -45,11 +51,22 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, sequence=args.frames > 1)
     scene, camera = scene_and_camera(args)
     renderer = prepared_renderer(args, scene)
-    renderer.render(camera, settings, args.size)  # compiles the programs: not timed
-    renderer.reset_history()
-    renderer.accumulate(camera, settings, args.size, args.frames, timing=True)
-    maps = renderer.read_maps(settings)
-    write_outputs(maps, args.out)
+    # A bar on a terminal (a 6000x6000 render took minutes without a word, issue 23); the
+    # output files join its total once the maps are read back and their writers known.
+    bar = progress_bar(args.frames + _FIXED_STEPS, "render", "step")
+    try:
+        renderer.render(camera, settings, args.size)  # compiles the programs: not timed
+        bar.update(1)
+        renderer.reset_history()
+        renderer.accumulate(camera, settings, args.size, args.frames, timing=True)
+        bar.update(args.frames)
+        maps = renderer.read_maps(settings)
+        writers = output_writers(maps)
+        bar.total += len(writers)
+        bar.update(1)
+        write_files(args.out, writers, lambda name: bar.update(1))
+    finally:
+        bar.close()
     passes = ", ".join(f"{k} {v:.1f}" for k, v in maps.timings_ms.items())
     total = sum(maps.timings_ms.values())
     w, h = args.size
