@@ -11,6 +11,7 @@ from ..scene import MeshPart
 from ..settings import (
     VoxelConstants,
 )
+from .base import release_objects
 from .gbuffer import GBufferPass, _GpuPart
 
 # Image units of voxelize.frag (its layout bindings): the occupancy counts and the colours.
@@ -192,8 +193,7 @@ class VoxelizePass:
     def _forget_parts(self) -> None:
         """Drop what the grid was made from (a new scene's buffers: their names may be
         reused)."""
-        for obj in (*self._vaos.values(), *self._old.values()):
-            obj.release()
+        release_objects(*self._vaos.values(), *self._old.values())
         self._vaos.clear()
         self._old.clear()
         self._parts = []
@@ -202,20 +202,16 @@ class VoxelizePass:
     def forget_programs(self) -> None:
         """Drop the programs and vertex arrays (shader reload; a new scene's buffers)."""
         self._forget_parts()
-        for obj in self._programs.values():
-            obj.release()
+        release_objects(*self._programs.values())
         self._programs.clear()
 
     def release(self) -> None:
-        for obj in (self._fbo, self._zeros, self.counts, self.colours):
-            if obj is not None:
-                obj.release()
+        release_objects(self._fbo, self._zeros, self.counts, self.colours)
         self.counts = self.colours = self._zeros = self._fbo = None
         self._key = None
 
     def release_all(self) -> None:
         self.release()
         self.forget_programs()
-        if self._ubo is not None:
-            self._ubo.release()
-            self._ubo = None
+        release_objects(self._ubo)
+        self._ubo = None
