@@ -4,8 +4,9 @@
         [--rounds 8] [--frames 2] [--warmup 1] [--json docs/bench/ab/NAME.json]
 
 Two renderers on one scene and camera (Crytek Sponza, the README's interior camera, default
-settings): A compiles every shader as commit ``REV`` has it (``git archive``, through
-``$OBSCURANCES_SHADER_DIR`` while its programs compile), B as the working tree has it. Per round,
+settings): A compiles every shader (or only those ``--files`` names) as commit ``REV`` has it
+(``git archive``, through ``$OBSCURANCES_SHADER_DIR`` while its programs compile), B as the
+working tree has it. Per round,
 each takes one untimed frame and then ``--frames`` frames with a finish after every pass
 (``Renderer.render(timing=True)``, laps in ``--timer``: by default the process's CPU time, which
 the other work of a shared machine disturbs far less than the wall clock; each frame's wall time
@@ -43,14 +44,24 @@ OUT = ROOT / "docs" / "bench" / "ab"
 SHADERS = "src/obscurances/shaders"
 
 
-def extract_shaders(rev: str, folder: Path) -> Path:
-    """The shaders folder of commit ``rev``, written under ``folder``."""
+def extract_shaders(rev: str, folder: Path, files: list[str] | None = None) -> Path:
+    """The shaders folder of commit ``rev``, written under ``folder``; with ``files``, only those
+    shaders from ``rev`` and the rest as the package has them."""
+    from importlib import resources
+
+    from obscurances.gl import read_shader
+
     tar = subprocess.run(
         ["git", "archive", rev, SHADERS], cwd=ROOT, capture_output=True, check=True
     ).stdout
     with tarfile.open(fileobj=io.BytesIO(tar)) as t:
         t.extractall(folder, filter="data")
-    return folder / SHADERS
+    out = folder / SHADERS
+    if files:
+        for f in resources.files("obscurances").joinpath("shaders").iterdir():
+            if f.name not in files:
+                (out / f.name).write_text(read_shader(f.name), encoding="utf-8")
+    return out
 
 
 @contextlib.contextmanager
@@ -91,12 +102,14 @@ def renderer_with_shaders(folder: Path | None, scene):
 def map_differences(a, b, camera, settings, size) -> dict[str, float]:
     import numpy as np
 
+    from obscurances.settings import BANDS
+
     maps = []
     for r in (a, b):
         r.render(camera, settings, size, keep_bands=True)
         maps.append(r.read_maps(settings))
     out = {}
-    for name in ("low", "mid", "high", "obscurance", "obscurance_rgb", "final"):
+    for name in (*BANDS, *(f"{b}_rgb" for b in BANDS), "obscurance", "obscurance_rgb", "final"):
         x, y = (np.asarray(getattr(m, name), np.float64) for m in maps)
         out[name] = float(np.abs(x - y).max())
     return out
@@ -110,7 +123,7 @@ def run(args) -> dict:
     scene = load_scene(str(args.model))
     camera = camera_for("interior", scene, args.size)
     tmp = tempfile.TemporaryDirectory()
-    base = extract_shaders(args.base, Path(tmp.name))
+    base = extract_shaders(args.base, Path(tmp.name), args.files)
     variant = Path(args.variant) if args.variant else None
     renderers = {
         "A": renderer_with_shaders(base, scene),
@@ -150,6 +163,7 @@ def run(args) -> dict:
         "command": " ".join(["python", *[shown(a) if "/" in a else a for a in sys.argv]]),
         "started": datetime.datetime.now().isoformat(timespec="seconds"),
         "base": args.base,
+        "base_files": args.files or "every shader",
         "variant": "working tree" if args.variant is None else "a trial folder",
         "machine": {**machine(), "loadavg_end": loadavg()},
         "git": git_state(),
@@ -196,6 +210,12 @@ def main(argv=None) -> int:
     p.add_argument("--frames", type=int, default=2)
     p.add_argument("--warmup", type=float, default=1.0)
     p.add_argument("--json", type=Path, default=None)
+    p.add_argument(
+        "--files",
+        type=lambda t: t.split(","),
+        default=None,
+        help="only these shaders from --base (the rest as the tree has them)",
+    )
     p.add_argument("--timer", choices=PASS_TIMERS[::2], default="cpu", help="laps' clock")
     p.add_argument("--variant", help="B's shaders from this folder (a trial), not the tree's")
     args = p.parse_args(argv)

@@ -172,8 +172,8 @@ void main() {
                 // A loop of at most one turn where a select would do: llvmpipe runs both sides
                 // of a select for every lane, but leaves a loop as soon as no lane of the block
                 // needs a turn (combine.frag's fallback), and a tap on P's own plane (most taps
-                // of a short reach on a flat surface) needs no share. Where a band takes many
-                // steps the loop costs more than it skips (HorizonPass says when; measured:
+                // of a short reach on a flat surface) needs no share. Where a band reaches far the
+                // loop costs more than it skips (passes/horizon.py says when; measured:
                 // docs/performance.md, "Measurements behind choices in the code").
                 float share = tangent;
                 for (int once = dot(v, n) > bias ? 1 : 0; once > 0; --once)
