@@ -10,8 +10,8 @@ docs/dataset.md describes the manifest, the sample layout and running on a Ray c
 The modules, in the order a run uses them: :mod:`.manifest` (the TOML manifest), :mod:`.views`
 (its cameras), :mod:`.keys` (a sample's key), :mod:`.plan` (the samples in chunks),
 :mod:`.driving` (the pool of chunks and its workers), :mod:`.worker` (one worker),
-:mod:`.layouts` and :mod:`.store` (the folder), :mod:`.run` (the run), :mod:`.reader` (reading
-it back).
+:mod:`.layouts` and :mod:`.store` (the folder), :mod:`.run` (the run; :mod:`.reaper` stops the
+Ray processes it started, however it ends), :mod:`.reader` (reading it back).
 """
 
 from __future__ import annotations

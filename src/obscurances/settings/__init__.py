@@ -4,9 +4,11 @@ Two types joined by pure functions (the split XeGTAO makes between ``GTAOSetting
 ``GTAOConstants``):
 
 * :class:`SSOSettings` / :class:`BandSettings` are frozen dataclasses in the units a user thinks
-  in (degrees, fractions of the scene's bounding-box diagonal, pixels). Each field carries its
-  documented range in ``metadata``; the CLI flags, their ``--help`` text and the validation are all
-  generated from it.
+  in (degrees, fractions of the scene's bounding-box diagonal, pixels). Each field is declared
+  once with :func:`setting`, a :class:`SettingSpec` (kind, range, unit, help, the estimators it
+  applies to, its panel widget); the CLI flags and their ``--help`` text, the TOML keys, the
+  validation and the panels read it (:func:`specs`), and :func:`knobs` lists a band's knobs for
+  the estimator drawing it.
 * :class:`BandConstants`, :class:`FilterConstants`, :class:`TemporalConstants`,
   :class:`CombineConstants`, :class:`CompositeConstants` are what the shaders read from a std140
   uniform block. The GLSL declaration of each block is generated from the same field list
@@ -54,11 +56,18 @@ from .fields import (
     Combine,
     Estimator,
     Falloff,
+    Kind,
     LowSource,
+    Method,
     Pattern,
+    SettingSpec,
     Transfer,
+    Widget,
+    check_settings,
     flag_name,
+    setting,
     setting_key,
+    specs,
 )
 from .options import (
     DEFAULT_HIGH,
@@ -69,6 +78,8 @@ from .options import (
     PRESETS,
     BandSettings,
     SSOSettings,
+    band_method,
+    knobs,
 )
 from .patterns import (
     GOLDEN_FRACTION,
@@ -141,15 +152,21 @@ __all__ = [
     "Estimator",
     "Falloff",
     "FilterConstants",
+    "Kind",
     "LowSource",
+    "Method",
     "Pattern",
     "SSOSettings",
+    "SettingSpec",
     "TemporalConstants",
     "Transfer",
     "UniformBlock",
     "VoxelConstants",
+    "Widget",
     "band_constants",
     "band_defines",
+    "band_method",
+    "check_settings",
     "combine_constants",
     "combine_defines",
     "composite_constants",
@@ -161,6 +178,7 @@ __all__ = [
     "frame_angle",
     "horizon_defines",
     "ign_fixed_point",
+    "knobs",
     "low_source",
     "near_constants",
     "pattern_defines",
@@ -168,7 +186,9 @@ __all__ = [
     "pcg2d",
     "rotation_tile",
     "sample_kernel",
+    "setting",
     "setting_key",
+    "specs",
     "temporal_constants",
     "temporal_defines",
     "voxel_constants",
