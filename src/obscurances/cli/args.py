@@ -177,10 +177,8 @@ def settings_from_args(
     """The settings the flags ask for, on top of ``base`` (``--settings FILE``) or the defaults.
 
     ``sequence``: the command shows a sequence of frames (``view``, ``animate``, ``render
-    --frames N`` with N > 1), where temporal accumulation is on unless ``--no-temporal`` or a
-    settings file says otherwise: docs/quality.md ("Issue 6: temporal accumulation") measured
-    it steadier and closer to the reference on most animated frames, while a single frame gains
-    nothing from it (its first frame is the still image) and would pay its passes.
+    --frames N`` with N > 1): a setting that declares a ``sequence_default`` (temporal
+    accumulation) takes it unless a flag, a settings file or a preset gives it.
     """
     from_file = base is None and getattr(args, "settings", None)
     if base is None and getattr(args, "preset", None):
@@ -195,8 +193,10 @@ def settings_from_args(
         if changes:
             settings = settings.replace_band(band, **changes)
     changes = _flag_changes(args, settings, "")
-    if sequence and base is None and getattr(args, "temporal", None) is None:
-        changes["temporal"] = True
+    if sequence and base is None:
+        for spec in specs(settings):
+            if spec.sequence_default is not None and spec.name not in changes:
+                changes[spec.name] = spec.sequence_default
     return settings.replace(**changes).validate()
 
 

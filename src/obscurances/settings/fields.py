@@ -153,6 +153,8 @@ class SettingSpec:
     ``"--no-{prefix}"``; a switch with one has that flag alone. ``default_text``: the default in
     words, in place of "default VALUE" where the value alone would mislead. ``overridden_by``:
     another field of the same class that, when set, leaves this one unused (greyed out).
+    ``sequence_default``: the value for a sequence of frames (``view``, ``animate``, ``render
+    --frames N`` with N > 1) where no flag, file or preset gives one; None: the default.
     """
 
     help: str
@@ -169,6 +171,7 @@ class SettingSpec:
     off_help: str = ""
     default_text: str = ""
     overridden_by: str = ""
+    sequence_default: Any = None
     name: str = ""
     default: Any = None
 
@@ -365,6 +368,7 @@ def setting(
     off_help: str = "",
     default_text: str = "",
     overridden_by: str = "",
+    sequence_default: Any = None,
 ) -> Any:
     """A settings dataclass field with its :class:`SettingSpec`: the only place a setting is
     described. ``kind`` follows from the default (bool, int, float) or ``choices``; give it for
@@ -385,6 +389,7 @@ def setting(
         off_help=off_help,
         default_text=default_text,
         overridden_by=overridden_by,
+        sequence_default=sequence_default,
     )
     return field(default=default, metadata={"spec": spec})
 

@@ -108,8 +108,7 @@ class BandSettings:
     )
     samples: int = setting(
         12,
-        "samples per pixel (estimators paper, hemisphere, ssao, sao; rays of --low-source "
-        "voxels)",
+        "samples per pixel (estimators paper, hemisphere, ssao, sao; rays of --low-source voxels)",
         unit="samples",
         lo=1,
         hi=256,
@@ -341,6 +340,10 @@ class SSOSettings:
         "the previous frame (motion vectors), rejected where the surface is not the same "
         "(disocclusion); the sample pattern turns every frame, so a still view converges "
         "to many more samples; any change of settings, scene or size starts afresh",
+        # On for sequences: docs/quality.md ("Issue 6: temporal accumulation") measured it
+        # steadier and closer to the reference on most animated frames, while a single frame
+        # gains nothing from it (its first frame is the still image) and would pay its passes.
+        sequence_default=True,
         default_text="off for a single frame; on by default for sequences (view, animate, "
         "render --frames N > 1) unless --no-temporal",
     )
