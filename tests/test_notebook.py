@@ -106,6 +106,7 @@ def test_a_comparison_displays_the_figure_compare_writes(scene, maps, tmp_path):
 
 # ---------------------------------------------------------------------- the live viewer
 notebook = pytest.importorskip("obscurances.notebook", reason="pip install 'obscurances[notebook]'")
+form = pytest.importorskip("obscurances.notebook.form")
 
 
 @pytest.fixture
@@ -214,6 +215,11 @@ def test_a_bad_setting_from_the_browser_is_one_line_and_keeps_the_frame(viewer):
     assert viewer.error == "" and viewer.wait().settings.mid.dmax == 0.12
     viewer._on_message(viewer, {"kind": "set", "key": "ultra.dmax", "value": 1}, [])
     assert "no setting named 'ultra.dmax'" in viewer.error
+    viewer._on_message(viewer, {"kind": "preset", "name": "paper"}, [])
+    assert viewer.wait().settings == SSOSettings.preset("paper") and viewer.error == ""
+    assert viewer.values == form.values(SSOSettings.preset("paper"))
+    viewer._on_message(viewer, {"kind": "preset", "name": "ultra"}, [])
+    assert "unknown preset 'ultra'" in viewer.error
 
 
 def test_every_setting_has_a_control_with_range_unit_and_default(viewer):

@@ -138,7 +138,11 @@ def _until(browser, what: str, test):
         return WebDriverWait(browser, WAIT_S, poll_frequency=0.2).until(lambda b: test(b))
     except Exception:
         root = browser.find_elements("css selector", ".sso-viewer")
-        state = root[0].get_attribute("outerHTML")[:600] if root else "no widget on the page"
+        if root:
+            state = root[0].get_attribute("outerHTML")[:600]
+        else:  # a cell's error (a traceback) shows in the page's text
+            page_text = browser.find_element("tag name", "body").text
+            state = "no widget on the page: " + page_text[-1200:]
         pytest.fail(f"waiting for {what}: {state}")
 
 

@@ -247,9 +247,18 @@ function render({ model, el: root }) {
   const panel = el("div", { class: "sso-panel" });
   const all = el("button", { text: "frame all", title: "frame the whole scene (F in the window)" });
   all.addEventListener("click", () => model.send({ kind: "frame_all" }));
+  const presets = el("select", { class: "sso-presets", title: "named settings, as --preset" });
+  presets.append(el("option", { value: "", text: "preset..." }));
+  for (const name of model.get("presets")) {
+    presets.append(el("option", { value: name, text: name }));
+  }
+  presets.addEventListener("change", () => {
+    if (presets.value) model.send({ kind: "preset", name: presets.value });
+    presets.value = "";
+  });
   root.append(
     el("div", { class: "sso-left" }, img, readout, error),
-    el("div", { class: "sso-right" }, el("div", { class: "sso-top" }, modes, all), panel),
+    el("div", { class: "sso-right" }, el("div", { class: "sso-top" }, modes, presets, all), panel),
   );
   const showError = () => (error.textContent = model.get("error"));
   model.on("change:error", showError);

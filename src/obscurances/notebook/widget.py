@@ -21,7 +21,7 @@ from ..errors import ObscuranceError, SettingsError
 from ..extras import require
 from ..maps import Maps, Picture, png_bytes
 from ..scene import Scene
-from ..settings import SSOSettings
+from ..settings import PRESETS, SSOSettings
 from ..viewer.modes import check_mode, view_mode
 from . import form
 from .session import Frame, LiveSession, ReferenceFrame, check_reference_size
@@ -66,6 +66,7 @@ class Viewer(anywidget.AnyWidget):
     values = traitlets.Dict().tag(sync=True)
     disabled = traitlets.List().tag(sync=True)
     modes = traitlets.List().tag(sync=True)
+    presets = traitlets.List().tag(sync=True)  # named settings, as --preset NAME
     mode = traitlets.Unicode("final").tag(sync=True)
     error = traitlets.Unicode("").tag(sync=True)
 
@@ -101,6 +102,7 @@ class Viewer(anywidget.AnyWidget):
         self.modes = [{"key": m.key, "label": f"{m.key}: {m.label}"} for m in self._session.modes]
         self.mode = mode
         self.controls = form.controls(settings, scene.diagonal)
+        self.presets = list(PRESETS)
         self._show_settings()
         self.on_msg(self._on_message)
         self.observe(self._on_mode, names="mode")
@@ -176,6 +178,9 @@ class Viewer(anywidget.AnyWidget):
                 self._session.zoom(content["steps"])
             elif kind == "set":
                 self.set(str(content["key"]), content["value"])
+                self.error = ""
+            elif kind == "preset":  # "default" is the reset to defaults
+                self.settings = SSOSettings.preset(str(content["name"]))
                 self.error = ""
             elif kind == "mode":
                 self.mode = str(content["key"])
