@@ -291,6 +291,17 @@ def test_bad_input_is_one_line_not_a_traceback(scene, viewer):
     with pytest.raises(SettingsError, match="camera must be a Camera"):
         notebook.Viewer(scene, size=SIZE, camera="front")
     first = viewer.wait()
+    with pytest.raises(SettingsError, match="unknown view mode 'ultra'"):
+        viewer.mode = "ultra"
+    with pytest.raises(SettingsError, match="compares with a reference"):
+        viewer.mode = "error"  # no reference given
+    assert viewer.mode == "final"
+    viewer._on_message(viewer, {"kind": "mode", "key": "ultra"}, [])
+    assert "unknown view mode" in viewer.error and viewer.mode == "final"
+    with pytest.raises(SettingsError, match="camera must be a Camera"):
+        viewer.camera = (0, 0, 5)
+    with pytest.raises(SettingsError, match="settings must be"):
+        viewer.settings = 3
     with pytest.raises(SettingsError, match="zoom steps"):
         viewer.zoom(-1e308)  # 0.85 ** 1e308 overflows
     for message in ({"kind": "zoom", "steps": 1e308}, {"kind": "orbit", "dx": None, "dy": 0}):

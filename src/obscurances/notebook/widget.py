@@ -24,7 +24,7 @@ from ..scene import Scene
 from ..settings import PRESETS, SSOSettings
 from ..viewer.modes import check_mode, view_mode
 from . import form
-from .session import Frame, LiveSession, ReferenceFrame, check_reference_size
+from .session import WAIT_S, Frame, LiveSession, ReferenceFrame, check_reference_size
 
 anywidget = require("anywidget", "notebook", "the notebook viewer")
 traitlets = require("traitlets", "notebook", "the notebook viewer")
@@ -114,7 +114,10 @@ class Viewer(anywidget.AnyWidget):
 
     @settings.setter
     def settings(self, settings: SSOSettings) -> None:
-        self._session.set_settings(settings)
+        """Take ``settings`` (an SSOSettings or a dict as ``render_scene`` takes; checked)."""
+        from ..api import _check_settings
+
+        self._session.set_settings(_check_settings(settings))
         self._show_settings()
 
     def set(self, key: str, value: Any) -> None:
@@ -140,9 +143,14 @@ class Viewer(anywidget.AnyWidget):
 
     @camera.setter
     def camera(self, camera: Camera) -> None:
+        if not isinstance(camera, Camera):
+            raise SettingsError(
+                f"camera must be a Camera, not {type(camera).__name__}",
+                "pass a Camera(eye, target), e.g. the one a Maps' viewer.camera gave",
+            )
         self._session.set_camera(camera)
 
-    def wait(self, timeout: float = 120.0) -> Frame:
+    def wait(self, timeout: float = WAIT_S) -> Frame:
         """Block until the newest request's frame is rendered; return it (:class:`Frame`)."""
         return self._session.wait(timeout)
 
@@ -193,10 +201,13 @@ class Viewer(anywidget.AnyWidget):
             self.error = f"bad message from the browser ({type(exc).__name__}: {exc})"
 
     def _on_mode(self, change: dict) -> None:
+        """``viewer.mode = key`` (or the browser's menu): an unknown mode, or a compare mode
+        without a reference, puts the old one back and raises :class:`SettingsError`."""
         try:
             self._session.set_mode(change["new"])
-        except SettingsError as exc:
-            self.error = str(exc)
+        except SettingsError:
+            self.mode = change["old"]
+            raise
 
     # -- to the browser (the worker thread calls these) ---------------------------------------
     def _show_settings(self) -> None:
