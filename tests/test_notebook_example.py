@@ -4,12 +4,13 @@ map as PNG, the viewers as widgets, the comparison as its figure."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "notebook.ipynb"
+# The model it loads when the shared models are beside the repository (else a built-in scene).
+MODEL = EXAMPLE.parents[2] / "shared" / "models" / "cornell-box" / "CornellBox-Original.obj"
 
 
 def _outputs(cell) -> dict[str, object]:
@@ -21,7 +22,7 @@ def _outputs(cell) -> dict[str, object]:
     return found
 
 
-def test_the_example_notebook_runs_headless(tmp_path, monkeypatch):
+def test_the_example_notebook_runs_headless(monkeypatch):
     nbformat = pytest.importorskip("nbformat", reason="pip install 'obscurances[notebook]'")
     nbclient = pytest.importorskip("nbclient", reason="pip install 'obscurances[notebook]'")
     pytest.importorskip("ipykernel", reason="pip install 'obscurances[notebook]'")
@@ -30,13 +31,15 @@ def test_the_example_notebook_runs_headless(tmp_path, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)  # the kernel inherits no display
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     nb = nbformat.read(EXAMPLE, as_version=4)
+    before = sorted(EXAMPLE.parent.iterdir())
     client = nbclient.NotebookClient(
         nb,
         timeout=300,
         kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}},  # whatever it writes lands here
+        resources={"metadata": {"path": str(EXAMPLE.parent)}},  # as a user opens it
     )
     client.execute()  # raises CellExecutionError on the first cell that fails
+    assert sorted(EXAMPLE.parent.iterdir()) == before, "the example wrote files"
 
     code = [c for c in nb.cells if c.cell_type == "code"]
     outputs = [_outputs(c) for c in code]
@@ -53,6 +56,5 @@ def test_the_example_notebook_runs_headless(tmp_path, monkeypatch):
     assert "image/png" in changed and "mid reach 0.2 x diagonal" in changed["text"]
     compared = cell("comparison = compare(")
     assert "image/png" in compared and "MAE" in compared["text"]
-    assert not list(tmp_path.iterdir()), "the example wrote files: " + ", ".join(
-        os.listdir(tmp_path)
-    )
+    loaded = "CornellBox-Original" if MODEL.exists() else "cornell"
+    assert cell("maps  # the paper's")["text"].startswith(loaded)
