@@ -19,7 +19,8 @@ def check_against_twin(
     """Render ``scene`` with ``settings`` (whose estimator is under test), then per band and
     per falloff (of ``falloffs``: the ones the estimator reads) redraw the band with the same
     pass and compare it with the twin."""
-    settings = settings.validate()
+    # Every band from the screen, the low one too (the scene's low band: tests/test_voxels.py).
+    settings = settings.replace(low_source="screen").validate()
     e = estimator_entry(settings.estimator)
     maps, _ = _render(renderer, scene, settings)
     for b, (g, _gpu) in _sources(renderer, maps, settings, raw=True).items():

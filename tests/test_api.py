@@ -13,7 +13,9 @@ from obscurances.errors import SettingsError
 def test_own_gbuffer_reproduces_render_scene(renderer):
     scene = make("redwall")
     camera = Camera((0, 2.2, 5.0), (0, 0.6, 0.8))
-    settings = SSOSettings(seed=2)
+    # A G-buffer alone draws the screen's low band (auto); the scene's is render_scene's
+    # default, so both are asked for the screen's here (the scene's: tests/test_voxels.py).
+    settings = SSOSettings(seed=2, low_source="screen")
     rendered = render_scene(
         scene, size=(96, 72), camera=camera, settings=settings, renderer=renderer
     )

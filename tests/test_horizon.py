@@ -25,6 +25,8 @@ from .test_passes import ATOL, FRACTION, _render, _sources
 
 
 def _horizon(**changes) -> SSOSettings:
+    # Every band from the screen, the low one too (the scene's low band: tests/test_voxels.py).
+    changes.setdefault("low_source", "screen")
     return SSOSettings(estimator="horizon", **changes)
 
 

@@ -67,7 +67,9 @@ def default_scene():
 @pytest.mark.parametrize("transfer", ["sqrt", "linear", "exp", "ao"])
 @pytest.mark.parametrize("estimator", ["paper", "hemisphere"])
 def test_obscurance_bands_match_reference(renderer, default_scene, transfer, estimator):
-    settings = SSOSettings(transfer=transfer, estimator=estimator, seed=3).validate()
+    # The screen estimators' bands, the low one too (the scene's low band: tests/test_voxels.py).
+    settings = SSOSettings(transfer=transfer, estimator=estimator, seed=3, low_source="screen")
+    settings = settings.validate()
     _check_bands(renderer, default_scene, settings, f"{transfer}_{estimator}")
 
 
@@ -76,7 +78,8 @@ def test_obscurance_bands_match_reference(renderer, default_scene, transfer, est
 def test_obscurance_bands_match_reference_for_every_pattern(renderer, default_scene, pattern, seed):
     # The integer hashes are bit-exact twins; only cos and sin of the angle may differ by an
     # ulp, so the tolerance stays that of the tile pattern.
-    settings = SSOSettings(pattern=pattern, seed=seed, estimator="hemisphere").validate()
+    settings = SSOSettings(pattern=pattern, seed=seed, estimator="hemisphere", low_source="screen")
+    settings = settings.validate()
     _check_bands(renderer, default_scene, settings, f"{pattern}_{seed}")
 
 

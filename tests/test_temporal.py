@@ -257,7 +257,11 @@ def test_still_accumulation_is_the_mean_of_its_frames(renderer):
 
 
 def test_uncovered_wall_starts_afresh_and_converges(renderer, slide):
-    settings = SSOSettings(temporal=True)
+    # The low band from the screen: from the scene (the default), the revealed wall's low band
+    # also changes with the box's place where no texel was uncovered (the grid sees the box),
+    # and the history follows that at the clamp's pace: 8 frames after the slide, 0.0027 from
+    # the converged map against one frame's noise of 0.0025 (measured at issue 20's defaults).
+    settings = SSOSettings(temporal=True, low_source="screen")
     camera = _close(slide)
 
     def frame(t: float, s: SSOSettings = settings):
