@@ -32,8 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from _provenance import MODELS, git_state, loadavg, machine, shown
 from floors import camera_for
+from toolkit import MODELS, git_state, loadavg, machine, shown
 
 from obscurances.parsing import parse_size
 from obscurances.timing import PASS_TIMERS, wall_ms, warm_up

@@ -30,14 +30,13 @@ import sys
 import time
 from pathlib import Path
 
-from _provenance import MODELS, git_state, loadavg, machine, shown
+from toolkit import CAMERAS, MODELS, git_state, loadavg, machine, shown
 
 from obscurances.parsing import parse_size
 from obscurances.timing import cpu_ms, query_ms, wall_ms, warm_up
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-INTERIOR = {"eye": [1150.0, 180.0, -60.0], "target": [-800.0, 420.0, 60.0], "fov": 60.0}
 OUT = ROOT / "docs" / "bench" / "floors.json"
 # GL image formats of the passes' textures, by (components, dtype) (passes/base.py's formats).
 IMAGE_FORMATS = {
@@ -187,12 +186,12 @@ def floor_draws(ctx, programs, draws: list):
 
 
 def camera_for(name: str, scene, size):
-    from obscurances import Camera
+    """``interior``: the README's camera (toolkit.CAMERAS["sponza"]); ``auto``: the CLI's."""
     from obscurances.api import frame_camera
 
-    c = INTERIOR if name == "interior" else None
-    cam = Camera(c["eye"], c["target"], fov=c["fov"]) if c else frame_camera(scene, size)
-    return cam.with_clip_planes(scene.bounds)
+    if name == "interior":
+        return CAMERAS["sponza"].camera(scene.bounds)
+    return frame_camera(scene, size).with_clip_planes(scene.bounds)
 
 
 def clock(ctx, timer: str):

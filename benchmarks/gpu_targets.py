@@ -34,11 +34,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _provenance import MODELS, git_state, loadavg, machine, shown, shown_command
+from toolkit import CAMERAS, MODELS, git_state, loadavg, machine, shown, shown_command
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-INTERIOR = ("--eye", "1150,180,-60", "--target", "-800,420,60", "--fov", "60")
+INTERIOR = tuple(CAMERAS["sponza"].flags())  # the README camera (the one camera table)
 SIZES = ("800x600", "1920x1080", "3840x2160")
 TARGET_FPS = 1000.0  # issue 4, target 5, at 800x600
 OUT = ROOT / "docs" / "bench" / "gpu_targets.json"
