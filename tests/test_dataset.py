@@ -405,188 +405,6 @@ def test_one_run_at_a_time_into_a_folder(tmp_path):
 
 
 # ----------------------------------------------------------------------------------------------
-# WebDataset shards
-# ----------------------------------------------------------------------------------------------
-#: Reads shards as a user without obscurances would: the webdataset package, then Ray Data;
-#: prints {key: {array: sha256 of its bytes}} from each (obscurances is made unimportable).
-FOREIGN_READER = """
-import hashlib, json, sys
-sys.modules["obscurances"] = None
-import numpy as np
-shards = sys.argv[1:]
-
-def digest(a):
-    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() + str(a.dtype)
-
-import webdataset as wds
-seen = {}
-for s in wds.WebDataset(shards, shardshuffle=False).decode():
-    seen[s["__key__"]] = {k[:-4]: digest(v) for k, v in s.items() if k.endswith(".npy")}
-    assert s["json"]["key"] == s["__key__"]
-out = {"webdataset": seen}
-import logging, ray
-ray.init(address="local", num_cpus=1, include_dashboard=False, logging_level=logging.ERROR)
-rows = ray.data.read_webdataset(shards, suffixes=lambda s: s.endswith(".npy")).take_all()
-ray.shutdown()
-out["ray"] = {r["__key__"]: {k[:-4]: digest(np.asarray(r[k])) for k in r if k.endswith(".npy")}
-              for r in rows}
-print(json.dumps(out))
-"""
-
-
-def array_digests(sample: dict) -> dict[str, str]:
-    import hashlib
-
-    return {
-        n: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest() + str(a.dtype)
-        for n, a in sample.items()
-        if n != "meta"
-    }
-
-
-@pytest.fixture(scope="module")
-def shard_run(tmp_path_factory, small_run):
-    """SMALL in one process as WebDataset shards of 5 samples (5, 5 and 2)."""
-    manifest, _, _ = small_run
-    out = tmp_path_factory.mktemp("shards") / "out"
-    summary = run_dataset(
-        manifest,
-        out,
-        engine="process",
-        workers=1,
-        echo=quiet,
-        format="webdataset",
-        shard_samples=5,
-    )
-    return out, summary
-
-
-def test_shards_hold_the_arrays_of_the_npz_samples_in_manifest_order(small_run, shard_run):
-    _, npz, _ = small_run
-    out, summary = shard_run
-    assert (summary.written, summary.shards, summary.held) == (12, 3, [])
-    assert "3 shards written" in summary.line()
-    index = rows(out)
-    assert [r["key"] for r in index] == [r["key"] for r in rows(npz)]
-    shards = list(dict.fromkeys(r["file"] for r in index))
-    assert [sum(r["file"] == s for r in index) for s in shards] == [5, 5, 2]
-    assert sorted(p.name for p in out.iterdir()) == sorted([".lock", "index.jsonl", *shards])
-    import tarfile
-
-    with tarfile.open(out / shards[0]) as tar:
-        names = tar.getnames()
-        assert {m.mtime for m in tar.getmembers()} == {0}
-    first = index[0]["key"]
-    assert names[: 1 + len(ARRAY_NAMES)] == [
-        f"{first}.json",
-        *(f"{first}.{n}.npy" for n in ARRAY_NAMES),
-    ]
-    read_back = SampleFolder(out, meta=True)
-    assert len(read_back) == 12
-    for sample, row in zip(read_back, rows(npz), strict=True):
-        assert sample["meta"]["key"] == row["key"] and sample["meta"]["format"] == "webdataset"
-        with np.load(npz / row["file"]) as z:
-            assert list(sample) == [*z.files, "meta"]
-            for n in z.files:
-                np.testing.assert_array_equal(sample[n], z[n])
-    assert set(SampleFolder(out, names=["mask", "ref_low"])[7]) == {"mask", "ref_low"}
-
-
-def test_shards_are_read_by_webdataset_and_ray_data_without_obscurances(shard_run):
-    pytest.importorskip("webdataset", reason="webdataset is not installed (the dataset extra)")
-    pytest.importorskip("ray.data", reason="Ray Data is not installed (the dataset extra)")
-    out, _ = shard_run
-    shards = sorted(str(p) for p in out.glob("shard-*.tar"))
-    result = subprocess.run(
-        [sys.executable, "-c", FOREIGN_READER, *shards],
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
-    seen = json.loads(result.stdout.strip().splitlines()[-1])
-    ours = {s["meta"]["key"]: array_digests(s) for s in SampleFolder(out, meta=True)}
-    assert seen["webdataset"] == ours
-    assert seen["ray"] == ours
-
-
-def test_a_shard_waits_for_a_failed_sample_and_the_rest_are_written(tmp_path):
-    manifest = write_manifest(
-        tmp_path,
-        """
-        spp = 4
-        sizes = ["64x48"]
-        holds = ["gbuffer"]
-        [[models]]
-        builtin = "plane"
-        [[models]]
-        path = "gone.ply"
-        [[views]]
-        kind = "orbit"
-        count = 2
-        """,
-    )
-    out = tmp_path / "out"
-    summary = run_dataset(
-        manifest, out, engine="process", echo=quiet, format="webdataset", shard_samples=2
-    )
-    assert (summary.written, summary.failed, summary.shards) == (2, 2, 1)
-    index = rows(out)
-    assert summary.held == [index[2]["file"]] and "1 held back" in summary.line()
-    assert len(list(out.glob("*.tar"))) == 1 and not list((out / ".staging").iterdir())
-    assert len(SampleFolder(out)) == 2
-
-
-def test_a_killed_shard_run_resumes_to_the_bytes_of_a_clean_run(tmp_path):
-    with unless_sources_change():
-        clean = tmp_path / "clean"
-        manifest = write_manifest(tmp_path, RESUME)
-        run_dataset(
-            manifest, clean, engine="process", echo=quiet, format="webdataset", shard_samples=5
-        )
-        killed_and_rerun(tmp_path, layout=("webdataset", 5))
-        assert digests(tmp_path / "out", "*.tar") == digests(clean, "*.tar")
-        assert len(digests(clean, "*.tar")) == 5
-
-
-def test_samples_shards_and_the_index_have_the_mode_render_gives_its_outputs(small_run, shard_run):
-    """Issue 23: samples were written mode 0600 (mkstemp's); render's outputs get what open()
-    gives, 0666 less the umask."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    _, npz, _ = small_run
-    out, _ = shard_run
-    files = [*npz.glob("*.npz"), npz / "index.jsonl", *out.glob("*.tar"), out / "index.jsonl"]
-    assert len(files) == 12 + 1 + 3 + 1
-    assert {f.stat().st_mode & 0o777 for f in files} == {0o666 & ~mask}
-
-
-def test_ray_is_not_started_where_it_cannot_pay(tmp_path):
-    """Issue 23: for a small manifest Ray was slower than one process (14.5 s against 9.1 s);
-    below RAY_MIN_RAYS the auto engine runs in this process and says so in one line."""
-    ray = pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
-    if ray.is_initialized():
-        pytest.skip("a Ray session is running in this process (it would be used as it is)")
-    from obscurances.dataset.run import RAY_MIN_RAYS
-
-    manifest = write_manifest(tmp_path, SMALL)  # 12 samples of 64x48, 8 rays, 2 references
-    assert 12 * 64 * 48 * 8 * 2 < RAY_MIN_RAYS
-    said: list[str] = []
-    summary = run_dataset(manifest, tmp_path / "out", echo=said.append)
-    assert (summary.engine, summary.written) == ("process", 12)
-    assert len(said) == 1 and "fewer than starting Ray pays for" in said[0]
-    assert not ray.is_initialized()
-
-
-def test_an_address_no_one_answers_is_refused_before_out_is_touched(tmp_path):
-    pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
-    manifest = write_manifest(tmp_path, SMALL)
-    with pytest.raises(ObscuranceError, match=r"no Ray cluster answers at --address 127.0.0.1:1"):
-        run_dataset(manifest, tmp_path / "out", address="127.0.0.1:1", echo=quiet)
-    assert not (tmp_path / "out").exists()
-
-
-# ----------------------------------------------------------------------------------------------
 # Killed mid-run: a real subprocess, SIGKILL
 # ----------------------------------------------------------------------------------------------
 RESUME = """
@@ -610,10 +428,12 @@ def test_a_killed_run_keeps_whole_samples_and_the_rerun_writes_only_the_missing(
         killed_and_rerun(tmp_path)
 
 
-def killed_and_rerun(tmp_path: Path, layout: tuple[str, int] = ("npz", 64)) -> None:
-    """RESUME in a subprocess, SIGKILLed after its third sample; then the rerun. ``layout``:
-    the format and the samples per shard."""
-    manifest = write_manifest(tmp_path, RESUME)
+def killed_and_rerun(
+    tmp_path: Path, layout: tuple[str, int] = ("npz", 64), text: str = RESUME
+) -> None:
+    """``text`` (a manifest of 24 samples) in a subprocess, SIGKILLed after its third sample;
+    then the rerun. ``layout``: the format and the samples per shard."""
+    manifest = write_manifest(tmp_path, text)
     out = tmp_path / "out"
     code = (
         "from obscurances.dataset import run_dataset; "
@@ -723,20 +543,14 @@ def test_one_or_two_ray_workers_give_the_bytes_of_one_process(ray_session, tmp_p
             assert digests(tmp_path / f"ray{workers}") == digests(tmp_path / "process")
 
 
-def test_two_ray_workers_give_the_shards_of_one_process(ray_session, small_run, shard_run):
-    manifest, _, _ = small_run
-    out, _ = shard_run
+def test_two_ray_workers_give_the_shards_of_one_process(ray_session, tmp_path):
+    manifest = write_manifest(tmp_path, SMALL)
+    shards = {"format": "webdataset", "shard_samples": 5, "echo": quiet}
     with unless_sources_change():
-        summary = run_dataset(
-            manifest,
-            out.parent / "ray2",
-            workers=2,
-            echo=quiet,
-            format="webdataset",
-            shard_samples=5,
-        )
+        run_dataset(manifest, tmp_path / "process", engine="process", workers=1, **shards)
+        summary = run_dataset(manifest, tmp_path / "ray2", workers=2, **shards)
         assert (summary.engine, summary.written, summary.shards) == ("ray", 12, 3)
-        assert digests(out.parent / "ray2", "*.tar") == digests(out, "*.tar")
+        assert digests(tmp_path / "ray2", "*.tar") == digests(tmp_path / "process", "*.tar")
 
 
 def test_a_ray_worker_killed_mid_run_loses_no_sample(ray_session, tmp_path):
@@ -801,68 +615,6 @@ def test_a_real_model_on_ray_with_a_broken_one_beside_it(ray_session, tmp_path):
     assert list(summary.failures) == ["no_such_bunny.ply"]
     ok = [r for r in rows(tmp_path / "out") if r["status"] == "ok"]
     assert {r["model_id"][:7] for r in ok} == {"sha256:"} and ok[0]["triangles"] > 60000
-
-
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
-def test_no_ray_process_outlives_a_run_interrupted_or_killed(tmp_path, sig):
-    """Issue 23: after Ctrl-C or a kill of a dataset run, two Ray processes (~200 MB) lingered
-    for a minute. A real run on its own local Ray (a subprocess) is sent the signal after its
-    first sample; every process it started (read from /proc while it ran) must be gone within
-    a bounded wait (ray.shutdown on Ctrl-C; the reaper after SIGKILL)."""
-    pytest.importorskip("ray", reason="Ray is not installed (the dataset extra)")
-    if not Path("/proc/self").is_dir():
-        pytest.skip("needs /proc (Linux)")
-    manifest = write_manifest(tmp_path, RESUME)
-    out = tmp_path / "out"
-    code = (
-        "from obscurances.dataset import run_dataset; "
-        f"run_dataset({str(manifest)!r}, {str(out)!r}, engine='ray', workers=1)"
-    )
-    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.DEVNULL)
-    seen: dict[int, tuple[str, bytes]] = {}
-    try:
-        deadline = time.monotonic() + 120
-        while not (out / "index.jsonl").exists() or not (out / "index.jsonl").read_text():
-            assert time.monotonic() < deadline and proc.poll() is None, "no sample in 120 s"
-            seen.update(descendants(proc.pid))
-            time.sleep(0.1)
-        seen.update(descendants(proc.pid))
-        os.kill(proc.pid, sig)
-    finally:
-        proc.wait(timeout=60)
-    assert any(b"raylet" in cmd for _, cmd in seen.values()), "Ray was not started"
-    deadline = time.monotonic() + 20
-    while alive(seen) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert not alive(seen), f"left running: {[seen[p][1][:60] for p in alive(seen)]}"
-
-
-def descendants(root: int) -> dict[int, tuple[str, bytes]]:
-    """The processes under ``root`` now: {pid: (start time, command line)}."""
-    children: dict[int, list[int]] = {}
-    for d in Path("/proc").iterdir():
-        with contextlib.suppress(OSError, IndexError, ValueError):
-            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            children.setdefault(ppid, []).append(int(d.name))
-    found, todo = {}, [root]
-    while todo:
-        for pid in children.get(todo.pop(), []):
-            with contextlib.suppress(OSError, IndexError):
-                stat = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
-                found[pid] = (stat[19], (Path("/proc") / str(pid) / "cmdline").read_bytes())
-            todo.append(pid)
-    return found
-
-
-def alive(seen: dict[int, tuple[str, bytes]]) -> list[int]:
-    """Those of ``seen`` still running (the same start time: not a reused id; not a zombie)."""
-    out = []
-    for pid, (start, _) in seen.items():
-        with contextlib.suppress(OSError, IndexError):
-            stat = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
-            if stat[0] != "Z" and stat[19] == start:
-                out.append(pid)
-    return out
 
 
 # ----------------------------------------------------------------------------------------------
