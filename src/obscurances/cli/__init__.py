@@ -11,6 +11,7 @@ import contextlib
 import signal
 import sys
 import threading
+import types
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -38,7 +39,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         _terminate_as_exception()
         from .main import main as run
 
-        globals()["main"] = _main  # importing the submodule .main rebinds the package's name
         return run(argv)
     except Terminated:
         _ignore(signal.SIGTERM)
@@ -57,7 +57,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
-_main = main
+class _Face(types.ModuleType):
+    """This package's module type: importing the submodule :mod:`.main` binds it to the
+    package's attribute ``main`` (the import system does so for every submodule), which would
+    hide the function :func:`main` from ``from obscurances.cli import main`` once anything
+    imported ``obscurances.cli.main``; that one binding is refused, so ``main`` stays the
+    function whatever was imported first (the module stays in ``sys.modules``)."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name == "main" and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Face
 
 
 def _terminate_as_exception() -> None:
@@ -85,6 +98,5 @@ def __getattr__(name: str):  # the shared flags and the parser, imported on firs
     if name == "build_parser":
         from .main import build_parser
 
-        globals()["main"] = _main
         return build_parser
     raise AttributeError(f"module 'obscurances.cli' has no attribute '{name}'")
