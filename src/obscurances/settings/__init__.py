@@ -12,7 +12,7 @@ Two types joined by pure functions (the split XeGTAO makes between ``GTAOSetting
 * :class:`BandConstants`, :class:`FilterConstants`, :class:`TemporalConstants`,
   :class:`CombineConstants`, :class:`CompositeConstants` are what the shaders read from a std140
   uniform block. The GLSL declaration of each block is generated from the same field list
-  (:meth:`UniformBlock.glsl`), and the NumPy reference reads the very same objects, so no number
+  (:meth:`UniformBlock.glsl`), and the NumPy twins read the very same objects, so no number
   lives in both Python and GLSL.
 
 Switches and counts (transfer function, estimator, combination mode, sample pattern, sample

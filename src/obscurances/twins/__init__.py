@@ -1,4 +1,4 @@
-"""NumPy reference of every pass: the readable specification of what the shaders compute.
+"""The NumPy twin of every pass: the readable specification of what the shaders compute.
 
 Each function follows its shader line by line, under the same names and in the same order,
 vectorised over pixels in float32, and reads the same constants objects
