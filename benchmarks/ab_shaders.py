@@ -165,7 +165,7 @@ def run(args) -> dict:
         "base": args.base,
         "base_files": args.files or "every shader",
         "variant": "working tree" if args.variant is None else "a trial folder",
-        "machine": {**machine(), "loadavg_end": loadavg()},
+        "machine": {**args.machine, "loadavg_end": loadavg()},
         "git": git_state(),
         "model": shown(args.model),
         "size": list(args.size),
@@ -222,6 +222,7 @@ def main(argv=None) -> int:
     if not args.model.exists():
         print(f"ab_shaders: no model at {shown(args.model)}: give --model PATH", file=sys.stderr)
         return 2
+    args.machine = machine()  # with the load at the start
     result = run(args)
     out = args.json or OUT / f"{args.name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
