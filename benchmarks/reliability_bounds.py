@@ -7,6 +7,9 @@
   pixels. Larger reaches can only obscure more (the paper's rho(d) = d / dmax falls), so a mean
   that rises again marks where the screen-space reach breaks down (white maps): the figure
   behind ``obscurances.api.MAX_DIAGONAL_RATIO``.
+* ``scale``: a built-in scene scaled by 1e-6 .. 1e-18 (camera too) against itself at scale 1,
+  96x72: the mean |error| of the obscurance map, the figure behind
+  ``obscurances.loaders.MIN_DIAGONAL``.
 * ``texture``: peak resident memory of one 64x48 ``render_scene`` of a two-triangle scene with
   an NxN RGB texture, less the same scene without one, per texel: the figure behind
   ``obscurances.api.TEXTURE_BYTES_PER_TEXEL`` (the estimate must not be below it).
@@ -55,6 +58,38 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
 """
 
 
+SCALE = """
+import dataclasses, json, sys
+import numpy as np
+import obscurances.loaders
+from obscurances import Camera, render_scene
+from obscurances.api import frame_camera
+from obscurances.scene import Scene
+obscurances.loaders.MIN_DIAGONAL = 0.0  # what the bound is measured for
+base = obscurances.loaders.load_scene(sys.argv[1])
+cam = frame_camera(base, (96, 72))
+
+def at(s):
+    parts = [dataclasses.replace(p, positions=p.positions.astype(np.float64) * s)
+             for p in base.parts]
+    scene = Scene(parts, name="scaled")
+    c = Camera(tuple(np.multiply(cam.eye, s)), tuple(np.multiply(cam.target, s)), cam.up, cam.fov)
+    maps = render_scene(scene, size=(96, 72), camera=c.with_clip_planes(scene.bounds))
+    return scene.diagonal, maps
+
+_, ref = at(1.0)
+rows = []
+for e in json.loads(sys.argv[2]):
+    diagonal, m = at(10.0 ** e)
+    both = ref.mask & m.mask
+    rows.append({"scale": 10.0 ** e, "diagonal": diagonal,
+                 "mae": float(np.abs(m.obscurance - ref.obscurance)[both].mean()),
+                 "coverage_changed": int((ref.mask != m.mask).sum())})
+print(json.dumps(rows))
+"""
+EXPONENTS = [-6, -9, -12, -13, -13.5, -14, -14.5, -15, -16, -18]
+
+
 def _run(code: str, *args: str) -> str:
     out = subprocess.run(
         [sys.executable, "-c", textwrap.dedent(code), *args],
@@ -89,6 +124,10 @@ def texture(sides: list[int]) -> dict:
     return {"untextured_peak_bytes": base, "rows": rows}
 
 
+def scale(scenes: list[str]) -> dict:
+    return {s: json.loads(_run(SCALE, s, json.dumps(EXPONENTS))) for s in scenes}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -96,7 +135,9 @@ def main() -> None:
     )
     args = parser.parse_args()
     record = provenance(
-        diagonal=diagonal(["default", "cornell", "city"]), texture=texture([1024, 2048, 4096])
+        diagonal=diagonal(["default", "cornell", "city"]),
+        texture=texture([1024, 2048, 4096]),
+        scale=scale(["default", "cornell"]),
     )
     write_json(args.out, record)
     print(json.dumps(record, indent=1)[:3000])

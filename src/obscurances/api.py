@@ -366,13 +366,20 @@ def _checked_gbuffer(position, normal, albedo, projection, mask) -> tuple:
                 f"{name} has NaN or infinite values on surface pixels",
                 "pass finite values wherever the mask is True",
             )
-    from .loaders import MAX_COORDINATE
+    from .loaders import MAX_COORDINATE, MIN_DIAGONAL
 
     if np.abs(position[mask]).max() > MAX_COORDINATE:  # float32 squares would overflow: blank
         raise SettingsError(
             f"position has values up to {np.abs(position[mask]).max():.3g}, beyond "
             f"{MAX_COORDINATE:g}",
             "scale the positions (and diagonal) down: the shaders square distances in float32",
+        )
+    pts = position[mask].astype(np.float64)
+    if 0 < np.linalg.norm(pts.max(0) - pts.min(0)) < MIN_DIAGONAL:  # 0: one point, as tests use
+        raise SettingsError(
+            f"position spans {np.linalg.norm(pts.max(0) - pts.min(0)):.3g} across the surface "
+            f"pixels, below {MIN_DIAGONAL:g}",
+            "scale the positions (and diagonal) up: float32 loses depth that small",
         )
     if not (np.abs(normal[mask]).sum(-1) > 0).all():
         raise SettingsError(

@@ -41,6 +41,12 @@ from .texture_files import POLICIES as TEXTURE_POLICIES
 # overflow above 3.4e38, i.e. for distances above 1.8e19; 1e15 leaves room for sums of squares
 # and for the projection's products.
 MAX_COORDINATE = 1e15
+# ... and a scene smaller than this (its bounding-box diagonal, world units) is refused at the
+# other end: scaled copies of cornell and default render as at scale 1 down to a diagonal of
+# about 5e-14 and drift beyond (benchmarks/reliability_bounds.py, docs/bench/
+# reliability_bounds.json, scale: mean |error| over one 8-bit step below that); 1e-12 keeps a
+# margin. docs/algorithm.md states the rule.
+MIN_DIAGONAL = 1e-12
 # Textures are read at most TEXTURE_MAX_SIDE pixels a side (64 MiB as RGBA; GL 4.5 guarantees
 # 16384), and a texture whose full decode would take more than TEXTURE_DECODE_BYTES is refused
 # before it is decoded (PNG cannot be decoded at a lower resolution; JPEG is, through Pillow's
@@ -271,6 +277,13 @@ def check_geometry(scene: Scene) -> Scene:
             f"every triangle of model '{scene.name}' has zero area (collinear or repeated "
             "vertices)",
             "check the face indices (OBJ counts from 1) or re-export the model",
+        )
+    diagonal = float(np.linalg.norm(np.subtract(hi, lo, dtype=np.float64)))
+    if diagonal < MIN_DIAGONAL:
+        raise ModelError(
+            f"model '{scene.name}' is {diagonal:.3g} across (its bounding box's diagonal), "
+            f"below {MIN_DIAGONAL:g}",
+            "scale the model up (the GPU's 32-bit floats lose its depth and reaches that small)",
         )
     return scene
 
