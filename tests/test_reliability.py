@@ -862,3 +862,20 @@ def test_render_shows_a_progress_bar_on_a_terminal_only(tmp_path):
     assert "render: 100%" in shown and "step" in shown, shown[-500:]
     piped = subprocess.run([*argv, "--out", str(tmp_path / "b")], capture_output=True, text=True)
     assert piped.returncode == 0 and piped.stderr == ""
+
+
+def test_error_view_says_when_the_camera_has_left_the_reference(tmp_path):
+    """view --reference: once the user orbits away, the error view's numbers give way to a
+    line saying the views differ (issue 23: it went on comparing without a word); at the
+    reference's own camera they are computed as before."""
+    from obscurances.loaders import load_scene
+    from obscurances.viewer.reference import ReferenceMaps, _same_view, reference_stats
+
+    traced = Camera((0.3, 0.4, 3.0), (0.0, 0.0, 0.0))
+    path = _npz("ref.npz", **_maps(0.5), view=traced.view(), projection=traced.projection(1))
+    reference = ReferenceMaps(path(tmp_path))
+    again = reference.camera(load_scene("plane"))
+    assert _same_view(again.view(), reference.view)
+    orbited = Camera((3.0, 0.4, 0.3), (0.0, 0.0, 0.0))
+    text = reference_stats(None, reference, reference.size, orbited)
+    assert "the camera has left the reference's view" in text

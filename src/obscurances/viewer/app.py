@@ -431,7 +431,7 @@ class Viewer:
         self.pass_ms = dict(self.renderer.timings_ms)
         self.frame_ms.append(sum(self.pass_ms.values()))
         if self.view_mode.needs_reference and self._frame_no % 15 == 1:
-            self.ref_stats = reference_stats(self.renderer, self.reference, size)
+            self.ref_stats = reference_stats(self.renderer, self.reference, size, camera)
         return True
 
     def _read_window(self, size: tuple[int, int]) -> np.ndarray:

@@ -67,11 +67,20 @@ def _matrix(value: Any) -> np.ndarray | None:
     return np.asarray(value, np.float64)
 
 
-def reference_stats(renderer: Any, ref: ReferenceMaps, size: tuple[int, int]) -> str:
+def reference_stats(
+    renderer: Any, ref: ReferenceMaps, size: tuple[int, int], camera: Camera | None = None
+) -> str:
     """Mean |error|, RMSE and bias of the last frame's obscurance against ``ref``, over the
-    pixels covered in both; or why there are no numbers."""
+    pixels covered in both; or why there are no numbers: among them a ``camera`` (the frame's)
+    that has left the view the reference was traced from (issue 23: after an orbit the error
+    view went on comparing two different views without a word)."""
     from ..passes import read_texture
 
+    if camera is not None and ref.view is not None and not _same_view(camera.view(), ref.view):
+        return (
+            "the camera has left the reference's view: the error compares two different "
+            "views, no numbers (restart with --reference and no --eye to compare again)"
+        )
     if tuple(size) != ref.size:
         return (
             f"window {size[0]}x{size[1]} != reference {ref.size[0]}x{ref.size[1]}: no error numbers"
@@ -86,3 +95,10 @@ def reference_stats(renderer: Any, ref: ReferenceMaps, size: tuple[int, int]) ->
         f"mean |error| {np.abs(e).mean():.4f}, RMSE "
         f"{math.sqrt(float((e * e).mean())):.4f}, bias {e.mean():+.4f}"
     )
+
+
+def _same_view(view: np.ndarray, reference: np.ndarray) -> bool:
+    """Two world-to-camera matrices alike to 1e-4 of the larger entry (rotation and the
+    translation, which has the scene's units)."""
+    scale = max(1.0, float(np.abs(reference).max()))
+    return bool(np.allclose(view, reference, rtol=0.0, atol=1e-4 * scale))
