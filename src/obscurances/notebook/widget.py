@@ -11,7 +11,10 @@ view changed; the kernel renders the newest request only.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +94,7 @@ class Viewer(anywidget.AnyWidget):
         if camera is None:
             camera = (ref.camera(scene) if ref else None) or frame_camera(scene, size)
         super().__init__()  # checked first: a refused viewer opens no widget in the page
+        self._send_lock = threading.RLock()
         self.scene, self._reference = scene, ref
         try:
             self._session = LiveSession(
@@ -186,19 +190,19 @@ class Viewer(anywidget.AnyWidget):
                 self._session.zoom(content["steps"])
             elif kind == "set":
                 self.set(str(content["key"]), content["value"])
-                self.error = ""
+                self._say("")
             elif kind == "preset":  # "default" is the reset to defaults
                 self.settings = SSOSettings.preset(str(content["name"]))
-                self.error = ""
+                self._say("")
             elif kind == "mode":
                 self.mode = str(content["key"])
             elif kind == "frame_all":
                 self._session.frame_all()
         except (SettingsError, ObscuranceError) as exc:
-            self.error = str(exc)
+            self._say(str(exc))
             self._show_settings()  # the controls go back to the values in use
         except (KeyError, TypeError, ValueError) as exc:
-            self.error = f"bad message from the browser ({type(exc).__name__}: {exc})"
+            self._say(f"bad message from the browser ({type(exc).__name__}: {exc})")
 
     def _on_mode(self, change: dict) -> None:
         """``viewer.mode = key`` (or the browser's menu): an unknown mode, or a compare mode
@@ -212,7 +216,7 @@ class Viewer(anywidget.AnyWidget):
     # -- to the browser (the worker thread calls these) ---------------------------------------
     def _show_settings(self) -> None:
         s = self.settings
-        with self.hold_sync():
+        with self._sending():
             self.values = form.values(s)
             self.disabled = form.unused(s)
             self.settings_version = self._session.version
@@ -224,7 +228,7 @@ class Viewer(anywidget.AnyWidget):
             note = "the camera moved off the reference's: the compare views compare different views"
         passes = {k: round(v, 2) for k, v in frame.timings_ms.items()}
         h, w = frame.image.shape[:2]
-        with self.hold_sync():
+        with self._sending():
             self.frame = png_bytes(frame.image)
             self.frame_version = frame.version
             self.readout = {
@@ -239,7 +243,19 @@ class Viewer(anywidget.AnyWidget):
             self.error = ""
 
     def _on_error(self, message: str) -> None:
-        self.error = message
+        self._say(message)
+
+    def _say(self, message: str) -> None:
+        with self._sending():
+            self.error = message
+
+    @contextlib.contextmanager
+    def _sending(self) -> Iterator[None]:
+        """Trait changes sent as one message, one thread at a time: the worker thread sends
+        frames while the kernel's thread sends settings, and ipywidgets' hold_sync is not made
+        for two threads at once."""
+        with self._send_lock, self.hold_sync():
+            yield
 
 
 def _flags(camera: Camera) -> str:
