@@ -22,7 +22,7 @@ from obscurances.settings import Estimator
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "obscurances"
 TESTS = ROOT / "tests"
-SETTINGS_FILES = {PACKAGE / "settings" / "fields.py", PACKAGE / "settings" / "options.py"}
+SETTINGS_FILES = {PACKAGE / "settings" / n for n in ("fields.py", "bands.py", "options.py")}
 # Older names that stay, each with its reason.
 KNOWN = {("paper", PACKAGE / "settings" / "uniforms.py"): "BandConstants' default estimator"}
 

@@ -24,6 +24,7 @@ The package, by concern (each module imports only those above it):
 * :mod:`.fields` - The settings' vocabulary.
 * :mod:`.tuned` - Tuned constants of the passes, each with its reason and source.
 * :mod:`.patterns` - The sample patterns' mathematics.
+* :mod:`.bands` - The bands' settings, the default bands and the paper's.
 * :mod:`.options` - The user's settings.
 * :mod:`.uniforms` - GPU constants.
 * :mod:`.constants` - Pure functions from settings to GPU constants and shader #defines.
@@ -32,6 +33,14 @@ The package, by concern (each module imports only those above it):
 
 from __future__ import annotations
 
+from .bands import (
+    DEFAULT_HIGH,
+    DEFAULT_LOW,
+    DEFAULT_MID,
+    FILTER_MAX_RADIUS,
+    PAPER_BANDS,
+    BandSettings,
+)
 from .constants import (
     band_constants,
     band_defines,
@@ -69,18 +78,7 @@ from .fields import (
     setting_key,
     specs,
 )
-from .options import (
-    DEFAULT_HIGH,
-    DEFAULT_LOW,
-    DEFAULT_MID,
-    FILTER_MAX_RADIUS,
-    PAPER_BANDS,
-    PRESETS,
-    BandSettings,
-    SSOSettings,
-    band_method,
-    knobs,
-)
+from .options import PRESETS, SSOSettings, band_method, knobs
 from .patterns import (
     GOLDEN_FRACTION,
     IGN_SCALE,
