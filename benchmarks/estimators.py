@@ -77,7 +77,7 @@ def configs() -> dict[str, SSOSettings]:
         "facae27, low band from voxels 128": facae27().replace(low_source="voxels", voxel_near=0.0),
         "horizon (default)": new,
         "default, low band from the screen": new.replace(low_source="screen"),
-        "default, grid alone (voxel-near 0)": new.replace(voxel_near=0.0),
+        "default, near field from the screen (voxel-near 0.1)": new.replace(voxel_near=0.1),
         "default, mid at half size 1x6": new.replace_band("mid", steps=6, resolution=2),
         "default, mid 1x3": new.replace_band("mid", steps=3),
         "horizon thickness 1000": new.replace(thickness=1000.0),

@@ -42,7 +42,7 @@ from obscurances.timing import wall_ms
 
 BASE = "facae27 default (screen)"
 GRID_ALONE = "facae27, voxels 128 (grid alone)"
-NEW = "default (voxels 128, near 0.1)"
+NEW = "default (voxels 128, grid alone)"
 MAPS = (*BANDS, "obscurance")
 
 
@@ -54,6 +54,7 @@ def configs() -> dict[str, SSOSettings]:
         NEW: new,
         "default, voxels 64": new.replace(voxel_resolution=64),
         "default, voxels 256": new.replace(voxel_resolution=256),
+        "default, voxel-near 0.1": new.replace(voxel_near=0.1),
         "default, voxel-near 0.2": new.replace(voxel_near=0.2),
     }
     return {k: s.validate() for k, s in out.items()}
@@ -307,11 +308,11 @@ def report(result: dict) -> list[str]:
         f"{(result['machine'].get('loadavg_start') or ['?'])[0]}): the times are a software "
         "rasteriser's on a shared machine, indicative of the ratio only.",
         "",
-        "The default (`--low-source auto`: voxels where the scene's geometry is at hand) takes "
-        "the low band's first `--voxel-near` 0.1 of its reach from the depth buffer (the "
-        "horizon estimator with its screen reach cut) and the rest from the grid "
-        "(docs/algorithm.md, section 3.3). facae27's default is the baseline; its grid-alone "
-        "low band is the `voxels 128` of the issue.",
+        "The default (`--low-source auto`: voxels where the scene's geometry is at hand) "
+        "traces the low band through the grid; `--voxel-near F` takes the first F of its "
+        "reach from the depth buffer (the horizon estimator with its screen reach cut) and "
+        "multiplies it with the grid's rest (docs/algorithm.md, section 3.3). facae27's "
+        "default is the baseline; its grid-alone low band is the `voxels 128` of the issue.",
         "",
     ]
     return [

@@ -245,8 +245,8 @@ def test_a_ceiling_above_the_view_darkens_the_floor_as_the_scene_says(renderer):
 
 def test_a_wall_behind_the_camera_darkens_the_floor_as_the_scene_says(renderer):
     """A tall wall just behind the camera, out of frame: the scene reference darkens the floor
-    in front of it, the screen sees nothing, the default (near field from the screen, the rest
-    from the grid) sees what the reference sees."""
+    in front of it, the screen sees nothing, the default (the low band from the scene's grid)
+    sees what the reference sees."""
     floor = _quad([[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]], name="floor")
     wall = _quad([[-3, 0, 1.2], [3, 0, 1.2], [3, 2.5, 1.2], [-3, 2.5, 1.2]], name="wall")
     scene = Scene([floor, wall], name="behind")
@@ -265,27 +265,28 @@ def test_a_wall_behind_the_camera_darkens_the_floor_as_the_scene_says(renderer):
 
 def test_a_thin_wall_does_not_darken_the_floor_beside_it_more_than_the_reference(renderer):
     """A wall one quad thin on a floor: the grid holds it as whole cells, and its rays start a
-    cell diagonal out; the default takes the near range from the depth buffer and stays within
-    the reference's darkening at the wall's foot, nearer the reference than the grid alone."""
+    cell diagonal out. Neither the default (the grid alone) nor the split (``--voxel-near``
+    0.1: the near range from the depth buffer) darkens the floor at the wall's foot more than
+    the reference does, and the split comes nearer the reference there: the grid alone misses
+    the foot within its first cells."""
     floor = _quad([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], name="floor")
     wall = _quad([[0.0, 0, -2], [0.0, 0, 2], [0.0, 0.8, 2], [0.0, 0.8, -2]], name="wall")
     scene = Scene([floor, wall], name="thin wall")
     camera = Camera((1.6, 1.4, 1.2), (0.3, 0.0, -0.3), fov=50.0)
     default = SSOSettings().validate()
-    grid_alone = _voxels()
+    split = SSOSettings(voxel_near=0.1).validate()
     a = _frame(renderer, scene, default, camera)
-    b = _frame(renderer, scene, grid_alone, camera)
+    b = _frame(renderer, scene, split, camera)
     truth = _reference_low(scene, a, default)
     world = a.position @ np.linalg.inv(a.view)[:3, :3].T + np.linalg.inv(a.view)[:3, 3]
     beside = a.mask & (np.abs(world[..., 1]) < 1e-3) & (world[..., 0] > 0.02)
     beside &= world[..., 0] < 0.15  # the floor within about five cells of the wall's foot
     assert beside.sum() > 40
     darker = (truth - a.low)[beside].mean()
-    grid_darker = (truth - b.low)[beside].mean()
+    split_darker = (truth - b.low)[beside].mean()
     assert darker < 0.03, f"the default is {darker:+.3f} darker than the scene reference"
-    # And nearer the reference there than the grid alone, which misses the wall's foot within
-    # its first cells (and thickens the wall beyond them).
-    assert abs(darker) < abs(grid_darker), f"default {darker:+.3f}, grid alone {grid_darker:+.3f}"
+    assert split_darker < 0.03, f"the split is {split_darker:+.3f} darker than the reference"
+    assert abs(split_darker) < abs(darker), f"split {split_darker:+.3f}, default {darker:+.3f}"
 
 
 def test_a_thin_pillar_in_front_keeps_the_occlusion_behind_it(renderer):

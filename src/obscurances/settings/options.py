@@ -192,10 +192,14 @@ class SSOSettings:
         hi=512,
         applies=(LowSource.VOXELS, LowSource.AUTO),
     )
+    # 0 by default: the product of the screen's near field and the grid's far field counts a
+    # near hit and the far one behind it both, and measured on the nine scenes of docs/voxels.md
+    # the grid alone comes out nearer the scene reference (pooled combined MAE).
     voxel_near: float = setting(
-        0.1,
+        0.0,
         "share of the low band's reach taken from the depth buffer (--low-source voxels): the "
-        "grid's rays count hits from there on; 0: the grid alone",
+        "grid's rays count hits from there on, times the screen's band within it; 0: the grid "
+        "alone",
         unit="x d_max",
         lo=0.0,
         hi=1.0,
