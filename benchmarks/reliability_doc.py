@@ -104,8 +104,10 @@ def build() -> str:
         "",
         "- A Ctrl-C during the interpreter's own start-up (before the `obscurances` package is",
         "  imported, the first tens of milliseconds) is reported by Python itself.",
-        "- SIGKILL, or a power cut, can leave a `.obscurances-*` staging folder inside `--out`;",
-        "  the files already in `--out` are intact (each is replaced atomically, after fsync).",
+        "- SIGKILL, or a power cut, can leave a `.obscurances-PID-*` staging folder inside `--out`",
+        "  (or beside an animation); the files already in `--out` are intact (each is replaced",
+        "  atomically, after fsync), and the next run into that folder removes the folders of",
+        "  processes that are gone. SIGTERM exits 143 ('obscurances: terminated'), SIGINT 130.",
         "- The memory check (`obscurances.api.check_memory`) estimates a frame at "
         f"{_constant('SOFTWARE_BYTES_PER_PIXEL')} bytes per pixel on a software rasteriser",
         f"  and {_constant('HOST_BYTES_PER_PIXEL')} on a GPU (`benchmarks/api_memory.py` "

@@ -74,10 +74,12 @@ def _open_window(glfw: Any, size: tuple[int, int], title: str, vsync: bool) -> A
         glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
         glfw.window_hint(glfw.RESIZABLE, True)
         window = glfw.create_window(size[0], size[1], title, None, None)
+        if not window:  # no GLFW error raised, no window either (an X server's size limit)
+            raise glfw.GLFWError(f"no window of {size[0]}x{size[1]} was made")
     except glfw.GLFWError as exc:
         raise GLUnavailableError(
             f"no OpenGL 4.5 core window could be created ({short(exc)})",
-            "use a GPU driver or Mesa (llvmpipe) with OpenGL 4.5",
+            "use a GPU driver or Mesa (llvmpipe) with OpenGL 4.5, or a smaller --size",
         ) from None
     glfw.make_context_current(window)
     glfw.swap_interval(1 if vsync else 0)
