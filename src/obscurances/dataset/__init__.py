@@ -11,7 +11,8 @@ The modules, in the order a run uses them: :mod:`.manifest` (the TOML manifest),
 (its cameras), :mod:`.keys` (a sample's key), :mod:`.plan` (the samples in chunks),
 :mod:`.driving` (the pool of chunks and its workers), :mod:`.worker` (one worker),
 :mod:`.layouts` and :mod:`.store` (the folder), :mod:`.run` (the run; :mod:`.reaper` stops the
-Ray processes it started, however it ends), :mod:`.reader` (reading it back).
+Ray processes it started, however it ends), :mod:`.reader` (reading it back); :mod:`.learned`,
+an estimator trained on such samples (a post-process on read-back maps).
 """
 
 from __future__ import annotations
