@@ -83,12 +83,19 @@ def build() -> str:
         "| issue item | input | message |",
         "|---|---|---|",
     ]
+    failing = []
     for case in module.CASES:
         with tempfile.TemporaryDirectory() as tmp:
-            message = module.run_case(case, Path(tmp))
+            try:
+                message = module.run_case(case, Path(tmp))
+            except AssertionError as exc:  # shown as it is, never left out of the table
+                message = f"FAILS: {' '.join(str(exc).split())[:200]}"
+                failing.append(case.id)
         message = message.replace(tmp, "<tmp>")
         item = f"{case.issue}.{case.item} ({ITEMS[case.issue][case.item]})"
         lines.append(f"| {item} | {_cell(case.given)} | {_cell(message)} |")
+    if failing:
+        print(f"warning: cases that do not give their error: {', '.join(failing)}", file=sys.stderr)
     lines += [
         "",
         "## Checked with real processes",
