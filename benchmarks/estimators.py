@@ -297,6 +297,44 @@ def bleeding_section() -> list[str]:
     return lines
 
 
+def every_configuration(result: dict, names: list[str], old: str) -> list[str]:
+    """Per scene, every configuration's frame, cost and errors, and its gallery image."""
+    lines = ["", "### Every configuration, per scene", ""]
+    head = (
+        "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
+        "| combined scene (SSIM) | bias scene | tile peak | dots |"
+    )
+    for scene, rec in result["scenes"].items():
+        lines += [
+            f"**{scene}** (MAE; hf = against the height field)",
+            "",
+            head,
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for k in names:
+            c = rec["configs"][k]
+            hf, sc = c["heightfield"], c["scene"]
+            ms, cost = rec["frame_ms"][k], rec["frame_ms"][k] / rec["frame_ms"][old]
+            lines.append(
+                f"| {k} | {ms:.0f} | {cost:.2f}x"
+                f" | {_f(hf['low']['mae'])} | {_f(hf['mid']['mae'])} | {_f(hf['high']['mae'])}"
+                f" | {_f(hf['obscurance']['mae'])} ({_f(hf['obscurance']['ssim'], 2)})"
+                f" | {_f(sc['obscurance']['mae'])} ({_f(sc['obscurance']['ssim'], 2)})"
+                f" | {sc['obscurance']['bias']:+.3f} | {c['tile_peak']:.1f}"
+                f" | {100 * c['outliers']:.2f} % |"
+            )
+        hfo = rec["heightfield_vs_scene"]
+        lines += [
+            "",
+            f"Height field against the scene: combined MAE {_f(hfo['mae'])}, SSIM "
+            f"{_f(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
+            "",
+            f"![{scene}: SSO default | height field | scene reference | error]({rec['gallery']})",
+            "",
+        ]
+    return lines
+
+
 def report(result: dict) -> list[str]:
     names = list(result["configs"])
     new, old = "horizon (default)", "before (paper, f9b8da4 default)"
@@ -347,39 +385,7 @@ def report(result: dict) -> list[str]:
         ]
     lines += ["", *issue20_bars(result, new), "", *short_of_the_bars(result, new, old)]
     lines += ["", *bleeding_section()]
-    lines += ["", "### Every configuration, per scene", ""]
-    head = (
-        "| configuration | ms | cost | low hf | mid hf | high hf | combined hf (SSIM) "
-        "| combined scene (SSIM) | bias scene | tile peak | dots |"
-    )
-    for scene, rec in result["scenes"].items():
-        lines += [
-            f"**{scene}** (MAE; hf = against the height field)",
-            "",
-            head,
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-        ]
-        for k in names:
-            c = rec["configs"][k]
-            hf, sc = c["heightfield"], c["scene"]
-            ms, cost = rec["frame_ms"][k], rec["frame_ms"][k] / rec["frame_ms"][old]
-            lines.append(
-                f"| {k} | {ms:.0f} | {cost:.2f}x"
-                f" | {_f(hf['low']['mae'])} | {_f(hf['mid']['mae'])} | {_f(hf['high']['mae'])}"
-                f" | {_f(hf['obscurance']['mae'])} ({_f(hf['obscurance']['ssim'], 2)})"
-                f" | {_f(sc['obscurance']['mae'])} ({_f(sc['obscurance']['ssim'], 2)})"
-                f" | {sc['obscurance']['bias']:+.3f} | {c['tile_peak']:.1f}"
-                f" | {100 * c['outliers']:.2f} % |"
-            )
-        hfo = rec["heightfield_vs_scene"]
-        lines += [
-            "",
-            f"Height field against the scene: combined MAE {_f(hfo['mae'])}, SSIM "
-            f"{_f(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
-            "",
-            f"![{scene}: SSO default | height field | scene reference | error]({rec['gallery']})",
-            "",
-        ]
+    lines += every_configuration(result, names, old)
     lines.append(END)
     return lines
 

@@ -493,8 +493,7 @@ class Renderer:
         self.programs.clear()
 
 
-# The low band's sources (choices are data, docs/algorithm.md section 3.3): the method that
-# draws the band, by the source :func:`settings.low_source` resolves.
+# The low band's sources (choices are data, docs/algorithm.md 3.3), by settings.low_source.
 LOW_SOURCES = {
     LowSource.SCREEN: Renderer._screen_low,
     LowSource.VOXELS: Renderer._voxel_low,
