@@ -245,6 +245,9 @@ def test_every_setting_has_a_control_with_range_unit_and_default(viewer):
     assert "default 0.08" in by_key["mid.dmax"]["tip"] and by_key["mid.dmax"]["default"] == 0.08
     assert by_key["low.enabled"]["tip"].endswith("flag: --no-low")
     assert by_key["transfer"]["choices"] == ["sqrt", "linear", "exp", "ao"]
+    # A logarithmic slider over [0, hi] keeps 0 (its first position), over (0, hi] it cannot.
+    assert by_key["thickness"]["zero"] and not by_key["mid.dmax"]["zero"]
+    assert by_key["mid.dmax"]["min"] > 0 and by_key["mid.dmax"]["max"] == 10.0
 
 
 def test_the_reference_and_error_modes_show_the_reference(scene, maps):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import base64
 import io
+import json
 import os
 import re
 import shutil
@@ -230,11 +231,22 @@ def test_drag_and_slider_in_the_browser_match_offscreen_renders(page, tmp_path, 
 
     _until(browser, "the frame of the slider's value", applied)
     value = float(row.get_attribute("data-value"))
+    assert browser.find_element("css selector", ".sso-error").text == ""
     after_slider = _shown(browser)
     settings = SSOSettings().replace_band("mid", dmax=value)
     maps = render_scene(scene, size=SIZE, camera=moved, settings=settings)
     measured[f"mid view, mid.dmax {value:.4g}"] = mean_diff(after_slider, map8(maps.mid, maps.mask))
     measured["slider's own change"] = mean_diff(after_slider, before)
+
+    # 3. A count on a logarithmic slider (low.samples, [1, 256]) takes whole numbers only.
+    count = browser.find_element("css selector", '[data-key="low.samples"]')
+    knob = count.find_element("css selector", "input[type=range]")
+    ActionChains(browser).click_and_hold(knob).move_by_offset(17, 0).release().perform()
+    _until(browser, "low.samples taken", lambda b: count.get_attribute("data-sent") is not None
+           and count.get_attribute("data-sent") == count.get_attribute("data-value"))  # fmt: skip
+    samples = json.loads(count.get_attribute("data-value"))
+    assert isinstance(samples, int) and samples != SSOSettings().low.samples
+    assert browser.find_element("css selector", ".sso-error").text == ""
 
     report = ", ".join(f"{k}: {v:.3f}" for k, v in measured.items())
     print(f"mean |page - offscreen| in 8-bit levels: {report}")

@@ -72,6 +72,8 @@ def controls(settings: SSOSettings, diagonal: float) -> list[dict[str, Any]]:
                 c["start"] = settings.band(prefix).reach(diagonal) if prefix else None
             elif spec.widget in (Widget.SLIDER, Widget.LOG_SLIDER, Widget.STRENGTH):
                 c["min"], c["max"] = _slider_range(spec)
+                # A logarithmic slider cannot reach 0: its first position stands for it.
+                c["zero"] = spec.widget is Widget.LOG_SLIDER and spec.lo == 0 and not spec.lo_open
             out.append(c)
     return out
 

@@ -18,21 +18,22 @@ function el(tag, attrs = {}, ...children) {
   return node;
 }
 
-// A slider's position (0 .. STEPS) and a value, linearly or logarithmically over [min, max].
+// A slider's position (0 .. STEPS) and a value, linearly or logarithmically over [min, max];
+// a count is a whole number; with c.zero a logarithmic slider's first position is 0 itself.
 const STEPS = 1000;
+const isLog = (c) => c.widget === "log_slider" || c.widget === "length";
 function toValue(c, pos) {
   const t = pos / STEPS;
-  if (c.widget === "log_slider" || c.widget === "length") {
-    return c.min * Math.pow(c.max / c.min, t);
-  }
-  const v = c.min + t * (c.max - c.min);
+  let v;
+  if (isLog(c)) v = c.zero && pos === 0 ? 0 : c.min * Math.pow(c.max / c.min, t);
+  else v = c.min + t * (c.max - c.min);
   return c.kind === "count" ? Math.round(v) : v;
 }
 function toPos(c, v) {
-  if (c.widget === "log_slider" || c.widget === "length") {
-    return Math.round((STEPS * Math.log(v / c.min)) / Math.log(c.max / c.min));
-  }
-  return Math.round((STEPS * (v - c.min)) / (c.max - c.min));
+  let pos;
+  if (isLog(c)) pos = v <= 0 ? 0 : (STEPS * Math.log(v / c.min)) / Math.log(c.max / c.min);
+  else pos = (STEPS * (v - c.min)) / (c.max - c.min);
+  return Math.min(STEPS, Math.max(0, Math.round(pos)));
 }
 function fmt(v) {
   if (v === null || v === undefined) return "unset";
