@@ -314,3 +314,27 @@ def test_bad_input_is_one_line_not_a_traceback(scene, viewer):
     viewer.close()
     with pytest.raises(ObscuranceError, match="closed"):
         viewer.orbit(5, 0) or viewer.wait()
+
+
+@pytest.mark.parametrize(
+    ("key", "sent", "expected"),
+    [
+        ("transfer", "linear", {"transfer": "linear"}),
+        ("estimator", "paper", {"estimator": "paper"}),
+        ("low.dmax_abs", 2.5, {"low": {"dmax_abs": 2.5}}),
+        ("mid.samples", 12.0, {"mid": {"samples": 12}}),  # a count as JSON sends it
+        ("bleeding", 0, {"bleeding": 0.0}),  # a strength switched off
+        ("seed", 7, {"seed": 7}),
+        ("light_dir", [0, 1, 0], {"light_dir": (0.0, 1.0, 0.0)}),
+        ("ambient_color", [1, 0.5, 0.2], {"ambient_color": (1.0, 0.5, 0.2)}),
+        ("high.enabled", False, {"high": {"enabled": False}}),
+    ],
+)
+def test_a_value_from_the_browser_is_the_setting_from_a_dict(key, sent, expected):
+    """Each kind of control, its value as the browser sends it (JSON), gives the settings that
+    SSOSettings.from_dict gives for the same value (the TOML form)."""
+    got = form.apply(SSOSettings(), key, sent)
+    assert got == SSOSettings.from_dict(expected)
+    assert form.values(got)[key] == form.to_json(
+        getattr(got.band(key.split(".")[0]) if "." in key else got, key.split(".")[-1])
+    )
