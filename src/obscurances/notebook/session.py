@@ -29,6 +29,7 @@ from ..scene import Scene
 from ..settings import SSOSettings
 from ..viewer.controls import ViewCamera, camera_from_matrices
 from ..viewer.modes import VIEW_MODES, ViewMode, check_mode, view_mode
+from ..viewer.reference import _same_view
 
 #: How long :meth:`LiveSession.wait` waits for a frame by default, seconds.
 WAIT_S = 120.0
@@ -113,7 +114,7 @@ class ReferenceFrame:
 
     def same_view(self, camera: Camera) -> bool:
         """Whether ``camera`` sees what the reference was traced from (True when unknown)."""
-        return self.view is None or bool(np.allclose(camera.view(), self.view, atol=1e-4))
+        return self.view is None or _same_view(camera.view(), self.view)
 
 
 def _matrix(value: Any) -> np.ndarray | None:
