@@ -58,7 +58,7 @@ def _cell(text: str) -> str:
 def _process_tests() -> list[tuple[str, str]]:
     """(test name, first docstring paragraph) of the tests that run real processes or signals."""
     found = []
-    for name in ("test_writers.py", "test_reliability.py"):
+    for name in ("test_writers.py", "test_reliability.py", "test_reliability_viewer.py"):
         tree = ast.parse((ROOT / "tests" / name).read_text())
         for node in tree.body:
             if isinstance(node, ast.FunctionDef) and node.name.startswith("test_"):
