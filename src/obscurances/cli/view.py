@@ -105,6 +105,7 @@ def check_window_size(size: tuple[int, int]) -> tuple[int, int]:
 def viewer_from_args(args: argparse.Namespace):
     """The :class:`~obscurances.viewer.Viewer` the flags ask for; every user error is raised
     before a window opens."""
+    from ..api import check_memory
     from ..viewer import ReferenceMaps, Viewer, load_replay
     from ..viewer.modes import check_mode, view_mode
 
@@ -121,6 +122,7 @@ def viewer_from_args(args: argparse.Namespace):
     reference = ReferenceMaps(args.reference) if args.reference else None
     check_mode(mode, reference is not None)
     scene = load_scene_for(args)
+    check_memory(args.size, software=True, scene=scene)  # its textures too, before the window
     camera = (
         camera_from_flags(args, scene)
         or (reference.camera(scene) if reference is not None else None)
