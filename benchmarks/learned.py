@@ -353,6 +353,29 @@ def report(r: dict) -> list[str]:
 def verdict(scenes: dict, trained: set, ms: dict) -> list[str]:
     """Whether the learned estimator beats the analytic ones, and where, said from the data."""
     out = []
+    said = []
+    for kind, title in (("scene", "the scene trace"), ("heightfield", "the height field")):
+        wins = {
+            n
+            for n, sc in scenes.items()
+            if sc["configs"]["learned"][kind]["mae"]
+            < min(v[kind]["mae"] for k, v in sc["configs"].items() if k != "learned")
+        }
+        seen = [n for n in scenes if n in trained]
+        unseen = [n for n in scenes if n not in trained]
+        said.append(
+            f"against {title} it has a lower MAE than every analytic estimator on "
+            f"{len(wins & set(seen))} of the {len(seen)} training scenes and on "
+            f"{len(wins & set(unseen))} of the {len(unseen)} unseen ones"
+            f" ({', '.join(sorted(wins & set(unseen))) or 'none'})"
+        )
+    out.append(
+        f"**Plainly:** {said[0]}; {said[1]}. It costs "
+        f"{ms['learned'] / ms['horizon (default)']:.1f}x the default's frame: reading the maps "
+        "back and the network in NumPy cost more than the frame (a shader with the weights "
+        "baked in, as NNAO runs, is not built), so at equal time the analytic estimator with "
+        "more slices is the rival. Per rival:"
+    )
     for kind, title in (("scene", "the scene trace"), ("heightfield", "the height field")):
         for rival in ("horizon (default)", "horizon, 2x slices", "horizon, 4x slices"):
             won = [
