@@ -105,3 +105,9 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where a Ctrl-C would be so the same cleanups run (a write rolled back,
     a staging folder removed); the CLI prints 'obscurances: terminated' and exits
     :data:`EXIT_TERMINATED`."""
+
+
+def raise_terminated(signum, frame) -> None:
+    """The SIGTERM handler of the CLI (and of a write's rollback): raise :class:`Terminated`.
+    One function, so code that must keep a signal (loaders.interrupts_kept) can tell it."""
+    raise Terminated

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import builtin
 from .color import srgb_to_linear
-from .errors import ModelError, Terminated, TextureWarning, display
+from .errors import ModelError, Terminated, TextureWarning, display, raise_terminated
 from .scene import MeshPart, Scene
 from .texture_files import DECODE_BYTES, MAX_SIDE, unusable_textures
 from .texture_files import POLICIES as TEXTURE_POLICIES
@@ -180,8 +180,8 @@ def interrupts_kept():
         yield  # signals reach the main thread only
         return
     previous = {signal.SIGINT: signal.getsignal(signal.SIGINT)}
-    if callable(signal.getsignal(signal.SIGTERM)):  # the CLI's; by default SIGTERM just ends it
-        previous[signal.SIGTERM] = signal.getsignal(signal.SIGTERM)
+    if signal.getsignal(signal.SIGTERM) is raise_terminated:  # the CLI's (by default, or under
+        previous[signal.SIGTERM] = raise_terminated  # another program's handler, not ours)
     if previous[signal.SIGINT] is None:
         yield  # a handler Python did not install, which it could not put back
         return

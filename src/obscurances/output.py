@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from .errors import ObscuranceError, Terminated, display
+from .errors import ObscuranceError, Terminated, display, raise_terminated
 from .exr import write_exr
 
 # The pictures of a frame are drawn in maps.py, below this module, so that a Maps shows itself
@@ -344,10 +344,7 @@ def _terminate_as_interrupt() -> Iterator[None]:
         yield  # None: a handler Python did not install, which it could not put back
         return
 
-    def handler(signum, frame):
-        raise Terminated
-
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
         yield
     finally:

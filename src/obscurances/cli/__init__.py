@@ -19,6 +19,7 @@ from ..errors import (
     EXIT_INTERRUPTED,  # os and re only: imported before any interrupt handler
     EXIT_TERMINATED,
     Terminated,
+    raise_terminated,
 )
 
 __all__ = ["add_scene_arguments", "build_parser", "main", "scene_and_camera", "settings_from_args"]
@@ -76,13 +77,9 @@ sys.modules[__name__].__class__ = _Face
 def _terminate_as_exception() -> None:
     """SIGTERM raises :class:`~obscurances.errors.Terminated` from now on (issue 23: it ended
     the process with -15 in most phases and with 130 'interrupted' while writing)."""
-
-    def handler(signum, frame):
-        raise Terminated
-
     if threading.current_thread() is threading.main_thread():
         with contextlib.suppress(ValueError, OSError):
-            signal.signal(signal.SIGTERM, handler)
+            signal.signal(signal.SIGTERM, raise_terminated)
 
 
 def _ignore(signum: int) -> None:
