@@ -120,7 +120,15 @@ def build() -> str:
         f"  and {_constant('HOST_BYTES_PER_PIXEL')} on a GPU (`benchmarks/api_memory.py` "
         "measures the software figure), against free memory, the container's limit and",
         "  `ulimit -v`; textures are read at most "
-        f"{_constant('TEXTURE_MAX_SIDE', 'loaders')} pixels a side.",
+        f"{_constant('TEXTURE_MAX_SIDE', 'loaders')} pixels a side and counted at "
+        f"{_constant('TEXTURE_BYTES_PER_TEXEL')} bytes a texel (their upload and mipmaps:",
+        "  `benchmarks/reliability_bounds.py` measures it, `docs/bench/reliability_bounds.json`).",
+        "- Bounds checked before any work: `reference --spp` at most "
+        f"{_constant('MAX_SPP', 'trace')}, `render`/`animate --frames` at most "
+        f"{_constant('MAX_FRAMES', 'video')},",
+        f"  a model's coordinates at most {_constant('MAX_COORDINATE', 'loaders'):g} and its "
+        f"diagonal at least {_constant('MIN_DIAGONAL', 'loaders'):g} (docs/algorithm.md,",
+        "  'The scale a scene may have').",
         "",
     ]
     return "\n".join(lines)
