@@ -4,6 +4,8 @@ files (pass, shader, twin, test, sharing a stem) and nothing else.
 * every :class:`Estimator` member has an entry and every entry a member;
 * an entry's pass lives in ``passes/STEM.py``, its shader is ``shaders/STEM.frag``, its twin is
   ``twins/STEM.py``'s function STEM, and a test compares the GPU with that twin;
+* the peers' report (``benchmarks/peers.py``: docs/bench/peer_quality.json) has a row for it
+  on each of its nine scenes;
 * no module of the package names it outside its own files, the registry, and the settings
   that declare it (its :class:`Estimator` member, the knobs whose ``applies`` list it): the
   renderer draws a band through the registry, by no name.
@@ -11,6 +13,7 @@ files (pass, shader, twin, test, sharing a stem) and nothing else.
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -22,6 +25,7 @@ from obscurances.settings import Estimator
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "obscurances"
 TESTS = ROOT / "tests"
+REPORT = ROOT / "docs" / "bench" / "peer_quality.json"
 SETTINGS_FILES = {PACKAGE / "settings" / n for n in ("fields.py", "bands.py", "options.py")}
 # Older names that stay, each with its reason.
 KNOWN = {("paper", PACKAGE / "settings" / "uniforms.py"): "BandConstants' default estimator"}
@@ -60,6 +64,14 @@ def test_entry_has_a_test_against_its_twin(name):
         if f"twins.{e.stem}(" in (text := p.read_text(encoding="utf-8")) and f'"{name}"' in text
     ]
     assert callers, f"no test compares estimator {name} with twins.{e.stem}"
+
+
+def test_every_entry_has_a_row_in_the_peers_report():
+    data = json.loads(REPORT.read_text(encoding="utf-8"))
+    assert len(data["scenes"]) == 9
+    for scene, rows in data["scenes"].items():
+        ours = {r["estimator"] for r in rows["methods"] if r.get("estimator")}
+        assert set(ESTIMATORS) <= ours, f"{scene}: no row for {sorted(set(ESTIMATORS) - ours)}"
 
 
 def _package_sources():
