@@ -879,4 +879,3 @@ def test_error_view_says_when_the_camera_has_left_the_reference(tmp_path):
     orbited = Camera((3.0, 0.4, 0.3), (0.0, 0.0, 0.0))
     text = reference_stats(None, reference, reference.size, orbited)
     assert "the camera has left the reference's view" in text
-
