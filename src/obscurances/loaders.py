@@ -33,6 +33,7 @@ import numpy as np
 from . import builtin
 from .color import srgb_to_linear
 from .errors import ModelError, Terminated, TextureWarning, display, raise_terminated
+from .model_bytes import check_model_bytes
 from .scene import MeshPart, Scene
 from .texture_files import DECODE_BYTES, MAX_SIDE, unusable_textures
 from .texture_files import POLICIES as TEXTURE_POLICIES
@@ -120,10 +121,7 @@ def load_model(path: str | os.PathLike, textures: str = "error") -> Scene:
             f"model file '{display(p)}' is empty ({len(data)} bytes): it contains no triangles",
             f"pass a {fmt} file with a triangle mesh, or re-export it",
         )
-    if ext == ".obj":
-        _check_obj_indices(data, p)
-    if ext == ".stl":
-        _check_stl_count(data, p)
+    check_model_bytes(data, p, ext)
     unusable = unusable_textures(data, p, ext, textures)
     try:
         with interrupts_kept():
@@ -224,36 +222,6 @@ def _check_reachable(p: Path) -> None:
         ) from None
     except OSError:
         return  # reported by the checks that follow
-
-
-_OBJ_ZERO_INDEX = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t/])[+]?0+(?=[/ \t\r\n]|$)")
-
-
-def _check_obj_indices(data: bytes, p: Path) -> None:
-    """OBJ counts vertices from 1; trimesh reads an index 0 as the last vertex, silently."""
-    m = _OBJ_ZERO_INDEX.search(data)
-    if m:
-        line = data.count(b"\n", 0, m.start()) + 1
-        raise ModelError(
-            f"model file '{display(p)}' line {line}: a face refers to vertex 0",
-            "OBJ counts vertices from 1 (or from -1 backwards); fix the exporter or the file",
-        )
-
-
-def _check_stl_count(data: bytes, p: Path) -> None:
-    """A binary STL (not starting with 'solid', the ASCII form's keyword) is an 80-byte header,
-    a little-endian uint32 triangle count and 50 bytes a triangle; trimesh reads a file that
-    declares more than it holds as no triangles at all."""
-    if data[:5].lower() == b"solid" or len(data) < 84:
-        return
-    declared = int.from_bytes(data[80:84], "little")
-    holds = (len(data) - 84) // 50
-    if declared > holds:
-        raise ModelError(
-            f"model file '{display(p)}' declares {declared:,} triangles but holds "
-            f"{holds:,} ({len(data):,} bytes; a binary STL takes 84 + 50 a triangle)",
-            "the file is cut short: copy or export it again",
-        )
 
 
 def check_geometry(scene: Scene) -> Scene:
