@@ -827,9 +827,11 @@ def test_missing_textures_warn_is_one_warning_and_an_untextured_part(tmp_path, c
 
 
 def _dataset_manifest(tmp: Path) -> None:
-    """A one-sample dataset manifest (issue 23's dataset cases, H24)."""
+    """A one-sample dataset manifest (issue 23's dataset cases, H24): its sample's file is far
+    above the full-disk cases' 20000-byte limit (a small one compresses to about that)."""
     (tmp / "m.toml").write_text(
-        "spp = 4\nsizes = ['128x96']\nholds = ['gbuffer', 'sso']\n[[models]]\nbuiltin = 'bump'\n"
+        "spp = 4\nsizes = ['256x192']\nholds = ['gbuffer', 'sso']\n"
+        "[[models]]\nbuiltin = 'cornell'\n"
     )
 
 
