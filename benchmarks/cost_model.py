@@ -34,7 +34,6 @@ re-exported here for ``bench_peers.py --write-doc``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
 import subprocess
@@ -45,26 +44,33 @@ from pathlib import Path
 from cost_memory import _proc_status, gpu_bytes
 from floors import depth_only_draw
 from performance_doc import write_doc
-from toolkit import CAMERAS, MODELS, git_state, loadavg, machine, shown, shown_command
+from toolkit import (
+    BENCH,
+    CAMERAS,
+    IMG,
+    ROOT,
+    SPONZA,
+    View,
+    figure,
+    loadavg,
+    provenance,
+    save_figure,
+    shown,
+    shown_command,
+    write_json,
+)
 
 from obscurances.parsing import parse_size
 from obscurances.timing import medians, summary, wall_ms, warm_up
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-INTERIOR = {  # the README's interior camera (toolkit.CAMERAS, the one camera table)
-    "eye": list(CAMERAS["sponza"].eye),
-    "target": list(CAMERAS["sponza"].target),
-    "fov": CAMERAS["sponza"].fov,
-}
 SIZES = ((400, 300), (800, 600), (1280, 720), (1920, 1080))
 TRIANGLES = (100_000, 400_000, 1_600_000)
 PROBE = (8, 6)
 TRIANGLE_SIZE = (800, 600)
 TARGET_FPS = 15.0  # issue 4, target 1
 TARGET_RATIO = 10.0  # issue 4, target 3
-COST_JSON = ROOT / "docs" / "bench" / "cost_model.json"
-PLOT = ROOT / "docs" / "img" / "perf_cost_model.png"
+COST_JSON = BENCH / "cost_model.json"
+PLOT = IMG / "perf_cost_model.png"
 
 
 def _sizes(text: str) -> tuple[tuple[int, int], ...]:
@@ -81,7 +87,11 @@ def _ints(text: str) -> tuple[int, ...]:
 def scene_specs(args) -> dict[str, dict]:
     specs = {"default": {"kind": "builtin", "name": "default", "triangles": None, "camera": None}}
     if args.model and Path(args.model).exists():
-        specs["sponza"] = {"kind": "model", "path": shown(args.model), "camera": INTERIOR}
+        specs["sponza"] = {
+            "kind": "model",
+            "path": shown(args.model),
+            "camera": CAMERAS["sponza"]._asdict(),
+        }
     for n in args.triangles:
         specs[f"city_{n}"] = {"kind": "builtin", "name": "city", "triangles": n, "camera": None}
     return specs
@@ -97,50 +107,24 @@ def load(spec: dict):
 
 
 def camera_for(spec: dict, scene, size):
-    from obscurances import Camera
     from obscurances.api import frame_camera
 
-    c = spec["camera"]
-    cam = Camera(c["eye"], c["target"], fov=c["fov"]) if c else frame_camera(scene, size)
-    return cam.with_clip_planes(scene.bounds)
+    if spec["camera"]:  # a View's fields (the README camera of toolkit.CAMERAS)
+        return View(**spec["camera"]).camera(scene.bounds)
+    return frame_camera(scene, size).with_clip_planes(scene.bounds)
+
+
+def _case(scene: str, size, sweep: str, camera_size, tag: str = "") -> dict:
+    return {"id": f"{scene}@{tag}{size[0]}x{size[1]}", "scene": scene, "size": size,
+            "sweep": sweep, "camera_size": camera_size}  # fmt: skip
 
 
 def cases(args, specs) -> list[dict]:
-    out = []
-    for s in ("default", "sponza"):
-        if s in specs:
-            for size in args.sizes:
-                out.append(
-                    {
-                        "id": f"{s}@{size[0]}x{size[1]}",
-                        "scene": s,
-                        "size": size,
-                        "sweep": "resolution",
-                        "camera_size": size,
-                    }
-                )
-    for n in args.triangles:
-        s = f"city_{n}"
-        out.append(
-            {
-                "id": f"{s}@{TRIANGLE_SIZE[0]}x{TRIANGLE_SIZE[1]}",
-                "scene": s,
-                "size": TRIANGLE_SIZE,
-                "sweep": "triangles",
-                "camera_size": TRIANGLE_SIZE,
-            }
-        )
-    for s in specs:
-        out.append(
-            {
-                "id": f"{s}@probe{PROBE[0]}x{PROBE[1]}",
-                "scene": s,
-                "size": PROBE,
-                "sweep": "probe",
-                "camera_size": TRIANGLE_SIZE,
-            }
-        )
-    return out
+    """The resolution sweep (default, Sponza), the triangle sweep (city) and a probe per scene."""
+    out = [_case(s, z, "resolution", z) for s in ("default", "sponza") if s in specs
+           for z in args.sizes]  # fmt: skip
+    out += [_case(f"city_{n}", TRIANGLE_SIZE, "triangles", TRIANGLE_SIZE) for n in args.triangles]
+    return out + [_case(s, PROBE, "probe", TRIANGLE_SIZE, "probe") for s in specs]
 
 
 def memory_case(case_json: str) -> None:
@@ -175,15 +159,15 @@ def run_memory(case: dict, spec: dict) -> dict:
 
 
 def run_bench(model: Path, frames: int) -> dict:
-    flags = [
-        "--eye",
-        ",".join(f"{v:g}" for v in INTERIOR["eye"]),
-        "--target",
-        ",".join(f"{v:g}" for v in INTERIOR["target"]),
-        "--fov",
-        f"{INTERIOR['fov']:g}",
+    cmd = [
+        "obscurances",
+        "bench",
+        str(model),
+        *CAMERAS["sponza"].flags(),
+        "--frames",
+        str(frames),
+        "--json",
     ]
-    cmd = ["obscurances", "bench", str(model), *flags, "--frames", str(frames), "--json"]
     p = subprocess.run(
         [sys.executable, "-m", "obscurances", *cmd[1:]],
         capture_output=True,
@@ -208,21 +192,20 @@ def fit_line(xs, ys) -> tuple[float, float]:
 
 
 def _head(args) -> dict:
-    return {
-        "what": "ms per pass: medians of Renderer.render(timing=True).timings_ms (wall clock per "
+    head = provenance(
+        what="ms per pass: medians of Renderer.render(timing=True).timings_ms (wall clock per "
         "pass closed by ctx.finish()), interleaved over all cases",
-        "command": " ".join(["python", *sys.argv]),
-        "started": datetime.datetime.now().isoformat(timespec="seconds"),
-        "machine": {**machine(), "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS")},
-        "rounds": args.rounds,
-        "frames_per_round": args.frames,
-        "warmup_s": args.warmup,
-        "probe_size": list(PROBE),
-        "targets": {"fps": TARGET_FPS, "ratio": TARGET_RATIO},
-        "scenes": {},
-        "cases": {},
-        "git": git_state(),
-    }
+        rounds=args.rounds,
+        frames_per_round=args.frames,
+        warmup_s=args.warmup,
+        probe_size=list(PROBE),
+        targets={"fps": TARGET_FPS, "ratio": TARGET_RATIO},
+        scenes={},
+        cases={},
+    )
+    head["started"] = head.pop("date")  # the key performance_doc.py reads
+    head["machine"]["LP_NUM_THREADS"] = os.environ.get("LP_NUM_THREADS")
+    return head
 
 
 def _load_scenes(specs: dict, result: dict) -> tuple[dict, dict]:
@@ -404,10 +387,7 @@ def run(args) -> dict:
 
 # ------------------------------------------------------------------------------------------------
 def plot(result: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import colormaps
 
     groups = [("default", "resolution"), ("sponza", "resolution"), (None, "triangles")]
     groups = [
@@ -419,9 +399,9 @@ def plot(result: dict, path: Path) -> None:
         )
     ]
     probes = {e["scene"]: e for e in result["cases"].values() if e["sweep"] == "probe"}
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 4.4))
-    axes = [axes] if len(groups) == 1 else list(axes)
-    colors = plt.get_cmap("tab20").colors
+    fig = figure(5.2 * len(groups), 4.4, dpi=110)
+    axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    colors = colormaps["tab20"].colors
     for ax, (scene, sweep) in zip(axes, groups, strict=True):
         rows = [
             e
@@ -464,10 +444,7 @@ def plot(result: dict, path: Path) -> None:
     fig.suptitle(
         f"obscurances cost model on {result['gl_renderer']}, default settings", fontsize=10
     )
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -478,7 +455,7 @@ def parse_args(argv=None):
     p.add_argument("--warmup", type=float, default=1.0)
     p.add_argument("--sizes", type=_sizes, default=SIZES)
     p.add_argument("--triangles", type=_ints, default=TRIANGLES)
-    p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
+    p.add_argument("--model", type=Path, default=SPONZA)
     p.add_argument("--json", type=Path, default=COST_JSON)
     p.add_argument("--plot", type=Path, default=PLOT)
     p.add_argument("--no-memory", action="store_true")
@@ -499,8 +476,7 @@ def main(argv=None) -> int:
         write_doc()
         return 0
     result = run(args)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(result, indent=1) + "\n")
+    write_json(args.json, result)
     plot(result, args.plot)
     for cid, e in result["cases"].items():
         print(

@@ -28,21 +28,27 @@ copy it into a folder that ``.git/info/exclude`` ignores, name that folder in th
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import subprocess
 import sys
 from pathlib import Path
 
-from toolkit import CAMERAS, MODELS, git_state, loadavg, machine, shown, shown_command
+from toolkit import (
+    BENCH,
+    CAMERAS,
+    ROOT,
+    SPONZA,
+    finished,
+    provenance,
+    shown,
+    shown_command,
+    write_json,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-INTERIOR = tuple(CAMERAS["sponza"].flags())  # the README camera (the one camera table)
 SIZES = ("800x600", "1920x1080", "3840x2160")
 TARGET_FPS = 1000.0  # issue 4, target 5, at 800x600
-OUT = ROOT / "docs" / "bench" / "gpu_targets.json"
-FLOORS_OUT = ROOT / "docs" / "bench" / "floors_gpu.json"
+OUT = BENCH / "gpu_targets.json"
+FLOORS_OUT = BENCH / "floors_gpu.json"
 
 
 def run_suite() -> dict:
@@ -55,7 +61,7 @@ def run_suite() -> dict:
 
 
 def run_bench(model: str, size: str, frames: int, warmup: float) -> dict:
-    camera = INTERIOR if Path(model).suffix else ()
+    camera = CAMERAS["sponza"].flags() if Path(model).suffix else []  # the README camera
     cmd = [
         sys.executable, "-m", "obscurances", "bench", model, *camera, "--size", size,
         "--frames", str(frames), "--warmup", f"{warmup:g}", "--timer", "gpu", "--json",
@@ -81,23 +87,20 @@ def run_floors(model: str, out: Path) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--suite", action="store_true", help="run the test suite first")
-    p.add_argument("--model", default=str(DEFAULT_MODEL), help="model path or built-in scene")
+    p.add_argument("--model", default=str(SPONZA), help="model path or built-in scene")
     p.add_argument("--sizes", default=",".join(SIZES))
     p.add_argument("--frames", type=int, default=200)
     p.add_argument("--warmup", type=float, default=2.0)
     p.add_argument("--json", type=Path, default=OUT)
     p.add_argument("--floors-json", type=Path, default=FLOORS_OUT)
     args = p.parse_args(argv)
-    result = {
-        "what": "the suite, obscurances bench --timer gpu per size and floors.py --timer gpu "
+    result = provenance(
+        what="the suite, obscurances bench --timer gpu per size and floors.py --timer gpu "
         "(issues 4 and 21)",
-        "command": " ".join(["python", *[shown(a) if "/" in a else a for a in sys.argv]]),
-        "started": datetime.datetime.now().isoformat(timespec="seconds"),
-        "machine": machine(),
-        "git": git_state(),
-        "target_fps_800x600": TARGET_FPS,
-        "cases": [],
-    }
+        target_fps_800x600=TARGET_FPS,
+        cases=[],
+    )
+    result["started"] = result.pop("date")  # the key performance_doc.py reads
     if args.suite:
         result["suite"] = run_suite()
         print(f"gpu_targets: suite: {result['suite']['summary']}", file=sys.stderr)
@@ -119,9 +122,7 @@ def main(argv=None) -> int:
     if Path(args.model).suffix:
         result["floors"] = run_floors(args.model, args.floors_json)
         print(f"gpu_targets: floors: {result['floors']['printed']}", file=sys.stderr)
-    result["machine"]["loadavg_end"] = loadavg()
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(result, indent=1) + "\n")
+    write_json(args.json, finished(result))
     print(f"gpu_targets: wrote {shown(args.json)}", file=sys.stderr)
     return 0
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from toolkit import md_table
+
 TRIANGLE_SIZE = (800, 600)  # cost_model.py's size of the triangle sweep and the vertex probes
 
 
@@ -55,45 +57,32 @@ def _peers_tables(peers: dict) -> list[str]:
             f"({', '.join(_f(v) for v in cam['target'])}), vertical fov {_f(cam['fov'])}°, "
             f"near/far {cam['near']:.4g} / {cam['far']:.4g}.",
             "",
-            "| tool | median ms [min–max] | fps | ratio to obscurances, median [min–max] |",
-            "|---|---|---|---|",
         ]
-        for name, e in per_tool.items():
-            if "median_ms" not in e:
-                continue
-            ratio = (
-                f"**{_f(e['ratio_median'], 2)}x** [{_f(e['ratio_min'], 2)}–{_f(e['ratio_max'], 2)}]"
-                if "ratio_median" in e
-                else "1 (reference)"
-            )
-            L.append(
-                f"| {name} | {_f(e['median_ms'])} [{_f(e['min_ms'])}–{_f(e['max_ms'])}] | "
-                f"{_f(e['fps'], 2)} | {ratio} |"
-            )
-        L.append("")
+        rows = [
+            [name, f"{_f(e['median_ms'])} [{_f(e['min_ms'])}–{_f(e['max_ms'])}]",
+             _f(e["fps"], 2), _ratio(e)]
+            for name, e in per_tool.items() if "median_ms" in e
+        ]  # fmt: skip
+        head = "tool | median ms [min–max] | fps | ratio to obscurances, median [min–max]"
+        L += [*md_table(head, rows, "llll"), ""]
     return L
+
+
+def _ratio(e: dict) -> str:
+    if "ratio_median" not in e:
+        return "1 (reference)"
+    return f"**{_f(e['ratio_median'], 2)}x** [{_f(e['ratio_min'], 2)}–{_f(e['ratio_max'], 2)}]"
 
 
 def _peers_tools(peers: dict) -> list[str]:
-    L = []
-    L += [
-        "### What each tool ran",
-        "",
-        "| tool | versions | GL_RENDERER / GL_VERSION | frame |",
-        "|---|---|---|---|",
-    ]
-    for name, info in peers["tools"].items():
-        vers = ", ".join(
-            f"{k} {info[k]}"
-            for k in ("obscurances", "moderngl", "pyvista", "vtk", "panda3d")
-            if k in info
-        )
-        L.append(
-            f"| {name} | {vers} | {info.get('gl_renderer')} / {info.get('gl_version')} | "
-            f"`{info.get('frame')}` |"
-        )
-    L.append("")
-    return L
+    keys = ("obscurances", "moderngl", "pyvista", "vtk", "panda3d")
+    rows = [
+        [name, ", ".join(f"{k} {info[k]}" for k in keys if k in info),
+         f"{info.get('gl_renderer')} / {info.get('gl_version')}", f"`{info.get('frame')}`"]
+        for name, info in peers["tools"].items()
+    ]  # fmt: skip
+    head = "tool | versions | GL_RENDERER / GL_VERSION | frame"
+    return ["### What each tool ran", "", *md_table(head, rows, "llll"), ""]
 
 
 def _peers_notes(peers: dict) -> list[str]:
@@ -147,29 +136,21 @@ def peers_section(peers: dict) -> list[str]:
 
 def _case_table(cost: dict) -> list[str]:
     """ms per pass, frame, fps and memory of every full-size case, as a Markdown table."""
-    L = [
-        "| case | triangles | "
-        + " | ".join(cost["passes"])
-        + " | frame ms [min–max] | fps | peak RSS MiB | GPU-side MiB |",
-        "|---|---|" + "---|" * len(cost["passes"]) + "---|---|---|---|",
-    ]
+    rows = []
     for cid, e in cost["cases"].items():
         if e["sweep"] == "probe":
             continue
         mem = e.get("memory", {})
         hwm = mem.get("memory", {}).get("after_render", {}).get("VmHWM_kib")
         gpu = mem.get("gpu_bytes", {}).get("total")
-        L.append(
-            f"| {cid} | {e['triangles']:,} | "
-            + " | ".join(_f(e["pass_ms_median"][p]) for p in cost["passes"])
-            + f" | {_f(e['frame_ms_median'])} [{_f(e['frame_ms_min'])}–"
-            f"{_f(e['frame_ms_max'])}] | {_f(e['fps'], 2)} | "
-            + (f"{_f(hwm / 1024)}" if hwm else "–")
-            + " | "
-            + (f"{_mib(gpu)}" if gpu else "–")
-            + " |"
-        )
-    return L
+        rows.append(
+            [cid, f"{e['triangles']:,}", *(_f(e["pass_ms_median"][p]) for p in cost["passes"]),
+             f"{_f(e['frame_ms_median'])} [{_f(e['frame_ms_min'])}–{_f(e['frame_ms_max'])}]",
+             _f(e["fps"], 2), _f(hwm / 1024) if hwm else "–", _mib(gpu) if gpu else "–"]
+        )  # fmt: skip
+    head = ["case", "triangles", *cost["passes"]]
+    head += ["frame ms [min–max]", "fps", "peak RSS MiB", "GPU-side MiB"]
+    return md_table(head, rows, "l" * len(head))
 
 
 def _cost_intro(cost: dict) -> list[str]:
@@ -213,23 +194,17 @@ def _memory_table(cost: dict) -> list[str]:
             "passes' targets), and the RSS peak (VmHWM, MiB) of the fresh process after "
             "import / after loading the scene / after rendering:",
             "",
-            "| case | " + " | ".join(owners) + " | VmHWM import / load / render |",
-            "|---|" + "---|" * (len(owners) + 1),
         ]
-    for cid, e in cost["cases"].items():
-        g = e.get("memory", {}).get("gpu_bytes")
-        m = e.get("memory", {}).get("memory")
-        if not g or not m:
-            continue
-        L.append(
-            f"| {cid} | "
-            + " | ".join(_mib(g.get(k, 0)) for k in owners)
-            + " | "
-            + " / ".join(
-                _f(m[k]["VmHWM_kib"] / 1024) for k in ("after_import", "after_load", "after_render")
-            )
-            + " |"
-        )
+    stages = ("after_import", "after_load", "after_render")
+    rows = [
+        [cid, *(_mib(g.get(k, 0)) for k in owners),
+         " / ".join(_f(m[k]["VmHWM_kib"] / 1024) for k in stages)]
+        for cid, e in cost["cases"].items()
+        if (g := e.get("memory", {}).get("gpu_bytes")) and (m := e.get("memory", {}).get("memory"))
+    ]  # fmt: skip
+    if owners:
+        head = ["case", *owners, "VmHWM import / load / render"]
+        L += md_table(head, rows, "l" * len(head))
     return L
 
 
@@ -249,20 +224,17 @@ def _probe_table(cost: dict) -> list[str]:
             "aspect ratio, same frustum), which leaves vertex processing, primitive set-up and "
             "per-draw overhead (almost no pixels):",
             "",
-            f"| scene | triangles | G-buffer at {cost['probe_size'][0]}x{cost['probe_size'][1]} "
-            "ms | compared with | its G-buffer ms | probe share |",
-            "|---|---|---|---|---|---|",
         ]
+        rows = []
         for e in probes:
-            f = full.get(e["scene"])
-            g = e["pass_ms_median"]["gbuffer"]
-            if f:
-                G = f["pass_ms_median"]["gbuffer"]
-                L.append(
-                    f"| {e['scene']} | {e['triangles']:,} | {_f(g)} | "
-                    f"{next(k for k, v in cost['cases'].items() if v is f)} | {_f(G)} | "
-                    f"{_f(100 * g / G, 0)} % |"
-                )
+            if f := full.get(e["scene"]):
+                g, G = e["pass_ms_median"]["gbuffer"], f["pass_ms_median"]["gbuffer"]
+                fid = next(k for k, v in cost["cases"].items() if v is f)
+                rows.append([e["scene"], f"{e['triangles']:,}", _f(g), fid, _f(G),
+                             f"{_f(100 * g / G, 0)} %"])  # fmt: skip
+        size = f"{cost['probe_size'][0]}x{cost['probe_size'][1]}"
+        head = f"scene | triangles | G-buffer at {size} ms | compared with | its G-buffer ms"
+        L += md_table(f"{head} | probe share", rows, "l" * 6)
     return L
 
 
@@ -275,19 +247,14 @@ def _fit_table(cost: dict) -> list[str]:
             "Least-squares fit over the resolution sweep, per pass: ms = fixed + "
             "per-megapixel x megapixels:",
             "",
-            "| scene | " + " | ".join([*cost["passes"], "frame"]) + " |",
-            "|---|" + "---|" * (len(cost["passes"]) + 1),
         ]
-        for s in ("default", "sponza"):
-            if s in fits:
-                L.append(
-                    f"| {s} | "
-                    + " | ".join(
-                        f"{_f(fits[s][p]['fixed_ms'])} + {_f(fits[s][p]['ms_per_megapixel'])}/MP"
-                        for p in [*cost["passes"], "frame"]
-                    )
-                    + " |"
-                )
+        cols = [*cost["passes"], "frame"]
+        rows = [
+            [s, *(f"{_f(fits[s][p]['fixed_ms'])} + {_f(fits[s][p]['ms_per_megapixel'])}/MP"
+                  for p in cols)]
+            for s in ("default", "sponza") if s in fits
+        ]  # fmt: skip
+        L += md_table(["scene", *cols], rows, "l" * (len(cols) + 1))
     return L
 
 
