@@ -514,7 +514,7 @@ CASES: list[Case] = [
     # issue 23, item 3: memory and bounds
     Case("api-gbuffer-oversize", 3, "compute_obscurances(position of 200000x200000 pixels)",
          _own(position=np.broadcast_to(np.array([0.0, 0.0, -1.0]), (200_000, 200_000, 3))),
-         "give a smaller size", issue=23),
+         "image size 200000x200000 is outside", issue=23),
     Case("texture-memory", 3, "a scene holding a 200000x200000 texture, rendered at 64x48",
          _textured_scene_memory, "of it for its textures", issue=23),
     Case("reference-spp-huge", 3, "reference --spp 1000000000",

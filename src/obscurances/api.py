@@ -257,7 +257,7 @@ def render_scene(
     camera = (camera or frame_camera(scene, size)).with_clip_planes(scene.bounds)
     with _renderer(renderer) as r:
         r.check_size(size)
-        check_memory(size, is_software(r.ctx))
+        check_memory(size, is_software(r.ctx), scene)  # its textures too
         r.set_scene(scene)
         r.render(camera, settings, size, timing=timing)
         return r.read_maps(settings)
@@ -308,26 +308,24 @@ def compute_obscurances(
     :class:`~obscurances.renderer.Maps`; its ``view`` is the identity.
     """
     settings = _check_settings(settings)
-    _check_size_before_copy(position if depth is None else depth)
-    if depth is not None:
-        position, normal, albedo, mask = _depth_gbuffer(
-            depth, depth_kind, projection, position, normal, albedo, mask
-        )
-    for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
-        if a is None or projection is None:
-            missing = name if a is None else "projection"
-            raise SettingsError(
-                f"{missing} is missing",
-                "pass position, normal, albedo and projection, or depth= and projection",
-            )
-    position, normal, albedo, projection, mask = _checked_gbuffer(
-        position, normal, albedo, projection, mask
-    )
-    h, w = mask.shape
-    diagonal = _checked_diagonal(diagonal, position, mask, settings)
-    safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
     with _renderer(renderer) as r:
-        check_memory((w, h), is_software(r.ctx))
+        _check_size_before_copy(position if depth is None else depth, r)
+        if depth is not None:
+            position, normal, albedo, mask = _depth_gbuffer(
+                depth, depth_kind, projection, position, normal, albedo, mask
+            )
+        for name, a in (("position", position), ("normal", normal), ("albedo", albedo)):
+            if a is None or projection is None:
+                missing = name if a is None else "projection"
+                raise SettingsError(
+                    f"{missing} is missing",
+                    "pass position, normal, albedo and projection, or depth= and projection",
+                )
+        position, normal, albedo, projection, mask = _checked_gbuffer(
+            position, normal, albedo, projection, mask
+        )
+        diagonal = _checked_diagonal(diagonal, position, mask, settings)
+        safe = np.where(mask[:, :, None], position, 0.0).astype(np.float32)
         r.scene = None
         r.render_gbuffer_arrays(safe, normal, albedo, mask, projection, settings, diagonal)
         return r.read_maps(settings.resolved(diagonal))
@@ -415,17 +413,18 @@ def _checked_diagonal(
     return diagonal
 
 
-def _check_size_before_copy(array: object) -> None:
-    """An (H, W, ...) G-buffer (or depth) whose frame would not fit in memory is refused from
-    its shape, before it is converted and copied (issue 23: two oversize calls took 192 s and
-    7.4 GB before the check came)."""
+def _check_size_before_copy(array: object, renderer: Renderer) -> None:
+    """An (H, W, ...) G-buffer (or depth) larger than the GL's limit or whose frame would not
+    fit in memory is refused from its shape, before it is converted and copied (issue 23: two
+    oversize calls took 192 s and 7.4 GB before the check came)."""
     shape = getattr(array, "shape", None)
     if (
         isinstance(shape, tuple)
         and len(shape) >= 2
         and all(isinstance(n, numbers.Integral) and n > 0 for n in shape[:2])
     ):
-        check_memory((int(shape[1]), int(shape[0])), software=False)  # the smaller estimate
+        size = renderer.check_size((int(shape[1]), int(shape[0])))
+        check_memory(size, is_software(renderer.ctx))
 
 
 def _depth_gbuffer(depth, kind, projection, position, normal, albedo, mask):
