@@ -699,6 +699,9 @@ def write_report(result: dict, out: Path) -> Path:
     losses = multires_losses(result)
     multires = multires_verdicts(losses)
     choice_lines, recommended = choice_section(result, multires)
+    # The sections other scripts write into the report (benchmarks/estimators.py near the top,
+    # benchmarks/learned.py score at the end), kept across reruns.
+    kept = {name: read_section(out / "quality.md", name) for name in ("estimators", "learned")}
     lines = [
         "# Quality: SSO against a ray-traced reference",
         "",
@@ -726,8 +729,7 @@ def write_report(result: dict, out: Path) -> Path:
         "single frames vary by half their median, so differences in *ms* under about 15 % are "
         "within their noise; the error metrics are deterministic (same numbers on every run).",
         "",
-        # The section benchmarks/estimators.py wrote into the report, kept across reruns.
-        *(f"{s}\n" for s in [read_section(out / "quality.md", "estimators")] if s),
+        *([kept["estimators"], ""] if kept["estimators"] else []),
         "## The paper centre",
         "",
         *defaults_text(meta["defaults"]),
@@ -748,8 +750,11 @@ def write_report(result: dict, out: Path) -> Path:
     for est, p in sweep_plots.items():
         lines += [f"![sweeps around the {est} centre]({p})", ""]
     lines += scene_sections(result)
+    text = "\n".join(lines).rstrip("\n") + "\n"
+    if kept["learned"]:
+        text += f"\n{kept['learned']}\n"
     path = out / "quality.md"
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(text)
     write_verdicts(meta, losses, multires, recommended, out / SUMMARY_NAME)
     return path
 
