@@ -39,7 +39,7 @@ ENGINES = ("auto", "ray", "process")
 #: ``engine="auto"`` runs in this process rather than start Ray: where starting Ray's processes
 #: and one GL context per worker costs more than a second worker saves. Measured by
 #: benchmarks/dataset_scaling.py (docs/dataset.md, "Measured scaling").
-RAY_MIN_RAYS = 450_000_000  # the crossing docs/dataset.md gives, rounded up
+RAY_MIN_RAYS = 160_000_000  # the crossing docs/dataset.md gives, rounded up
 ADDRESS_TIMEOUT_S = 3.0  # a cluster's head answers a TCP connection at once when it is there
 
 
