@@ -26,14 +26,18 @@ from pathlib import Path
 from common import size
 from toolkit import write_json
 
-CALLS = """
+# Every child's head: a /proc/self/status field in KiB.
+PRELUDE = """
 import json, sys
-from obscurances import compute_obscurances, render_scene
 
-def status(key):
+def kib(key):
     for line in open("/proc/self/status"):
         if line.startswith(key):
-            return int(line.split()[1]) / 1024
+            return int(line.split()[1])
+"""
+
+CALLS = """
+from obscurances import compute_obscurances, render_scene
 
 calls, w, h = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 marks = {}
@@ -41,19 +45,16 @@ for i in range(1, calls + 1):
     m = render_scene("plane", size=(w, h))
     compute_obscurances(m.position, m.normal, m.albedo, m.projection, mask=m.mask)
     if i in (10, calls // 2, calls):
-        marks[i] = round(status("VmRSS:"), 1)
+        marks[i] = round(kib("VmRSS:") / 1024, 1)
 print(json.dumps(marks))
 """
 
 LEAK = """
-import json, sys
 from obscurances import render_scene
 from obscurances.renderer import Renderer
 
 def rss():
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
+    return kib("VmRSS:") / 1024
 
 calls, w, h = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 kept = []
@@ -66,14 +67,12 @@ print(json.dumps((rss() - start) / (calls - 5)))
 """
 
 FRAME = """
-import json, sys, tempfile
+import tempfile
 from obscurances import render_scene
 from obscurances.output import write_outputs
 
 def status(key):
-    for line in open("/proc/self/status"):
-        if line.startswith(key):
-            return int(line.split()[1]) * 1024
+    return kib(key) * 1024
 
 side = int(sys.argv[1])
 rss0, vm0 = status("VmHWM:"), status("VmPeak:")
@@ -86,7 +85,7 @@ print(json.dumps([status("VmHWM:") - rss0, status("VmPeak:") - vm0]))
 
 def _run(code: str, *args: object) -> object:
     out = subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(code), *map(str, args)],
+        [sys.executable, "-c", textwrap.dedent(PRELUDE + code), *map(str, args)],
         capture_output=True,
         text=True,
         check=True,
