@@ -1,7 +1,7 @@
 """obscurances dataset --format webdataset (issue 24, item 1): tar shards that hold the NPZ
 samples' arrays, read by the webdataset package and Ray Data in a process that cannot import
 obscurances, held back by a failed sample, resumed after SIGKILL to the bytes of a clean run;
-and the files' mode (issue 23). The two-Ray-worker check of the shards is in test_dataset.py,
+and the files' mode (issue 23). The two-Ray-worker check of the shards is in test_dataset_ray.py,
 beside the other Ray tests (one Ray session for them all).
 """
 
