@@ -149,6 +149,7 @@ class Viewer:
         self.ref_stats = ""
         self._last_time = None
         self._frame_no = 0
+        self._drawn: tuple | None = None  # the last drawn frame's _still_key
         try:
             self._open()
         except BaseException:
@@ -421,6 +422,9 @@ class Viewer:
             self.renderer.set_scene(self.scene)
             camera = self.cam.camera(self.scene.bounds)
             self.camera_used = camera
+            if self._still_key(camera, size) == self._drawn and self._converged():
+                return True  # a still view: the last frame's maps are this one's
+            self._drawn = None  # until this frame is drawn
             self.renderer.render(camera, self.settings, size, timing=True)
         except ObscuranceError as exc:
             self.fail(str(exc), "render")
@@ -430,11 +434,26 @@ class Viewer:
             return False
         if self.error_source == "render":
             self.error = ""
+        self._drawn = self._still_key(camera, size)  # the G-buffer's generation as drawn
         self.pass_ms = dict(self.renderer.timings_ms)
         self.frame_ms.append(sum(self.pass_ms.values()))
         if self.view_mode.needs_reference and self._frame_no % 15 == 1:
             self.ref_stats = reference_stats(self.renderer, self.reference, size, camera)
         return True
+
+    def _still_key(self, camera, size: tuple[int, int]) -> tuple:
+        """What a frame is drawn from: renderer (F5 makes another), scene and its generation,
+        camera matrices, settings, size. Equal keys, equal maps: a still view is not redrawn
+        (the window is, every frame, panel and all)."""
+        matrices = (camera.view().tobytes(), camera.projection(size[0] / size[1]).tobytes())
+        generation = self.renderer.gbuffer.generation
+        return (self.renderer, self.scene, generation, matrices, self.settings, tuple(size))
+
+    def _converged(self) -> bool:
+        """A frame is final; with temporal accumulation, once its history holds the
+        ``temporal_frames`` frames the setting caps it at."""
+        s = self.settings
+        return not s.temporal or self.renderer.frame >= s.temporal_frames - 1
 
     def _read_window(self, size: tuple[int, int]) -> np.ndarray:
         w, h = size
