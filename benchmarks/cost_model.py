@@ -145,38 +145,29 @@ def memory_case(case_json: str) -> None:
     print(json.dumps({"memory": mem, "gpu_bytes": gpu_bytes(r), "triangles": scene.triangle_count}))
 
 
+def _child(words: list[str], timeout: float, whole: bool = False) -> tuple[dict | None, str]:
+    """A child process's stdout as JSON (its last line; all of it where ``whole``), or None and
+    its stderr (the last line; all of it where ``whole``)."""
+    p = subprocess.run([sys.executable, *words], capture_output=True, text=True, timeout=timeout)
+    if p.returncode != 0:
+        last = (p.stderr.strip().splitlines() or [f"rc {p.returncode}"])[-1]
+        return None, p.stderr.strip() if whole else last
+    return json.loads(p.stdout if whole else p.stdout.strip().splitlines()[-1]), ""
+
+
 def run_memory(case: dict, spec: dict) -> dict:
     arg = json.dumps({"spec": spec, "size": case["size"], "camera_size": case["camera_size"]})
-    p = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--memory-case", arg],
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-    if p.returncode != 0:
-        return {"error": p.stderr.strip().splitlines()[-1:] or [f"rc {p.returncode}"]}
-    return json.loads(p.stdout.strip().splitlines()[-1])
+    out, err = _child([str(Path(__file__).resolve()), "--memory-case", arg], 900)
+    return {"error": [err]} if out is None else out
 
 
 def run_bench(model: Path, frames: int) -> dict:
-    cmd = [
-        "obscurances",
-        "bench",
-        str(model),
-        *CAMERAS["sponza"].flags(),
-        "--frames",
-        str(frames),
-        "--json",
-    ]
-    p = subprocess.run(
-        [sys.executable, "-m", "obscurances", *cmd[1:]],
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    if p.returncode != 0:
-        return {"command": shown_command(cmd), "error": p.stderr.strip()}
-    return {"command": shown_command(cmd), "result": json.loads(p.stdout), "loadavg_end": loadavg()}
+    flags = [str(model), *CAMERAS["sponza"].flags(), "--frames", str(frames), "--json"]
+    out, err = _child(["-m", "obscurances", "bench", *flags], 1800, whole=True)
+    head = {"command": shown_command(["obscurances", "bench", *flags])}
+    if out is None:
+        return {**head, "error": err}
+    return {**head, "result": out, "loadavg_end": loadavg()}
 
 
 FLOOR_CASE = "sponza@800x600"
