@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -262,10 +263,21 @@ def test_the_reference_and_error_modes_show_the_reference(scene, maps):
         expected = map8(other.obscurance, other.mask)[..., 0][covered].astype(int)
         assert np.abs(shown - expected).mean() < MEAN_TOL
         assert {"sso", "reference", "error"} <= {m["key"] for m in v.modes}
-        assert v.readout["note"] == ""
+        # the window's numbers of SSO (the default) against the reference (mid dmax 0.3), read
+        # from the frame's texture: maps.npz's obscurance agrees to 1e-3
+        error = maps.obscurance[covered].astype(np.float64) - other.obscurance[covered]
+        note = v.readout["note"]
+        assert note.startswith("SSO - reference: mean |error| "), note
+        stated = [float(x) for x in re.findall(r"[-+]?\d+\.\d+", note)]
+        expected_stats = [np.abs(error).mean(), np.sqrt((error**2).mean()), error.mean()]
+        assert np.allclose(stated, expected_stats, atol=1e-3), (stated, expected_stats)
+        assert error.mean() > 0.01  # the reference reaches further: darker
         v.orbit(40, 0)
         v.wait()
-        assert "moved off the reference" in v.readout["note"]
+        assert "moved off the reference's view" in v.readout["note"]
+        v.mode = "final"
+        v.wait()
+        assert "moved off the reference's view" in v.readout["note"]
     finally:
         v.close()
 

@@ -29,7 +29,7 @@ from ..scene import Scene
 from ..settings import SSOSettings
 from ..viewer.controls import ViewCamera, camera_from_matrices
 from ..viewer.modes import VIEW_MODES, ViewMode, check_mode, view_mode
-from ..viewer.reference import _same_view
+from ..viewer.reference import _same_view, reference_stats
 
 #: How long :meth:`LiveSession.wait` waits for a frame by default, seconds.
 WAIT_S = 120.0
@@ -61,6 +61,8 @@ class Frame:
     camera, settings, mode : what it was rendered with.
     timings_ms : milliseconds per pass of the renderer (``Renderer.timings_ms``, wall clock).
     frame_ms : wall time of the whole frame: render, display pass and read-back.
+    reference_stats : in a compare mode, the frame's obscurance against the reference as the
+        window states it (``viewer.reference.reference_stats``), or why there are no numbers.
     """
 
     image: np.ndarray
@@ -70,6 +72,7 @@ class Frame:
     mode: str
     timings_ms: dict[str, float]
     frame_ms: float
+    reference_stats: str = ""
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,8 @@ class ReferenceFrame:
                 "pass a maps.npz or reference.npz written by obscurances, or a Reference",
             )
         self.obscurance = obs.astype(np.float32)
+        mask = np.asarray(arrays.get("mask", np.zeros(0)))
+        self.mask = mask.astype(bool) if mask.shape == obs.shape else np.ones(obs.shape, bool)
         self.view = _matrix(arrays.get("view"))
         self.projection = _matrix(arrays.get("projection"))
 
@@ -315,6 +320,12 @@ class LiveSession:
         t0 = time.perf_counter()
         reference = self.reference.obscurance if self.reference is not None else None
         image, timings = gl.draw(req, reference)
+        stats = ""
+        if req.mode.needs_reference and self.reference is not None:
+            if self.reference.same_view(req.camera):
+                stats = "SSO - reference: " + reference_stats(gl.renderer, self.reference, req.size)
+            else:
+                stats = "the camera moved off the reference's view: no error numbers"
         return Frame(
             image=image,
             version=req.version,
@@ -323,6 +334,7 @@ class LiveSession:
             mode=req.mode.key,
             timings_ms=timings,
             frame_ms=(time.perf_counter() - t0) * 1e3,
+            reference_stats=stats,
         )
 
 

@@ -222,10 +222,10 @@ class Viewer(anywidget.AnyWidget):
             self.settings_version = self._session.version
 
     def _on_frame(self, frame: Frame) -> None:
-        note = ""
+        note = frame.reference_stats
         ref = self._reference
-        if ref is not None and not ref.same_view(frame.camera):
-            note = "the camera moved off the reference's: the compare views compare different views"
+        if not note and ref is not None and not ref.same_view(frame.camera):
+            note = "the camera moved off the reference's view: the compare views would differ"
         passes = {k: round(v, 2) for k, v in frame.timings_ms.items()}
         h, w = frame.image.shape[:2]
         with self._sending():
