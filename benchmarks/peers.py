@@ -476,6 +476,29 @@ def run_scene(name: str, args, display) -> dict:
     }
 
 
+def retime(data: dict, args) -> None:
+    """Our rows' frame times again, ``args.retime`` rounds interleaved (the scores stay): a
+    longer measurement where a loaded machine made the first one noisy. The Python peers keep
+    the times of the full run (their workers are not restarted)."""
+    from toolkit import interleaved_frames
+
+    from obscurances import Renderer, SSOSettings
+
+    for name, rec in data["scenes"].items():
+        scene, camera = load(name, args.models, args.size)
+        renderer = Renderer()
+        renderer.set_scene(scene)
+        configs = {r["method"]: r["settings"] for r in estimator_rows()}
+        configs[AO_ROW] = SSOSettings(transfer="ao")
+        ms = interleaved_frames(renderer, camera, configs, args.size, args.retime, frames=2)
+        renderer.release()
+        for r in rec["methods"]:
+            if r["method"] in ms:
+                r["frame_ms"], r["frame_rounds"] = ms[r["method"]], args.retime
+        log(f"{name}: {len(ms)} configurations retimed over {args.retime} rounds")
+    data["retimed"] = {"rounds": args.retime, **provenance()}
+
+
 # ================================================================================ report
 def _mae(r: dict, kind: str = "scene") -> float:
     return r[kind]["mae"]
@@ -520,6 +543,18 @@ def _defaults(scenes: dict, peer: str) -> str:
             if r["method"] == f"{peer} (defaults)":
                 return ", ".join(f"{k} {v}" for k, v in r["params"].items())
     return "not recorded"
+
+
+def _rounds(data: dict) -> str:
+    again = data.get("retimed")
+    text = f"{data['rounds']} rounds of 2 frames"
+    if again:
+        text = (
+            f"ours retimed over {again['rounds']} rounds of 2 frames ({again['date']}, load "
+            f"average {again['machine']['loadavg_start'][0]} at its start), the Python peers' "
+            f"from the full run's {data['rounds']} rounds"
+        )
+    return text
 
 
 def _f(x, digits: int = 3) -> str:
@@ -585,8 +620,9 @@ def report(data: dict) -> list[str]:
         "direction inside an interior, black where any single radius sees light; that row's "
         "time is our whole frame). Frame times: medians of "
         "whole frames drawn interleaved round by round with every other configuration on this "
-        "machine (2-core llvmpipe; the Python peers' in their own processes); *cost* is the "
-        "ratio to our default on the same scene. Every sweep point is in the JSON.",
+        "machine (2-core llvmpipe; the Python peers' in their own processes), "
+        f"{_rounds(data)}; *cost* is the ratio to our default on the same scene. Every sweep "
+        "point is in the JSON.",
         "",
         "## The bars",
         "",
@@ -602,6 +638,19 @@ def report(data: dict) -> list[str]:
         "the bar: at most one scene per peer.",
         "",
         *md_table(["peer", "scenes", "which", "bar"], rows, "lrll"),
+        "",
+    ]
+    same = []
+    for scene, rec in scenes.items():
+        by = {r["method"]: r for r in rec["methods"]}
+        a, b = by[DEFAULT]["frame_ms"], by[AO_ROW]["frame_ms"]
+        same.append([scene, _f(a, 1), _f(b, 1), f"{b / a:.2f}"])
+    lines += [
+        "How far to trust a time: our default and the same frame at `--transfer ao` do the "
+        "same work (only the transfer's constant differs), timed as two configurations of the "
+        "same interleaved run.",
+        "",
+        *md_table(["scene", "default ms", "same frame at transfer ao, ms", "ratio"], same),
         "",
     ]
     lines += ["## PyVista and Panda3D against the reference (mid band, transfer ao)", ""]
@@ -772,12 +821,13 @@ def main(argv=None) -> int:
     ap.add_argument("--peer-python", type=Path, default=DEFAULT_PEER_PYTHON)
     ap.add_argument("--no-python-peers", dest="python_peers", action="store_false")
     ap.add_argument("--report-only", action="store_true", help="rewrite the doc from the JSON")
+    ap.add_argument("--retime", type=int, default=0, help="time our rows again over N rounds")
     ap.add_argument("--json", type=Path, default=JSON)
     args = ap.parse_args(argv)
     if args.worker:
         _serve(WORKERS[args.worker])
         return 0
-    if not args.report_only:
+    if not (args.report_only or args.retime):
         xvfb, display, why = start_xvfb() if args.python_peers else (None, None, None)
         if why:
             log(f"Panda3D will not run: {why}")
@@ -796,6 +846,9 @@ def main(argv=None) -> int:
         data["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
         write_json(args.json, finished(data), indent=None, digits=4)  # 71 rows a scene
     data = read_json(args.json)
+    if args.retime:
+        retime(data, args)
+        write_json(args.json, finished(data), indent=None, digits=4)
     plot(data, FIGURE)
     DOC.write_text("\n".join(report(data)) + "\n")
     log(f"wrote {DOC.relative_to(ROOT)} and {FIGURE.relative_to(ROOT)}")
