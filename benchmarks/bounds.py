@@ -50,7 +50,7 @@ from pathlib import Path
 
 import common
 import numpy as np
-from toolkit import ROOT, git_state, loadavg, md_table, read_json, write_json
+from toolkit import ROOT, loadavg, md_table, read_json, write_json
 
 from obscurances import Camera, Renderer
 from obscurances.compare import map_metrics
@@ -667,16 +667,7 @@ def main(argv=None) -> int:
         print(f"bounds: wrote {report} from {json_path}")
         return 0
     renderer = Renderer()
-    meta = {
-        "command": " ".join(["python benchmarks/bounds.py", *(argv or sys.argv[1:])]),
-        "date": datetime.datetime.now().isoformat(timespec="minutes"),
-        "git": git_state(),
-        "loadavg_start": loadavg(),
-        "size": list(args.size),
-        "spp": args.spp,
-        "seed": 1,
-        "gl_renderer": renderer.ctx.info["GL_RENDERER"],
-    }
+    meta = {**common.record_head(renderer), "size": list(args.size), "spp": args.spp, "seed": 1}
     result = {"meta": meta, "scenes": []}
     for name in args.scenes:
         result["scenes"].append(run_scene(name, args, renderer))

@@ -9,11 +9,14 @@ other (quality.py alone imports quality_temporal.py, for its section). The scrip
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
+import platform
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit import CAMERAS, ROOT, View, interleaved
+from toolkit import CAMERAS, ROOT, View, git_state, interleaved, loadavg, shown_command
 from toolkit import MODELS as MODELS_DIR
 
 from obscurances import Renderer, SSOSettings
@@ -23,6 +26,23 @@ from obscurances.parsing import parse_size as size  # --size WxH, the one parser
 from obscurances.settings import BANDS
 
 __all__ = ["MODELS_DIR", "ROOT"]  # and the names below; the report machinery is in toolkit.py
+
+
+# ---------------------------------------------------------------------------------- records
+def record_head(renderer: Renderer | None = None) -> dict:
+    """The head of a quality record (quality.py, quality_temporal.py, bounds.py), as their
+    reports print it: the command, the date to the minute, the machine in one line, the git
+    state, the load at the start and, with ``renderer``, its GL_RENDERER."""
+    head = {
+        "command": shown_command(),
+        "date": datetime.datetime.now().isoformat(timespec="minutes"),
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}",
+        "git": git_state(),
+        "loadavg_start": loadavg(),
+    }
+    return head if renderer is None else {**head, "gl_renderer": renderer.ctx.info["GL_RENDERER"]}
+
 
 # ---------------------------------------------------------------------------------- scenes
 BUILTIN = ("default", "wall", "city", "cornell")

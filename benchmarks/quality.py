@@ -58,12 +58,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import enum
 import itertools
 import json
-import os
-import platform
 import shutil
 import sys
 import tempfile
@@ -83,7 +80,7 @@ from common import (
 )
 from quality_record import FILTER_TRY, METRIC_MAPS
 from quality_report import write_report
-from toolkit import git_state, loadavg, log, log_to, palette_png, read_json, write_json
+from toolkit import loadavg, log, log_to, palette_png, read_json, write_json
 
 from obscurances import Renderer, SSOSettings
 from obscurances.compare import compare_maps, write_figures
@@ -540,13 +537,7 @@ def main(argv=None) -> int:
     renderer = Renderer()
     started = time.perf_counter()
     meta = {
-        "command": " ".join(["python benchmarks/quality.py", *(argv or sys.argv[1:])]),
-        "date": datetime.datetime.now().isoformat(timespec="minutes"),
-        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, "
-        f"Python {platform.python_version()}",
-        "gl_renderer": renderer.ctx.info["GL_RENDERER"],
-        "git": git_state(),
-        "loadavg_start": loadavg(),
+        **common.record_head(renderer),
         **{k: list(v) if isinstance(v, tuple) else v for k, v in vars(args).items() if k in RUN},
         "angle_sets": None if args.no_angle_sets else ANGLE_SETS,
         "converged_samples": args.converged_samples,

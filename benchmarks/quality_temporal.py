@@ -41,10 +41,7 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
-import datetime
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -52,7 +49,7 @@ from pathlib import Path
 import common
 import numpy as np
 from quality_temporal_report import GHOST_WINDOWS, section
-from toolkit import git_state, log, read_json, shown_command, write_json
+from toolkit import log, read_json, write_json
 
 from obscurances import Renderer, SSOSettings
 from obscurances.animation import FixedBoundsScene, Still, animation_for
@@ -629,13 +626,9 @@ def main(argv=None) -> int:
     if args.report_only:
         result = read_json(args.out / JSON_FILE)
     else:
+        head = common.record_head()  # at the start: the load before the run
         result = run(Renderer(), args, log=log)
-        result["meta"].update(
-            command=shown_command(),
-            date=datetime.datetime.now().isoformat(timespec="minutes"),
-            machine=f"{platform.machine()}, {os.cpu_count()} CPUs",
-            git=git_state(),
-        )
+        result["meta"].update(head)
         if args.out is not None:  # the numbers first, whatever follows
             write_json(args.out / JSON_FILE, result, indent=None)
     text = "\n".join(section(result)) + "\n"
