@@ -10,7 +10,7 @@ from pathlib import Path
 
 import quality_temporal_report
 from common import FILTER_MIN_GAIN, MULTIRES_MAX_LOSS, ms_text
-from quality_choice import alternative_versus, choice_section
+from quality_choice import alternative_versus, choice_section, versus
 from quality_record import (
     METRIC_MAPS,
     band_cost,
@@ -553,6 +553,44 @@ def main_grid_section(result: dict) -> list[str]:
     ]
 
 
+def _pattern_table(meta: dict, recs: list[dict], est: str) -> list[str]:
+    """The sample patterns around the ``est`` centre, per scene, and against it
+    (:func:`quality_choice.versus`: better / worse beyond the seed spread)."""
+    rows = []
+    for pat in meta["patterns"]:
+        pick = lambda rec, pat=pat: one(rec, "pattern", center=est, value=pat)  # noqa: E731
+        cells = [f"{mae_ssim(r['metrics']['obscurance'])} / {ms_text(r)}" for r in map(pick, recs)]
+        v = versus(recs, est, pick)
+        rows.append([pat, *cells, f"{v['wins']} / {v['losses']}"])
+    return [
+        "Sample pattern: combined MAE / SSIM / ms per scene; scenes better / worse than the "
+        "centre beyond the seed spread:",
+        "",
+        *md_table(["pattern", *(r["scene"] for r in recs), "better / worse"], rows),
+        "",
+    ]
+
+
+def _angle_table(meta: dict, recs: list[dict], est: str, b: str) -> list[str]:
+    """Band ``b``'s limit angles around the ``est`` centre: band and combined MAE per scene,
+    and both relative to the centre (:func:`quality_choice.versus`'s geometric mean)."""
+    angles = sorted({t["value"] for rec in recs for t, _ in find(rec, "angle", center=est, band=b)})
+    rows = []
+    for a in angles:
+        pick = lambda rec, a=a: one(rec, "angle", center=est, band=b, value=a)  # noqa: E731
+        cells = [f"{fmt(metric(r, 'mae', b))} / {fmt(metric(r))}" for r in map(pick, recs)]
+        rel_b, rel_o = versus(recs, est, pick, map_name=b), versus(recs, est, pick)
+        mark = " (default)" if a == meta["defaults"]["bands"][b]["angle"] else ""
+        rows.append([f"{a:g}°{mark}", *cells, fmt(rel_b["ratio"], 3), fmt(rel_o["ratio"], 3)])
+    return [
+        f"Limit angle of the {b} band: {b} band MAE / combined MAE per scene; then both "
+        "relative to the centre (geometric mean over the scenes):",
+        "",
+        *md_table(["angle", *(r["scene"] for r in recs), f"{b} rel.", "combined rel."], rows),
+        "",
+    ]
+
+
 def sweep_section(result: dict) -> list[str]:
     meta = result["meta"]
     recs = [r for r in result["scenes"] if r.get("sweeps")]
@@ -569,54 +607,8 @@ def sweep_section(result: dict) -> list[str]:
         "",
     ]
     for est in meta["sweep_estimators"]:
-        lines += [f"### Centre: estimator `{est}`", ""]
-        # Patterns.
-        rows = []
-        for pat in meta["patterns"]:
-            cells, wins, losses = [], 0, 0
-            for rec in recs:
-                r = one(rec, "pattern", center=est, value=pat)
-                c = one(rec, "centre", center=est)
-                dlt = metric(r) - metric(c)
-                sp = seed_spread(rec, est) or 0.0
-                wins += dlt < -sp
-                losses += dlt > sp
-                cells.append(f"{mae_ssim(r['metrics']['obscurance'])} / {ms_text(r)}")
-            rows.append([pat, *cells, f"{wins} / {losses}"])
-        lines += [
-            "Sample pattern: combined MAE / SSIM / ms per scene; scenes better / worse than the "
-            "centre beyond the seed spread:",
-            "",
-            *md_table(["pattern", *(r["scene"] for r in recs), "better / worse"], rows),
-            "",
-        ]
-        # Angles.
-        for b in BANDS:
-            angles = sorted(
-                {t["value"] for rec in recs for t, _ in find(rec, "angle", center=est, band=b)}
-            )
-            rows = []
-            for a in angles:
-                cells, rel_b, rel_o = [], [], []
-                for rec in recs:
-                    r = one(rec, "angle", center=est, band=b, value=a)
-                    c = one(rec, "centre", center=est)
-                    cells.append(f"{fmt(metric(r, 'mae', b))} / {fmt(metric(r))}")
-                    rel_b.append(metric(r, "mae", b) / metric(c, "mae", b))
-                    rel_o.append(metric(r) / metric(c))
-                mark = " (default)" if a == meta["defaults"]["bands"][b]["angle"] else ""
-                rows.append(
-                    [f"{a:g}°{mark}", *cells, fmt(geomean(rel_b), 3), fmt(geomean(rel_o), 3)]
-                )
-            lines += [
-                f"Limit angle of the {b} band: {b} band MAE / combined MAE per scene; then both "
-                "relative to the centre (geometric mean over the scenes):",
-                "",
-                *md_table(
-                    ["angle", *(r["scene"] for r in recs), f"{b} rel.", "combined rel."], rows
-                ),
-                "",
-            ]
+        lines += [f"### Centre: estimator `{est}`", "", *_pattern_table(meta, recs, est)]
+        lines += [line for b in BANDS for line in _angle_table(meta, recs, est, b)]
     return lines
 
 
