@@ -85,4 +85,4 @@ def test_gpu_timer_times_the_same_passes(renderer):
         assert renderer.timings_ms.keys() == wall.keys()
         assert all(v >= 0 for v in renderer.timings_ms.values())
     with pytest.raises(SettingsError):
-        renderer.render(camera, SSOSettings(), (64, 48), timing=True, timer="cpu")
+        renderer.render(camera, SSOSettings(), (64, 48), timing=True, timer="bogus")

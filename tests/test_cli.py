@@ -23,7 +23,7 @@ from obscurances.cli import main
 from obscurances.errors import EXIT_USER_ERROR, ObscuranceError
 from obscurances.output import write_outputs
 from obscurances.renderer import PASS_NAMES, Maps
-from obscurances.settings import SSOSettings
+from obscurances.settings import LowSource, SSOSettings
 
 # The passes the default settings run: filters only where a band's radius is not 0, the history
 # blend only with temporal accumulation on.
@@ -33,6 +33,8 @@ DEFAULT_PASSES = tuple(
     for p in PASS_NAMES
     if not (p.endswith("_filter") and _D.band(p[: -len("_filter")]).filter_radius == 0)
     and not (p.endswith("_temporal") and not _D.temporal)
+    and not (p == "low_near" and _D.voxel_near == 0)
+    and not (p == "voxelize" and _D.low_source == LowSource.SCREEN)
 )
 
 W, H = 96, 72

@@ -15,10 +15,12 @@ Tolerances, and why:
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
-from obscurances import render_scene
+from obscurances import SSOSettings, render_scene
 from obscurances.camera import Camera
 from obscurances.errors import SettingsError
 from obscurances.gbuffer_from_depth import flat_normals, gbuffer_from_depth, positions_from_depth
@@ -179,7 +181,10 @@ def test_compute_obscurances_takes_a_depth_buffer(renderer):
 
     maps = render_scene("cornell", size=SIZE, renderer=renderer)
     depth = _gl_depth(renderer, maps.mask.shape)
-    settings = maps.settings  # a frame's settings string is taken back as they were
+    # A frame's settings string is taken back as it was, but for its low band's source: the
+    # frame drew it from the scene's voxel grid, which a G-buffer alone does not have (asking
+    # for it is an error), so the arrays' frames draw it from the screen.
+    settings = SSOSettings.from_dict(json.loads(maps.settings)).replace(low_source="screen")
     own = compute_obscurances(
         maps.position, maps.normal, maps.albedo, maps.projection, settings,
         mask=maps.mask, renderer=renderer,

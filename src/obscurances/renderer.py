@@ -64,6 +64,8 @@ from .timing import PassClock, check_frames
 PASS_NAMES: tuple[str, ...] = (
     "gbuffer",
     "downsample",
+    "low_near",  # the low band's near field from the screen, with --voxel-near above 0
+    "voxelize",  # the grid's update: parts that moved (nothing for a still scene)
     "low",
     "mid",
     "high",
