@@ -493,33 +493,23 @@ def _grid_band_lines(meta: dict, recs: list[dict]) -> list[str]:
     d = meta["defaults"]
     lines: list[str] = []
     comb0 = d["combine"] if d["combine"] in meta["combines"] else meta["combines"][0]
+    most = max(meta["samples"])
     for est in meta["estimators"]:
         rows = []
+        grid = lambda rec, n, est=est: one(rec, "grid", estimator=est, combine=comb0, samples=n)  # noqa: E731
         for b in BANDS:
             for n in meta["samples"]:
-                vals = [one(rec, "grid", estimator=est, combine=comb0, samples=n) for rec in recs]
-                rel = [
-                    metric(v, "mae", b)
-                    / metric(
-                        one(
-                            rec, "grid", estimator=est, combine=comb0, samples=max(meta["samples"])
-                        ),
-                        "mae",
-                        b,
-                    )
-                    for v, rec in zip(vals, recs, strict=True)
-                ]
-                ms = [filtered_band_cost(v, b) for v in vals if "pass_ms" in v]
-                row = [b, str(n), fmt(statistics.mean(metric(v, "mae", b) for v in vals))]
-                row += [fmt(geomean(rel), 3)]
-                row += [fmt(statistics.mean(metric(v, "ssim", b) for v in vals), 3)]
-                row += [fmt(statistics.mean(metric(v, "bias", b) for v in vals))]
-                row += [fmt(statistics.median(ms), 2) if ms else "–"]
-                rows.append(row)
+                runs = [grid(rec, n) for rec in recs]
+                rel = [metric(grid(r, n), "mae", b) / metric(grid(r, most), "mae", b) for r in recs]
+                mean = {k: statistics.mean(metric(v, k, b) for v in runs) for k in ("mae", "ssim")}
+                mean["bias"] = statistics.mean(metric(v, "bias", b) for v in runs)
+                ms = [filtered_band_cost(v, b) for v in runs if "pass_ms" in v]
+                row = [b, str(n), fmt(mean["mae"]), fmt(geomean(rel), 3), fmt(mean["ssim"], 3)]
+                rows.append([*row, fmt(mean["bias"]), fmt(statistics.median(ms), 2) if ms else "–"])
         lines += [
             f"Per band, estimator `{est}` (band map against the traced band; filters and "
             "resolutions at their defaults): mean MAE over the scenes, MAE relative to the "
-            f"grid's largest count ({max(meta['samples'])}, geometric mean), mean SSIM, mean "
+            f"grid's largest count ({most}, geometric mean), mean SSIM, mean "
             "bias, and the band's pass + filter ms (fastest frame, median over the scenes):",
             "",
             *md_table(
