@@ -355,7 +355,9 @@ class Viewer:
             if final:
                 captured = image
                 break
-        if self.frames is not None and self.error:  # scripted: no black screenshot, no exit 0
+        # Scripted: no black or stale screenshot with exit 0. A failed F5 is the one error that
+        # leaves the window right (it keeps the previous shaders, as documented), so it is not one.
+        if self.frames is not None and self.error and self.error_source != "reload":
             raise ObscuranceError(f"view {self.error}", "nothing was written; fix what it names")
         if self.screenshot is not None:
             if captured is None:
@@ -481,7 +483,7 @@ class Viewer:
             views = self.view_pass.reloaded()
         except Exception as exc:
             new.release()
-            self.fail(f"shader reload failed, kept the previous shaders: {short(exc)}")
+            self.fail(f"shader reload failed, kept the previous shaders: {short(exc)}", "reload")
             return
         try:
             new.set_scene(self.scene)
@@ -489,7 +491,7 @@ class Viewer:
         except Exception as exc:
             new.release()
             views.clear()
-            self.fail(f"shader reload failed, kept the previous shaders: {short(exc)}")
+            self.fail(f"shader reload failed, kept the previous shaders: {short(exc)}", "reload")
             return
         self.renderer.release()
         self.renderer = new
