@@ -7,7 +7,7 @@ from __future__ import annotations
 import statistics
 
 import common
-from quality_record import at_cost, multiplier_text
+from quality_record import at_cost, metric, multiplier_text
 from toolkit import fmt, mae_ssim, md_table, pct
 
 from obscurances.settings import BANDS, Pattern
@@ -43,10 +43,6 @@ def _default(rec: dict) -> dict:
     return _runs(rec, "default")[0]
 
 
-def _m(run: dict | None, name: str = "mae", map_name: str = "obscurance") -> float | None:
-    return None if run is None else run["metrics"][map_name][name]
-
-
 def _mae_ssim(run: dict | None) -> str:
     """A run's combined obscurance as a "MAE / SSIM" cell."""
     return mae_ssim(None if run is None else run["metrics"]["obscurance"])
@@ -70,8 +66,8 @@ def equal_time(rec: dict) -> dict | None:
     if on is None or "frame_ms_min" not in on or len(unf) < 2:
         return None
     curve = [(r["multiplier"], r) for r in unf]
-    eq = at_cost(curve, _cost, _cost(on), lambda r: {"mae": _m(r), "ssim": _m(r, "ssim")})
-    gain = 1.0 - _m(on) / eq["budget"]["mae"]
+    eq = at_cost(curve, _cost, _cost(on), lambda r: {"mae": metric(r), "ssim": metric(r, "ssim")})
+    gain = 1.0 - metric(on) / eq["budget"]["mae"]
     return {
         "temporal": on,
         "multiplier": eq["x"],
@@ -79,7 +75,7 @@ def equal_time(rec: dict) -> dict | None:
         "interp": eq["interp"],
         "budget": eq["budget"],
         "gain": gain,
-        "met": gain >= common.FILTER_MIN_GAIN and _m(on, "ssim") > eq["budget"]["ssim"],
+        "met": gain >= common.FILTER_MIN_GAIN and metric(on, "ssim") > eq["budget"]["ssim"],
     }
 
 
@@ -171,9 +167,9 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
         rows.append(
             [
                 rec["scene"],
-                fmt(_m(unf, "mae", "obscurance_rgb")),
-                fmt(_m(dft, "mae", "obscurance_rgb")),
-                fmt(_m(t, "mae", "obscurance_rgb")),
+                fmt(metric(unf, "mae", "obscurance_rgb")),
+                fmt(metric(dft, "mae", "obscurance_rgb")),
+                fmt(metric(t, "mae", "obscurance_rgb")),
                 fmt(unf["distance_to_converged"]),
                 fmt(dft["distance_to_converged"]),
                 *(
@@ -474,8 +470,10 @@ def _drift(recs, cap) -> dict | None:
         "mae": _median(r["vs_single_mean"]["mae"] for _, r, _ in pairs),
         "bias": bias,
         "drifts": abs(bias) > DRIFT_TOL,
-        "vs_own_limit": _median(_rel(_m(r), _m(lim)) for _, r, lim in pairs),
-        "limit_vs_default": _median(_rel(_m(lim), _m(_default(rec))) for rec, _, lim in pairs),
+        "vs_own_limit": _median(_rel(metric(r), metric(lim)) for _, r, lim in pairs),
+        "limit_vs_default": _median(
+            _rel(metric(lim), metric(_default(rec))) for rec, _, lim in pairs
+        ),
     }
 
 
@@ -483,13 +481,13 @@ def _accumulation_verdict(meta: dict, recs: list[dict], eqs: list, cap: int, dri
     """Accumulation at equal frame time, against the unfiltered and the default frame."""
     met = [eq["met"] for _, eq in eqs]
     unf_d = [_unfiltered_at(rec, 1.0)["distance_to_converged"] for rec, _ in eqs]
-    unf_mae = [_m(_unfiltered_at(rec, 1.0)) for rec, _ in eqs]
+    unf_mae = [metric(_unfiltered_at(rec, 1.0)) for rec, _ in eqs]
     t_d = [eq["temporal"]["distance_to_converged"] for _, eq in eqs]
-    vs_default = [_rel(_m(eq["temporal"]), _m(_default(rec))) for rec, eq in eqs]
+    vs_default = [_rel(metric(eq["temporal"]), metric(_default(rec))) for rec, eq in eqs]
     share = _median(d / e for d, e in zip(unf_d, unf_mae, strict=True) if e > 0)
     change = _median(_rel(a, b) for a, b in zip(t_d, unf_d, strict=True))
     cost = _median(_rel(_cost(eq["temporal"]), _cost(_default(rec))) for rec, eq in eqs)
-    ssim_up = sum(_m(eq["temporal"], "ssim") > eq["budget"]["ssim"] for _, eq in eqs)
+    ssim_up = sum(metric(eq["temporal"], "ssim") > eq["budget"]["ssim"] for _, eq in eqs)
     gain = _median(eq["gain"] for _, eq in eqs)
     text = (
         f"**Accumulation at equal frame time.** After {cap} frames the aim holds on "
