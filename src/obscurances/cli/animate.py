@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     animation = animation_from_args(args)
     renderer = Renderer()
     renderer.check_size(args.size)
-    check_memory(args.size, is_software(renderer.ctx))
+    check_memory(args.size, is_software(renderer.ctx), animation.base)  # its textures too
     started = time.perf_counter()
     count = args.frames if args.frames is not None else max(1, round(animation.period * args.fps))
     path = write_animation(
