@@ -23,7 +23,7 @@ from obscurances.loaders import load_scene
 from obscurances.passes import read_gbuffer, read_texture
 from obscurances.scene import MeshPart, Scene
 from obscurances.settings import SSOSettings, near_constants, voxel_grid
-from obscurances.twins.voxelize import voxel_counts
+from obscurances.twins.voxelize import voxel_colours, voxel_counts
 
 from .conftest import assert_images_close
 
@@ -100,6 +100,52 @@ def test_voxelize_matches_reference(renderer, name, resolution):
     albedo = gpu[..., :3][both]
     tol = 2.0 * np.sqrt(np.maximum(albedo, 1e-4)) / 255.0 + 1e-3
     assert (albedo**2 >= lo[both] - tol).all() and (albedo**2 <= hi[both] + tol).all()
+    # And exactly the twin's: the largest packed code of the cell's triangles (imageAtomicMax),
+    # wherever the GPU counted the twin's triangles (the same set: it never counts one more).
+    codes, textured = voxel_colours(scene, grid)
+    same = (counts == twin) & (twin > 0) & ~textured
+    assert same.sum() >= 0.97 * occupied.sum()
+    gpu_codes = renderer.voxelizer.read_codes()
+    wrong = same & (gpu_codes != codes)
+    assert not wrong.any(), f"{wrong.sum()} of {same.sum()} cells' colours differ from the twin"
+    assert len(np.unique(codes[counts > 1])) > 1, "the shared cells have one colour: no test"
+
+
+def test_the_grid_and_the_maps_are_the_same_bits_on_every_run(renderer):
+    """The grid is a function of the scene alone: the default scene (9022 triangles of 10
+    colours, a vertex-coloured part among them, many sharing cells across dominant axes, so
+    that llvmpipe's threads draw them in varying order) made afresh four times, three in one
+    renderer (``invalidate``) and once in a fresh one, gives the same colours and counts in
+    every cell and the same low_rgb, obscurance_rgb and final, bit for bit. With an imageStore
+    (the last writer's colour) about 200 of the 128-cell grid's cells differed between runs."""
+    scene = make("default")
+    settings = SSOSettings(voxel_resolution=128).validate()
+    size = (96, 72)
+    camera = auto_camera(scene.bounds, aspect=size[0] / size[1]).with_clip_planes(scene.bounds)
+
+    def run(r):
+        r.set_scene(scene)
+        r.voxelizer.invalidate()
+        r.render(camera, settings, size)
+        assert r.voxelizer.triangles_added == sum(len(p.faces) for p in scene.parts)
+        m = r.read_maps(settings)
+        grid = r.voxelizer.read(), r.voxelizer.read_counts().copy()
+        return grid, (m.low_rgb, m.obscurance_rgb, m.final)
+
+    first_grid, first_maps = run(renderer)
+    assert (first_grid[1] > 1).sum() > 1000, "too few shared cells to test the order"
+    fresh = Renderer(renderer.ctx)
+    try:
+        runs = [run(renderer), run(renderer), run(fresh), run(renderer)]
+    finally:
+        fresh.release()
+    for i, (grid, maps) in enumerate(runs):
+        differ = (grid[0] != first_grid[0]).any(axis=-1)
+        assert not differ.any(), f"run {i + 1}: {differ.sum()} cells' colours differ"
+        np.testing.assert_array_equal(grid[1], first_grid[1], f"run {i + 1}: counts")
+        names = ("low_rgb", "obscurance_rgb", "final")
+        for name, a, b in zip(names, maps, first_maps, strict=True):
+            np.testing.assert_array_equal(a, b, f"run {i + 1}: {name}")
 
 
 @pytest.mark.parametrize(

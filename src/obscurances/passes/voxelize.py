@@ -16,6 +16,10 @@ from .gbuffer import GBufferPass, _GpuPart
 
 # Image units of voxelize.frag (its layout bindings): the occupancy counts and the colours.
 COUNT_UNIT, COLOUR_UNIT = 0, 1
+# GL_R32UI: the colours' RGBA8 texture is bound to voxelize.frag in this format (the same 32 bits
+# a texel: OpenGL 4.5 core, section 8.26, "compatible by size"), for imageAtomicMax; the trace and
+# the viewer read it as RGBA8.
+GL_R32UI = 0x8236
 
 
 class VoxelizePass:
@@ -24,7 +28,9 @@ class VoxelizePass:
 
     Two 3-D textures of ``VoxelConstants.dims`` cells: :attr:`counts` (R32UI: how many of the
     scene's triangles touch the cell; occupied where > 0) and :attr:`colours` (RGBA8: rgb =
-    √albedo of the last triangle added there). The grid is made once per scene upload (the
+    √albedo of one triangle added there, the one of the largest packed code,
+    ``imageAtomicMax``: the same whatever order the rasteriser's threads draw in; a = a hash of
+    that code, ``twins.voxelize.colour_code``). The grid is made once per scene upload (the
     G-buffer pass's :attr:`~GBufferPass.generation`) and grid shape; after that, each part whose
     positions array is not the one it was voxelised with (an animation's moving part, an API
     user's changed part: the G-buffer pass writes its new positions into the same buffer) is
@@ -126,7 +132,7 @@ class VoxelizePass:
         self._fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self.counts.bind_to_image(COUNT_UNIT, read=True, write=True)
-        self.colours.bind_to_image(COLOUR_UNIT, read=False, write=True)
+        self.colours.bind_to_image(COLOUR_UNIT, read=True, write=True, format=GL_R32UI)
 
     def _old_positions(self, index: int, part: MeshPart) -> moderngl.Buffer:
         """A buffer of ``part``'s positions (those the grid holds for part ``index``): the
@@ -179,6 +185,12 @@ class VoxelizePass:
         a = a.transpose(2, 1, 0, 3).astype(np.float32) / 255.0
         a[..., 3] = self.read_counts() > 0
         return a
+
+    def read_codes(self) -> np.ndarray:
+        """(nx, ny, nz) uint32 copy of the colours' packed codes (``twins.voxelize.colour_code``:
+        r, g, b, hash bytes, r lowest; 0 where no triangle was added)."""
+        nx, ny, nz = self.colours.size
+        return np.frombuffer(self.colours.read(), "<u4").reshape(nz, ny, nx).transpose(2, 1, 0)
 
     def read_counts(self) -> np.ndarray:
         """(nx, ny, nz) uint32 copy of the counts: triangles touching each cell."""

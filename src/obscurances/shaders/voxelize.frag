@@ -2,15 +2,21 @@
 // triangle's plane crosses within the pixel is tested exactly against the triangle, and each
 // one it touches gets u_delta added to its count (imageAtomicAdd: +1 where a part is drawn, -1
 // where it is drawn at the positions it left, so overlapping parts keep their cells) and, when
-// adding, the triangle's colour (imageStore). The grid persists between frames (VoxelizePass).
+// adding, the triangle's colour (imageAtomicMax of its packed code, below). The grid persists
+// between frames (VoxelizePass).
 // Follows: Akenine-Moller, "Fast 3D Triangle-Box Overlap Testing", JGT 2001 (the separating-axis
 //   test: the box's axes, the triangle's normal, the 9 cross products of edges and axes).
 // Reads:  the triangle, its dominant axis and 2-D box (voxelize.geom, flat); u_base_color (linear
 //         RGB), vertex colours, u_texture (sRGB, decoded by the sampler) as gbuffer.frag.
-// Writes: u_counts (R32UI): triangles touching the cell; u_colours (RGBA8): rgb = sqrt of the
-//         linear albedo (a gamma-2 code, as albedo.glsl), a = 1. A cell several triangles
-//         touch keeps the colour of whichever was added last (a part removed from a cell it
-//         shares may leave its colour there: occupancy is the counts' alone).
+// Writes: u_counts (R32UI): triangles touching the cell; u_colours (the RGBA8 texture bound as
+//         R32UI, the same 4 bytes, r lowest): rgb = sqrt of the linear albedo (a gamma-2 code,
+//         as albedo.glsl), a = a hash of that rgb code (sso_colour_code). A cell several
+//         triangles touch keeps the largest code among theirs (imageAtomicMax): the same cell
+//         whatever order llvmpipe's threads draw them in (an imageStore kept whichever landed
+//         last, which varied from run to run). The hash in the top byte makes the kept colour an
+//         arbitrary one of the cell's, as the last writer was, not the bluest (the plain rgb
+//         code's largest). A part removed from a cell it shares may leave its colour there:
+//         occupancy is the counts' alone.
 // The NumPy twin is obscurances.twins.voxelize.
 
 #ifndef SSO_VERTEX_COLORS
@@ -48,7 +54,8 @@ uniform sampler2D u_texture;
 uniform vec3 u_base_color;
 uniform int u_delta;  // +1: the part drawn where it is; -1: where it was (VoxelizePass)
 layout(r32ui, binding = SSO_COUNT_UNIT) uniform uimage3D u_counts;
-layout(rgba8, binding = SSO_COLOUR_UNIT) writeonly uniform image3D u_colours;
+// The colours' RGBA8 texture bound as R32UI (VoxelizePass._bind: formats of one size class).
+layout(r32ui, binding = SSO_COLOUR_UNIT) uniform uimage3D u_colours;
 
 // The triangle (relative to the cell's centre) touches the cell [-1/2, 1/2]^3 (closed).
 bool sso_overlap(vec3 v0, vec3 v1, vec3 v2) {
@@ -79,6 +86,15 @@ bool sso_overlap(vec3 v0, vec3 v1, vec3 v2) {
 // Grid coordinates of (column u, column v, depth w) on the plane of `axis` (voxelize.geom).
 ivec3 sso_unproject(ivec3 c, int axis) {
     return axis == 0 ? c.zxy : (axis == 1 ? c.yzx : c.xyz);
+}
+
+// The packed colour of a linear albedo: bytes r, g, b = round(255 sqrt(albedo)) (packUnorm4x8,
+// GLSL 4.00 section 8.4), byte a = the top 8 bits of that 24-bit code times 2654435761 (Knuth's
+// multiplicative hash, TAOCP vol. 3, section 6.4), so that the largest packed code is no
+// particular colour's. twins.voxelize.colour_code is its twin.
+uint sso_colour_code(vec3 albedo) {
+    uint rgb = packUnorm4x8(vec4(sqrt(clamp(albedo, 0.0, 1.0)), 0.0));
+    return rgb | ((rgb * 2654435761u) >> 24) << 24;
 }
 
 vec3 sso_albedo(vec2 q) {
@@ -124,7 +140,7 @@ void main() {
     float w_lo = w0 + min(su, 0.0) + min(sv, 0.0), w_hi = w0 + max(su, 0.0) + max(sv, 0.0);
     int k0 = clamp(int(floor(w_lo)), 0, uvw.z - 1), k1 = clamp(int(floor(w_hi)), 0, uvw.z - 1);
     vec3 albedo = sso_albedo(gl_FragCoord.xy);
-    vec4 value = vec4(sqrt(clamp(albedo, 0.0, 1.0)), 1.0);
+    uint code = sso_colour_code(albedo);
     // |su|, |sv| <= 1 on the dominant axis: at most 3 cells a column; 4 leaves room for rounding.
     for (int k = k0; k <= min(k1, k0 + 3); ++k) {
         ivec3 cell = sso_unproject(ivec3(col, k), g_axis);
@@ -132,7 +148,7 @@ void main() {
         if (sso_overlap(g_v0 - centre, g_v1 - centre, g_v2 - centre)) {
             imageAtomicAdd(u_counts, cell, uint(u_delta));  // -1 wraps: modular arithmetic
             if (u_delta > 0) {
-                imageStore(u_colours, cell, value);
+                imageAtomicMax(u_colours, cell, code);  // order-free: see the header
             }
         }
     }

@@ -101,8 +101,8 @@ def voxelize(
     the exact conservative voxelisation, which the GPU reaches by rasterising each triangle,
     widened by half a cell, on its dominant axis's plane, then testing the cells of each column
     that the triangle's plane crosses. Returns ``occupied`` (nx, ny, nz) bool and, per cell, the
-    least and largest albedo (nx, ny, nz, 3) of the triangles touching it: the GPU keeps the
-    colour of whichever was added last, a value between the two.
+    least and largest albedo (nx, ny, nz, 3) of the triangles touching it: the GPU keeps one of
+    their colours, a value between the two (which one: :func:`voxel_colours`).
     """
     dims = np.asarray(v.shape)
     g, keep = _grid_units(triangles, v)
@@ -129,3 +129,80 @@ def voxel_counts(triangles: np.ndarray, v: VoxelConstants, chunk: int = 1 << 20)
     for c, _tri in _touches(g, dims, chunk):
         np.add.at(counts, (c[:, 0], c[:, 1], c[:, 2]), 1)
     return counts
+
+
+# Knuth's multiplicative hash constant (TAOCP vol. 3, section 6.4), as voxelize.frag's.
+_HASH = np.uint64(2654435761)
+
+
+def colour_code(albedo: np.ndarray) -> np.ndarray:
+    """(...,) uint32: ``voxelize.frag``'s ``sso_colour_code`` of linear ``albedo`` (..., 3):
+    bytes r, g, b (lowest first) = round(255 √albedo) (``packUnorm4x8``; llvmpipe rounds half to
+    even, as ``np.rint``), byte a = the top 8 bits of that 24-bit code × 2654435761 (mod 2³²)."""
+    q = np.sqrt(np.clip(np.asarray(albedo, F32), F32(0.0), F32(1.0)))
+    b = np.rint(q * F32(255.0)).astype(np.uint32)
+    rgb = (b[..., 0] | (b[..., 1] << 8) | (b[..., 2] << 16)).astype(np.uint64)
+    key = ((rgb * _HASH) & np.uint64(0xFFFFFFFF)) >> np.uint64(24)  # GLSL's uint product wraps
+    return (rgb | (key << np.uint64(24))).astype(np.uint32)
+
+
+def _project(p: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """(K, ..., 2): points ``p`` (K, ..., 3) on the plane of ``axis`` (K,), as ``sso_project``
+    (``voxelize.geom``): yz, zx or xy."""
+    pick = np.array([[1, 2], [2, 0], [0, 1]])[axis]
+    return np.take_along_axis(p, pick.reshape(len(axis), *[1] * (p.ndim - 2), 2), axis=-1)
+
+
+def _fragment_albedo(g, colors, base, cell):
+    """(K, 3) float32: ``sso_albedo`` at the fragment that writes ``cell`` (K, 3) for triangles
+    ``g`` (K, 3, 3) grid units with vertex colours ``colors`` (K, 3, 3): the pixel centre of
+    the cell's column on the triangle's dominant axis, its barycentric weights clamped onto the
+    triangle and renormalised, the colours blended, times ``base`` (3,)."""
+    n = np.cross(g[:, 1] - g[:, 0], g[:, 2] - g[:, 0])
+    an = np.abs(n)
+    axis = np.where(
+        (an[:, 0] >= an[:, 1]) & (an[:, 0] >= an[:, 2]), 0, np.where(an[:, 1] >= an[:, 2], 1, 2)
+    )
+    p = _project(g, axis)
+    q = _project(cell.astype(F32), axis) + F32(0.5)
+    d1, d2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    e = q - p[:, 0]
+    area = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    b1 = (e[:, 0] * d2[:, 1] - e[:, 1] * d2[:, 0]) / area
+    b2 = (d1[:, 0] * e[:, 1] - d1[:, 1] * e[:, 0]) / area
+    w = np.maximum(np.stack([F32(1.0) - b1 - b2, b1, b2], axis=1), F32(0.0))
+    w = w / (w[:, 0] + w[:, 1] + w[:, 2])[:, None]
+    blend = w[:, 0:1] * colors[:, 0] + w[:, 1:2] * colors[:, 1] + w[:, 2:3] * colors[:, 2]
+    return (base * blend).astype(F32)
+
+
+def voxel_colours(
+    scene: Scene, v: VoxelConstants, chunk: int = 1 << 20
+) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's colours as ``voxelize.frag`` makes them for ``scene``: (nx, ny, nz) uint32
+    packed codes (:func:`colour_code`; 0 where no triangle touches; the bytes of
+    :attr:`VoxelizePass.colours` read as little-endian uint32), each cell the largest code of
+    the triangles touching it (``imageAtomicMax``: no order), and (nx, ny, nz) bool, the cells
+    a textured triangle touches (its texel there, filtered at the geometry stage's mip level,
+    is not modelled: their codes are not the GPU's). A part's colour is its base colour, times
+    its vertex colours blended at the pixel centre of the cell's column (``sso_albedo``)."""
+    dims = np.asarray(v.shape)
+    codes = np.zeros(tuple(dims), np.uint32)
+    textured = np.zeros(tuple(dims), bool)
+    for part in scene.parts:
+        g, keep = _grid_units(np.asarray(part.positions, F32)[part.faces], v)
+        base = np.asarray(part.base_color, F32)
+        colors = None
+        if part.colors is not None:
+            colors = np.asarray(part.colors, F32)[part.faces][keep]
+        for c, tri in _touches(g, dims, chunk):
+            idx = (c[:, 0], c[:, 1], c[:, 2])
+            if part.texture is not None and part.uvs is not None:
+                textured[idx] = True
+                continue
+            if colors is None:
+                code = np.broadcast_to(colour_code(base), len(tri))
+            else:
+                code = colour_code(_fragment_albedo(g[tri], colors[tri], base, c))
+            np.maximum.at(codes, idx, code)
+    return codes, textured
