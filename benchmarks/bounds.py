@@ -50,7 +50,7 @@ from pathlib import Path
 
 import common
 import numpy as np
-from toolkit import ROOT, loadavg, md_table, read_json, write_json
+from toolkit import ROOT, fmt, loadavg, md_table, read_json, write_json
 
 from obscurances import Camera, Renderer
 from obscurances.compare import map_metrics
@@ -479,10 +479,6 @@ separation (a real deep G-buffer finds it by a second rasterisation with a depth
 the first)."""
 
 
-def _f(x, digits=3) -> str:
-    return "–" if x is None else f"{x:.{digits}f}"
-
-
 def _bytes(n) -> str:
     if n is None:
         return "–"
@@ -517,7 +513,7 @@ def summary_lines(result: dict) -> list[str]:
     labels = [r["source"] for r in scenes[0]["sources"] if r["source"] != "scene"]
 
     def cell(m: dict) -> str:
-        return f"{_f(m['mae'])} / {_f(m['ssim'], 2)}"
+        return f"{fmt(m['mae'], 3)} / {fmt(m['ssim'], 2)}"
 
     rows = [
         [label, *(cell(_row(s, label)["metrics"]["obscurance"]) for s in scenes), gap]
@@ -583,22 +579,22 @@ def scene_lines(scene: dict) -> list[str]:
             cells = ["(reference)"] * 7
         else:
             comb = m["obscurance"]
-            cells = [_f(m[b]["mae"]) for b in METRICS]
-            cells += [_f(comb["ssim"]), f"{comb['bias']:+.3f}", _f(m["low"]["ssim"])]
+            cells = [fmt(m[b]["mae"], 3) for b in METRICS]
+            cells += [fmt(comb["ssim"], 3), f"{comb['bias']:+.3f}", fmt(m["low"]["ssim"], 3)]
         cells += [
             f"{r['triangles']:,}",
             f"{r['voxels']:,}" if "voxels" in r else "–",
             _bytes(r.get("gpu_bytes")),
-            _f(r["prepare_s"], 1),
-            _f(r["trace_s"], 1),
+            fmt(r["prepare_s"], 1),
+            fmt(r["trace_s"], 1),
         ]
         rows.append([r["source"], *cells])
     return [
         f"### {scene['scene']}",
         "",
         f"{scene['triangles']:,} triangles, coverage {100 * scene['coverage']:.0f} %, "
-        f"reference occlusion (mean 1 − W) low {_f(scene['occlusion']['low'])}, combined "
-        f"{_f(scene['occlusion']['obscurance'])}.",
+        f"reference occlusion (mean 1 − W) low {fmt(scene['occlusion']['low'], 3)}, combined "
+        f"{fmt(scene['occlusion']['obscurance'], 3)}.",
         "",
         *md_table(SCENE_HEADER, rows, "l" * 13),
         "",
