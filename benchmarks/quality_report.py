@@ -90,26 +90,17 @@ def plot_sweeps(result: dict, center: str, img_dir: Path) -> Path | None:
             ref = [metric(r, "mae", b) for a, r in pts if a == dflt[b]["angle"]]
             if not pts or not ref:
                 continue
-            ax.plot(
-                [a for a, _ in pts],
-                [metric(r, "mae", b) / ref[0] for _, r in pts],
-                marker="o",
-                color=col,
-                label=rec["scene"],
-            )
+            rel = [metric(r, "mae", b) / ref[0] for _, r in pts]
+            ax.plot([a for a, _ in pts], rel, marker="o", color=col, label=rec["scene"])
         eq = equal_time(rec, center)
         if eq:
             unf = sorted(
                 (t["value"], r) for t, r in find(rec, "filter", center=center) if t["value"] != "on"
             )
             base = eq["filtered"]
-            axes[3].plot(
-                [band_cost(r) / band_cost(base) for _, r in unf],
-                [metric(r) / metric(base) for _, r in unf],
-                marker="o",
-                color=col,
-                label=rec["scene"],
-            )
+            x = [band_cost(r) / band_cost(base) for _, r in unf]
+            y = [metric(r) / metric(base) for _, r in unf]
+            axes[3].plot(x, y, marker="o", color=col, label=rec["scene"])
             axes[3].plot([1.0], [1.0], marker="*", markersize=14, color=col)
     for ax, b in zip(axes[:3], BANDS, strict=True):
         ax.axvline(dflt[b]["angle"], color="gray", linewidth=0.8)
@@ -138,16 +129,10 @@ def defaults_text(d: dict) -> list[str]:
         "",
     ]
     rows = [
-        [
-            b,
-            f"{d['bands'][b]['angle']:g}°",
-            f"{d['bands'][b]['samples']}",
-            f"1/{d['bands'][b]['resolution']}",
-            f"{d['bands'][b]['filter_radius']}",
-            f"{d['bands'][b]['dmax']:g}",
-        ]
-        for b in BANDS
-    ]
+        [b, f"{k['angle']:g}°", k["samples"], f"1/{k['resolution']}", k["filter_radius"],
+         f"{k['dmax']:g}"]
+        for b, k in ((b, d["bands"][b]) for b in BANDS)
+    ]  # fmt: skip
     return lines + md_table(
         ["band", "limit angle", "samples", "resolution", "filter radius", "d_max (× diagonal)"],
         rows,
