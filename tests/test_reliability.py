@@ -835,18 +835,32 @@ def _dataset_manifest(tmp: Path) -> None:
     )
 
 
-def test_render_shows_a_progress_bar_on_a_terminal_only(tmp_path):
-    """render draws its tqdm bar on stderr when stderr is a terminal (a pty), and nothing
-    when it is a pipe (issue 23: a 6000x6000 render was silent for minutes)."""
+@pytest.mark.parametrize(
+    ("command", "shows"),
+    [
+        (["render", "plane", "--size", "32x24"], ("render: 100%", "step")),
+        (["bench", "plane", "--size", "32x24", "--frames", "3", "--warmup", "0"],
+         ("bench: 100%", "3/3", "frame")),
+    ],
+    ids=["render", "bench"],
+)  # fmt: skip
+def test_a_long_command_shows_a_progress_bar_on_a_terminal_only(tmp_path, command, shows):
+    """render and bench draw their tqdm bar on stderr when stderr is a terminal (a pty), and
+    nothing when it is a pipe (issue 23: a 6000x6000 render was silent for minutes; a bench of
+    many frames on Sponza too)."""
     import pty
 
-    argv = [sys.executable, "-m", "obscurances", "render", "plane", "--size", "32x24"]
+    argv = [sys.executable, "-m", "obscurances", *command]
     leader, follower = pty.openpty()
     import fcntl
     import termios
 
     fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # 120 columns
-    proc = subprocess.Popen([*argv, "--out", str(tmp_path / "a")], stderr=follower,
+
+    def out(name: str) -> list[str]:  # bench writes no files
+        return ["--out", str(tmp_path / name)] if command[0] == "render" else []
+
+    proc = subprocess.Popen([*argv, *out("a")], stderr=follower,
                             stdout=subprocess.DEVNULL)  # fmt: skip
     os.close(follower)
     chunks = []
@@ -861,8 +875,8 @@ def test_render_shows_a_progress_bar_on_a_terminal_only(tmp_path):
     assert proc.wait(120) == 0
     os.close(leader)
     shown = b"".join(chunks).decode()
-    assert "render: 100%" in shown and "step" in shown, shown[-500:]
-    piped = subprocess.run([*argv, "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert all(word in shown for word in shows), shown[-500:]
+    piped = subprocess.run([*argv, *out("b")], capture_output=True, text=True)
     assert piped.returncode == 0 and piped.stderr == ""
 
 

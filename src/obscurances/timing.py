@@ -108,8 +108,10 @@ def bench_frames(
     frames: int,
     warmup_s: float = 1.0,
     timer: str = "auto",
+    progress: Callable[[], Any] | None = None,
 ) -> FrameTimes:
-    """Time ``frames`` frames of ``renderer``'s scene after ``warmup_s`` seconds of untimed ones.
+    """Time ``frames`` frames of ``renderer``'s scene after ``warmup_s`` seconds of untimed ones
+    (``progress``, when given, is called after each timed pair, outside the timed draws).
 
     Two kinds of frame, alternated: one drawn as an application draws it (every pass submitted,
     one ``ctx.finish()`` at the end, where a viewer swaps), which gives the frame time, and one
@@ -140,6 +142,8 @@ def bench_frames(
         out.frames.append(wall_ms(frame))
         if query is not None:
             out.gpu_frames.append(query.elapsed / 1e6)
+        if progress is not None:
+            progress()
     return out
 
 

@@ -8,6 +8,7 @@ import math
 import statistics
 
 from ..errors import SettingsError
+from ..progress import progress_bar
 from ..timing import TIMERS, bench_frames, check_frames, medians, summary
 from .args import add_scene_arguments, scene_and_camera, settings_from_args
 from .render import prepared_renderer
@@ -74,7 +75,15 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     scene, camera = scene_and_camera(args)
     renderer = prepared_renderer(args, scene)
-    t = bench_frames(renderer, camera, settings, args.size, args.frames, args.warmup, args.timer)
+    # A bar on a terminal only (stderr; --json's stdout stays clean): two frames per step.
+    bar = progress_bar(args.frames, "bench", "frame")
+    try:
+        t = bench_frames(
+            renderer, camera, settings, args.size, args.frames, args.warmup, args.timer,
+            progress=lambda: bar.update(1),
+        )  # fmt: skip
+    finally:
+        bar.close()
     frames = summary(t.frames)
     result = {
         "scene": scene.name,
