@@ -377,64 +377,51 @@ def run(args) -> dict:
 
 
 # ------------------------------------------------------------------------------------------------
-def plot(result: dict, path: Path) -> None:
+def _panel(ax, rows: list[dict], passes: list[str], probes: dict, sweep: str) -> None:
+    """One sweep's stacked bars of ms per pass, with the G-buffer of its vertex probes."""
     from matplotlib import colormaps
 
+    if sweep == "resolution":
+        labels = [f"{e['size'][0]}x{e['size'][1]}" for e in rows]
+    else:
+        labels = [f"{e['triangles'] / 1e3:,.0f}K" for e in rows]
+    bottom = [0.0] * len(rows)
+    for p, colour in zip(passes, colormaps["tab20"].colors, strict=False):
+        vals = [e["pass_ms_median"][p] for e in rows]
+        ax.bar(labels, vals, bottom=bottom, color=colour, label=p)
+        bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
+    if all(e["scene"] in probes for e in rows):
+        pv = [probes[e["scene"]]["pass_ms_median"]["gbuffer"] for e in rows]
+        probe = f"G-buffer at {PROBE[0]}x{PROBE[1]} (vertex+setup)"
+        ax.scatter(labels, pv, marker="_", s=900, color="black", zorder=3, label=probe)
+    ax.set_ylabel("ms per frame (median per pass, stacked)")
+    ax.grid(axis="y", alpha=0.3)
+
+
+def plot(result: dict, path: Path) -> None:
+    """The cost model's figure: a panel per sweep (default and Sponza against resolution, city
+    against triangles)."""
+    cases = list(result["cases"].values())
+    probes = {e["scene"]: e for e in cases if e["sweep"] == "probe"}
     groups = [("default", "resolution"), ("sponza", "resolution"), (None, "triangles")]
-    groups = [
-        g
-        for g in groups
-        if any(
-            e["sweep"] == g[1] and (g[0] is None or e["scene"] == g[0])
-            for e in result["cases"].values()
-        )
+    panels = [
+        (scene, sweep, rows)
+        for scene, sweep in groups
+        if (rows := [e for e in cases if e["sweep"] == sweep and scene in (None, e["scene"])])
     ]
-    probes = {e["scene"]: e for e in result["cases"].values() if e["sweep"] == "probe"}
-    fig = figure(5.2 * len(groups), 4.4, dpi=110)
-    axes = fig.subplots(1, len(groups), squeeze=False)[0]
-    colors = colormaps["tab20"].colors
-    for ax, (scene, sweep) in zip(axes, groups, strict=True):
-        rows = [
-            e
-            for e in result["cases"].values()
-            if e["sweep"] == sweep and (scene is None or e["scene"] == scene)
-        ]
-        labels = (
-            [f"{e['size'][0]}x{e['size'][1]}" for e in rows]
-            if sweep == "resolution"
-            else [f"{e['triangles'] / 1e3:,.0f}K" for e in rows]
-        )
-        bottom = [0.0] * len(rows)
-        for i, p in enumerate(result["passes"]):
-            vals = [e["pass_ms_median"][p] for e in rows]
-            ax.bar(labels, vals, bottom=bottom, color=colors[i], label=p)
-            bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
-        pv = [
-            probes[e["scene"]]["pass_ms_median"]["gbuffer"] if e["scene"] in probes else None
-            for e in rows
-        ]
-        if all(v is not None for v in pv):
-            ax.scatter(
-                labels,
-                pv,
-                marker="_",
-                s=900,
-                color="black",
-                zorder=3,
-                label=f"G-buffer at {PROBE[0]}x{PROBE[1]} (vertex+setup)",
+    fig = figure(5.2 * len(panels), 4.4, dpi=110)
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (scene, sweep, rows) in zip(axes, panels, strict=True):
+        _panel(ax, rows, result["passes"], probes, sweep)
+        if sweep == "resolution":
+            ax.set_title(f"{scene} ({rows[0]['triangles']:,} triangles) vs resolution", fontsize=10)
+        else:
+            ax.set_title(
+                f"city vs triangles at {rows[0]['size'][0]}x{rows[0]['size'][1]}", fontsize=10
             )
-        title = (
-            f"{scene} ({rows[0]['triangles']:,} triangles) vs resolution"
-            if sweep == "resolution"
-            else f"city vs triangles at {rows[0]['size'][0]}x{rows[0]['size'][1]}"
-        )
-        ax.set_title(title, fontsize=10)
-        ax.set_ylabel("ms per frame (median per pass, stacked)")
-        ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=7, loc="upper left", markerscale=0.3)
-    fig.suptitle(
-        f"obscurances cost model on {result['gl_renderer']}, default settings", fontsize=10
-    )
+    title = f"obscurances cost model on {result['gl_renderer']}, default settings"
+    fig.suptitle(title, fontsize=10)
     save_figure(fig, path)
 
 
