@@ -21,15 +21,17 @@ def _mib(b: float) -> str:
     return f"{b / 2**20:,.1f}"
 
 
+def _produced_by(command: str, how: str = "") -> list[str]:
+    """A section's command, as a code block."""
+    return [f"Produced by{how}:", "", "```", command, "```", ""]
+
+
 def _peers_intro(peers: dict) -> list[str]:
     L = ["## Peers: PyVista `enable_ssao()`, Panda3D AO (target 3)", ""]
     L += [
-        "Produced by (one run, tools interleaved A B C … per round and camera):",
-        "",
-        "```",
-        peers["command"],
-        "```",
-        "",
+        *_produced_by(
+            peers["command"], " (one run, tools interleaved A B C … per round and camera)"
+        ),
         f"Model `{Path(peers['model']).name}` ({peers['triangles']:,} triangles, the mesh "
         f"obscurances loaded through trimesh handed to every tool), "
         f"{peers['size'][0]}x{peers['size'][1]}, {peers['rounds']} rounds x "
@@ -157,12 +159,7 @@ def _cost_intro(cost: dict) -> list[str]:
     L = [
         "## Cost model (target 4)",
         "",
-        "Produced by:",
-        "",
-        "```",
-        cost["command"],
-        "```",
-        "",
+        *_produced_by(cost["command"]),
         f"Started {cost['started']}, {cost['rounds']} rounds x {cost['frames_per_round']} frames "
         f"per case, interleaved over all cases, after {_f(cost['warmup_s'])} s warm-up per "
         f"case; load average {cost['machine']['loadavg_start']} at the start, "
@@ -265,17 +262,9 @@ def cost_sections(cost: dict) -> list[str]:
 
 def _sponza_case(cost: dict) -> dict | None:
     """The Sponza case at the triangle sweep's size (800x600), if the run had it."""
-    C = cost["cases"]
-    return next(
-        (
-            e
-            for e in C.values()
-            if e["scene"] == "sponza"
-            and e["sweep"] == "resolution"
-            and tuple(e["size"]) == tuple(TRIANGLE_SIZE)
-        ),
-        None,
-    )
+    at = ("sponza", "resolution", tuple(TRIANGLE_SIZE))
+    cases = cost["cases"].values()
+    return next((e for e in cases if (e["scene"], e["sweep"], tuple(e["size"])) == at), None)
 
 
 def _sponza_passes(cost: dict, sp: dict) -> list[str]:
@@ -344,88 +333,79 @@ def _sponza_floor(cost: dict, sp: dict) -> list[str]:
 
 
 def _sponza_fit(cost: dict) -> list[str]:
-    L: list[str] = []
-    fits = cost.get("fits", {})
-    if "sponza" in fits:
-        f = fits["sponza"]
-        px = sum(f[p]["ms_per_megapixel"] for p in cost["passes"] if p != "gbuffer")
-        fx = sum(f[p]["fixed_ms"] for p in cost["passes"] if p != "gbuffer")
-        L += [
-            "- Against resolution (fit over the sweep) the frame is "
-            f"{_f(f['frame']['fixed_ms'])} ms "
-            f"fixed + {_f(f['frame']['ms_per_megapixel'])} ms per megapixel; the image "
-            f"passes (everything after the G-buffer) are {_f(fx)} ms + {_f(px)} ms/MP, the "
-            f"G-buffer {_f(f['gbuffer']['fixed_ms'])} ms + "
-            f"{_f(f['gbuffer']['ms_per_megapixel'])} ms/MP."
-        ]
-    return L
+    f = cost.get("fits", {}).get("sponza")
+    if not f:
+        return []
+    px = sum(f[p]["ms_per_megapixel"] for p in cost["passes"] if p != "gbuffer")
+    fx = sum(f[p]["fixed_ms"] for p in cost["passes"] if p != "gbuffer")
+    return [
+        "- Against resolution (fit over the sweep) the frame is "
+        f"{_f(f['frame']['fixed_ms'])} ms "
+        f"fixed + {_f(f['frame']['ms_per_megapixel'])} ms per megapixel; the image "
+        f"passes (everything after the G-buffer) are {_f(fx)} ms + {_f(px)} ms/MP, the "
+        f"G-buffer {_f(f['gbuffer']['fixed_ms'])} ms + "
+        f"{_f(f['gbuffer']['ms_per_megapixel'])} ms/MP."
+    ]
 
 
 def _triangle_lines(cost: dict) -> list[str]:
-    L: list[str] = []
-    C = cost["cases"]
     fits = cost.get("fits", {})
-    if "city_gbuffer" in fits:
-        tri = [e for e in C.values() if e["sweep"] == "triangles"]
-        img = [sum(v for k, v in e["pass_ms_median"].items() if k != "gbuffer") for e in tri]
-        s = (
-            f"- Against triangles (city at {tri[0]['size'][0]}x{tri[0]['size'][1]}, "
-            f"{tri[0]['triangles']:,} to {tri[-1]['triangles']:,}): the G-buffer grows "
-            f"{_f(fits['city_gbuffer']['ms_per_million_triangles'])} ms per million triangles"
-        )
-        if "city_probe_gbuffer" in fits:
-            s += (
-                f", of which the vertex probe accounts for "
-                f"{_f(fits['city_probe_gbuffer']['ms_per_million_triangles'])} ms per million"
-            )
+    if "city_gbuffer" not in fits:
+        return []
+    tri = [e for e in cost["cases"].values() if e["sweep"] == "triangles"]
+    img = [sum(v for k, v in e["pass_ms_median"].items() if k != "gbuffer") for e in tri]
+    s = (
+        f"- Against triangles (city at {tri[0]['size'][0]}x{tri[0]['size'][1]}, "
+        f"{tri[0]['triangles']:,} to {tri[-1]['triangles']:,}): the G-buffer grows "
+        f"{_f(fits['city_gbuffer']['ms_per_million_triangles'])} ms per million triangles"
+    )
+    if "city_probe_gbuffer" in fits:
         s += (
-            f"; the image passes stay between {_f(min(img))} and {_f(max(img))} ms, as they "
-            "read only pixels."
+            f", of which the vertex probe accounts for "
+            f"{_f(fits['city_probe_gbuffer']['ms_per_million_triangles'])} ms per million"
         )
-        L.append(s)
-    return L
+    return [
+        f"{s}; the image passes stay between {_f(min(img))} and {_f(max(img))} ms, as they "
+        "read only pixels."
+    ]
 
 
 def _bench_lines(cost: dict) -> list[str]:
-    L: list[str] = []
     bench = cost.get("target1_bench", {}).get("result")
-    if bench:
-        laps = bench.get("pass_sum_ms_median")
-        L += [
-            f"- Target 1 (`obscurances bench`, Sponza {bench['size'][0]}x{bench['size'][1]}): "
-            f"{_f(bench['frame_ms_median'])} ms median frame = **{_f(bench['fps'], 2)} fps** "
-            f"against the target of {_f(cost['targets']['fps'], 0)} fps "
-            f"({'met' if bench['fps'] >= cost['targets']['fps'] else 'not met'}); a frame is "
-            "`Renderer.render` and one `ctx.finish()`, as an application draws it"
-            + (
-                f" (the same passes timed one by one, a finish after each, sum to {_f(laps)} ms)."
-                if laps
-                else "."
-            )
-        ]
-    return L
+    if not bench:
+        return []
+    laps = bench.get("pass_sum_ms_median")
+    return [
+        f"- Target 1 (`obscurances bench`, Sponza {bench['size'][0]}x{bench['size'][1]}): "
+        f"{_f(bench['frame_ms_median'])} ms median frame = **{_f(bench['fps'], 2)} fps** "
+        f"against the target of {_f(cost['targets']['fps'], 0)} fps "
+        f"({'met' if bench['fps'] >= cost['targets']['fps'] else 'not met'}); a frame is "
+        "`Renderer.render` and one `ctx.finish()`, as an application draws it"
+        + (
+            f" (the same passes timed one by one, a finish after each, sum to {_f(laps)} ms)."
+            if laps
+            else "."
+        )
+    ]
 
 
 def _peer_frame_lines(peers: dict | None, sp: dict | None) -> list[str]:
-    L: list[str] = []
-    if peers and sp:
-        a = peers["cases"].get("interior", {}).get("obscurances")
-        if a and "median_ms" in a:
-            faster = "faster" if a["median_ms"] < sp["frame_ms_median"] else "slower"
-            L += [
-                "- The full frame without a `ctx.finish()` after every pass (`bench_peers.py`, "
-                f"same camera, its own run) took {_f(a['median_ms'])} ms median, {faster} than "
-                f"the {_f(sp['frame_ms_median'])} ms median frame here (each frame the sum of its "
-                "per-pass laps). The two differ "
-                "by the per-pass finishes (which can keep llvmpipe from overlapping one pass's "
-                "rasterisation with the next one's set-up) and by the machine load of the two "
-                "runs, so compare numbers within one run."
-            ]
-    return L
+    a = (peers or {}).get("cases", {}).get("interior", {}).get("obscurances")
+    if not (sp and a and "median_ms" in a):
+        return []
+    faster = "faster" if a["median_ms"] < sp["frame_ms_median"] else "slower"
+    return [
+        "- The full frame without a `ctx.finish()` after every pass (`bench_peers.py`, "
+        f"same camera, its own run) took {_f(a['median_ms'])} ms median, {faster} than "
+        f"the {_f(sp['frame_ms_median'])} ms median frame here (each frame the sum of its "
+        "per-pass laps). The two differ "
+        "by the per-pass finishes (which can keep llvmpipe from overlapping one pass's "
+        "rasterisation with the next one's set-up) and by the machine load of the two "
+        "runs, so compare numbers within one run."
+    ]
 
 
 def _negative_fit_lines(cost: dict) -> list[str]:
-    L: list[str] = []
     fits = cost.get("fits", {})
     neg = [
         f"{s}/{p}"
@@ -433,15 +413,15 @@ def _negative_fit_lines(cost: dict) -> list[str]:
         for p, v in fits.get(s, {}).items()
         if v["fixed_ms"] < 0
     ]
-    if neg:
-        L += [
-            "- Negative fixed terms in the fit ("
-            + ", ".join(neg)
-            + ") mean that those passes grow faster than the pixel count over the sweep (caches "
-            "overflowing at the larger sizes) or that the run was noisy: read the fit as a "
-            "per-megapixel slope, not as a model of small images."
-        ]
-    return L
+    if not neg:
+        return []
+    return [
+        "- Negative fixed terms in the fit ("
+        + ", ".join(neg)
+        + ") mean that those passes grow faster than the pixel count over the sweep (caches "
+        "overflowing at the larger sizes) or that the run was noisy: read the fit as a "
+        "per-megapixel slope, not as a model of small images."
+    ]
 
 
 def _limits() -> list[str]:
