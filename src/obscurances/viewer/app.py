@@ -452,8 +452,7 @@ class Viewer:
         return (self.renderer, self.scene, generation, matrices, self.settings, tuple(size))
 
     def _converged(self) -> bool:
-        """A frame is final; with temporal accumulation, once its history holds the
-        ``temporal_frames`` frames the setting caps it at."""
+        """Final without temporal accumulation, or once its history is temporal_frames long."""
         s = self.settings
         return not s.temporal or self.renderer.frame >= s.temporal_frames - 1
 
