@@ -235,12 +235,16 @@ def test_a_static_scene_is_voxelised_once(renderer):
 
 def test_the_slide_voxelises_only_its_box_and_the_grid_stays_exact(renderer):
     """Each frame of the slide animation voxelises the box alone (once where it was, with -1,
-    once where it is), and the grid's counts are those of that frame's scene made afresh."""
+    once where it is), and the grid's counts are those of that frame's scene made afresh. Its
+    colours are a function of the frames so far: the largest code each cell has been given
+    (a removal leaves its colour), the twins' running maximum of each frame's
+    ``voxel_colours``, bit for bit."""
     anim = Animation(load_scene("slide"))
     camera = Camera((0.6, 1.6, 4.2), (0.0, 0.6, 0.5), fov=50.0).with_clip_planes(anim.bounds)
     settings = SSOSettings(voxel_resolution=48).validate()
     box = next(len(p.faces) for p in anim.scene_at(0.0).parts if p.name == "box")
     fresh = Renderer(renderer.ctx)  # its grid made afresh at every frame
+    history = None  # the twins' colours of the frames so far
     try:
         for i, t in enumerate((0.0, 0.7, 1.4, 2.0)):
             scene = anim.scene_at(t)
@@ -258,6 +262,11 @@ def test_the_slide_voxelises_only_its_box_and_the_grid_stays_exact(renderer):
             occupied, _, _ = twins.voxelize(*twins.scene_triangles(scene), renderer.voxel_constants)
             mine = renderer.voxelizer.read_counts() > 0
             assert (mine != occupied).sum() <= 0.002 * occupied.sum(), f"frame {i}"
+            codes = voxel_colours(scene, renderer.voxel_constants)[0]
+            history = codes if history is None else np.maximum(history, codes)
+            np.testing.assert_array_equal(renderer.voxelizer.read_codes(), history, f"frame {i}")
+        stale = (renderer.voxelizer.read_counts() == 0) & (history > 0)
+        assert stale.any(), "the box left no colour behind: the running maximum tests nothing"
     finally:
         fresh.release()
 

@@ -185,7 +185,9 @@ def voxel_colours(
     the triangles touching it (``imageAtomicMax``: no order), and (nx, ny, nz) bool, the cells
     a textured triangle touches (its texel there, filtered at the geometry stage's mip level,
     is not modelled: their codes are not the GPU's). A part's colour is its base colour, times
-    its vertex colours blended at the pixel centre of the cell's column (``sso_albedo``)."""
+    its vertex colours blended at the pixel centre of the cell's column (``sso_albedo``). A grid
+    kept over a sequence of frames (``VoxelizePass``: a removal leaves its colour) holds the
+    running maximum of each frame's codes (``np.maximum``)."""
     dims = np.asarray(v.shape)
     codes = np.zeros(tuple(dims), np.uint32)
     textured = np.zeros(tuple(dims), bool)
