@@ -58,7 +58,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import enum
 import itertools
 import json
 import shutil
@@ -85,6 +84,7 @@ from toolkit import loadavg, log, log_to, palette_png, read_json, write_json
 from obscurances import Renderer, SSOSettings
 from obscurances.compare import compare_maps, write_figures
 from obscurances.settings import BANDS, Pattern
+from obscurances.settings.fields import Kind, specs
 from obscurances.trace import combine_bands, trace_reference
 
 ESTIMATORS = ("paper", "hemisphere")
@@ -173,29 +173,31 @@ def parse_alternative(text: str) -> tuple[str, str]:
     return label.strip(), spec.strip()
 
 
+# A text value as the kind its field declares (settings/fields.py) takes it.
+_FROM_TEXT = {Kind.SWITCH: lambda t: t.lower() in ("1", "true", "yes", "on"), Kind.COUNT: int,
+              Kind.NUMBER: float, Kind.CHOICE: str}  # fmt: skip
+
+
 def apply_changes(base: SSOSettings, spec: str) -> SSOSettings:
-    """``base`` with ``spec`` ('mid.angle=65,estimator=hemisphere') applied, values typed like
-    the fields they replace."""
-
-    def typed(current, text: str):
-        if isinstance(current, bool):
-            return text.lower() in ("1", "true", "yes", "on")
-        if isinstance(current, enum.IntEnum) or isinstance(current, str):
-            return text
-        if isinstance(current, int):
-            return int(text)
-        return float(text)
-
+    """``base`` with ``spec`` ('mid.angle=65,estimator=hemisphere') applied, each value typed
+    by its field's declared kind."""
     s = base
     for item in spec.split(","):
         key, sep, value = (t.strip() for t in item.partition("="))
-        if not sep:
-            raise SystemExit(f"quality.py: '{item}' in --alternative is not FIELD=VALUE")
-        if "." in key:
-            band, name = key.split(".", 1)
-            s = s.replace_band(band, **{name: typed(getattr(s.band(band), name), value)})
-        else:
-            s = s.replace(**{key: typed(getattr(s, key), value)})
+        band, _, name = key.rpartition(".")
+        kind = {f.name: f.kind for f in specs(s.band(band) if band else s)}.get(name)
+        if not sep or kind not in _FROM_TEXT:
+            raise SystemExit(
+                f"quality.py: '{item}' in --alternative is not FIELD=VALUE of a switch, count, "
+                "number or choice (BAND.FIELD for a band's)"
+            )
+        try:
+            change = {name: _FROM_TEXT[kind](value)}
+        except ValueError:
+            raise SystemExit(
+                f"quality.py: '{value}' in --alternative is not a {kind.name.lower()}"
+            ) from None
+        s = s.replace_band(band, **change) if band else s.replace(**change)
     return s.validate()
 
 
@@ -209,8 +211,9 @@ class _Configs:
     def __init__(self) -> None:
         self.by_key: dict[str, Config] = {}
 
-    def add(self, s: SSOSettings, label: str, study: str, timed: bool = True, **tag) -> None:
-        """Configuration ``s`` in ``study``, tagged with ``tag`` (what the report finds it by)."""
+    def add(self, s: SSOSettings, label: str, study: str, /, timed: bool = True, **tag) -> None:
+        """Configuration ``s`` in ``study``, tagged with ``tag`` (what the report finds it by;
+        ``label`` too: an ``--alternative`` is found by its label)."""
         s = s.validate()
         key = s.to_json()
         if key not in self.by_key:
