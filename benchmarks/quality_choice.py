@@ -530,22 +530,20 @@ def _grid_samples_lines(meta: dict, recs: list[dict], E: str) -> list[str]:
         cur = d["bands"][b]["samples"]
         counts = sorted({*meta["samples"], cur})
         for n in counts:
-            ratios, ms, ss, bs = [], [], [], []
+            pairs = []  # (run, centre) per scene where both were measured
             for rec in recs:
                 c = one(rec, "centre", center=E)
                 r = c if n == cur else one(rec, "grid", estimator=E, combine=comb_d, samples=n)
-                if r is None or c is None:
-                    continue
-                ratios.append(metric(r, "mae", b) / metric(c, "mae", b))
-                ss.append(metric(r, "ssim", b))
-                bs.append(metric(r, "bias", b))
-                if "pass_ms" in r:
-                    ms.append(filtered_band_cost(r, b))
+                pairs += [(r, c)] if r is not None and c is not None else []
+            ratios = [metric(r, "mae", b) / metric(c, "mae", b) for r, c in pairs]
+            ss, bs = ([metric(r, k, b) for r, _ in pairs] for k in ("ssim", "bias"))
+            ms = [filtered_band_cost(r, b) for r, _ in pairs if "pass_ms" in r]
             row = [b, f"{n}" + (" (current)" if n == cur else ""), fmt(geomean(ratios), 3)]
-            row += [fmt(statistics.mean(ss), 3) if ss else "–"]
-            row += [fmt(statistics.mean(bs)) if bs else "–"]
-            row += [fmt(statistics.median(ms), 2) if ms else "–"]
-            rows.append(row)
+            row += [
+                fmt(statistics.mean(ss), 3) if ss else "–",
+                fmt(statistics.mean(bs)) if bs else "–",
+            ]
+            rows.append([*row, fmt(statistics.median(ms), 2) if ms else "–"])
     lines += [
         *md_table(
             ["band", "samples", "band MAE rel.", "band SSIM", "band bias", "ms"], rows, "llrrrr"
