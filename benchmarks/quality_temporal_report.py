@@ -163,23 +163,11 @@ def _accumulation_tables(meta: dict, recs: list[dict], cap: int, ns: list[int]) 
     rows = []
     for rec in recs:
         unf, dft = _unfiltered_at(rec, 1.0), _default(rec)
-        t = _temporal_at(rec, cap)
-        rows.append(
-            [
-                rec["scene"],
-                fmt(metric(unf, "mae", "obscurance_rgb")),
-                fmt(metric(dft, "mae", "obscurance_rgb")),
-                fmt(metric(t, "mae", "obscurance_rgb")),
-                fmt(unf["distance_to_converged"]),
-                fmt(dft["distance_to_converged"]),
-                *(
-                    fmt(_temporal_at(rec, n)["distance_to_converged"])
-                    if _temporal_at(rec, n)
-                    else "–"
-                    for n in ns
-                ),
-            ]
-        )
+        row = [rec["scene"]]
+        row += [fmt(metric(r, "mae", "obscurance_rgb")) for r in (unf, dft, _temporal_at(rec, cap))]
+        row += [fmt(unf["distance_to_converged"]), fmt(dft["distance_to_converged"])]
+        ts = [_temporal_at(rec, n) for n in ns]
+        rows.append([*row, *(fmt(t["distance_to_converged"]) if t else "–" for t in ts)])
     head = f"scene | rgb MAE unfiltered | rgb default | rgb temporal {cap} | distance unfiltered"
     return lines + md_table(head + " | default" + "".join(f" | temporal {n}" for n in ns), rows)
 
@@ -227,21 +215,9 @@ def _accumulation_limit(recs: list[dict], ns: list[int]) -> list[str]:
         rows = []
         for rec in limits:
             lim = rec["flicker"]["single_filtered_mean"]
-            rows.append(
-                [
-                    rec["scene"],
-                    _mae_ssim(lim),
-                    fmt(lim["distance_to_converged"]),
-                    *(
-                        fmt(r["vs_single_mean"]["mae"])
-                        + " / "
-                        + f"{r['vs_single_mean']['bias']:+.4f}"
-                        if (r := _temporal_at(rec, n)) and "vs_single_mean" in r
-                        else "–"
-                        for n in ns
-                    ),
-                ]
-            )
+            vs = [(_temporal_at(rec, n) or {}).get("vs_single_mean") for n in ns]
+            cells = [f"{fmt(v['mae'])} / {v['bias']:+.4f}" if v else "–" for v in vs]
+            rows.append([rec["scene"], _mae_ssim(lim), fmt(lim["distance_to_converged"]), *cells])
         lines += [
             "",
             "What accumulation should converge to, on the flicker scenes: the mean of the "
