@@ -28,15 +28,15 @@ class VoxelizePass:
 
     Two 3-D textures of ``VoxelConstants.dims`` cells: :attr:`counts` (R32UI: how many of the
     scene's triangles touch the cell; occupied where > 0) and :attr:`colours` (RGBA8: rgb =
-    √albedo of one triangle added there, the one of the largest packed code,
-    ``imageAtomicMax``: the same whatever order the rasteriser's threads draw in; a = a hash of
-    that code, ``twins.voxelize.colour_code``). The grid is made once per scene upload (the
-    G-buffer pass's :attr:`~GBufferPass.generation`) and grid shape; after that, each part whose
-    positions array is not the one it was voxelised with (an animation's moving part, an API
-    user's changed part: the G-buffer pass writes its new positions into the same buffer) is
-    voxelised twice, at its old positions with −1 (``imageAtomicAdd``) and at its new ones with
-    +1. The counts make "clear the cells it left" exact where parts overlap: a cell stays
-    occupied while any triangle touches it. Nothing depends on the camera.
+    √albedo of one triangle added there, the one of the largest packed code, ``imageAtomicMax``:
+    the same whatever order the rasteriser's threads draw in; a = a scramble of that code,
+    ``twins.voxelize.colour_code``). The grid is made once per scene upload (the G-buffer pass's
+    :attr:`~GBufferPass.generation`) and grid shape; after that, each part whose positions array
+    is not the one it was voxelised with (an animation's moving part, an API user's changed
+    part: the G-buffer pass writes its new positions into the same buffer) is voxelised twice,
+    at its old positions with −1 (``imageAtomicAdd``) and at its new ones with +1. The counts
+    make "clear the cells it left" exact where parts overlap: a cell stays occupied while any
+    triangle touches it. Nothing depends on the camera.
 
     :attr:`triangles_added` and :attr:`triangles_removed` count the triangles the last
     :meth:`render` drew with +1 and −1 (0 and 0 for a static scene after its first frame).
@@ -188,7 +188,7 @@ class VoxelizePass:
 
     def read_codes(self) -> np.ndarray:
         """(nx, ny, nz) uint32 copy of the colours' packed codes (``twins.voxelize.colour_code``:
-        r, g, b, hash bytes, r lowest; 0 where no triangle was added)."""
+        r, g, b and scramble bytes, r lowest; 0 where no triangle was added)."""
         nx, ny, nz = self.colours.size
         return np.frombuffer(self.colours.read(), "<u4").reshape(nz, ny, nx).transpose(2, 1, 0)
 

@@ -10,13 +10,13 @@
 //         RGB), vertex colours, u_texture (sRGB, decoded by the sampler) as gbuffer.frag.
 // Writes: u_counts (R32UI): triangles touching the cell; u_colours (the RGBA8 texture bound as
 //         R32UI, the same 4 bytes, r lowest): rgb = sqrt of the linear albedo (a gamma-2 code,
-//         as albedo.glsl), a = a hash of that rgb code (sso_colour_code). A cell several
+//         as albedo.glsl), a = a scramble of that rgb code (sso_colour_code). A cell several
 //         triangles touch keeps the largest code among theirs (imageAtomicMax): the same cell
 //         whatever order llvmpipe's threads draw them in (an imageStore kept whichever landed
-//         last, which varied from run to run). The hash in the top byte makes the kept colour an
-//         arbitrary one of the cell's, as the last writer was, not the bluest (the plain rgb
-//         code's largest). A part removed from a cell it shares may leave its colour there:
-//         occupancy is the counts' alone.
+//         last, which varied from run to run). The scramble in the top byte makes the kept
+//         colour an arbitrary one of the cell's, as the last writer was, not the bluest (the
+//         plain rgb code's largest). A part removed from a cell it shares may leave its colour
+//         there: occupancy is the counts' alone.
 // The NumPy twin is obscurances.twins.voxelize.
 
 #ifndef SSO_VERTEX_COLORS
@@ -89,12 +89,12 @@ ivec3 sso_unproject(ivec3 c, int axis) {
 }
 
 // The packed colour of a linear albedo: bytes r, g, b = round(255 sqrt(albedo)) (packUnorm4x8,
-// GLSL 4.00 section 8.4), byte a = the top 8 bits of that 24-bit code times 2654435761 (Knuth's
-// multiplicative hash, TAOCP vol. 3, section 6.4), so that the largest packed code is no
-// particular colour's. twins.voxelize.colour_code is its twin.
+// GLSL 4.00 section 8.4), byte a = r xor g xor b with its bits reversed (bitfieldReverse), so
+// that the largest packed code is decided first by the codes' lowest bits, which say nothing of
+// a colour's hue or brightness. twins.voxelize.colour_code is its twin.
 uint sso_colour_code(vec3 albedo) {
     uint rgb = packUnorm4x8(vec4(sqrt(clamp(albedo, 0.0, 1.0)), 0.0));
-    return rgb | ((rgb * 2654435761u) >> 24) << 24;
+    return rgb | bitfieldReverse((rgb ^ (rgb >> 8) ^ (rgb >> 16)) & 0xFFu);
 }
 
 vec3 sso_albedo(vec2 q) {

@@ -131,19 +131,15 @@ def voxel_counts(triangles: np.ndarray, v: VoxelConstants, chunk: int = 1 << 20)
     return counts
 
 
-# Knuth's multiplicative hash constant (TAOCP vol. 3, section 6.4), as voxelize.frag's.
-_HASH = np.uint64(2654435761)
-
-
 def colour_code(albedo: np.ndarray) -> np.ndarray:
     """(...,) uint32: ``voxelize.frag``'s ``sso_colour_code`` of linear ``albedo`` (..., 3):
     bytes r, g, b (lowest first) = round(255 √albedo) (``packUnorm4x8``; llvmpipe rounds half to
-    even, as ``np.rint``), byte a = the top 8 bits of that 24-bit code × 2654435761 (mod 2³²)."""
+    even, as ``np.rint``), byte a = r xor g xor b, its 8 bits reversed (``bitfieldReverse``)."""
     q = np.sqrt(np.clip(np.asarray(albedo, F32), F32(0.0), F32(1.0)))
     b = np.rint(q * F32(255.0)).astype(np.uint32)
-    rgb = (b[..., 0] | (b[..., 1] << 8) | (b[..., 2] << 16)).astype(np.uint64)
-    key = ((rgb * _HASH) & np.uint64(0xFFFFFFFF)) >> np.uint64(24)  # GLSL's uint product wraps
-    return (rgb | (key << np.uint64(24))).astype(np.uint32)
+    x = b[..., 0] ^ b[..., 1] ^ b[..., 2]
+    key = sum(((x >> i) & 1) << (31 - i) for i in range(8))  # bit i of the byte to bit 31 - i
+    return (b[..., 0] | (b[..., 1] << 8) | (b[..., 2] << 16) | key).astype(np.uint32)
 
 
 def _project(p: np.ndarray, axis: np.ndarray) -> np.ndarray:
