@@ -35,20 +35,13 @@ from obscurances.trace import trace_reference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
-from toolkit import interleaved_frames, md_table
+from toolkit import ROOT, fmt, interleaved_frames, machine, md_table
 
-ROOT = Path(__file__).resolve().parents[1]
 MAPS = (*BANDS, "obscurance", "obscurance_rgb")
 BEGIN, END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
 # Issue 11's bars: the high and mid bands against the height field (MAE, SSIM).
 BARS = {"high": (0.04, 0.85), "mid": (0.06, 0.80)}
 TILE = 4  # the rotation tile of the paper's pattern (settings.ROTATION_TILE)
-
-
-def _bands(s: SSOSettings, **changes) -> SSOSettings:
-    for b in BANDS:
-        s = s.replace_band(b, **changes)
-    return s
 
 
 def facae27() -> SSOSettings:
@@ -179,8 +172,6 @@ def gallery(name: str, sso: dict, refs: dict, img_dir: Path) -> str:
 
 
 # ---------------------------------------------------------------------------------- report
-def _f(x, d=3):
-    return "–" if x is None else f"{x:.{d}f}"
 
 
 def _machine(m: dict) -> str:
@@ -201,13 +192,15 @@ def short_of_the_bars(result: dict, new: str, old: str) -> list[str]:
             bb = cfgs[best]["heightfield"][b]
             cost = rec["frame_ms"][best] / rec["frame_ms"][old]
             out.append(
-                f"- {scene}, {b} band: the default {_f(n['mae'])} / {_f(n['ssim'], 2)} "
-                f"(bar {mae_bar} / {ssim_bar}); closest here: *{best}*, {_f(bb['mae'])} / "
-                f"{_f(bb['ssim'], 2)} at {cost:.2f}x the f9b8da4 frame."
+                f"- {scene}, {b} band: the default {fmt(n['mae'], 3)} / {fmt(n['ssim'], 2)} "
+                f"(bar {mae_bar} / {ssim_bar}); closest here: *{best}*, {fmt(bb['mae'], 3)} / "
+                f"{fmt(bb['ssim'], 2)} at {cost:.2f}x the f9b8da4 frame."
             )
         n, o = cfgs[new]["scene"]["obscurance"]["mae"], cfgs[old]["scene"]["obscurance"]["mae"]
         if n >= o:
-            out.append(f"- {scene}, combined against the scene: {_f(n)}, not below {_f(o)}.")
+            out.append(
+                f"- {scene}, combined against the scene: {fmt(n, 3)}, not below {fmt(o, 3)}."
+            )
     if not out:
         return ["Every bar is met on every scene."]
     return ["What the default does not reach (MAE / SSIM against the height field):", "", *out]
@@ -233,8 +226,8 @@ def issue20_bars(result: dict, new: str) -> list[str]:
         rows.append(
             [
                 scene,
-                f"{_f(n['mae'])} / {_f(n['ssim'], 2)}",
-                f"{_f(best)} {'✓' if n['mae'] <= best else '✗'}",
+                f"{fmt(n['mae'], 3)} / {fmt(n['ssim'], 2)}",
+                f"{fmt(best, 3)} {'✓' if n['mae'] <= best else '✗'}",
                 f"{mid:.2f} {'✓' if mid >= MID_SSIM_BAR else '✗'}",
                 f"{ratio:.2f}x",
             ]
@@ -317,17 +310,18 @@ def every_configuration(result: dict, names: list[str], old: str) -> list[str]:
             ms, cost = rec["frame_ms"][k], rec["frame_ms"][k] / rec["frame_ms"][old]
             lines.append(
                 f"| {k} | {ms:.0f} | {cost:.2f}x"
-                f" | {_f(hf['low']['mae'])} | {_f(hf['mid']['mae'])} | {_f(hf['high']['mae'])}"
-                f" | {_f(hf['obscurance']['mae'])} ({_f(hf['obscurance']['ssim'], 2)})"
-                f" | {_f(sc['obscurance']['mae'])} ({_f(sc['obscurance']['ssim'], 2)})"
+                f" | {fmt(hf['low']['mae'], 3)} | {fmt(hf['mid']['mae'], 3)}"
+                f" | {fmt(hf['high']['mae'], 3)}"
+                f" | {fmt(hf['obscurance']['mae'], 3)} ({fmt(hf['obscurance']['ssim'], 2)})"
+                f" | {fmt(sc['obscurance']['mae'], 3)} ({fmt(sc['obscurance']['ssim'], 2)})"
                 f" | {sc['obscurance']['bias']:+.3f} | {c['tile_peak']:.1f}"
                 f" | {100 * c['outliers']:.2f} % |"
             )
         hfo = rec["heightfield_vs_scene"]
         lines += [
             "",
-            f"Height field against the scene: combined MAE {_f(hfo['mae'])}, SSIM "
-            f"{_f(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
+            f"Height field against the scene: combined MAE {fmt(hfo['mae'], 3)}, SSIM "
+            f"{fmt(hfo['ssim'], 2)}, bias {hfo['bias']:+.3f} (the one-layer bound).",
             "",
             f"![{scene}: SSO default | height field | scene reference | error]({rec['gallery']})",
             "",
@@ -363,11 +357,12 @@ def report(result: dict) -> list[str]:
         for b in ("high", "mid"):
             mae, ssim = n["heightfield"][b]["mae"], n["heightfield"][b]["ssim"]
             ok = mae <= BARS[b][0] and (ssim or 0) >= BARS[b][1]
-            cells.append(f"{_f(mae)} / {_f(ssim, 2)} {'✓' if ok else '✗'}")
+            cells.append(f"{fmt(mae, 3)} / {fmt(ssim, 2)} {'✓' if ok else '✗'}")
         nm, om = n["scene"]["obscurance"]["mae"], o["scene"]["obscurance"]["mae"]
-        cells.append(f"{_f(nm)} ({_f(om)}) {'✓' if nm < om else '✗'}")
+        cells.append(f"{fmt(nm, 3)} ({fmt(om, 3)}) {'✓' if nm < om else '✗'}")
         cells.append(
-            f"{_f(n['scene']['obscurance']['ssim'], 2)} ({_f(o['scene']['obscurance']['ssim'], 2)})"
+            f"{fmt(n['scene']['obscurance']['ssim'], 2)}"
+            f" ({fmt(o['scene']['obscurance']['ssim'], 2)})"
         )
         cells.append(f"{rec['frame_ms'][new] / rec['frame_ms'][old]:.2f}x")
         lines.append("| " + " | ".join(cells) + " |")
@@ -410,8 +405,6 @@ COST_BAR = 1.5  # issue 11: the default's frame at most 1.5 x the f9b8da4 defaul
 def frame_cost(args) -> dict:
     """The default's frame against the f9b8da4 default's on ``--cost-scene`` at
     ``--cost-size``, interleaved over ``--cost-rounds`` rounds on this machine."""
-    from _provenance import machine
-
     size = parse_size(args.cost_size)
     scene, camera = load(args.cost_scene, args.models, size)
     renderer = Renderer()
@@ -464,8 +457,6 @@ def main(argv=None) -> int:
     args.cache.mkdir(parents=True, exist_ok=True)
     img_dir = args.doc.parent / "img"  # beside the report it belongs to
     img_dir.mkdir(parents=True, exist_ok=True)
-    from _provenance import machine
-
     renderer = Renderer()
     cfg = {k: s.validate() for k, s in configs().items()}
     result = {

@@ -40,6 +40,7 @@ from toolkit import (
     BENCH,
     ROOT,
     finished,
+    fmt,
     interleaved_frames,
     log,
     md_table,
@@ -286,10 +287,6 @@ def training_scenes() -> list[str]:
     return [n for n in (*BUILTIN, *MODELS) if n in held or files.get(n) in held]
 
 
-def _f(x, d=3) -> str:
-    return "–" if x is None else f"{x:.{d}f}"
-
-
 def _mean(xs) -> float:
     return float(np.mean(list(xs)))
 
@@ -329,9 +326,11 @@ def report(r: dict) -> list[str]:
         for name, sc in scenes.items():
             maes = {k: sc["configs"][k][kind]["mae"] for k in labels}
             best = min(maes.values())
-            cells = [f"**{_f(v)}**" if v == best else _f(v) for v in maes.values()]
+            cells = [f"**{fmt(v, 3)}**" if v == best else fmt(v, 3) for v in maes.values()]
             rows.append([name + (" *" if name in trained else ""), *cells])
-        means = [_f(_mean(sc["configs"][k][kind]["mae"] for sc in scenes.values())) for k in labels]
+        means = [
+            fmt(_mean(sc["configs"][k][kind]["mae"] for sc in scenes.values()), 3) for k in labels
+        ]
         rows.append(["mean", *means])
         lines += [*md_table(["scene", *labels], rows), ""]
     ms = {k: _mean(sc["frame_ms"][k] for sc in scenes.values()) for k in labels}
@@ -344,7 +343,7 @@ def report(r: dict) -> list[str]:
         "SSIM against the scene trace:",
         "",
     ]
-    cost = [[k, f"{ms[k]:.1f}", _f(ssim[k])] for k in labels]
+    cost = [[k, f"{ms[k]:.1f}", fmt(ssim[k], 3)] for k in labels]
     lines += [*md_table(["estimator", "frame ms", "SSIM (scene)"], cost), ""]
     lines += [*verdict(scenes, trained, ms), ""]
     return lines

@@ -40,7 +40,18 @@ from pathlib import Path
 
 import numpy as np
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
-from toolkit import BENCH, IMG, ROOT, finished, log, provenance, read_json, write_json
+from toolkit import (
+    BENCH,
+    IMG,
+    ROOT,
+    finished,
+    fmt,
+    log,
+    md_table,
+    provenance,
+    read_json,
+    write_json,
+)
 
 JSON = BENCH / "peer_quality.json"
 DOC = ROOT / "docs" / "peers.md"
@@ -557,22 +568,18 @@ def _rounds(data: dict) -> str:
     return text
 
 
-def _f(x, digits: int = 3) -> str:
-    return "–" if x is None else f"{x:.{digits}f}"
-
-
 def _row(r: dict, ours_ms: float) -> list[str]:
     sc, hf = r["scene"], r["heightfield"]
     ms = r.get("frame_ms")
     return [
         r["method"],
-        _f(ms, 1),
+        fmt(ms, 1),
         f"{ms / ours_ms:.2f}x" if ms else "–",
-        _f(sc["mae"]),
-        _f(sc["ssim"], 2),
+        fmt(sc["mae"], 3),
+        fmt(sc["ssim"], 2),
         f"{sc['bias']:+.3f}",
-        _f(hf["mae"]),
-        _f(hf["ssim"], 2),
+        fmt(hf["mae"], 3),
+        fmt(hf["ssim"], 2),
         f"{hf['bias']:+.3f}",
     ]
 
@@ -590,11 +597,9 @@ HEAD = [
 ]
 
 
-def report(data: dict) -> list[str]:
-    from toolkit import md_table
-
+def _intro(data: dict) -> list[str]:
+    """The document's title and how every number of it was made."""
     scenes = data["scenes"]
-    peers = sorted({k for rec in scenes.values() for k in best_rows(rec["methods"])})
     m = data["machine"]
     lines = [
         "# The screen-space AO family side by side",
@@ -627,6 +632,12 @@ def report(data: dict) -> list[str]:
         "## The bars",
         "",
     ]
+    return lines
+
+
+def _bars(scenes: dict, peers: list[str]) -> list[str]:
+    """The bar (faster and closer on at most one scene a peer) and how far to trust a time."""
+    lines: list[str] = []
     rows = []
     for peer in peers:
         wins = [s for s, rec in scenes.items() if peer in beaten(rec)]
@@ -644,7 +655,7 @@ def report(data: dict) -> list[str]:
     for scene, rec in scenes.items():
         by = {r["method"]: r for r in rec["methods"]}
         a, b = by[DEFAULT]["frame_ms"], by[AO_ROW]["frame_ms"]
-        same.append([scene, _f(a, 1), _f(b, 1), f"{b / a:.2f}"])
+        same.append([scene, fmt(a, 1), fmt(b, 1), f"{b / a:.2f}"])
     lines += [
         "How far to trust a time: our default and the same frame at `--transfer ao` do the "
         "same work (only the transfer's constant differs), timed as two configurations of the "
@@ -653,15 +664,21 @@ def report(data: dict) -> list[str]:
         *md_table(["scene", "default ms", "same frame at transfer ao, ms", "ratio"], same),
         "",
     ]
+    return lines
+
+
+def _python_peers(scenes: dict) -> list[str]:
+    """PyVista and Panda3D against the mid band's ao reference, and the peers not run."""
+    lines: list[str] = []
     lines += ["## PyVista and Panda3D against the reference (mid band, transfer ao)", ""]
     prow = []
     for scene, rec in scenes.items():
         by = {r["method"]: r for r in rec["methods"]}
-        cells = [scene, _f(_mae(by[AO_ROW]))]
+        cells = [scene, fmt(_mae(by[AO_ROW]), 3)]
         for peer in ("pyvista", "panda3d"):
             for role in ("defaults", "best"):
                 r = by.get(f"{peer} ({role})")
-                cells.append(_f(_mae(r)) if r else "not run")
+                cells.append(fmt(_mae(r), 3) if r else "not run")
         prow.append(cells)
     lines += [
         "MAE against the scene reference of the mid band traced with the `ao` transfer. "
@@ -702,6 +719,12 @@ def report(data: dict) -> list[str]:
         "see ../shared/docs/peer-measurements.md).",
         "",
     ]
+    return lines
+
+
+def _equal_time(scenes: dict) -> list[str]:
+    """Each peer at our default's frame time and at its best, and the figure."""
+    lines: list[str] = []
     lines += ["## Equal-time quality and equal-quality speed", ""]
     eq = []
     for scene, rec in scenes.items():
@@ -722,9 +745,9 @@ def report(data: dict) -> list[str]:
                 [
                     scene,
                     peer,
-                    _f(_mae(ours)),
-                    _f(at_time),
-                    _f(_mae(b)),
+                    fmt(_mae(ours), 3),
+                    fmt(at_time, 3),
+                    fmt(_mae(b), 3),
                     f"{ratio:.2f}x" if ratio else "–",
                 ]
             )
@@ -752,6 +775,12 @@ def report(data: dict) -> list[str]:
         "## Per scene",
         "",
     ]
+    return lines
+
+
+def _per_scene(scenes: dict) -> list[str]:
+    """One table a scene: every row shown with its errors and cost."""
+    lines: list[str] = []
     for scene, rec in scenes.items():
         by = {r["method"]: r for r in rec["methods"]}
         ours_ms = by[DEFAULT]["frame_ms"]
@@ -767,12 +796,25 @@ def report(data: dict) -> list[str]:
         hfs = rec["heightfield_vs_scene"]
         lines += [
             f"**{scene}** ({rec['pixels']} pixels; the height field against the scene: MAE "
-            f"{_f(hfs['mae'])}, bias {hfs['bias']:+.3f})",
+            f"{fmt(hfs['mae'], 3)}, bias {hfs['bias']:+.3f})",
             "",
             *md_table(HEAD, [_row(r, ours_ms) for r in shown]),
             "",
         ]
     return lines
+
+
+def report(data: dict) -> list[str]:
+    """docs/peers.md from peer_quality.json's record."""
+    scenes = data["scenes"]
+    peers = sorted({k for rec in scenes.values() for k in best_rows(rec["methods"])})
+    return [
+        *_intro(data),
+        *_bars(scenes, peers),
+        *_python_peers(scenes),
+        *_equal_time(scenes),
+        *_per_scene(scenes),
+    ]
 
 
 def plot(data: dict, path: Path) -> None:
