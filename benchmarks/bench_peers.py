@@ -46,16 +46,15 @@ import time
 import traceback
 from pathlib import Path
 
-from _provenance import MODELS, git_state, loadavg, machine, shown
+from toolkit import CAMERAS, ROOT, SPONZA, git_state, loadavg, machine, shown
 
 from obscurances.parsing import parse_size, parse_vec3
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
+DEFAULT_MODEL = SPONZA
 DEFAULT_PEER_PYTHON = Path(
     os.environ.get("OBSCURANCES_PEER_PYTHON") or ROOT.parent / "peervenv" / "bin" / "python"
 )
-INTERIOR = {"eye": (1150.0, 180.0, -60.0), "target": (-800.0, 420.0, 60.0), "fov": 60.0}
+INTERIOR = CAMERAS["sponza"]  # the README's interior view
 TARGET_RATIO = 10.0  # issue 4, target 3: >= 10x faster per frame than PyVista's enable_ssao()
 WORKER_TIMEOUT_S = 900.0
 
@@ -492,15 +491,9 @@ def write_mesh(scene, path: Path) -> dict:
     return {"vertices": len(positions), "triangles": sum(len(f) for f in faces)}
 
 
-def run(args: argparse.Namespace) -> dict:
-    import numpy as np  # noqa: F401  (the driver needs NumPy through obscurances anyway)
-
-    from obscurances import Camera
-    from obscurances.api import frame_camera
-    from obscurances.loaders import load_scene
-
-    t0 = time.perf_counter()
-    result: dict = {
+def _record(args: argparse.Namespace) -> dict:
+    """The result's head: what, how, where; filled in by :func:`run`."""
+    return {
         "what": "per-frame wall-clock ms, same mesh, camera and size, interleaved round-robin",
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
         "started": datetime.datetime.now().isoformat(timespec="seconds"),
@@ -515,10 +508,13 @@ def run(args: argparse.Namespace) -> dict:
         "not_run": [],
         "cases": {},
     }
-    result["git"] = git_state()
-    scene = load_scene(str(args.model))
-    result["triangles"] = scene.triangle_count
-    result["scene_diagonal"] = scene.diagonal
+
+
+def _cameras(result: dict, scene, args: argparse.Namespace) -> None:
+    """The two cameras (the flags' interior one, the CLI's framing) into the result."""
+    from obscurances import Camera
+    from obscurances.api import frame_camera
+
     interior = Camera(args.eye, args.target, (0.0, 1.0, 0.0), args.fov).with_clip_planes(
         scene.bounds
     )
@@ -531,108 +527,86 @@ def run(args: argparse.Namespace) -> dict:
         "auto": "obscurances.api.frame_camera(scene, size) (the CLI's default camera)",
     }
 
-    tmp = Path(tempfile.mkdtemp(prefix="bench_peers_"))
-    result["mesh"] = write_mesh(scene, tmp / "mesh.npz")
-    first_cam = result["cameras"]["interior"]
-    tools: dict = {}
+
+def _start_peers(result: dict, tools: dict, args: argparse.Namespace, tmp: Path):
+    """The peers' workers set up into ``tools`` (those that cannot run into ``not_run``);
+    returns the Xvfb process Panda3D needs, or None."""
     xvfb = None
-    try:
-        tools["obscurances"] = ObscurancesTool(scene, args.size)
-        result["tools"]["obscurances"] = tools["obscurances"].info
-
-        peer_py = str(args.peer_python)
-        peers = [
-            ("pyvista_ssao_default_msaa", "vtk", {"msaa": "default"}, {}),
-            ("pyvista_ssao_msaa_off", "vtk", {"msaa": 0}, {}),
-        ]
-        if not args.no_panda:
-            xvfb, display, why = start_xvfb()
-            if xvfb is None:
-                result["not_run"].append({"tool": "panda3d_ao", "why": why})
-            else:
-                result["xvfb_display"] = display
-                peers.append(("panda3d_ao", "panda", {}, {"DISPLAY": display}))
+    peers = [
+        ("pyvista_ssao_default_msaa", "vtk", {"msaa": "default"}, {}),
+        ("pyvista_ssao_msaa_off", "vtk", {"msaa": 0}, {}),
+    ]
+    if not args.no_panda:
+        xvfb, display, why = start_xvfb()
+        if xvfb is None:
+            result["not_run"].append({"tool": "panda3d_ao", "why": why})
         else:
-            result["not_run"].append({"tool": "panda3d_ao", "why": "--no-panda"})
-        for name, kind, extra, env_extra in peers:
-            env = {k: v for k, v in os.environ.items() if k != "DISPLAY" or kind == "panda"}
-            env.update(env_extra)
-            env["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
-            w = Worker(
-                name,
-                [peer_py, str(Path(__file__).resolve()), "--worker", kind],
-                env,
-                tmp / f"{name}.log",
+            result["xvfb_display"] = display
+            peers.append(("panda3d_ao", "panda", {}, {"DISPLAY": display}))
+    else:
+        result["not_run"].append({"tool": "panda3d_ao", "why": "--no-panda"})
+    for name, kind, extra, env_extra in peers:
+        env = {k: v for k, v in os.environ.items() if k != "DISPLAY" or kind == "panda"}
+        env.update(env_extra)
+        env["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
+        w = Worker(
+            name,
+            [str(args.peer_python), str(Path(__file__).resolve()), "--worker", kind],
+            env,
+            tmp / f"{name}.log",
+        )
+        setup = {"cmd": "setup", "mesh": str(tmp / "mesh.npz"), "size": list(args.size)}
+        try:
+            reply = w.request({**setup, "camera": result["cameras"]["interior"], **extra})
+            tools[name] = w
+            result["tools"][name] = reply["info"]
+            print(
+                f"bench_peers: {name} ready: {reply['info'].get('gl_renderer')}",
+                file=sys.stderr,
             )
-            try:
-                reply = w.request(
-                    {
-                        "cmd": "setup",
-                        "mesh": str(tmp / "mesh.npz"),
-                        "size": list(args.size),
-                        "camera": first_cam,
-                        **extra,
-                    },
-                )
-                tools[name] = w
-                result["tools"][name] = reply["info"]
-                print(
-                    f"bench_peers: {name} ready: {reply['info'].get('gl_renderer')}",
-                    file=sys.stderr,
-                )
-            except (ToolError, OSError) as exc:
-                result["not_run"].append({"tool": name, "why": str(exc)})
-                print(f"bench_peers: {name} cannot run: {exc}", file=sys.stderr)
-                w.close()
+        except (ToolError, OSError) as exc:
+            result["not_run"].append({"tool": name, "why": str(exc)})
+            print(f"bench_peers: {name} cannot run: {exc}", file=sys.stderr)
+            w.close()
+    return xvfb
 
-        # Warm-up: every tool on every camera.
+
+def _measure(result: dict, tools: dict, args: argparse.Namespace) -> None:
+    """Warm-up (every tool on every camera), then interleaved rounds: A B C ... per camera,
+    per round; a tool that fails leaves the rounds (and ``tools``) with its reason."""
+    for case, cam in result["cameras"].items():
+        for name, tool in tools.items():
+            tool.request({"cmd": "camera", "camera": cam})
+            n = tool.request({"cmd": "warmup", "seconds": args.warmup})["frames"]
+            result["cases"].setdefault(case, {}).setdefault(name, {})["warmup_frames"] = n
+    for r in range(args.rounds):
+        for case, cam in result["cameras"].items():
+            for name, tool in list(tools.items()):
+                entry = result["cases"][case][name]
+                try:
+                    tool.request({"cmd": "camera", "camera": cam})
+                    ms = tool.request({"cmd": "frames", "k": args.frames})["ms"]
+                except ToolError as exc:
+                    result["not_run"].append({"tool": name, "why": f"failed in round {r}: {exc}"})
+                    tools.pop(name).close()
+                    continue
+                entry.setdefault("ms_by_round", []).append([round(m, 3) for m in ms])
+        summary = ", ".join(
+            f"{n} {statistics.median(result['cases']['interior'][n]['ms_by_round'][-1]):.0f}"
+            for n in tools
+            if result["cases"]["interior"].get(n, {}).get("ms_by_round")
+        )
+        print(f"bench_peers: round {r + 1}/{args.rounds} interior ms: {summary}", file=sys.stderr)
+    if args.shots:
+        args.shots.mkdir(parents=True, exist_ok=True)
         for case, cam in result["cameras"].items():
             for name, tool in tools.items():
                 tool.request({"cmd": "camera", "camera": cam})
-                n = tool.request({"cmd": "warmup", "seconds": args.warmup})["frames"]
-                result["cases"].setdefault(case, {}).setdefault(name, {})["warmup_frames"] = n
+                tool.request({"cmd": "shot", "path": str(args.shots / f"{name}_{case}.png")})
 
-        # Interleaved rounds: A B C ... per camera, per round.
-        for r in range(args.rounds):
-            for case, cam in result["cameras"].items():
-                for name, tool in list(tools.items()):
-                    entry = result["cases"][case][name]
-                    try:
-                        tool.request({"cmd": "camera", "camera": cam})
-                        ms = tool.request({"cmd": "frames", "k": args.frames})["ms"]
-                    except ToolError as exc:
-                        result["not_run"].append(
-                            {"tool": name, "why": f"failed in round {r}: {exc}"}
-                        )
-                        tools.pop(name).close()
-                        continue
-                    entry.setdefault("ms_by_round", []).append([round(m, 3) for m in ms])
-            summary = ", ".join(
-                f"{n} {statistics.median(result['cases']['interior'][n]['ms_by_round'][-1]):.0f}"
-                for n in tools
-                if result["cases"]["interior"].get(n, {}).get("ms_by_round")
-            )
-            print(
-                f"bench_peers: round {r + 1}/{args.rounds} interior ms: {summary}", file=sys.stderr
-            )
 
-        if args.shots:
-            args.shots.mkdir(parents=True, exist_ok=True)
-            for case, cam in result["cameras"].items():
-                for name, tool in tools.items():
-                    tool.request({"cmd": "camera", "camera": cam})
-                    tool.request({"cmd": "shot", "path": str(args.shots / f"{name}_{case}.png")})
-    finally:
-        for tool in tools.values():
-            tool.close()
-        if xvfb is not None:
-            xvfb.terminate()
-            xvfb.wait(10)
-            for fd in _XVFB_PIPES:
-                os.close(fd)
-        shutil.rmtree(tmp, ignore_errors=True)
-
-    # Statistics and pair-by-pair ratios against A of the same round and camera.
+def _ratios(result: dict) -> None:
+    """Statistics and pair-by-pair ratios against A of the same round and camera."""
     for per_tool in result["cases"].values():
         a_rounds = per_tool.get("obscurances", {}).get("ms_by_round", [])
         for name, entry in per_tool.items():
@@ -652,6 +626,40 @@ def run(args: argparse.Namespace) -> dict:
             entry["ratio_median"] = round(statistics.median(ratios), 3)
             entry["ratio_min"] = round(min(ratios), 3)
             entry["ratio_max"] = round(max(ratios), 3)
+
+
+def run(args: argparse.Namespace) -> dict:
+    """Our renderer and the peers' workers on one mesh, cameras and size, interleaved."""
+    import numpy as np  # noqa: F401  (the driver needs NumPy through obscurances anyway)
+
+    from obscurances.loaders import load_scene
+
+    t0 = time.perf_counter()
+    result = _record(args)
+    result["git"] = git_state()
+    scene = load_scene(str(args.model))
+    result["triangles"] = scene.triangle_count
+    result["scene_diagonal"] = scene.diagonal
+    _cameras(result, scene, args)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_peers_"))
+    result["mesh"] = write_mesh(scene, tmp / "mesh.npz")
+    tools: dict = {}
+    xvfb = None
+    try:
+        tools["obscurances"] = ObscurancesTool(scene, args.size)
+        result["tools"]["obscurances"] = tools["obscurances"].info
+        xvfb = _start_peers(result, tools, args, tmp)
+        _measure(result, tools, args)
+    finally:
+        for tool in tools.values():
+            tool.close()
+        if xvfb is not None:
+            xvfb.terminate()
+            xvfb.wait(10)
+            for fd in _XVFB_PIPES:
+                os.close(fd)
+        shutil.rmtree(tmp, ignore_errors=True)
+    _ratios(result)
     result["machine"]["loadavg_end"] = loadavg()
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     return result
@@ -664,9 +672,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--rounds", type=int, default=6, help="interleaved rounds; default 6")
     p.add_argument("--frames", type=int, default=3, help="frames per tool per round; default 3")
     p.add_argument("--warmup", type=float, default=1.0, help="seconds per tool and camera")
-    p.add_argument("--eye", type=parse_vec3, default=INTERIOR["eye"])
-    p.add_argument("--target", type=parse_vec3, default=INTERIOR["target"])
-    p.add_argument("--fov", type=float, default=INTERIOR["fov"])
+    p.add_argument("--eye", type=parse_vec3, default=tuple(map(float, INTERIOR.eye)))
+    p.add_argument("--target", type=parse_vec3, default=tuple(map(float, INTERIOR.target)))
+    p.add_argument("--fov", type=float, default=float(INTERIOR.fov))
     p.add_argument("--json", type=Path, default=ROOT / "docs" / "bench" / "peers.json")
     p.add_argument(
         "--peer-python",
