@@ -32,15 +32,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from floors import camera_for
-from toolkit import MODELS, git_state, loadavg, machine, shown
+from floors import add_frame_arguments, camera_for, no_model
+from toolkit import BENCH, ROOT, git_state, loadavg, machine, shown
 
-from obscurances.parsing import parse_size
 from obscurances.timing import PASS_TIMERS, wall_ms, warm_up
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-OUT = ROOT / "docs" / "bench" / "ab"
+OUT = BENCH / "ab"
 SHADERS = "src/obscurances/shaders"
 
 
@@ -204,12 +201,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--base", required=True, help="the commit whose shaders are A")
     p.add_argument("--name", required=True, help="what the change is (the JSON's file name)")
-    p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
-    p.add_argument("--size", type=parse_size, default=(800, 600))
-    p.add_argument("--rounds", type=int, default=8)
-    p.add_argument("--frames", type=int, default=2)
-    p.add_argument("--warmup", type=float, default=1.0)
-    p.add_argument("--json", type=Path, default=None)
+    add_frame_arguments(p, rounds=8, json=None)
     p.add_argument(
         "--files",
         type=lambda t: t.split(","),
@@ -220,8 +212,7 @@ def main(argv=None) -> int:
     p.add_argument("--variant", help="B's shaders from this folder (a trial), not the tree's")
     args = p.parse_args(argv)
     if not args.model.exists():
-        print(f"ab_shaders: no model at {shown(args.model)}: give --model PATH", file=sys.stderr)
-        return 2
+        return no_model("ab_shaders", args.model)
     args.machine = machine()  # with the load at the start
     result = run(args)
     out = args.json or OUT / f"{args.name}.json"

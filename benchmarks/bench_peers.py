@@ -155,6 +155,34 @@ class _VTKTool:
         self.pl.screenshot(path)
 
 
+def panda_mesh(base, mesh: str) -> int:
+    """:func:`write_mesh`'s file as one GeomNode under Panda3D's ``base.render`` (positions and
+    normals interleaved, 32-bit indices), copied in through memoryviews (this worker and
+    peers.py's); returns its triangle count."""
+    import numpy as np
+    from panda3d.core import Geom, GeomNode, GeomTriangles, GeomVertexData, GeomVertexFormat
+
+    data = np.load(mesh)
+    pos = data["positions"].astype(np.float32)
+    nrm = data["normals"].astype(np.float32)
+    faces = data["faces"].astype(np.uint32)
+    vdata = GeomVertexData("mesh", GeomVertexFormat.getV3n3(), Geom.UHStatic)
+    vdata.uncleanSetNumRows(len(pos))
+    arr = vdata.modifyArray(0)
+    memoryview(arr).cast("B")[:] = np.ascontiguousarray(np.hstack([pos, nrm])).tobytes()
+    prim = GeomTriangles(Geom.UHStatic)
+    prim.setIndexType(Geom.NTUint32)
+    parr = prim.modifyVertices()
+    parr.uncleanSetNumRows(faces.size)
+    memoryview(parr).cast("B")[:] = faces.tobytes()
+    geom = Geom(vdata)
+    geom.addPrimitive(prim)
+    node = GeomNode("mesh")
+    node.addGeom(geom)
+    base.render.attachNewNode(node)
+    return len(faces)
+
+
 class _PandaTool:
     def __init__(self, msg: dict):
         import numpy as np
@@ -170,36 +198,11 @@ class _PandaTool:
         import panda3d
         from direct.filter.CommonFilters import CommonFilters
         from direct.showbase.ShowBase import ShowBase
-        from panda3d.core import (
-            AmbientLight,
-            DirectionalLight,
-            Geom,
-            GeomNode,
-            GeomTriangles,
-            GeomVertexData,
-            GeomVertexFormat,
-        )
+        from panda3d.core import AmbientLight, DirectionalLight
 
         self.base = base = ShowBase(windowType="onscreen")
         base.disableMouse()
-        data = np.load(msg["mesh"])
-        pos = data["positions"].astype(np.float32)
-        nrm = data["normals"].astype(np.float32)
-        faces = data["faces"].astype(np.uint32)
-        vdata = GeomVertexData("mesh", GeomVertexFormat.getV3n3(), Geom.UHStatic)
-        vdata.uncleanSetNumRows(len(pos))
-        arr = vdata.modifyArray(0)
-        memoryview(arr).cast("B")[:] = np.ascontiguousarray(np.hstack([pos, nrm])).tobytes()
-        prim = GeomTriangles(Geom.UHStatic)
-        prim.setIndexType(Geom.NTUint32)
-        parr = prim.modifyVertices()
-        parr.uncleanSetNumRows(faces.size)
-        memoryview(parr).cast("B")[:] = faces.tobytes()
-        geom = Geom(vdata)
-        geom.addPrimitive(prim)
-        node = GeomNode("mesh")
-        node.addGeom(geom)
-        base.render.attachNewNode(node)
+        triangles = panda_mesh(base, msg["mesh"])
         amb = AmbientLight("ambient")
         amb.setColor((0.4, 0.4, 0.4, 1))
         sun = DirectionalLight("sun")
@@ -225,7 +228,7 @@ class _PandaTool:
             "set_ambient_occlusion_returned": bool(ok),
             "ao_samples": 16,
             "ao_mean_abs_change_8bit": float(np.abs(ao.astype(float) - plain.astype(float)).mean()),
-            "mesh_triangles": len(faces),
+            "mesh_triangles": triangles,
             "frame": "base.graphicsEngine.renderFrame() + base.win.getScreenshot()",
         }
         if not ok or self.info["ao_mean_abs_change_8bit"] == 0.0:

@@ -30,14 +30,12 @@ import sys
 import time
 from pathlib import Path
 
-from toolkit import CAMERAS, MODELS, git_state, loadavg, machine, shown
+from toolkit import BENCH, CAMERAS, SPONZA, git_state, loadavg, machine, shown
 
 from obscurances.parsing import parse_size
 from obscurances.timing import cpu_ms, query_ms, wall_ms, warm_up
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
-OUT = ROOT / "docs" / "bench" / "floors.json"
+OUT = BENCH / "floors.json"
 # GL image formats of the passes' textures, by (components, dtype) (passes/base.py's formats).
 IMAGE_FORMATS = {
     (4, "f4"): "rgba32f",
@@ -317,15 +315,27 @@ def run(args) -> dict:
     return result
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
+def add_frame_arguments(p: argparse.ArgumentParser, rounds: int, json: Path | None) -> None:
+    """The flags of a Sponza frame measurement, this script's and ab_shaders.py's: --model,
+    --size, --rounds, --frames (a round's, per configuration), --warmup (seconds), --json."""
+    p.add_argument("--model", type=Path, default=SPONZA)
     p.add_argument("--size", type=parse_size, default=(800, 600))
-    p.add_argument("--cameras", type=lambda t: t.split(","), default=["interior", "auto"])
-    p.add_argument("--rounds", type=int, default=7)
+    p.add_argument("--rounds", type=int, default=rounds)
     p.add_argument("--frames", type=int, default=2)
     p.add_argument("--warmup", type=float, default=1.0)
-    p.add_argument("--json", type=Path, default=OUT)
+    p.add_argument("--json", type=Path, default=json)
+
+
+def no_model(script: str, model: Path) -> int:
+    """The one line for a missing ``--model``; the exit status 2."""
+    print(f"{script}: no model at {shown(model)}: give --model PATH", file=sys.stderr)
+    return 2
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_frame_arguments(p, rounds=7, json=OUT)
+    p.add_argument("--cameras", type=lambda t: t.split(","), default=["interior", "auto"])
     p.add_argument(
         "--timer",
         choices=("wall", "cpu", "gpu"),
@@ -335,8 +345,7 @@ def main(argv=None) -> int:
     )
     args = p.parse_args(argv)
     if not args.model.exists():
-        print(f"floors: no model at {shown(args.model)}: give --model PATH", file=sys.stderr)
-        return 2
+        return no_model("floors", args.model)
     result = run(args)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=1) + "\n")

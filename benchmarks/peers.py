@@ -141,39 +141,15 @@ class _PandaAO:
             "framebuffer-multisample 0\nnotify-level-glgsg warning\n",
         )
         import panda3d
+        from bench_peers import panda_mesh
         from direct.filter.CommonFilters import CommonFilters
         from direct.showbase.ShowBase import ShowBase
-        from panda3d.core import (
-            AmbientLight,
-            Geom,
-            GeomNode,
-            GeomTriangles,
-            GeomVertexData,
-            GeomVertexFormat,
-            Point3,
-            Vec3,
-        )
+        from panda3d.core import AmbientLight, Point3, Vec3
 
         self.base = base = ShowBase(windowType="onscreen")
         base.disableMouse()
         base.setBackgroundColor(0, 0, 0, 1)
-        data = np.load(msg["mesh"])
-        pos = data["positions"].astype(np.float32)
-        nrm = data["normals"].astype(np.float32)
-        faces = data["faces"].astype(np.uint32)
-        vdata = GeomVertexData("mesh", GeomVertexFormat.getV3n3(), Geom.UHStatic)
-        vdata.uncleanSetNumRows(len(pos))
-        memoryview(vdata.modifyArray(0)).cast("B")[:] = np.hstack([pos, nrm]).tobytes()
-        prim = GeomTriangles(Geom.UHStatic)
-        prim.setIndexType(Geom.NTUint32)
-        parr = prim.modifyVertices()
-        parr.uncleanSetNumRows(faces.size)
-        memoryview(parr).cast("B")[:] = faces.tobytes()
-        geom = Geom(vdata)
-        geom.addPrimitive(prim)
-        node = GeomNode("mesh")
-        node.addGeom(geom)
-        base.render.attachNewNode(node)
+        panda_mesh(base, msg["mesh"])
         amb = AmbientLight("ambient")
         amb.setColor((1, 1, 1, 1))
         base.render.setLight(base.render.attachNewNode(amb))

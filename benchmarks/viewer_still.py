@@ -35,9 +35,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from toolkit import BENCH, MODELS, finished, provenance, shown, write_json
+from toolkit import BENCH, SPONZA, finished, provenance, shown, write_json
 
-DEFAULT_MODEL = MODELS / "crytek-sponza" / "sponza.glb"
+DEFAULT_MODEL = SPONZA
 JSON = BENCH / "viewer_still.json"
 
 
