@@ -35,7 +35,7 @@ from obscurances.trace import trace_reference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
-from toolkit import ROOT, fmt, interleaved_frames, machine, md_table
+from toolkit import ROOT, fmt, interleaved_frames, log, machine, md_table
 
 MAPS = (*BANDS, "obscurance", "obscurance_rgb")
 BEGIN, END = "<!-- estimators:begin -->", "<!-- estimators:end -->"
@@ -78,23 +78,40 @@ def configs() -> dict[str, SSOSettings]:
 
 
 # ---------------------------------------------------------------------------------- references
-def references(name, scene, maps, spp: int, cache: Path) -> dict[str, dict[str, np.ndarray]]:
-    """The scene and height-field traces of ``maps``'s G-buffer, cached by their inputs."""
-    base = SSOSettings()  # reaches, transfer, bleeding: what the traces depend on
+def references(
+    name,
+    scene,
+    maps,
+    spp: int,
+    cache: Path,
+    settings: SSOSettings | None = None,
+    keep: tuple[str, ...] = MAPS,
+    file: str = "{name}-{kind}-{spp}-{key}.npz",
+) -> dict[str, dict[str, np.ndarray]]:
+    """The scene and height-field traces of ``maps``'s G-buffer with ``settings`` (default
+    ``SSOSettings()``: the reaches, transfer and bleeding the traces depend on), cached in
+    ``cache`` by their inputs under ``file``: per kind, ``keep``'s maps and the boolean "mask".
+    voxels.py, learned.py and peers.py (its own ``file``, two maps) trace through it too."""
+    base = settings or SSOSettings()
     key = hashlib.sha256(
         json.dumps([name, maps.position.shape, spp, base.to_dict()], sort_keys=True).encode()
         + maps.position.tobytes()
     ).hexdigest()[:16]
+    cache.mkdir(parents=True, exist_ok=True)
     out = {}
     for kind, hf in (("scene", False), ("heightfield", True)):
-        f = cache / f"{name}-{kind}-{spp}-{key}.npz"
+        f = cache / file.format(name=name, kind=kind, spp=spp, key=key)
         if not f.exists():
             t0 = time.perf_counter()
-            ref = trace_reference(scene, maps, base, spp=spp, heightfield=hf).maps
-            np.savez(f, **ref.arrays())
-            print(f"  {name}: {kind} traced, {spp} spp, {time.perf_counter() - t0:.0f} s")
+            ref = trace_reference(scene, maps, base, spp=spp, heightfield=hf).maps.arrays()
+            np.savez(f, **{k: ref[k] for k in (*keep, "mask")})
+            log(
+                f"{name}: {kind} traced ({base.transfer.name.lower()}), {spp} spp, "
+                f"{time.perf_counter() - t0:.0f} s"
+            )
         with np.load(f) as z:
-            out[kind] = {k: z[k] for k in (*MAPS, "mask")}
+            out[kind] = {k: z[k] for k in keep}
+            out[kind]["mask"] = z["mask"].astype(bool)
     return out
 
 

@@ -30,7 +30,6 @@ Writes docs/bench/peer_quality.json, docs/img/peers_pareto.png and docs/peers.md
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import sys
@@ -56,6 +55,9 @@ from toolkit import (
 JSON = BENCH / "peer_quality.json"
 DOC = ROOT / "docs" / "peers.md"
 FIGURE = IMG / "peers_pareto.png"
+# The traces peers.py scores against (estimators.references), in files of their own.
+PEER_MAPS = ("obscurance", "mid")
+PEER_FILE = "peers-{name}-{kind}-{spp}-{key}-bands.npz"
 DEFAULT = "horizon (default)"
 # The Python peers draw one AO of one radius: they are scored against one band's reference
 # traced with the ao transfer, the mid band's (the combined ao map multiplies three reaches, and
@@ -219,33 +221,6 @@ WORKERS = {"vtk": _VTKAO, "panda": _PandaAO}
 
 
 # ================================================================================ driver
-def references(name, scene, maps, settings, spp: int, cache: Path) -> dict[str, dict]:
-    """The scene and height-field traces of ``maps``'s G-buffer with ``settings`` (their
-    reaches, transfer and bleeding), cached by their inputs."""
-    from obscurances.trace import trace_reference
-
-    key = hashlib.sha256(
-        json.dumps([name, maps.position.shape, spp, settings.to_dict()], sort_keys=True).encode()
-        + maps.position.tobytes()
-    ).hexdigest()[:16]
-    cache.mkdir(parents=True, exist_ok=True)
-    out = {}
-    for kind, hf in (("scene", False), ("heightfield", True)):
-        f = cache / f"peers-{name}-{kind}-{spp}-{key}-bands.npz"
-        if not f.exists():
-            t0 = time.perf_counter()
-            ref = trace_reference(scene, maps, settings, spp=spp, heightfield=hf).maps
-            np.savez(f, obscurance=ref.obscurance, mid=ref.mid, mask=ref.mask)
-            log(
-                f"{name}: {kind} traced ({settings.transfer.name.lower()}), "
-                f"{time.perf_counter() - t0:.0f} s"
-            )
-        with np.load(f) as z:
-            out[kind] = {k: z[k] for k in ("obscurance", "mid")}
-            out[kind]["mask"] = z["mask"].astype(bool)
-    return out
-
-
 def score(o: np.ndarray, refs: dict, mask: np.ndarray, band: str = "obscurance") -> dict:
     """MAE, SSIM, bias... of map ``o`` against each reference's ``band`` (the combined map, or
     one band's) over ``mask``."""
@@ -408,6 +383,8 @@ def time_everything(renderer, camera, size, rows, peer_rows, workers, rounds: in
 
 
 def run_scene(name: str, args, display) -> dict:
+    from estimators import references
+
     from obscurances import Renderer, SSOSettings
 
     scene, camera = load(name, args.models, args.size)
@@ -416,9 +393,9 @@ def run_scene(name: str, args, display) -> dict:
     base = SSOSettings()
     renderer.render(camera, base, args.size)
     maps = renderer.read_maps(base)
-    refs = references(name, scene, maps, base, args.spp, args.cache)
+    refs = references(name, scene, maps, args.spp, args.cache, base, PEER_MAPS, PEER_FILE)
     ao_base = base.replace(transfer="ao")
-    refs_ao = references(name, scene, maps, ao_base, args.spp, args.cache)
+    refs_ao = references(name, scene, maps, args.spp, args.cache, ao_base, PEER_MAPS, PEER_FILE)
     mask = maps.mask & refs["scene"]["mask"]
     rows = estimator_rows()
     rows.append({"method": AO_ROW, "estimator": None, "role": "ao", "settings": ao_base})
