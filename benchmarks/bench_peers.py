@@ -147,12 +147,25 @@ class _VTKTool:
         return {"clipping_range": list(c.GetClippingRange())}
 
     def frame(self) -> None:
-        self.rw.Render()
-        self.rw.WaitForCompletion()
+        vtk_frame(self.rw)
 
     def shot(self, path: str) -> None:
         self.frame()
         self.pl.screenshot(path)
+
+
+def vtk_frame(render_window) -> None:
+    """One timed PyVista frame: render and wait for the GL to finish (this worker's and
+    peers.py's)."""
+    render_window.Render()
+    render_window.WaitForCompletion()
+
+
+def panda_frame(base) -> None:
+    """One timed Panda3D frame: render, and read the window back, which waits for the frame
+    (its filters included) to finish (this worker's and peers.py's)."""
+    base.graphicsEngine.renderFrame()
+    base.win.getScreenshot()
 
 
 def panda_mesh(base, mesh: str) -> int:
@@ -256,8 +269,7 @@ class _PandaTool:
         return {"fov": list(lens.getFov())}
 
     def frame(self) -> None:
-        self.base.graphicsEngine.renderFrame()
-        self.base.win.getScreenshot()
+        panda_frame(self.base)
 
     def shot(self, path: str) -> None:
         from panda3d.core import Filename

@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_peers import panda_frame, vtk_frame
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
 from toolkit import (
     BENCH,
@@ -119,8 +120,7 @@ class _VTKAO:
             self.ssao = True
 
     def frame(self) -> None:
-        self.pl.render_window.Render()
-        self.pl.render_window.WaitForCompletion()
+        vtk_frame(self.pl.render_window)
 
     def image(self) -> np.ndarray:
         self.frame()
@@ -173,8 +173,7 @@ class _PandaAO:
             raise RuntimeError(f"setAmbientOcclusion({params}) refused")
 
     def frame(self) -> None:
-        self.base.graphicsEngine.renderFrame()
-        self.base.win.getScreenshot()
+        panda_frame(self.base)
 
     def image(self) -> np.ndarray:
         self.base.graphicsEngine.renderFrame()
