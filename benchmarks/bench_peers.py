@@ -168,6 +168,26 @@ def panda_frame(base) -> None:
     base.win.getScreenshot()
 
 
+def panda_window(size, title: str | None = None):
+    """A Panda3D ShowBase with an onscreen window of ``size`` (pandagl: GLX on ``$DISPLAY``), no
+    vsync, audio or multisampling, the mouse not driving the camera (this worker's and
+    peers.py's)."""
+    from panda3d.core import loadPrcFileData
+
+    w, h = size
+    loadPrcFileData(
+        "",
+        f"win-size {w} {h}\nload-display pandagl\nsync-video 0\naudio-library-name null\n"
+        + (f"window-title {title}\n" if title else "")
+        + "framebuffer-multisample 0\nnotify-level-glgsg warning\n",
+    )
+    from direct.showbase.ShowBase import ShowBase
+
+    base = ShowBase(windowType="onscreen")
+    base.disableMouse()
+    return base
+
+
 def panda_mesh(base, mesh: str) -> int:
     """:func:`write_mesh`'s file as one GeomNode under Panda3D's ``base.render`` (positions and
     normals interleaved, 32-bit indices), copied in through memoryviews (this worker and
@@ -199,22 +219,14 @@ def panda_mesh(base, mesh: str) -> int:
 class _PandaTool:
     def __init__(self, msg: dict):
         import numpy as np
-        from panda3d.core import loadPrcFileData
 
         self.np = np
         w, h = msg["size"]
-        loadPrcFileData(
-            "",
-            f"win-size {w} {h}\nload-display pandagl\nsync-video 0\naudio-library-name null\n"
-            "window-title bench_peers\nframebuffer-multisample 0\nnotify-level-glgsg warning\n",
-        )
+        self.base = base = panda_window((w, h), "bench_peers")
         import panda3d
         from direct.filter.CommonFilters import CommonFilters
-        from direct.showbase.ShowBase import ShowBase
         from panda3d.core import AmbientLight, DirectionalLight
 
-        self.base = base = ShowBase(windowType="onscreen")
-        base.disableMouse()
         triangles = panda_mesh(base, msg["mesh"])
         amb = AmbientLight("ambient")
         amb.setColor((0.4, 0.4, 0.4, 1))

@@ -38,7 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_peers import panda_frame, vtk_frame
+from bench_peers import panda_frame, panda_mesh, panda_window, vtk_frame
 from common import BUILTIN, MODELS, MODELS_DIR, REFERENCE_CACHE, load
 from toolkit import (
     BENCH,
@@ -134,22 +134,12 @@ class _PandaAO:
     def __init__(self, msg: dict):
         import math
 
-        from panda3d.core import loadPrcFileData
-
         w, h = msg["size"]
-        loadPrcFileData(
-            "",
-            f"win-size {w} {h}\nload-display pandagl\nsync-video 0\naudio-library-name null\n"
-            "framebuffer-multisample 0\nnotify-level-glgsg warning\n",
-        )
+        self.base = base = panda_window((w, h))
         import panda3d
-        from bench_peers import panda_mesh
         from direct.filter.CommonFilters import CommonFilters
-        from direct.showbase.ShowBase import ShowBase
         from panda3d.core import AmbientLight, Point3, Vec3
 
-        self.base = base = ShowBase(windowType="onscreen")
-        base.disableMouse()
         base.setBackgroundColor(0, 0, 0, 1)
         panda_mesh(base, msg["mesh"])
         amb = AmbientLight("ambient")
