@@ -1,9 +1,9 @@
 """Light a PyVista off-screen screenshot with Screen Space Obscurances from its depth buffer.
 
 PyVista (VTK) draws the scene; we read back its colour image, its depth buffer and its camera's
-projection matrix, rebuild a G-buffer from the depth (:mod:`obscurances.gbuffer_from_depth`) and multiply the
-screenshot by the obscurance with colour bleeding. Needs ``pip install pyvista``; it runs
-headless (VTK's wheels fall back to EGL or OSMesa when there is no display)::
+projection matrix, rebuild a G-buffer from the depth (:mod:`obscurances.gbuffer_from_depth`)
+and multiply the screenshot by the obscurance with colour bleeding. Needs ``pip install
+pyvista``; it runs headless (VTK's wheels fall back to EGL or OSMesa when there is no display)::
 
     python examples/pyvista_ssao.py --out pyvista_sso --size 640x480
 
