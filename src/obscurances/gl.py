@@ -100,6 +100,21 @@ def make_current(ctx: moderngl.Context) -> None:
     ctx.mglo.__enter__()
 
 
+def uniform_buffer(
+    ctx: moderngl.Context, buffer: moderngl.Buffer | None, data: bytes, binding: int
+) -> moderngl.Buffer:
+    """``data`` written into ``buffer`` (a new one where there is none or its size differs: the
+    old one is released) and bound to uniform block ``binding``; returns the buffer in use. The
+    one way a pass or the viewer keeps a std140 block between frames."""
+    if buffer is None or buffer.size != len(data):
+        if buffer is not None:
+            buffer.release()
+        buffer = ctx.buffer(reserve=len(data))
+    buffer.write(data)
+    buffer.bind_to_uniform_block(binding)
+    return buffer
+
+
 def read_shader(name: str) -> str:
     folder = os.environ.get(SHADER_DIR_ENV)
     if folder:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..gl import ProgramCache
+from ..gl import ProgramCache, uniform_buffer
 from ..settings import UniformBlock
 
 # Texture formats. Positions need fp32: camera-space coordinates of a large scene lose the
@@ -75,7 +75,7 @@ class FullscreenPass:
         self.programs = programs
         self.outputs: list[moderngl.Texture] = []
         self.fbo: moderngl.Framebuffer | None = None
-        self.ubos: list[moderngl.Buffer] = []  # one per constants block, at its binding point
+        self.ubos: list[moderngl.Buffer | None] = []  # one per constants block, at its binding
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
     @property
@@ -115,14 +115,9 @@ class FullscreenPass:
         fbo: moderngl.Framebuffer | None = None,
     ) -> moderngl.Texture:
         for unit, c in enumerate(_blocks(constants)):
-            data = c.pack()
             if unit == len(self.ubos):
-                self.ubos.append(self.ctx.buffer(reserve=len(data)))
-            elif self.ubos[unit].size != len(data):
-                self.ubos[unit].release()
-                self.ubos[unit] = self.ctx.buffer(reserve=len(data))
-            self.ubos[unit].write(data)
-            self.ubos[unit].bind_to_uniform_block(unit)
+                self.ubos.append(None)
+            self.ubos[unit] = uniform_buffer(self.ctx, self.ubos[unit], c.pack(), unit)
             # Every generated block says binding 0 (UniformBlock.glsl); the n-th of a pass's
             # blocks reads binding point n.
             program[c.BLOCK].binding = unit

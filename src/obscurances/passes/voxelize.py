@@ -6,7 +6,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..gl import ProgramCache, shader_source
+from ..gl import ProgramCache, shader_source, uniform_buffer
 from ..scene import MeshPart
 from ..settings import (
     VoxelConstants,
@@ -122,13 +122,7 @@ class VoxelizePass:
         return self.counts
 
     def _bind(self, constants: VoxelConstants) -> None:
-        data = constants.pack()
-        if self._ubo is None or self._ubo.size != len(data):
-            if self._ubo is not None:
-                self._ubo.release()
-            self._ubo = self.ctx.buffer(reserve=len(data))
-        self._ubo.write(data)
-        self._ubo.bind_to_uniform_block(0)
+        self._ubo = uniform_buffer(self.ctx, self._ubo, constants.pack(), 0)
         self._fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self.counts.bind_to_image(COUNT_UNIT, read=True, write=True)

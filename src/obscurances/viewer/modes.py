@@ -11,7 +11,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..errors import SettingsError
-from ..gl import ProgramCache
+from ..gl import ProgramCache, uniform_buffer
 from ..maps import MAP_BACKGROUND8
 from ..settings import BANDS as _BANDS
 from ..settings import LowSource, VoxelConstants
@@ -165,13 +165,7 @@ class ViewPass:
 
     def _bind_grid(self, renderer: Any, program: Any, grid: VoxelConstants | None) -> None:
         """The VoxelConstants block (binding 0) and, for the grid mode, the grid's images."""
-        data = (grid or _NO_GRID).pack()
-        if self._ubo is None or self._ubo.size != len(data):
-            if self._ubo is not None:
-                self._ubo.release()
-            self._ubo = self.ctx.buffer(reserve=len(data))
-        self._ubo.write(data)
-        self._ubo.bind_to_uniform_block(0)
+        self._ubo = uniform_buffer(self.ctx, self._ubo, (grid or _NO_GRID).pack(), 0)
         if "VoxelConstants" in program:
             program["VoxelConstants"].binding = 0
         if grid is not None:
