@@ -39,3 +39,22 @@ def screen_radius(p: np.ndarray, c) -> np.ndarray:
         F32(c.min_radius_px),
         F32(c.max_radius_px),
     ).astype(F32)
+
+
+def pattern_turn(pat: np.ndarray) -> np.ndarray:
+    """The slices' rotation in turns, [0, 1), from a pixel's pattern vector (the slice shaders'
+    ``atan(pat.y, pat.x) / (2 pi) + 0.5``)."""
+    return (_atan2(pat[:, 1], pat[:, 0]) * F32(0.5 / 3.14159265) + F32(0.5)).astype(F32)
+
+
+def slice_frame(view: np.ndarray, n: np.ndarray, turn: np.ndarray, k: int, slices: int):
+    """Slice ``k`` of ``slices`` at each pixel (GTAO's slice form, shared by the horizon and the
+    GTAO shaders): its screen direction (dx, dy), the slice plane's side axis, and the normal
+    projected into the plane with its length. Returns (dx, dy, side_axis, np_, np_len)."""
+    phi = (F32(3.14159265) * (F32(k) + turn) / F32(slices)).astype(F32)
+    dx, dy = np.cos(phi).astype(F32), np.sin(phi).astype(F32)
+    omega = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
+    side_axis = _normalize(omega - view * _dot(omega, view)[:, None])
+    plane_normal = np.cross(side_axis, view).astype(F32)
+    np_ = n - plane_normal * _dot(n, plane_normal)[:, None]
+    return dx, dy, side_axis, np_, np.sqrt(_dot(np_, np_))

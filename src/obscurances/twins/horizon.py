@@ -7,7 +7,16 @@ import numpy as np
 from ..settings import (
     BandConstants,
 )
-from ._common import F32, _atan2, _dot, _normalize, band_pixels, screen_radius
+from ._common import (
+    F32,
+    _atan2,
+    _dot,
+    _normalize,
+    band_pixels,
+    pattern_turn,
+    screen_radius,
+    slice_frame,
+)
 from .occluder import occluder_colour
 from .pattern import pattern
 from .transfer import transfer
@@ -84,19 +93,13 @@ def horizon(
     view = _normalize(-p)
     radius = screen_radius(p, c)
     pat = pattern(px, py, c)
-    turn = (_atan2(pat[:, 1], pat[:, 0]) * F32(0.5 / 3.14159265) + F32(0.5)).astype(F32)
+    turn = pattern_turn(pat)
     pi, d_max = F32(3.14159265), F32(c.d_max)
 
     closed = np.zeros((len(px), 4), F32)
     total = np.zeros(len(px), F32)
     for k in range(c.slices):
-        phi = (pi * (F32(k) + turn) / F32(c.slices)).astype(F32)
-        dx, dy = np.cos(phi).astype(F32), np.sin(phi).astype(F32)
-        omega = np.stack([dx, dy, np.zeros_like(dx)], axis=1)
-        side_axis = _normalize(omega - view * _dot(omega, view)[:, None])
-        plane_normal = np.cross(side_axis, view).astype(F32)
-        np_ = n - plane_normal * _dot(n, plane_normal)[:, None]
-        np_len = np.sqrt(_dot(np_, np_))
+        dx, dy, side_axis, np_, np_len = slice_frame(view, n, turn, k, c.slices)
         nx, ny = _dot(np_, view), _dot(np_, side_axis)
         gamma = _atan2(ny, nx)
         inv_len = (F32(1.0) / np.maximum(np_len, F32(1e-6))).astype(F32)
