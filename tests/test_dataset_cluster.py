@@ -33,9 +33,13 @@ builtin = "cornell"
 builtin = "bump"
 [[views]]
 kind = "around"
-count = 8
+count = 16
 seed = 2
 """
+#: Two models × 16 views: enough that both workers are still busy with a chunk when one node
+#: goes (with 8 views a quiet machine had finished the lost node's work before its raylet was
+#: killed, and the run saw no death: seen once in a fresh-clone CI run).
+SAMPLES = 32
 #: The head notices a lost node within a few seconds (Ray's defaults take about 30 s).
 FAST_HEALTH = {
     "health_check_initial_delay_ms": 0,
@@ -65,7 +69,7 @@ def test_a_node_lost_mid_run_loses_no_sample_and_writes_none_twice(cluster, tmp_
     manifest = write_manifest(tmp_path, MANIFEST)
     with unless_sources_change():
         clean = run_dataset(manifest, tmp_path / "clean", engine="process", echo=quiet)
-        assert clean.written == 16
+        assert clean.written == SAMPLES
         out, result = tmp_path / "out", {}
 
         def run() -> None:
@@ -87,9 +91,9 @@ def test_a_node_lost_mid_run_loses_no_sample_and_writes_none_twice(cluster, tmp_
         if "error" in result:
             raise result["error"]
         summary = result["s"]
-    assert made_before < 16, "the run ended before the node was removed"
+    assert made_before < SAMPLES, "the run ended before the node was removed"
     # Every sample written, once each: `written` counts the driver's writes.
-    assert (summary.written, summary.failed, summary.total) == (16, 0, 16)
+    assert (summary.written, summary.failed, summary.total) == (SAMPLES, 0, SAMPLES)
     assert summary.worker_deaths == 1
     assert digests(out) == digests(tmp_path / "clean")
     index = rows_tolerant(out)
