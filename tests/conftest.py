@@ -9,6 +9,10 @@
 
 from __future__ import annotations
 
+import os
+import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -108,3 +112,34 @@ def assert_images_close(
             f"{name}: {fraction:.4%} of pixels differ by more than {atol:g} "
             f"(allowed {max_fraction:.4%}); max error {err[sel].max():.3g}; diff: {path}"
         )
+
+
+def on_terminal(*args: str, stream: str = "stdout", timeout: float = 300) -> str:
+    """What ``obscurances ARGS`` writes to ``stream`` ("stdout" or "stderr") when that stream
+    is a terminal (a pty 120 columns wide), as text; the command must exit 0."""
+    import fcntl
+    import pty
+    import termios
+
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
+    other = "stderr" if stream == "stdout" else "stdout"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "obscurances", *args],
+        **{stream: follower, other: subprocess.PIPE},
+        env={**os.environ, "COLUMNS": "120"},
+    )
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:  # the follower side closed: the process is done
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout)
+    os.close(leader)
+    assert proc.returncode == 0, getattr(proc, other).read().decode()
+    return b"".join(chunks).decode().replace("\r\n", "\n")

@@ -6,14 +6,14 @@ Every command runs for real (a subprocess; a pseudo-terminal where the output de
 from __future__ import annotations
 
 import json
-import os
-import pty
 import subprocess
 import sys
 
 import pytest
 
 from obscurances.cli.main import COMMANDS
+
+from .conftest import on_terminal
 
 
 def _cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -23,31 +23,6 @@ def _cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
         text=True,
         timeout=timeout,
     )
-
-
-def _on_terminal(*args: str, timeout: float = 300) -> str:
-    """stdout of the command when it is a terminal (a pty), as text."""
-    leader, follower = pty.openpty()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "obscurances", *args],
-        stdout=follower,
-        stderr=subprocess.PIPE,
-        env={**os.environ, "COLUMNS": "120"},
-    )
-    os.close(follower)
-    chunks = []
-    while True:
-        try:
-            data = os.read(leader, 4096)
-        except OSError:  # the follower side closed: the process is done
-            break
-        if not data:
-            break
-        chunks.append(data)
-    proc.wait(timeout)
-    os.close(leader)
-    assert proc.returncode == 0, proc.stderr.read().decode()
-    return b"".join(chunks).decode().replace("\r\n", "\n")
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
@@ -94,7 +69,7 @@ def two_frames(tmp_path_factory):
 
 def test_compare_prints_a_table_on_a_terminal_and_json_in_a_pipe(two_frames):
     a, b = (str(p) for p in two_frames)
-    table = _on_terminal("compare", a, b)
+    table = on_terminal("compare", a, b)
     lines = table.strip().splitlines()
     assert lines[0].split() == ["map", "MAE", "RMSE", "PSNR", "dB", "SSIM", "bias"]
     rows = {line.split()[0]: line.split()[1:] for line in lines[1:-1]}
@@ -103,7 +78,7 @@ def test_compare_prints_a_table_on_a_terminal_and_json_in_a_pipe(two_frames):
     piped = json.loads(_cli("compare", a, b).stdout)
     bias = piped["obscurance_rgb"]["bias"]
     assert rows["obscurance_rgb"][4] == f"{bias:+.4f}"
-    assert json.loads(_on_terminal("compare", a, b, "--json"))["a"] == a
+    assert json.loads(on_terminal("compare", a, b, "--json"))["a"] == a
     assert "bias > 0: A brighter than B" in lines[-1]
 
 

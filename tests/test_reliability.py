@@ -30,6 +30,8 @@ from obscurances.api import check_memory
 from obscurances.errors import ObscuranceError
 from obscurances.output import check_out
 
+from .conftest import on_terminal
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -848,35 +850,14 @@ def test_a_long_command_shows_a_progress_bar_on_a_terminal_only(tmp_path, comman
     """render and bench draw their tqdm bar on stderr when stderr is a terminal (a pty), and
     nothing when it is a pipe (issue 23: a 6000x6000 render was silent for minutes; a bench of
     many frames on Sponza too)."""
-    import pty
-
-    argv = [sys.executable, "-m", "obscurances", *command]
-    leader, follower = pty.openpty()
-    import fcntl
-    import termios
-
-    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # 120 columns
 
     def out(name: str) -> list[str]:  # bench writes no files
         return ["--out", str(tmp_path / name)] if command[0] == "render" else []
 
-    proc = subprocess.Popen([*argv, *out("a")], stderr=follower,
-                            stdout=subprocess.DEVNULL)  # fmt: skip
-    os.close(follower)
-    chunks = []
-    while True:
-        try:
-            data = os.read(leader, 4096)
-        except OSError:  # the follower side closed: the process is done
-            break
-        if not data:
-            break
-        chunks.append(data)
-    assert proc.wait(120) == 0
-    os.close(leader)
-    shown = b"".join(chunks).decode()
+    shown = on_terminal(*command, *out("a"), stream="stderr", timeout=120)
     assert all(word in shown for word in shows), shown[-500:]
-    piped = subprocess.run([*argv, *out("b")], capture_output=True, text=True)
+    argv = [sys.executable, "-m", "obscurances", *command, *out("b")]
+    piped = subprocess.run(argv, capture_output=True, text=True)
     assert piped.returncode == 0 and piped.stderr == ""
 
 
