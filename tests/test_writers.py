@@ -236,17 +236,9 @@ def _wait_for_numpy(proc: subprocess.Popen) -> None:
         time.sleep(0.002)
 
 
-@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux's /proc")
-@pytest.mark.parametrize(
-    ("command", "delay"),
-    [("render", 0.0), ("render", 0.2), ("render", 0.5), ("render", 0.9), ("render", 1.4),
-     ("reference", 0.3), ("reference", 1.2)],
-)  # fmt: skip
-def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, command, delay):
-    """A Ctrl-C while the package imports, while trimesh reads the model (its optional-import
-    wrappers and parsers catch BaseException), while rendering or while writing: exit 130,
-    one line, --out as it was. Before, trimesh swallowed it and the run overwrote --out, and
-    an interrupt during the imports printed a traceback."""
+def _signal_mid_run(tmp_path, command: str, delay: float, sig: int, status: int, line: str):
+    """``command`` on a model that takes a few seconds, ``sig`` sent ``delay`` seconds after
+    NumPy loaded: exit ``status``, the one stderr line ``line``, and --out as it was."""
     model = tmp_path / "grid.obj"
     _obj_grid(model)
     out = tmp_path / "out"
@@ -261,12 +253,26 @@ def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, command, d
     )  # fmt: skip
     _wait_for_numpy(proc)
     time.sleep(delay)
-    assert proc.poll() is None, "the run ended before the interrupt: make it longer"
-    proc.send_signal(signal.SIGINT)
+    assert proc.poll() is None, "the run ended before the signal: make it longer"
+    proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr[-2000:]
-    assert stderr.strip().splitlines() == ["obscurances: interrupted"]
+    assert proc.returncode == status, stderr[-2000:]
+    assert stderr.strip().splitlines() == [line]
     assert tree(out) == before
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize(
+    ("command", "delay"),
+    [("render", 0.0), ("render", 0.2), ("render", 0.5), ("render", 0.9), ("render", 1.4),
+     ("reference", 0.3), ("reference", 1.2)],
+)  # fmt: skip
+def test_ctrl_c_at_any_moment_is_one_line_and_out_as_it_was(tmp_path, command, delay):
+    """A Ctrl-C while the package imports, while trimesh reads the model (its optional-import
+    wrappers and parsers catch BaseException), while rendering or while writing: exit 130,
+    one line, --out as it was. Before, trimesh swallowed it and the run overwrote --out, and
+    an interrupt during the imports printed a traceback."""
+    _signal_mid_run(tmp_path, command, delay, signal.SIGINT, 130, "obscurances: interrupted")
 
 
 @pytest.mark.skipif(sys.platform == "darwin", reason="macOS file systems refuse non-UTF-8 names")
@@ -294,26 +300,7 @@ def test_sigterm_at_any_moment_exits_143(tmp_path, command, delay):
     """SIGTERM while the package imports, while reading the model, rendering or writing: exit
     143 (128 + 15) with the one line 'obscurances: terminated' and --out as it was, whatever
     the phase (issue 23: before, -15 in most phases and 130 'interrupted' while writing)."""
-    model = tmp_path / "grid.obj"
-    _obj_grid(model)
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("mine")
-    before = tree(out)
-    flags = ["--frames", "8"] if command == "render" else ["--spp", "256"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "obscurances", command, str(model), "--size", "320x240",
-         *flags, "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    _wait_for_numpy(proc)
-    time.sleep(delay)
-    assert proc.poll() is None, "the run ended before the signal: make it longer"
-    proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 143, stderr[-2000:]
-    assert stderr.strip().splitlines() == ["obscurances: terminated"]
-    assert tree(out) == before
+    _signal_mid_run(tmp_path, command, delay, signal.SIGTERM, 143, "obscurances: terminated")
 
 
 def test_staging_folders_of_dead_runs_are_removed_by_the_next_run(tmp_path):
